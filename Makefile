@@ -18,7 +18,7 @@ demo: $(STAMP)
 	@echo "Report: $(OUT)/report.md"
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q --durations=10
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10
 
 lint: $(STAMP)
 	$(BIN)/ruff check spectral_jax tests experiments
