@@ -183,3 +183,13 @@ def test_grid_respects_bounds_and_degenerate_axes(objective):
     assert one.on_bound == (not inner)
     with pytest.raises(ValueError, match="inside its bounds"):
         tune(narrow, "grid", grid={"radius": {"values": [9.0]}, "b": [0, 0, 1], "c": [0, 0, 1]})
+
+
+def test_halton_is_the_radical_inverse_sequence():
+    """Indices 2, 3, 4, … in bases 2 and 3 (closed form: digit reversal)."""
+    from spectral_jax.solvers import halton
+
+    np.testing.assert_allclose(
+        halton(4, 2), [[1 / 4, 2 / 3], [3 / 4, 1 / 9], [1 / 8, 4 / 9], [5 / 8, 7 / 9]]
+    )
+    np.testing.assert_allclose(halton(2, 1, skip=1000)[:, 0], [0.3427734375, 0.8427734375])

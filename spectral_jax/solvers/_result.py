@@ -10,13 +10,13 @@ from typing import Any
 
 import jax
 import numpy as np
+from scipy.stats import qmc
 
 from ._objective import Objective
 
 #: A free parameter within this fraction of its box range of a bound counts as on the bound.
 ON_BOUND_FRACTION = 1e-3
 NEAR_BOUND_FRACTION = 2e-2
-_PRIMES = (2, 3, 5, 7, 11, 13, 17, 19, 23, 29)
 
 
 @dataclasses.dataclass
@@ -53,20 +53,14 @@ class TuneResult:
 
 
 def halton(n: int, dim: int, skip: int = 0) -> np.ndarray:
-    """Halton points ``skip + 2 … skip + n + 1`` in [0, 1)^dim (index 1, the point 0.5 in
-    the first dimension, is skipped: it repeats the box centre that starts use first)."""
-    if dim > len(_PRIMES):
-        raise ValueError(f"halton: at most {len(_PRIMES)} dimensions")
-    out = np.empty((n, dim))
-    for j, base in enumerate(_PRIMES[:dim]):
-        for i in range(n):
-            k, f, x = i + 2 + skip, 1.0, 0.0
-            while k > 0:
-                f /= base
-                x += f * (k % base)
-                k //= base
-            out[i, j] = x
-    return out
+    """Halton points ``skip + 2 … skip + n + 1`` in [0, 1)^dim, unscrambled
+    (:class:`scipy.stats.qmc.Halton`; index 1, the point 0.5 in the first dimension, is
+    skipped: it repeats the box centre that starts use first)."""
+    if n < 1:
+        return np.empty((0, dim))
+    sampler = qmc.Halton(dim, scramble=False)
+    sampler.fast_forward(skip + 2)
+    return sampler.random(n)
 
 
 def make_starts(
