@@ -127,3 +127,87 @@ def kernel(kind: str, x, radius, **params):
         )
     x = jnp.asarray(x)
     return fn(x, jnp.asarray(radius), **{**defaults, **params})
+
+
+# -- parameter domains ----------------------------------------------------------------------
+
+#: Largest |shape parameter| accepted (b, c, τ, α): beyond it the normalised weights lose
+#: every digit to cancellation (Mitchell) or the kernel is a delta/box to machine precision.
+SHAPE_CAP = 1e3
+
+#: Closed interval [lo, hi] of each shape parameter, per kind (declared once, next to
+#: FILTER_KERNELS; every entry point checks values through :func:`check_filter_params`).
+#: The radius is common to all kinds: ``0 < radius ≤ max_radius`` (the extended grid's reach,
+#: ``filters.MAX_RADIUS`` by default), and its support must hold a dense node for every target
+#: sample (checked with N, in :func:`spectral_jax.filters.check_support`).
+FILTER_DOMAINS: dict[str, dict[str, tuple[float, float]]] = {
+    "box": {},
+    "tent": {},
+    "welch": {},
+    "gaussian": {"alpha": (1e-6, SHAPE_CAP)},
+    "mitchell": {"b": (-SHAPE_CAP, SHAPE_CAP), "c": (-SHAPE_CAP, SHAPE_CAP)},
+    "lanczos": {"tau": (1e-6, SHAPE_CAP)},
+    "hann": {},
+    "hamming": {},
+}
+assert set(FILTER_DOMAINS) == set(FILTER_KERNELS)  # one domain entry per kernel
+
+
+def parameter_domain(kind: str, name: str, max_radius: float | None = None) -> tuple:
+    """``(lo, hi, lo_open)`` of parameter ``name`` of filter ``kind``."""
+    _entry(kind)
+    if name == "radius":
+        from ._resample import MAX_RADIUS
+
+        return 0.0, float(MAX_RADIUS if max_radius is None else max_radius), True
+    try:
+        lo, hi = FILTER_DOMAINS[kind][name]
+    except KeyError:
+        raise ValueError(f"filter {kind!r} has no parameter {name!r}") from None
+    return lo, hi, False
+
+
+def _domain_text(lo: float, hi: float, lo_open: bool) -> str:
+    return f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+
+
+def check_filter_params(
+    kind: str, params: dict, where: str = "filter", max_radius: float | None = None
+) -> None:
+    """Raise ValueError naming the parameter, its value and its domain when a concrete value
+    lies outside it (traced values are skipped: :func:`domain_violation` checks those)."""
+    import numpy as np
+
+    for name, value in params.items():
+        if name == "kind" or _is_tracer(value):
+            continue
+        lo, hi, lo_open = parameter_domain(kind, name, max_radius)
+        v = np.asarray(value, dtype=float)
+        ok = np.isfinite(v) & (v <= hi) & ((v > lo) if lo_open else (v >= lo))
+        if not np.all(ok):
+            bad = v[~ok].ravel()[0] if v.ndim else float(v)
+            raise ValueError(
+                f"{where}: {kind} {name}={float(bad):g} is outside its domain "
+                f"{_domain_text(lo, hi, lo_open)}"
+                + (
+                    " (filters.MAX_RADIUS / max_radius: the extended grid's reach)"
+                    if name == "radius"
+                    else f" (filters.FILTER_DOMAINS[{kind!r}])"
+                )
+            )
+
+
+def domain_violation(kind: str, radius, params: dict, max_radius: float):
+    """Traced boolean: some parameter is NaN or outside its domain (for ``eqx.error_if``)."""
+    bad = ~((radius > 0) & (radius <= max_radius))
+    for name, (lo, hi) in FILTER_DOMAINS[kind].items():
+        if name in params:
+            v = jnp.asarray(params[name])
+            bad = bad | ~((v >= lo) & (v <= hi))
+    return jnp.any(bad)
+
+
+def _is_tracer(x) -> bool:
+    import jax
+
+    return isinstance(x, jax.core.Tracer)

@@ -12,10 +12,12 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from .._limits import DEFAULT_LIMITS, check_limit
 from ._errors import ConfigError, check_keys
 
-#: Largest number of values one grid may produce (guards against a mistyped step).
-MAX_GRID_VALUES = 100_000
+#: Default largest number of values one grid may produce (guards against a mistyped step);
+#: the cap in force is ``limits.grid_values`` (:mod:`spectral_jax._limits`).
+MAX_GRID_VALUES = int(DEFAULT_LIMITS["grid_values"])
 
 
 def is_number(x: Any) -> bool:
@@ -40,9 +42,9 @@ def grid_values(spec: Any, where: str) -> list[float]:
         raise ConfigError(f"{where}.grid: start, stop and step must be finite, got {spec!r}")
     if step == 0 or (stop - start) * step < 0:
         raise ConfigError(f"{where}.grid: step {step:g} does not lead from {start:g} to {stop:g}")
-    count = math.floor((stop - start) / step + 1e-9) + 1
-    if count > MAX_GRID_VALUES:
-        raise ConfigError(f"{where}.grid: {count} values (more than {MAX_GRID_VALUES}); check step")
+    ratio = (stop - start) / step  # inf for a denormal step such as 5e-324
+    count = math.floor(ratio + 1e-9) + 1 if math.isfinite(ratio) else math.inf
+    check_limit("grid_values", count, f"{where}.grid (step {step:g})", ConfigError)
     ndigits = max(_decimals(start), _decimals(step)) + 2
     return [round(start + i * step, ndigits) + 0.0 for i in range(count)]
 

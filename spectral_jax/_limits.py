@@ -1,0 +1,98 @@
+"""Size budgets checked before anything is allocated or written.
+
+A config (or a CSV, or a grid) asks for work whose size is known before it starts: the
+number of expanded scenarios, grid points, heat-map cells, samples of a representation,
+the reach of the extended filter grid, the bytes of an input file. Each has a documented
+cap (:data:`DEFAULT_LIMITS`); exceeding it is a one-line error naming the key, the size
+asked for and the cap, raised at validation. A user who means it raises a cap with a
+``limits:`` section in the config or ``spectral-jax run --limit KEY=VALUE``; inside Python,
+``with override_limits(scenarios=10**6): ...``.
+
+The caps are far above every shipped config (``thesis_filters.yaml`` expands 34,983
+scenarios; its largest grid has 31 values per axis) and far below what exhausts a
+workstation (each is sized so the work it admits fits in a few GiB and minutes to hours).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import math
+from collections.abc import Iterator, Mapping
+
+#: key → (cap, what it counts). The caps are documented in docs/config.md ("limits").
+LIMITS_DOC: dict[str, tuple[float, str]] = {
+    "scenarios": (500_000, "expanded scenarios of a config (before × sets × labels)"),
+    "grid_values": (100_000, "values one {grid: [start, stop, step]} may produce"),
+    "grid_points": (1_000_000, "points of one optimise grid search (product of its axes)"),
+    "heatmap_cells": (250_000, "cells of one optimise heat map (resolution²)"),
+    "samples": (4096, "stored values N of one representation (PS/RS/RE-N, CS-m, LIN-n)"),
+    "max_radius": (64.0, "reach of the extended filter grid, in target spacings"),
+    "file_bytes": (512 * 2**20, "bytes of an input CSV, on disk and after gunzip"),
+    "config_bytes": (4 * 2**20, "bytes of a YAML config file (CLI --limit only)"),
+    "description_chars": (10_000, "characters of a config's description"),
+}
+DEFAULT_LIMITS: dict[str, float] = {k: v for k, (v, _) in LIMITS_DOC.items()}
+
+_CURRENT: contextvars.ContextVar[Mapping[str, float]] = contextvars.ContextVar(
+    "spectral_jax_limits", default=DEFAULT_LIMITS
+)
+
+
+def limit(key: str) -> float:
+    """The cap in force for ``key`` (the default unless overridden)."""
+    return _CURRENT.get()[key]
+
+
+def current_limits() -> dict[str, float]:
+    """All caps in force."""
+    return dict(_CURRENT.get())
+
+
+def validate_limits(spec: Mapping | None, where: str = "limits") -> dict[str, float]:
+    """Check a ``limits:`` mapping (known keys, positive finite numbers) → overrides."""
+    if spec is None:
+        return {}
+    if not isinstance(spec, Mapping):
+        raise ValueError(f"{where}: expected a mapping key → cap, got {type(spec).__name__}")
+    out = {}
+    for key, value in spec.items():
+        if key not in DEFAULT_LIMITS:
+            raise ValueError(
+                f"{where}: unknown key {key!r} (valid keys: {', '.join(DEFAULT_LIMITS)})"
+            )
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        if not ok or not math.isfinite(value) or value <= 0:
+            raise ValueError(f"{where}.{key}: expected a positive finite number, got {value!r}")
+        out[key] = float(value) if key == "max_radius" else int(value)
+    return out
+
+
+@contextlib.contextmanager
+def override_limits(overrides: Mapping[str, float] | None = None, **more) -> Iterator[dict]:
+    """Raise (or lower) caps inside the ``with`` block; nested blocks stack."""
+    new = {**_CURRENT.get(), **validate_limits({**(overrides or {}), **more})}
+    token = _CURRENT.set(new)
+    try:
+        yield new
+    finally:
+        _CURRENT.reset(token)
+
+
+def check_limit(key: str, asked: float, where: str, error: type[Exception] = ValueError) -> None:
+    """Raise ``error`` naming ``where``, the size asked for and the cap, if ``asked > cap``."""
+    cap = limit(key)
+    if not asked <= cap:  # also catches NaN
+        raise error(
+            f"{where}: asks for {_fmt(asked)} ({LIMITS_DOC[key][1]}), over the cap "
+            f"{_fmt(cap)}; raise it with 'limits: {{{key}: …}}' in the config or "
+            f"--limit {key}=… if you mean it"
+        )
+
+
+def _fmt(x: float) -> str:
+    if isinstance(x, float) and not x.is_integer():
+        return f"{x:g}"
+    if not math.isfinite(x):
+        return str(x)
+    return f"{int(x):,}"
