@@ -181,15 +181,16 @@ def test_expansion_counts_and_names():
     assert len(set(names)) == len(names)
     assert "point sampling/PS8" in names and "point sampling/RE16/threshold=0.3" in names
     assert "composite/CS5/basis=fourier" in names
-    assert "filtered/PS16/mitchell/r=2.5,b=-1,c=0.5" in names
-    assert "filtered/PS4/lanczos/r=3.5,tau=2" in names and "filtered/PS4/box/r=1.5" in names
-    assert "filtered/PS4/gaussian/r=1.5,alpha=1" in names
-    s = next(s for s in scenarios if s.name == "filtered/PS16/mitchell/r=2.5,b=-1,c=0.5")
-    assert s.params == (("radius", 2.5), ("b", -1.0), ("c", 0.5))
+    # extent e → r = 2.5 · e / Δ_N (SPEC §4): PS16 e=5 → 0.46875, PS4 e=3 → 0.05625, e=7 → 0.13125
+    assert "filtered/PS16/mitchell/r=0.46875,b=-1,c=0.5" in names
+    assert "filtered/PS4/lanczos/r=0.13125,tau=2" in names and "filtered/PS4/box/r=0.05625" in names
+    assert "filtered/PS4/gaussian/r=0.05625,alpha=1" in names
+    s = next(s for s in scenarios if s.name == "filtered/PS16/mitchell/r=0.46875,b=-1,c=0.5")
+    assert s.params == (("radius", 0.46875), ("b", -1.0), ("c", 0.5))
     assert s.params_dict() == {
         "product": "samples",
         "edge": "zero",
-        "radius": 2.5,
+        "radius": 0.46875,
         "b": -1.0,
         "c": 0.5,
     }
@@ -275,8 +276,9 @@ def test_review_holes_are_closed(tmp_path):
     base = {"name": "x", "reflectances": "ohta24", "illuminants": {"F": ["FL2"]}}
     with pytest.raises(ConfigError, match=r"scenarios\[0\].filter.radius: values must be finite"):
         validate_config({**base, "scenarios": [scen(radius=float("nan"))]})
-    with pytest.raises(ConfigError, match="exceeds max_radius 12"):
-        validate_config({**base, "scenarios": [scen(extent=25)]})
+    with pytest.raises(ConfigError, match="exceeds max_radius 12"):  # PS16: 2.5·131/26.67 = 12.3
+        validate_config({**base, "scenarios": [scen(extent=131)]})
+    validate_config({**base, "scenarios": [scen(extent=127)]})  # r = 11.9: inside the reach
     twice = {
         "name": "s",
         "method": "PS",

@@ -99,8 +99,9 @@ def test_results_csv_round_trip(reference_run):
             assert float(c[k]) == j[k] and math.isfinite(j[k])
     plain = data["rows"][0]
     assert plain["name"] == "plain/PS8" and plain["filter"] == "" and plain["params"] == {}
-    assert rows[1]["filter"] == "tent" and json.loads(rows[1]["params"]) == {"radius": 1.5}
-    assert rows[1]["name"] == "filtered/PS8/tent/r=1.5"
+    # extent 3 at PS8: r = 2.5 · 3 / (400 / 7) = 0.13125 target spacings (SPEC §4)
+    assert rows[1]["filter"] == "tent" and json.loads(rows[1]["params"]) == {"radius": 0.13125}
+    assert rows[1]["name"] == "filtered/PS8/tent/r=0.13125"
     expected = float(np.mean(evaluate("PS", 8, ["FL2", "FL11"], "ohta24")))
     assert plain["mean"] == pytest.approx(expected, rel=1e-12)
 

@@ -19,7 +19,8 @@ from .._grid import N_DENSE, WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WA
 from ._kernels import kernel
 
 EDGE_MODES = ("zero", "renormalize")
-#: Largest radius (target spacings) the extended grid covers; the thesis's widest extent is 21.
+#: Largest radius (target spacings) the extended grid covers. The thesis's widest extent,
+#: e = 21, is r = 2.5·21/Δ_N: 0.39 (PS4), 0.92 (PS8), 1.97 (PS16), 4.07 (PS32), far inside.
 MAX_RADIUS = 12.0
 #: A kernel sum below this counts as empty; the weights then fall back to linear interpolation.
 _TINY = 1e-12
@@ -28,6 +29,26 @@ _TINY = 1e-12
 def target_spacing(n: int) -> float:
     """Δ_N = 400 / (N − 1) nm."""
     return (WAVELENGTH_MAX - WAVELENGTH_MIN) / (n - 1)
+
+
+def extent_to_radius(extent, n: int):
+    """The thesis's extent e (dense 5 nm samples the window covers) → radius in target
+    spacings of PS-``n``: ``r = 2.5 · e / Δ_N`` (SPEC §4; PS16: e = 3 → 0.28, e = 21 → 1.97).
+
+    The window's half-width is 2.5·e nm; dividing by Δ_N expresses it in target spacings.
+    Works on scalars and arrays (traceable); ``n`` is static.
+    """
+    if int(n) < 2:
+        raise ValueError(f"extent_to_radius: PS-N needs N ≥ 2, got {n}")
+    return extent * (WAVELENGTH_STEP / 2) * (int(n) - 1) / (WAVELENGTH_MAX - WAVELENGTH_MIN)
+
+
+def radius_to_extent(radius, n: int):
+    """Inverse of :func:`extent_to_radius`: ``e = r · Δ_N / 2.5`` (continuous; the thesis's
+    grid has the odd integers 3…21)."""
+    if int(n) < 2:
+        raise ValueError(f"radius_to_extent: PS-N needs N ≥ 2, got {n}")
+    return radius * (WAVELENGTH_MAX - WAVELENGTH_MIN) / ((int(n) - 1) * (WAVELENGTH_STEP / 2))
 
 
 @functools.cache

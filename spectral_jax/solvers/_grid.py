@@ -15,11 +15,13 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from ..filters import extent_to_radius
 from ._objective import Objective
 from ._result import TuneResult, finish
 
-#: The thesis's resolution: extent e ∈ {3, 5, …, 21} (radius e/2); b, c in [−3, 3] step 0.2;
-#: tau and alpha in [0.05, 5] step 0.05. Each entry is (start, stop, step), stop included.
+#: The thesis's resolution: extent e ∈ {3, 5, …, 21} dense 5 nm samples (radius
+#: 2.5·e/Δ_N target spacings at PS-N, SPEC §4); b, c in [−3, 3] step 0.2; tau and alpha in
+#: [0.05, 5] step 0.05. Each entry is (start, stop, step), stop included.
 THESIS_GRID: dict[str, tuple[float, float, float]] = {
     "extent": (3, 21, 2),
     "b": (-3, 3, 0.2),
@@ -38,18 +40,23 @@ def axis(start: float, stop: float, step: float) -> np.ndarray:
 
 
 def grid_axes(
-    free: Sequence[str], spec: Mapping[str, Sequence[float]] | None = None
+    free: Sequence[str],
+    spec: Mapping[str, Sequence[float]] | None = None,
+    samples: int | None = None,
 ) -> dict[str, np.ndarray]:
     """Per-parameter grid values for ``free`` from ``spec`` (name → (start, stop, step),
     ``{"values": [...]}``, or a list of values whose length is not 3), defaulting to
-    :data:`THESIS_GRID`. ``extent`` gives radius e/2; ``radius`` may be given directly."""
+    :data:`THESIS_GRID`. ``extent`` gives radius ``2.5 · e / Δ_N`` and so needs the PS-N
+    ``samples``; ``radius`` may be given directly (then ``samples`` is not needed)."""
     spec = {**THESIS_GRID, **(spec or {})}
     out = {}
     for name in free:
         if name == "radius" and "radius" in spec:
             out[name] = _values(spec["radius"])
         elif name == "radius":
-            out[name] = _values(spec["extent"]) / 2
+            if samples is None:
+                raise ValueError("grid: 'extent' → radius needs the PS-N samples (N)")
+            out[name] = np.asarray(extent_to_radius(_values(spec["extent"]), int(samples)))
         elif name in spec:
             out[name] = _values(spec[name])
         else:
@@ -106,7 +113,7 @@ def grid_search(
     **_,
 ) -> TuneResult:
     """Evaluate the objective on the grid (``grid_axes`` spec) and return the best point."""
-    axes = grid_axes(objective.free, grid)
+    axes = grid_axes(objective.free, grid, int(objective.evaluator.rep.samples))
     for i, name in enumerate(objective.free):  # the grid inside the objective's box only
         v = axes[name]
         keep = (v >= objective.lower[i] - 1e-12) & (v <= objective.upper[i] + 1e-12)

@@ -1,7 +1,8 @@
 """Read and strictly validate a study config (YAML) into a resolved, canonical dict.
 
-The resolved config is what runs: every parameter is an explicit list (grids expanded,
-``extent`` turned into ``radius = extent / 2``), defaults are filled in, CSV paths are
+The resolved config is what runs: every parameter is an explicit list (grids expanded;
+a filter's ``extent`` list is kept, and turned into ``radius = 2.5 · e / Δ_N`` per N when the
+scenarios are expanded, SPEC §4), defaults are filled in, CSV paths are
 absolute and carry the file's sha256. Its hash (sha256 of canonical JSON, see
 :func:`config_hash`) identifies a run directory's results, so a rerun can resume.
 Every error is a one-line :class:`ConfigError` naming the key path.
@@ -23,7 +24,7 @@ import yaml
 
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
 from ..evaluation import WHITE_MODES
-from ..filters import EDGE_MODES, FILTER_KERNELS, MAX_RADIUS
+from ..filters import EDGE_MODES, FILTER_KERNELS, MAX_RADIUS, extent_to_radius
 from ..representations import REPRESENTATION_METHODS
 from ..representations.composite import BASES
 from ..representations.linear import FITS
@@ -180,7 +181,10 @@ def _option(name: str, spec: Any, where: str) -> list:
 
 
 def _filter(spec: Any, where: str) -> dict:
-    """One filter mapping → {"kind": [...], "params": {"radius": [...], shape: [...]}}."""
+    """One filter mapping → {"kind": [...], "params": {"radius" or "extent": [...], shape: [...]}}.
+
+    ``extent`` (the thesis's e, dense 5 nm samples) stays an extent here: its radius
+    ``2.5 · e / Δ_N`` depends on N, so :mod:`.scenarios` converts it per scenario."""
     expect_type(spec, Mapping, where, "a mapping with 'kind' and 'extent' or 'radius'")
     check_keys(spec, FILTER_KEYS, where)
     if "kind" not in spec:
@@ -189,14 +193,15 @@ def _filter(spec: Any, where: str) -> dict:
     kinds = unique([_choice(k, FILTER_KERNELS, f"{where}.kind", "filter") for k in kinds])
     if ("extent" in spec) == ("radius" in spec):
         raise ConfigError(
-            f"{where}: give exactly one of 'extent' (odd thesis extent e, radius e/2) or "
-            "'radius' (in target sample spacings)"
+            f"{where}: give exactly one of 'extent' (thesis extent e in dense 5 nm samples, "
+            "radius 2.5·e/Δ_N) or 'radius' (in target sample spacings)"
         )
     if "extent" in spec:
-        radius = [e / 2 for e in _number_list(spec["extent"], f"{where}.extent", True)]
+        params: dict[str, list[float]] = {
+            "extent": _number_list(spec["extent"], f"{where}.extent", True)
+        }
     else:
-        radius = _number_list(spec["radius"], f"{where}.radius", True)
-    params: dict[str, list[float]] = {"radius": radius}
+        params = {"radius": _number_list(spec["radius"], f"{where}.radius", True)}
     for name, takers in SHAPE_PARAMS.items():
         if name not in spec:
             continue
@@ -266,9 +271,16 @@ def _scenario(spec: Any, where: str, default_white: str) -> dict:
         ]
         reach = min(options.get("max_radius", [MAX_RADIUS]))
         for f in filters:
-            if max(f["params"]["radius"]) > reach:
+            p = f["params"]
+            widest = (
+                max(extent_to_radius(max(p["extent"]), n) for n in samples if n >= 2)
+                if "extent" in p and any(n >= 2 for n in samples)
+                else max(p.get("radius", [0.0]))
+            )
+            if widest > reach:
+                what = "2.5·extent/Δ_N" if "extent" in p else "radius"
                 raise ConfigError(
-                    f"{where}.filter: radius {max(f['params']['radius']):g} (extent/2) exceeds "
+                    f"{where}.filter: radius {widest:g} ({what}) exceeds "
                     f"max_radius {reach:g} target spacings, the reach of the extended grid"
                 )
     return {

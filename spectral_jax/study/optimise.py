@@ -10,11 +10,12 @@ Schema (every key optional except ``filters``; defaults shown)::
       filters:                    # kind → what to tune
         mitchell:
           tune: [radius, b, c]    # default: radius and all shape parameters of the kind
-          bounds: {radius: [0.5, 10.5], b: [-3, 3], c: [-3, 3]}   # defaults: DEFAULT_BOUNDS
+          bounds: {b: [-3, 3], c: [-3, 3]}   # defaults: DEFAULT_BOUNDS; radius per N:
+                                  #   default_radius_bounds(N), around the whole thesis grid
           start: {radius: 2.5, b: 0.33, c: 0.33}                  # first start (else centre)
           fixed: {}               # values of parameters not tuned (else the kind's defaults)
-        lanczos:  {tune: [radius, tau], bounds: {radius: [0.5, 10.5], tau: [0.05, 5]}}
-        gaussian: {tune: [radius, alpha], bounds: {radius: [0.5, 10.5], alpha: [1e-4, 5]}}
+        lanczos:  {tune: [radius, tau], bounds: {radius: [0.1, 10.5], tau: [0.05, 5]}}
+        gaussian: {tune: [radius, alpha], bounds: {alpha: [1e-4, 5]}}
       per: [label, illuminant]    # label: each group jointly; illuminant: each one alone
       solvers: [optimistix-bfgs, jaxopt-lbfgsb, grid]
       starts: 8                   # gradient starts (centre/start + Halton, fixed by seed)
@@ -27,7 +28,7 @@ Schema (every key optional except ``filters``; defaults shown)::
       tail: null                  # or {kind: lse, weight: w, temperature: t}
                                   #    {kind: q97.5, weight: w, bandwidth: h}
       grid:                       # thesis resolution: [start, stop, step], stop included;
-        extent: [3, 21, 2]        #   extent e → radius e/2 (or give radius: [...]);
+        extent: [3, 21, 2]        #   extent e → radius 2.5·e/Δ_N per N (or radius: [...]);
                                   #   explicit values: {values: [...]}
         b: [-3, 3, 0.2]
         c: [-3, 3, 0.2]
@@ -45,6 +46,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 import pathlib
 from collections.abc import Mapping
 
@@ -53,7 +55,14 @@ import numpy as np
 from ..datasets import REFLECTANCE_SETS, is_csv_path
 from ..datasets import reflectances as load_reflectances
 from ..evaluation import Evaluator, resolve_illuminants
-from ..filters import EDGE_MODES, FILTER_KERNELS, MAX_RADIUS, filter_parameter_names
+from ..filters import (
+    EDGE_MODES,
+    FILTER_KERNELS,
+    MAX_RADIUS,
+    extent_to_radius,
+    filter_parameter_names,
+    radius_to_extent,
+)
 from ..representations import PointSampling
 from ..representations.point import PRODUCT_MODES
 from ..solvers import SOLVERS, THESIS_GRID, Objective, TuneResult, tune, validate_tail
@@ -62,8 +71,9 @@ from ._errors import ConfigError, check_keys, expect_type
 
 #: The columns of optimise.csv (SPEC §6), in order.
 COLUMNS = OPTIMISE_COLUMNS
+#: Default bounds of the shape parameters; the radius default depends on N
+#: (:func:`default_radius_bounds`).
 DEFAULT_BOUNDS = {
-    "radius": (0.5, 10.5),
     "b": (-3.0, 3.0),
     "c": (-3.0, 3.0),
     "tau": (0.05, 5.0),
@@ -89,6 +99,19 @@ SECTION_KEYS = (
     "generalise",
 )
 FILTER_KEYS = ("tune", "bounds", "start", "fixed")
+#: Upper end of the default radius bounds (target spacings).
+DEFAULT_RADIUS_MAX = 10.5
+
+
+def default_radius_bounds(samples: int) -> tuple[float, float]:
+    """Default radius bounds at PS-``samples``: from the radius of extent e = 2 (half-width
+    5 nm, so a dense node always lies strictly inside the support; below the thesis grid's
+    e = 3) or 0.5 if that is smaller, to 10.5 target spacings. They contain the whole thesis
+    grid (e = 3…21 is r = 0.06…0.39 at PS4, 0.28…1.97 at PS16) and the continuous optima,
+    several of which lie beyond e = 21."""
+    return (min(0.5, float(extent_to_radius(2, samples))), DEFAULT_RADIUS_MAX)
+
+
 PER_VALUES = ("label", "illuminant")
 GRID_KEYS = ("extent", "radius", "b", "c", "tau", "alpha")
 _NUMBER = (int, float)
@@ -138,7 +161,9 @@ def _integer(value, where: str, minimum: int) -> int:
     return int(value)
 
 
-def _validate_filter(kind: str, spec, where: str) -> dict:
+def _validate_filter(kind: str, spec, where: str, samples: list[int]) -> dict:
+    """One ``filters.<kind>`` entry; a radius without given bounds gets
+    :func:`default_radius_bounds` per N at run time (left out of ``bounds`` here)."""
     spec = {} if spec is None else spec
     check_keys(spec, FILTER_KEYS, where)
     names = filter_parameter_names(kind)
@@ -155,6 +180,8 @@ def _validate_filter(kind: str, spec, where: str) -> dict:
     check_keys(bounds, tuned, f"{where}.bounds")
     out_bounds = {}
     for name in tuned:
+        if name == "radius" and name not in bounds:
+            continue  # per N: default_radius_bounds
         b = bounds.get(name, DEFAULT_BOUNDS.get(name))
         w = f"{where}.bounds.{name}"
         if b is None:
@@ -171,9 +198,16 @@ def _validate_filter(kind: str, spec, where: str) -> dict:
     check_keys(start, tuned, f"{where}.start")
     for name, v in start.items():
         v = _number(v, f"{where}.start.{name}")
-        lo, hi = out_bounds[name]
-        if not lo <= v <= hi:
-            raise ConfigError(f"{where}.start.{name}: {v} is outside the bounds [{lo}, {hi}]")
+        boxes = (
+            [out_bounds[name]]
+            if name in out_bounds
+            else [default_radius_bounds(n) for n in samples]
+        )
+        for lo, hi in boxes:
+            if not lo <= v <= hi:
+                raise ConfigError(
+                    f"{where}.start.{name}: {v} is outside the bounds [{lo:g}, {hi:g}]"
+                )
         start[name] = v
     fixed = dict(spec.get("fixed") or {})
     check_keys(fixed, [n for n in names if n not in tuned], f"{where}.fixed")
@@ -226,7 +260,9 @@ def validate_optimise(section: dict, where: str = "optimise") -> dict:
     out["filters"] = {}
     for kind, spec in filters.items():
         _choice(kind, list(FILTER_KERNELS), f"{where}.filters")
-        out["filters"][kind] = _validate_filter(kind, spec, f"{where}.filters.{kind}")
+        out["filters"][kind] = _validate_filter(
+            kind, spec, f"{where}.filters.{kind}", out["samples"]
+        )
     out["per"] = [
         _choice(p, PER_VALUES, f"{where}.per")
         for p in _as_list(section.get("per", ["label"]), f"{where}.per")
@@ -273,7 +309,55 @@ def validate_optimise(section: dict, where: str = "optimise") -> dict:
         ]
         gen = {"train": train, "test": tests}
     out["generalise"] = gen
+    _check_budgets_and_domains(out, where)
     return out
+
+
+def _grid_count(v) -> float:
+    """Number of values of one grid axis spec without building it."""
+    if isinstance(v, Mapping):
+        v = v["values"] if "values" in v else (v["start"], v["stop"], v["step"])
+    if isinstance(v, tuple) and len(v) == 3:
+        ratio = (v[1] - v[0]) / v[2]
+        return math.floor(ratio + 1e-9) + 1 if math.isfinite(ratio) else math.inf
+    return len(v)
+
+
+def _check_budgets_and_domains(out: dict, where: str) -> None:
+    """Sizes against :mod:`spectral_jax._limits` and parameters against the kernels' domains
+    (``filters.FILTER_DOMAINS``; PS-N's smallest usable radius), before anything runs."""
+    from .._limits import check_limit
+    from ..filters._kernels import check_filter_params
+    from ..filters._resample import min_radius
+
+    check_limit("samples", max(out["samples"]), f"{where}.samples", ConfigError)
+    if out["heatmap"]:
+        res = out["heatmap"]["resolution"]
+        check_limit("heatmap_cells", res * res, f"{where}.heatmap.resolution", ConfigError)
+    spec = {**THESIS_GRID, **out["grid"]}
+    for kind, f in out["filters"].items():
+        at = f"{where}.filters.{kind}"
+        try:
+            for name, (lo, hi) in f["bounds"].items():
+                check_filter_params(kind, {name: lo}, f"{at}.bounds.{name}")
+                check_filter_params(kind, {name: hi}, f"{at}.bounds.{name}")
+            check_filter_params(kind, f["fixed"], f"{at}.fixed")
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
+        lo_r = f["bounds"]["radius"][0] if "radius" in f["bounds"] else f["fixed"].get("radius")
+        for n in out["samples"]:
+            if lo_r is not None and not lo_r > min_radius(n):
+                raise ConfigError(
+                    f"{at}: radius {lo_r:g} on PS{n} leaves target samples with no dense "
+                    f"node in the support; PS{n} needs radius > {min_radius(n):.4g}"
+                )
+        if "grid" in out["solvers"]:
+            points = 1.0
+            for name in f["tune"]:
+                key = "radius" if name == "radius" and "radius" in spec else name
+                key = "extent" if name == "radius" and key != "radius" else key
+                points *= _grid_count(spec[key])
+            check_limit("grid_points", points, f"{where}.grid ({kind})", ConfigError)
 
 
 # -- running ------------------------------------------------------------------------------
@@ -337,6 +421,74 @@ def _comparison_table(items) -> str:
                 f"| {target} | {r.solver} | {r.mean:.4f} | {dv} | {r.evaluations} | {pct} | "
                 f"{r.wall_s:.2f} | {r.compile_s:.2f} | {_fmt_params(r.params, free)} | "
                 f"{'yes' if r.on_bound else 'no'} |"
+            )
+    return "\n".join(lines)
+
+
+def _extent_text(radius: float, n: int) -> str:
+    """The thesis extent of a radius at PS-n: an integer on its grid, else one decimal."""
+    e = float(radius_to_extent(radius, n))
+    return f"{round(e)}" if abs(e - round(e)) < 1e-6 else f"{e:.1f}"
+
+
+def _thesis_cell(cfg, kind: str, n: int, illums: list[str]) -> dict | None:
+    """The thesis's printed best setting (Table A.1/A.2) for this target, or None when the
+    target has no counterpart (not the thesis's NF/F illuminant set, another product)."""
+    from ._thesis import filters_table, illuminant_class
+
+    klass = illuminant_class(illums)
+    if klass is None or cfg["product"] != "samples":
+        return None
+    return filters_table(klass).get((n, kind))
+
+
+def _side_by_side_table(cfg, kind: str, n: int, items) -> str:
+    """Per target three rows: the thesis's printed best (NCS), the thesis grid evaluated on
+    our data, and the best gradient optimum, each with the thesis's mean and our/thesis."""
+    from ._thesis import DATA, EXTENTS
+
+    thesis_grid = {**THESIS_GRID, **cfg["grid"]} == THESIS_GRID
+    grid_name = "thesis grid, our data" if thesis_grid else "configured grid, our data"
+    e_lo, e_hi = min(EXTENTS), max(EXTENTS)
+    lines = [
+        f"| target | setting | mean ΔE00 | thesis ({DATA.split(',')[0]}) | ours/thesis | "
+        "extent e | radius r | shape parameters | note |",
+        "|" + " --- |" * 9,
+    ]
+    for target, results, free in items:
+        illums = target.rsplit(": ", 1)[-1].split("+")
+        cell = _thesis_cell(cfg, kind, n, illums)
+        t_mean = cell.get("mean") if cell else None
+        t_text = "—" if t_mean is None else f"{t_mean:.3f}"
+        if cell:
+            e = cell.get("extent")
+            shape = ", ".join(f"{k}={cell[k]:.2f}" for k in ("alpha", "tau", "b", "c") if k in cell)
+            lines.append(
+                f"| {target} | thesis's printed best ({DATA}) | {t_text} | {t_text} | – | "
+                f"{e if e is not None else '—'} | "
+                f"{f'{extent_to_radius(e, n):.4f}' if e is not None else '—'} | "
+                f"{shape or '–'} | Table A.{1 if 'A' in illums else 2} |"
+            )
+        grid = next((r for r in results if r.solver == "grid"), None)
+        gradient = [r for r in results if r.solver != "grid"]
+        chosen = [(grid_name, grid)] if grid else []
+        if gradient:
+            best = min(gradient, key=lambda r: r.mean)
+            chosen.append((f"gradient optimum ({best.solver})", best))
+        for name, r in chosen:
+            radius = r.params.get("radius")
+            shape = ", ".join(f"{k}={r.params[k]:.3f}" for k in free if k != "radius")
+            note = ""
+            if radius is not None:
+                e = float(radius_to_extent(radius, n))
+                if e > e_hi + 1e-6 or e < e_lo - 1e-6:
+                    note = f"outside the thesis's grid (e = {e_lo}…{e_hi})"
+            ratio = "—" if not t_mean else f"{r.mean / t_mean:.2f}"
+            lines.append(
+                f"| {target} | {name} | {r.mean:.4f} | {t_text} | {ratio} | "
+                f"{_extent_text(radius, n) if radius is not None else '–'} | "
+                f"{f'{radius:.4f}' if radius is not None else '–'} | {shape or '–'} | "
+                f"{note} |"
             )
     return "\n".join(lines)
 
@@ -443,10 +595,13 @@ def run_optimise(
         spec = cfg["filters"][kind]
         rep = PointSampling(n, kind, cfg["edge"], cfg["product"])
         _, s = resolve_illuminants(illums)
+        bounds = dict(spec["bounds"])
+        if "radius" in spec["tune"] and "radius" not in bounds:
+            bounds["radius"] = default_radius_bounds(n)
         objective = Objective(
             Evaluator(rep, s, train, white),
             spec["tune"],
-            spec["bounds"],
+            bounds,
             spec["fixed"],
             cfg["tail"],
         )
@@ -508,6 +663,13 @@ def _markdown(cfg, done, gen_rows, figures, out_dir) -> str:
     )
     for (kind, n), items in done.items():
         parts += ["", f"### PS{n}, {kind}", "", _comparison_table(items)]
+        parts += [
+            "",
+            f"The thesis side by side, PS{n} {kind} (extent e in dense 5 nm samples, "
+            "r = 2.5·e/Δ_N; the thesis's data differ, so compare positions, not digits):",
+            "",
+            _side_by_side_table(cfg, kind, n, items),
+        ]
         if len(items) > 1:
             parts += [
                 "",

@@ -20,7 +20,7 @@ import itertools
 from collections.abc import Iterator, Mapping
 from typing import Any
 
-from ..filters import filter_defaults
+from ..filters import extent_to_radius, filter_defaults
 from ..representations import REPRESENTATION_METHODS, Representation, representation
 from ._errors import ConfigError
 from ._values import format_number
@@ -77,8 +77,18 @@ def _name_part(values: Mapping[str, Any], abbrev: Mapping[str, str] | None = Non
     return ",".join(f"{abbrev.get(k, k)}={format_number(v)}" for k, v in values.items())
 
 
-def _filter_variants(filters: list[dict]) -> Iterator[tuple[str | None, dict[str, float]]]:
-    """(kind, params) for every filter kind × the parameters that kind takes."""
+def filter_radii(params: Mapping[str, list], samples: int) -> list[float]:
+    """The radii of a resolved filter at PS-``samples``: ``radius`` as given, or the
+    thesis's ``extent`` list mapped by ``r = 2.5 · e / Δ_N`` (SPEC §4)."""
+    if "extent" in params:
+        return [float(extent_to_radius(e, samples)) for e in params["extent"]]
+    return list(params["radius"])
+
+
+def _filter_variants(
+    filters: list[dict], samples: int
+) -> Iterator[tuple[str | None, dict[str, float]]]:
+    """(kind, params) for every filter kind × the parameters that kind takes, at N."""
     if not filters:
         yield None, {}
         return
@@ -86,7 +96,8 @@ def _filter_variants(filters: list[dict]) -> Iterator[tuple[str | None, dict[str
         for kind in f["kind"]:
             defaults = filter_defaults(kind)
             names = ["radius", *defaults]
-            lists = [f["params"].get(n, [defaults.get(n)]) for n in names]
+            given = {**f["params"], "radius": filter_radii(f["params"], samples)}
+            lists = [given.get(n, [defaults.get(n)]) for n in names]
             for params in _product(names, lists):
                 yield kind, params
 
@@ -109,7 +120,7 @@ def expand_entry(entry: Mapping[str, Any]) -> list[Scenario]:
                     base = f"{entry['name']}/{method}{samples}"
                     if shown:
                         base += "/" + _name_part(shown)
-                    for kind, params in _filter_variants(entry["filters"]):
+                    for kind, params in _filter_variants(entry["filters"], samples):
                         name = (
                             base
                             if kind is None
@@ -145,7 +156,7 @@ def count_scenarios(config: Mapping[str, Any]) -> int:
                 per_filter = 1
                 break
             for kind in f["kind"]:
-                n = len(f["params"]["radius"])
+                n = len(f["params"].get("radius", f["params"].get("extent", [])))
                 for p in filter_defaults(kind):
                     n *= len(f["params"].get(p, [0]))
                 per_filter += n
