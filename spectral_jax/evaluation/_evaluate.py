@@ -21,7 +21,7 @@ from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
-from ..filters import MAX_RADIUS, filter_defaults
+from ..filters import MAX_RADIUS, extent_to_radius, filter_defaults
 from ..representations import Representation, representation
 
 WHITE_MODES = ("reference", "represented")
@@ -143,8 +143,11 @@ def resolve_illuminants(illuminants) -> tuple[list[str], Any]:
     return [f"S{i}" for i in range(arr.shape[0])], arr
 
 
-def split_filter(filter: Mapping | None) -> tuple[str | None, dict]:
-    """``{"kind": "mitchell", "radius": 2.5, "b": -1, "c": .5}`` → ("mitchell", params)."""
+def split_filter(filter: Mapping | None, samples: int | None = None) -> tuple[str | None, dict]:
+    """``{"kind": "mitchell", "radius": 2.5, "b": -1, "c": .5}`` → ("mitchell", params).
+
+    Give exactly one of ``radius`` (target sample spacings) and ``extent`` (the thesis's e,
+    dense 5 nm samples; mapped to ``radius = 2.5 · e / Δ_N`` of PS-``samples``, SPEC §4)."""
     if filter is None:
         return None, {}
     if not isinstance(filter, Mapping) or "kind" not in filter:
@@ -152,6 +155,8 @@ def split_filter(filter: Mapping | None) -> tuple[str | None, dict]:
     kind = filter["kind"]
     defaults = filter_defaults(kind)
     params = {k: v for k, v in filter.items() if k != "kind"}
+    if "extent" in params:
+        params["radius"] = _extent_radius(kind, params, samples)
     allowed = {"radius", *defaults}
     unknown = set(params) - allowed
     if unknown:
@@ -159,7 +164,10 @@ def split_filter(filter: Mapping | None) -> tuple[str | None, dict]:
             f"filter {kind!r}: unknown parameter(s) {sorted(unknown)}; valid: {sorted(allowed)}"
         )
     if "radius" not in params:
-        raise ValueError(f"filter {kind!r}: 'radius' is required (in target sample spacings)")
+        raise ValueError(
+            f"filter {kind!r}: give 'radius' (in target sample spacings) or 'extent' (the "
+            "thesis's extent e in dense 5 nm samples)"
+        )
     for name, v in params.items():
         if _is_concrete(v) and not np.all(np.isfinite(np.asarray(v, dtype=float))):
             raise ValueError(f"filter {kind!r}: parameter {name}={v!r} is not finite")
@@ -169,6 +177,20 @@ def split_filter(filter: Mapping | None) -> tuple[str | None, dict]:
             f"extended grid's reach, filters.MAX_RADIUS), got {params['radius']}"
         )
     return kind, {**defaults, **params}
+
+
+def _extent_radius(kind: str, params: dict, samples: int | None):
+    """Pop ``extent`` from ``params`` and return its radius at PS-``samples`` (traceable)."""
+    if "radius" in params:
+        raise ValueError(f"filter {kind!r}: give exactly one of 'extent' and 'radius', not both")
+    if samples is None:
+        raise ValueError(
+            f"filter {kind!r}: 'extent' needs the number of PS samples N (r = 2.5·e/Δ_N)"
+        )
+    e = params.pop("extent")
+    if _is_concrete(e) and not np.all(np.asarray(e, dtype=float) > 0):
+        raise ValueError(f"filter {kind!r}: extent must be > 0 (dense 5 nm samples), got {e!r}")
+    return extent_to_radius(e, int(samples))
 
 
 class Evaluator:
@@ -239,7 +261,7 @@ def evaluate(
     ``jax.grad`` works with respect to the numbers in ``filter`` and an array of
     reflectances. ``options`` go to the representation (``edge``, ``basis``, ``threshold``…).
     """
-    kind, params = split_filter(filter)
+    kind, params = split_filter(filter, samples)
     if str(method).upper() == "PS":
         options = {"filter": kind, "product": product, **options}
     else:
