@@ -4,9 +4,12 @@ from ._ciede2000 import ciede2000
 from ._lab import xyz_to_lab
 from ._xyz import (
     bilinear_xyz,
+    hat_functions,
     hat_matrix,
     interpolant_tensor,
+    interpolant_tensor_at,
     normalising_factor,
+    reconstruction_xyz_at,
     reference_xyz,
     sample_wavelengths,
     spectra_to_xyz,
@@ -16,9 +19,12 @@ from ._xyz import (
 __all__ = [
     "bilinear_xyz",
     "ciede2000",
+    "hat_functions",
     "hat_matrix",
     "interpolant_tensor",
+    "interpolant_tensor_at",
     "normalising_factor",
+    "reconstruction_xyz_at",
     "reference_xyz",
     "sample_wavelengths",
     "spectra_to_xyz",

@@ -111,3 +111,57 @@ def reference_xyz(reflectances, illuminant, product: str = "samples"):
         xyz = bilinear_xyz(illuminant, reflectances, t)
         return k[..., None] * xyz, k[..., None] * raw_white, k
     raise ValueError(f"unknown product {product!r}; valid: 'samples', 'interpolants'")
+
+
+def _safe_ratio(num, den):
+    ok = den > 0
+    return jnp.where(ok, num / jnp.where(ok, den, 1.0), 0.0)
+
+
+def hat_functions(nodes, x):
+    """Hat functions of increasing ``nodes`` (N,) at points ``x`` (Q,) → (Q, N), in JAX.
+
+    Traceable in ``nodes`` (learned wavelengths): linear between consecutive nodes, zero
+    outside [nodes[0], nodes[-1]] (a point on the last node belongs to the last interval).
+    For nodes covering ``x`` it equals :func:`hat_matrix`.
+    """
+    nodes = jnp.asarray(nodes)
+    x = jnp.asarray(x, nodes.dtype)[:, None]
+    left, right = nodes[None, :-1], nodes[None, 1:]
+    last = jnp.arange(nodes.shape[0] - 1) == nodes.shape[0] - 2
+    inside = (x >= left) & ((x < right) | (last & (x == right)))
+    t = jnp.where(inside, _safe_ratio(x - left, right - left), 0.0)
+    lo = jnp.where(inside, 1.0 - t, 0.0)
+    zero = jnp.zeros_like(x)
+    return jnp.concatenate([lo, zero], axis=1) + jnp.concatenate([zero, t], axis=1)
+
+
+def interpolant_tensor_at(nodes):
+    """:func:`interpolant_tensor` for arbitrary increasing PS nodes (N,) in 380–780 nm,
+    computed in JAX (traceable and differentiable in ``nodes``), (N, N, 3).
+
+    Breakpoints are the sorted union of the nodes and the 5 nm grid (static count N + 81);
+    the integrand is a cubic on each interval, so 3-point Gauss–Legendre is exact. Outside
+    [nodes[0], nodes[-1]] the hats are zero.
+    """
+    nodes = jnp.asarray(nodes)
+    dtype = jnp.result_type(nodes, jnp.float32)
+    grid = jnp.asarray(WAVELENGTHS, dtype)
+    breaks = jnp.sort(jnp.concatenate([grid, nodes.astype(dtype)]))
+    gx, gw = (jnp.asarray(v, dtype) for v in np.polynomial.legendre.leggauss(3))
+    a, b = breaks[:-1, None], breaks[1:, None]
+    x = ((a + b) / 2 + (b - a) / 2 * gx).ravel()
+    w = ((b - a) / 2 * gw).ravel()
+    phi = hat_functions(nodes.astype(dtype), x)
+    cmf = hat_functions(grid, x) @ jnp.asarray(cmfs(), dtype)
+    return jnp.einsum("q,qi,qj,qk->ijk", w, phi, phi, cmf)
+
+
+def reconstruction_xyz_at(nodes):
+    """(N, 3) ``Σ_λ lin_nodes(λ)·cmf(λ)`` on the 5 nm grid for arbitrary increasing nodes
+    (zero outside [nodes[0], nodes[-1]]), in JAX: the ``samples``-product to-XYZ matrix of
+    non-uniform PS."""
+    nodes = jnp.asarray(nodes)
+    dtype = jnp.result_type(nodes, jnp.float32)
+    phi = hat_functions(nodes.astype(dtype), jnp.asarray(WAVELENGTHS, dtype))
+    return phi.T @ jnp.asarray(cmfs(), dtype)

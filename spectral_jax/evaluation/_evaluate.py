@@ -22,6 +22,7 @@ from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
 from ..filters import MAX_RADIUS, extent_to_radius, filter_defaults
+from ..filters._kernels import check_filter_params
 from ..representations import Representation, representation
 
 WHITE_MODES = ("reference", "represented")
@@ -31,13 +32,14 @@ TRACE_COUNT = {"delta_e": 0}
 
 
 def _test_lab(rep: Representation, white: str, params, illum, refl, white_ref, k, state):
-    s = rep.encode(illum, params, state)
-    r = rep.encode(refl, params, state)
+    state = rep.bind(params, state)
+    s = rep.encode_illuminants(illum, params, state)
+    r = rep.encode_reflectances(refl, params, state)
     s_b = jax.tree.map(lambda x: x[:, None], s)
     r_b = jax.tree.map(lambda x: x[None, :], r)
     xyz = k[:, None, None] * rep.product_xyz(s_b, r_b, state)
     if white == "represented":
-        ones = rep.encode(jnp.ones_like(illum[:1]), params, state)
+        ones = rep.encode_reflectances(jnp.ones_like(illum[:1]), params, state)
         w = k[:, None] * rep.product_xyz(s, jax.tree.map(lambda x: x[0], ones), state)
     else:
         w = white_ref
@@ -171,11 +173,9 @@ def split_filter(filter: Mapping | None, samples: int | None = None) -> tuple[st
     for name, v in params.items():
         if _is_concrete(v) and not np.all(np.isfinite(np.asarray(v, dtype=float))):
             raise ValueError(f"filter {kind!r}: parameter {name}={v!r} is not finite")
-    if _is_concrete(params["radius"]) and not 0 < float(params["radius"]) <= MAX_RADIUS:
-        raise ValueError(
-            f"filter {kind!r}: radius must be in (0, {MAX_RADIUS:g}] target spacings (the "
-            f"extended grid's reach, filters.MAX_RADIUS), got {params['radius']}"
-        )
+    # the domains declared with the kernels (filters.FILTER_DOMAINS; traced values are
+    # checked inside the resampling matrix by equinox.error_if)
+    check_filter_params(kind, params, "filter", MAX_RADIUS)
     return kind, {**defaults, **params}
 
 
@@ -193,6 +193,90 @@ def _extent_radius(kind: str, params: dict, samples: int | None):
     return extent_to_radius(e, int(samples))
 
 
+def check_luminance(illuminants) -> None:
+    """An illuminant with Σ S ȳ ≤ 0 (all zero, or negative) has no white (k = 100 / Σ S ȳ is
+    undefined) and would score ΔE ≡ 0: a ValueError naming its row (concrete arrays only)."""
+    if not _is_concrete(illuminants):
+        return
+    from ..datasets import cmfs
+
+    lum = np.asarray(illuminants, dtype=float) @ np.asarray(cmfs())[:, 1]
+    bad = np.flatnonzero(~(lum > 0))
+    if bad.size:
+        raise ValueError(
+            f"illuminants: row {int(bad[0])} has zero (or negative) luminance Σ S·ȳ = "
+            f"{lum[bad[0]]:g}; an illuminant must emit light"
+        )
+
+
+FILTER_ROLES = ("illuminants", "reflectances")
+
+
+def resolve_filter(filter: Mapping | None, *args) -> tuple[dict, dict]:
+    """A filter argument → (PS options, params); the filter-shaped parts go through
+    :func:`split_filter` (``args`` are passed on to it).
+
+    - ``None`` → ``{"filter": None}``;
+    - ``{"kind": ..., "weights": "integrated", ...}`` → ``{"filter": kind, "weights": w}``
+      (``weights`` defaults to ``"sampled"``);
+    - ``{"illuminants": F1, "reflectances": F2}`` (each None or a filter mapping; a missing
+      side is None) → ``{"separate": ((kind1, w1), (kind2, w2))}`` and params
+      ``{"illuminants": p1, "reflectances": p2}``.
+    """
+    from ..filters._integrated import WEIGHT_MODES
+
+    def one(f, where):
+        if f is None:
+            return (None, "sampled"), {}
+        if not isinstance(f, Mapping):
+            raise ValueError(f"{where} must be None or a filter mapping, got {f!r}")
+        weights = f.get("weights", "sampled")
+        if weights not in WEIGHT_MODES:
+            raise ValueError(
+                f"{where}: unknown weights {weights!r}; valid: {', '.join(WEIGHT_MODES)}"
+            )
+        kind, params = split_filter({k: v for k, v in f.items() if k != "weights"}, *args)
+        return (kind, weights), params
+
+    if isinstance(filter, Mapping) and "kind" not in filter and set(filter) & set(FILTER_ROLES):
+        unknown = set(filter) - set(FILTER_ROLES)
+        if unknown:
+            raise ValueError(
+                f"separate filters: unknown key(s) {sorted(unknown)}; valid: {list(FILTER_ROLES)}"
+            )
+        parts = [one(filter.get(role), f"filter.{role}") for role in FILTER_ROLES]
+        return {"separate": tuple(p[0] for p in parts)}, {
+            role: p[1] for role, p in zip(FILTER_ROLES, parts, strict=True)
+        }
+    (kind, weights), params = one(filter, "filter")
+    return {"filter": kind, "weights": weights}, params
+
+
+def check_wavelengths(wavelengths, samples: int):
+    """Non-uniform PS positions: (N,) strictly increasing inside [380, 780] nm (concrete
+    values are checked; traced ones pass). Returns the array."""
+    w = jnp.asarray(wavelengths)
+    if w.ndim != 1 or w.shape[0] != int(samples):
+        raise ValueError(
+            f"wavelengths: expected {int(samples)} positions (one per PS sample), got shape "
+            f"{tuple(w.shape)}"
+        )
+    if _is_concrete(w):
+        a = np.asarray(w, dtype=float)
+        if not np.all(np.isfinite(a)):
+            raise ValueError("wavelengths: contains NaN or inf")
+        if a[0] < 380.0 or a[-1] > 780.0:
+            raise ValueError(f"wavelengths: must lie in [380, 780] nm, got {a[0]:g}…{a[-1]:g}")
+        bad = np.flatnonzero(np.diff(a) <= 0)
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(
+                f"wavelengths: must be strictly increasing; position {i + 1} ({a[i + 1]:g}) "
+                f"follows {a[i]:g}"
+            )
+    return w
+
+
 class Evaluator:
     """Prepared scenario: ``Evaluator(rep, illuminants, reflectances).delta_e(params)``.
 
@@ -207,6 +291,7 @@ class Evaluator:
         self.illuminants = jnp.asarray(illuminants)
         self.reflectances = jnp.asarray(reflectances)
         product = getattr(rep, "product", "samples")
+        check_luminance(self.illuminants)
         xyz, w, k = reference_xyz(self.reflectances[None], self.illuminants[:, None], product)
         self.white_ref = w[:, 0]
         self.k = k[:, 0]
@@ -226,7 +311,7 @@ class Evaluator:
         Python float, an int, np.float64 or a float32 array of the same value all hit one
         compiled program."""
         dtype = jnp.result_type(self.reflectances.dtype, jnp.float32)
-        return {k: jnp.asarray(v, dtype=dtype) for k, v in params.items()}
+        return jax.tree.map(lambda v: jnp.asarray(v, dtype=dtype), dict(params))
 
     def delta_e(self, params: Mapping | None = None):
         """ΔE00 (I, K) for one parameter set (dict of scalars; ``{}`` for none)."""
@@ -251,6 +336,7 @@ def evaluate(
     filter: Mapping | None = None,
     white: str = "reference",
     product: str = "samples",
+    wavelengths=None,
     **options,
 ):
     """ΔE00 (len(illuminants), K) of ``method``-``samples`` against the dense reference.
@@ -260,11 +346,19 @@ def evaluate(
 
     ``jax.grad`` works with respect to the numbers in ``filter`` and an array of
     reflectances. ``options`` go to the representation (``edge``, ``basis``, ``threshold``…).
+    ``filter`` may carry ``"weights": "integrated"`` or be ``{"illuminants": F1,
+    "reflectances": F2}`` (separate filters, SPEC §4); ``wavelengths`` (N,) places the PS
+    samples (strictly increasing in [380, 780] nm; traced values allowed).
     """
-    kind, params = split_filter(filter, samples)
+    filter_options, params = resolve_filter(filter, samples)
+    kind = filter_options.get("filter") or filter_options.get("separate")
     if str(method).upper() == "PS":
-        options = {"filter": kind, "product": product, **options}
+        options = {**filter_options, "product": product, **options}
+        if wavelengths is not None:
+            params = {**params, "wavelengths": check_wavelengths(wavelengths, samples)}
     else:
+        if wavelengths is not None:
+            raise ValueError(f"wavelengths apply to point sampling (PS) only, not {method!r}")
         if kind is not None:
             raise ValueError(f"a filter applies to point sampling (PS) only, not {method!r}")
         if product != "samples":
@@ -272,4 +366,6 @@ def evaluate(
     rep = representation(method, samples, **options)
     _, illum = resolve_illuminants(illuminants)
     _, refl = resolve_reflectances(reflectances)
+    if kind is not None and all(_is_concrete(v) for v in params.values()):
+        rep.sampling_matrix(params, jnp.float64 if jax.config.jax_enable_x64 else jnp.float32)
     return Evaluator(rep, illum, refl, white).delta_e(params)

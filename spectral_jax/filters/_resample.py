@@ -5,6 +5,10 @@ extended with zeros beyond 380–780 nm, divided by the kernel's sum over that e
 (``edge="zero"``) or over the in-range nodes only (``edge="renormalize"``). The extended grid
 has a static size (``max_radius`` target spacings either side), so radius and shape
 parameters are traced values: changing them never recompiles.
+
+``weights="integrated"`` replaces the kernel samples by the kernel integrated against each
+node's linear hat (:mod:`._integrated`); ``wavelengths`` (N,) places the targets anywhere
+in 380–780 nm (traced; the kernel argument keeps the uniform spacing Δ_N, SPEC §4).
 """
 
 from __future__ import annotations
@@ -12,18 +16,22 @@ from __future__ import annotations
 import functools
 import math
 
+import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .._grid import N_DENSE, WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WAVELENGTHS
-from ._kernels import kernel
+from ._integrated import WEIGHT_MODES, integrated_weights
+from ._kernels import check_filter_params, domain_violation, kernel
 
 EDGE_MODES = ("zero", "renormalize")
 #: Largest radius (target spacings) the extended grid covers. The thesis's widest extent,
 #: e = 21, is r = 2.5·21/Δ_N: 0.39 (PS4), 0.92 (PS8), 1.97 (PS16), 4.07 (PS32), far inside.
 MAX_RADIUS = 12.0
-#: A kernel sum below this counts as empty; the weights then fall back to linear interpolation.
-_TINY = 1e-12
+#: A kernel sum at most this fraction of Σ|kernel| counts as empty (no dense node in the
+#: support, or weights cancelling to rounding noise): an error, never a silent fallback.
+_TINY = 1e-6
 
 
 def target_spacing(n: int) -> float:
@@ -52,15 +60,33 @@ def radius_to_extent(radius, n: int):
 
 
 @functools.cache
-def _offsets(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """Kernel arguments on the extended grid (n, E) and the in-range mask (E,)."""
+def extended_grid(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The zero-extended 5 nm grid (E,) covering ``max_radius`` target spacings beyond
+    380–780 nm (plus one node, so the hats cover the support), and its in-range mask (E,)."""
     pad = math.ceil(max_radius * target_spacing(n) / WAVELENGTH_STEP) + 1
     ext = WAVELENGTH_MIN + WAVELENGTH_STEP * np.arange(-pad, N_DENSE + pad)
-    lam = np.linspace(WAVELENGTH_MIN, WAVELENGTH_MAX, n)
-    x = (ext[None, :] - lam[:, None]) / target_spacing(n)
     inside = np.zeros(ext.size, dtype=bool)
     inside[pad : pad + N_DENSE] = True
+    ext.setflags(write=False)
+    inside.setflags(write=False)
+    return ext, inside
+
+
+@functools.cache
+def _offsets(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Kernel arguments on the extended grid (n, E) and the in-range mask (E,)."""
+    ext, inside = extended_grid(n, max_radius)
+    lam = np.linspace(WAVELENGTH_MIN, WAVELENGTH_MAX, n)
+    x = (ext[None, :] - lam[:, None]) / target_spacing(n)
     return x, inside
+
+
+def linear_sampling_at(wavelengths, dtype=None):
+    """Linear interpolation of dense spectra at ``wavelengths`` (N,) in 380–780 nm: the
+    (N, 81) hat weights ``max(0, 1 − |λ_i − λ_j| / 5 nm)`` (traceable, differentiable)."""
+    lam = jnp.asarray(wavelengths, dtype)
+    nodes = jnp.asarray(WAVELENGTHS, lam.dtype)
+    return jnp.maximum(0.0, 1.0 - jnp.abs(lam[:, None] - nodes[None, :]) / WAVELENGTH_STEP)
 
 
 @functools.cache
@@ -78,37 +104,115 @@ def resampling_matrix(
     edge: str = "zero",
     max_radius: float = MAX_RADIUS,
     dtype=None,
+    weights: str = "sampled",
+    wavelengths=None,
     **params,
 ):
     """The (n, 81) weight matrix converting dense spectra to PS-n through filter ``kind``.
 
-    ``radius`` and ``params`` may be traced. A radius beyond ``max_radius`` is truncated at
-    ``max_radius`` (static grid size); should no dense node fall inside the support the
-    weights fall back to plain linear interpolation (the r → 0 limit of a point sample).
+    ``radius`` and ``params`` may be traced. Their domains (``filters.FILTER_DOMAINS``,
+    ``0 < radius ≤ max_radius``) are enforced, and so is a usable support: every target
+    sample's kernel must reach a dense node and its sum must not cancel to rounding noise
+    (|Σk| > 1e-6·Σ|k|). With concrete values a violation is a ValueError naming the
+    parameter; traced (under ``jit``/``grad``/``vmap``) an ``equinox.error_if`` runtime error.
+    Never a silent unfiltered result: "no filter" is ``kind=None`` (linear interpolation).
+    ``weights``: ``"sampled"`` (the kernel at the 5 nm nodes, the thesis's) or
+    ``"integrated"`` (the kernel integrated against each node's hat; SPEC §4).
+    ``wavelengths``: None for ``linspace(380, 780, n)``, else the (n,) target positions
+    (may be traced), the kernel still scaled by the uniform spacing Δ_n.
     """
     if edge not in EDGE_MODES:
         raise ValueError(f"unknown edge mode {edge!r}; valid: {', '.join(EDGE_MODES)}")
-    x, inside = _offsets(int(n), float(max_radius))
+    if weights not in WEIGHT_MODES:
+        raise ValueError(f"unknown weights {weights!r}; valid: {', '.join(WEIGHT_MODES)}")
+    n = int(n)
     if dtype is None:
         # Python scalars are weak: they take the default float (float64 under x64), arrays
         # keep their dtype; at least float32.
         dtype = jnp.promote_types(jnp.result_type(radius, *params.values(), 1.0), jnp.float32)
-    k = kernel(kind, jnp.asarray(x, dtype), jnp.asarray(radius, dtype), **params)
+    if wavelengths is None:
+        x, inside = _offsets(n, float(max_radius))
+        x = jnp.asarray(x, dtype)
+        fallback = jnp.asarray(linear_sampling_matrix(n), dtype)
+    else:
+        ext, inside = extended_grid(n, float(max_radius))
+        lam = jnp.asarray(wavelengths, dtype)
+        x = (jnp.asarray(ext, dtype)[None, :] - lam[:, None]) / target_spacing(n)
+        fallback = linear_sampling_at(lam, dtype)
+    concrete = not any(isinstance(v, jax.core.Tracer) for v in (radius, *params.values()))
+    if concrete:
+        check_filter_params(kind, {"radius": radius, **params}, "filter", max_radius)
+    radius = jnp.asarray(radius, dtype)
+    if weights == "integrated":
+        k = integrated_weights(kind, x, WAVELENGTH_STEP / target_spacing(n), radius, **params)
+    else:
+        k = kernel(kind, x, radius, **params)
     k_in = k[:, inside]
-    total = jnp.sum(k_in if edge == "renormalize" else k, axis=1, keepdims=True)
-    ok = jnp.abs(total) > _TINY
-    weights = k_in / jnp.where(ok, total, 1.0)
-    return jnp.where(ok, weights, jnp.asarray(linear_sampling_matrix(int(n)), dtype))
+    summed = k_in if edge == "renormalize" else k
+    total = jnp.sum(summed, axis=1, keepdims=True)
+    ok = jnp.abs(total) > _TINY * jnp.sum(jnp.abs(summed), axis=1, keepdims=True)
+    out = jnp.where(ok, k_in / jnp.where(ok, total, 1.0), 0.0)
+    del fallback  # no silent unfiltered result: an empty support is an error (below)
+    if concrete and not isinstance(ok, jax.core.Tracer):
+        if not bool(jnp.all(ok)):
+            raise ValueError(_empty_message(kind, n, float(radius), ok, params))
+        return out
+    bad = domain_violation(kind, radius, params, float(max_radius)) | ~jnp.all(ok)
+    return eqx.error_if(
+        out,
+        bad,
+        f"filter {kind!r} on PS{n}: a parameter is outside its domain (filters."
+        f"FILTER_DOMAINS, 0 < radius <= max_radius {float(max_radius):g}) or a target "
+        "sample's support holds no dense node (radius too small); no unfiltered fallback",
+    )
 
 
-def resample(spectra, n: int, kind: str | None = None, radius=None, edge: str = "zero", **params):
-    """Dense spectra (..., 81) → PS-n samples (..., n); ``kind=None`` is linear interpolation."""
+def _empty_message(kind: str, n: int, radius: float, ok, params) -> str:
+    rows = np.flatnonzero(~np.asarray(ok).ravel())
+    shape = ", ".join(f"{k}={float(v):g}" for k, v in params.items())
+    return (
+        f"filter {kind!r} (radius={radius:g}{', ' + shape if shape else ''}) on PS{n}: the "
+        f"weights of {rows.size} target sample(s) (first: sample {rows[0]}) are empty or "
+        f"cancel: no dense 5 nm node inside a support of ±{radius * target_spacing(n):.3g} nm,"
+        f" or shape parameters that sum the kernel to zero; PS{n} needs radius > "
+        f"{min_radius(n):.4g} (or use no filter: linear interpolation)"
+    )
+
+
+@functools.cache
+def min_radius(n: int) -> float:
+    """Smallest radius (target spacings) whose open support reaches a dense node from every
+    target sample of PS-``n``: max over samples of the distance to the nearest node / Δ_N."""
+    lam = np.linspace(WAVELENGTH_MIN, WAVELENGTH_MAX, int(n))
+    d = np.abs(lam[:, None] - WAVELENGTHS[None, :]).min(axis=1)
+    return float(d.max() / target_spacing(int(n)))
+
+
+def resample(
+    spectra,
+    n: int,
+    kind: str | None = None,
+    radius=None,
+    edge: str = "zero",
+    weights: str = "sampled",
+    wavelengths=None,
+    **params,
+):
+    """Dense spectra (..., 81) → PS-n samples (..., n); ``kind=None`` is linear interpolation
+    (at ``wavelengths`` when given, else at ``linspace(380, 780, n)``)."""
     spectra = jnp.asarray(spectra)
     if kind is None:
-        m = jnp.asarray(linear_sampling_matrix(int(n)), jnp.result_type(spectra, jnp.float32))
+        dtype = jnp.result_type(spectra, jnp.float32)
+        if wavelengths is None:
+            m = jnp.asarray(linear_sampling_matrix(int(n)), dtype)
+        else:
+            m = linear_sampling_at(wavelengths, dtype)
     else:
         dtype = jnp.promote_types(
             jnp.result_type(spectra, radius, *params.values(), 1.0), jnp.float32
         )
-        m = resampling_matrix(kind, n, radius, edge=edge, dtype=dtype, **params)
+        m = resampling_matrix(
+            kind, n, radius, edge=edge, dtype=dtype, weights=weights, wavelengths=wavelengths,
+            **params,
+        )
     return spectra @ m.T

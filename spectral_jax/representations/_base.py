@@ -44,6 +44,19 @@ class Representation:
     def encode(self, spectra, params: dict | None = None, state: Any = None):
         raise NotImplementedError
 
+    def encode_illuminants(self, spectra, params: dict | None = None, state: Any = None):
+        """Encode lights (a representation may treat them differently; default: encode)."""
+        return self.encode(spectra, params, state)
+
+    def encode_reflectances(self, spectra, params: dict | None = None, state: Any = None):
+        """Encode materials (default: encode)."""
+        return self.encode(spectra, params, state)
+
+    def bind(self, params: dict | None, state: Any = None) -> Any:
+        """State for one parameter set (traced), computed once per evaluation before
+        encoding: e.g. the to-XYZ matrix of learned PS wavelengths. Default: ``state``."""
+        return state
+
     def multiply(self, a, b, state: Any = None):
         return jax.tree.map(jnp.multiply, a, b)
 

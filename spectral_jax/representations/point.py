@@ -1,10 +1,23 @@
 """PS-N point sampling, optionally through a resampling filter (SPEC §3, §4).
 
-Encode: dense → N samples at ``linspace(380, 780, N)`` by linear interpolation or through a
-filter (``kind`` static; radius and shape parameters traced). Multiply: elementwise.
-To XYZ: linear reconstruction onto the dense grid and a plain sum (a 3×N matrix).
+Encode: dense → N samples at ``linspace(380, 780, N)`` (or at traced, non-uniform positions
+``params["wavelengths"]``) by linear interpolation or through a filter (``kind`` static;
+radius and shape parameters traced; weights ``sampled`` or ``integrated``). Lights and
+materials may go through separate filters (``separate``). Multiply: elementwise. To XYZ:
+linear reconstruction onto the dense grid and a plain sum (a 3×N matrix).
 ``product="interpolants"`` instead integrates lin(S)·lin(R)·lin(x̄ȳz̄) exactly (a bilinear
 form with an N×N×3 tensor): what Mitsuba 3 and pbrt-v4 compute at traced wavelengths.
+
+Parameters (the ``params`` pytree):
+
+- one shared filter: ``{"radius": r, <shape parameters>}``;
+- separate filters (``separate=((kind_S, weights_S), (kind_R, weights_R))``, a kind may be
+  None): ``{"illuminants": {...}, "reflectances": {...}}`` (an unfiltered side takes ``{}``);
+- either may add ``"wavelengths"``: (N,) strictly increasing positions in [380, 780] nm.
+
+Renderer bridge: :meth:`PointSampling.sample_wavelengths` gives the N positions and
+:meth:`PointSampling.encode_illuminants` / :meth:`encode_reflectances` the sampled values a
+spectral renderer (Mitsuba, pbrt) should be fed.
 """
 
 from __future__ import annotations
@@ -12,17 +25,27 @@ from __future__ import annotations
 import dataclasses
 import functools
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .._grid import WAVELENGTHS
-from ..colorimetry import bilinear_xyz, hat_matrix, interpolant_tensor, sample_wavelengths
+from ..colorimetry import (
+    bilinear_xyz,
+    hat_matrix,
+    interpolant_tensor,
+    interpolant_tensor_at,
+    reconstruction_xyz_at,
+    sample_wavelengths,
+)
 from ..datasets import cmfs
 from ..filters import EDGE_MODES, MAX_RADIUS, filter_defaults, resampling_matrix
-from ..filters._resample import linear_sampling_matrix
+from ..filters._integrated import WEIGHT_MODES
+from ..filters._resample import linear_sampling_at, linear_sampling_matrix
 from ._base import Representation
 
 PRODUCT_MODES = ("samples", "interpolants")
+ROLES = ("illuminants", "reflectances")
 
 
 @functools.cache
@@ -33,21 +56,45 @@ def _reconstruction_xyz(n: int) -> np.ndarray:
     return m
 
 
+def _check_filter(kind, weights, where: str) -> None:
+    if kind is not None:
+        filter_defaults(kind)  # validates the kind
+    if weights not in WEIGHT_MODES:
+        raise ValueError(f"{where}: unknown weights {weights!r}; valid: {', '.join(WEIGHT_MODES)}")
+
+
 @dataclasses.dataclass(frozen=True)
 class PointSampling(Representation):
-    """PS-N. ``filter=None`` is plain linear interpolation (not a small-radius filter)."""
+    """PS-N. ``filter=None`` is plain linear interpolation (not a small-radius filter).
+
+    ``weights``: ``"sampled"`` (thesis) or ``"integrated"`` (SPEC §4) for the shared filter.
+    ``separate``: None (one filter, ``filter``/``weights``, for lights and materials) or
+    ``((kind, weights), (kind, weights))`` for (illuminants, reflectances); then ``filter``
+    must be None. Build it with :meth:`with_filters`.
+    """
 
     samples: int = 16
     filter: str | None = None
     edge: str = "zero"
     product: str = "samples"
     max_radius: float = MAX_RADIUS
+    weights: str = "sampled"
+    separate: tuple | None = None
     method = "PS"
 
     def __post_init__(self):
         sample_wavelengths(self.samples)  # validates N ≥ 2
-        if self.filter is not None:
-            filter_defaults(self.filter)  # validates the kind
+        _check_filter(self.filter, self.weights, "PS")
+        if self.separate is not None:
+            if self.filter is not None:
+                raise ValueError("PS: give either filter or separate filters, not both")
+            if len(self.separate) != 2 or any(len(f) != 2 for f in self.separate):
+                raise ValueError(
+                    "PS: separate must be ((kind, weights), (kind, weights)) for "
+                    f"(illuminants, reflectances), got {self.separate!r}"
+                )
+            for role, (kind, weights) in zip(ROLES, self.separate, strict=True):
+                _check_filter(kind, weights, f"PS separate {role}")
         if not 0 < float(self.max_radius) < float("inf"):
             raise ValueError(f"max_radius must be a positive finite number, got {self.max_radius}")
         if self.edge not in EDGE_MODES:
@@ -55,32 +102,102 @@ class PointSampling(Representation):
         if self.product not in PRODUCT_MODES:
             raise ValueError(f"unknown product {self.product!r}; valid: {', '.join(PRODUCT_MODES)}")
 
+    @classmethod
+    def with_filters(cls, samples: int, illuminants=None, reflectances=None, **options):
+        """PS-N with separate filters: each side a kind, ``(kind, weights)`` or None."""
+
+        def norm(f):
+            return (f, "sampled") if f is None or isinstance(f, str) else tuple(f)
+
+        return cls(samples, separate=(norm(illuminants), norm(reflectances)), **options)
+
     @property
     def n(self) -> int:
         return self.samples
 
-    def sampling_matrix(self, params: dict | None = None, dtype=jnp.float32):
-        """The (N, 81) dense → samples matrix for these parameters."""
-        if self.filter is None:
-            return jnp.asarray(linear_sampling_matrix(self.samples), dtype)
-        p = {**filter_defaults(self.filter), **(params or {})}
+    def filter_of(self, role: str) -> tuple[str | None, str]:
+        """(kind, weights) applied to ``role`` (``"illuminants"`` or ``"reflectances"``)."""
+        if self.separate is None:
+            return self.filter, self.weights
+        return self.separate[ROLES.index(role)]
+
+    @property
+    def filtered(self) -> bool:
+        """True if any spectrum goes through a filter."""
+        return any(self.filter_of(r)[0] is not None for r in ROLES)
+
+    def filter_params(self, params: dict | None, role: str) -> dict:
+        """The filter parameters of ``role`` within ``params`` (without wavelengths)."""
+        params = dict(params or {})
+        params.pop("wavelengths", None)
+        if self.separate is None:
+            return params
+        return dict(params.get(role) or {})
+
+    def sample_wavelengths(self, params: dict | None = None):
+        """The N sample positions (nm): ``params["wavelengths"]`` if given, else
+        ``linspace(380, 780, N)``. What a renderer samples at."""
+        w = (params or {}).get("wavelengths")
+        if w is None:
+            return jnp.asarray(sample_wavelengths(self.samples))
+        return jnp.asarray(w)
+
+    def sampling_matrix(self, params: dict | None = None, dtype=jnp.float32, role="reflectances"):
+        """The (N, 81) dense → samples matrix of ``role`` for these parameters."""
+        kind, weights = self.filter_of(role)
+        wavelengths = (params or {}).get("wavelengths")
+        if kind is None:
+            if wavelengths is None:
+                return jnp.asarray(linear_sampling_matrix(self.samples), dtype)
+            return linear_sampling_at(wavelengths, dtype)
+        p = {**filter_defaults(kind), **self.filter_params(params, role)}
         radius = p.pop("radius")
         return resampling_matrix(
-            self.filter, self.samples, radius, self.edge, self.max_radius, dtype=dtype, **p
+            kind,
+            self.samples,
+            radius,
+            self.edge,
+            self.max_radius,
+            dtype=dtype,
+            weights=weights,
+            wavelengths=wavelengths,
+            **p,
         )
 
-    def encode(self, spectra, params=None, state=None):
+    def encode(self, spectra, params=None, state=None, role: str = "reflectances"):
+        """Dense spectra (..., 81) → N samples, through the filter of ``role``."""
         spectra = jnp.asarray(spectra)
-        dtype = jnp.result_type(spectra, *(params or {}).values(), jnp.float32)
-        return spectra @ self.sampling_matrix(params, dtype).T
+        leaves = jax.tree.leaves(params or {})
+        dtype = jnp.result_type(spectra, *leaves, jnp.float32)
+        return spectra @ self.sampling_matrix(params, dtype, role).T
+
+    def encode_illuminants(self, spectra, params=None, state=None):
+        return self.encode(spectra, params, state, role="illuminants")
+
+    def encode_reflectances(self, spectra, params=None, state=None):
+        return self.encode(spectra, params, state, role="reflectances")
+
+    def bind(self, params, state=None):
+        """Parameter-dependent to-XYZ arrays for non-uniform wavelengths (else ``state``)."""
+        w = (params or {}).get("wavelengths")
+        if w is None:
+            return state
+        w = jnp.asarray(w)
+        if self.product == "interpolants":
+            return {"tensor": interpolant_tensor_at(w)}
+        return {"recon": reconstruction_xyz_at(w)}
 
     def to_xyz(self, coeffs, state=None):
+        if isinstance(state, dict) and "recon" in state:
+            return coeffs @ state["recon"].astype(coeffs.dtype)
         return coeffs @ jnp.asarray(_reconstruction_xyz(self.samples), coeffs.dtype)
 
     def product_xyz(self, a, b, state=None):
         if self.product == "interpolants":
+            if isinstance(state, dict) and "tensor" in state:
+                return bilinear_xyz(a, b, state["tensor"])
             return bilinear_xyz(a, b, interpolant_tensor(self.samples))
-        return self.to_xyz(a * b)
+        return self.to_xyz(a * b, state)
 
     @property
     def ops_to_xyz(self) -> int:
