@@ -1,0 +1,43 @@
+"""Renderer in the loop: Mitsuba 3 (``scalar_spectral``) renders our spectra (issue #11).
+
+:mod:`._scene` builds plain scene dictionaries from explicit ``(wavelength, value)`` pairs
+(no Mitsuba needed); :mod:`._render` renders 1×1-pixel patches and normalises them by a
+white render; :mod:`._study` is the ``render:`` section of a study config (render.csv and
+the rendered ColorChecker figures). Install Mitsuba with ``pip install -e '.[render]'``.
+"""
+
+from ._render import (
+    VARIANT,
+    mitsuba,
+    render_colours,
+    render_raw,
+    render_raw_patches,
+    render_spectra,
+    represented_spectra,
+)
+from ._scene import (
+    DEFAULT_SEEDS,
+    DEFAULT_SPP,
+    MITSUBA_MAX,
+    MITSUBA_MIN,
+    patch_scene,
+    spectrum_dict,
+    spectrum_pairs,
+)
+
+__all__ = [
+    "DEFAULT_SEEDS",
+    "DEFAULT_SPP",
+    "MITSUBA_MAX",
+    "MITSUBA_MIN",
+    "VARIANT",
+    "mitsuba",
+    "patch_scene",
+    "render_colours",
+    "render_raw",
+    "render_raw_patches",
+    "render_spectra",
+    "represented_spectra",
+    "spectrum_dict",
+    "spectrum_pairs",
+]

@@ -1,0 +1,407 @@
+"""The ``render:`` section of a study config: Mitsuba renders against ``sj.evaluate``.
+
+Validation (:func:`validate_render`) returns a resolved, JSON-able section (part of the
+config hash); :func:`run_render` renders every patch dense and through every representation
+under every illuminant, and writes ``render.csv`` (:data:`RENDER_COLUMNS`, one row per patch
+× illuminant × representation × product), ``render_xyz.npz`` and the figures of
+:mod:`._figures`. ``de_render`` is ΔE00 between the dense render and the representation's
+render, both scaled by the dense white render (Y = 100, SPEC §1 ``white: reference``);
+``de_predicted`` is ``sj.evaluate`` for the same pair and product. Mitsuba computes the
+``interpolants`` product, so that column should agree with ``de_render`` to render noise.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._grid import WAVELENGTHS
+from ._scene import DEFAULT_SEEDS, DEFAULT_SPP
+
+RENDER_KEYS = (
+    "reflectances",
+    "illuminants",
+    "products",
+    "spp",
+    "seeds",
+    "representations",
+    "figure",
+)
+REPRESENTATION_KEYS = ("name", "method", "samples", "filter")
+RENDER_COLUMNS = (
+    "patch",
+    "illuminant",
+    "method",
+    "samples",
+    "filter",
+    "params",
+    "product",
+    "de_render",
+    "de_predicted",
+)
+DEFAULT_REFLECTANCES = "ohta24"
+PRODUCTS = ("interpolants", "samples")
+
+
+def _error(msg: str):
+    from ..study._errors import ConfigError
+
+    return ConfigError(msg)
+
+
+def _names(spec, where: str) -> list[str]:
+    items = spec if isinstance(spec, list) else [spec]
+    if not items or not all(isinstance(x, str) and x for x in items):
+        raise _error(f"{where}: expected a name or a non-empty list of names, got {spec!r}")
+    if len(set(items)) != len(items):
+        raise _error(f"{where}: names repeat in {items}")
+    return list(items)
+
+
+def _choice(value: str, valid, where: str, what: str) -> str:
+    valid = list(valid)
+    if value in valid:
+        return value
+    close = difflib.get_close_matches(str(value), valid, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise _error(f"{where}: unknown {what} {value!r}{hint}")
+
+
+def _filter(spec: Any, where: str) -> dict | None:
+    """A single filter mapping with numbers (``radius`` in target spacings), or None."""
+    from ..evaluation import split_filter
+
+    if spec is None:
+        return None
+    if not isinstance(spec, Mapping):
+        raise _error(f"{where}: expected a mapping such as {{kind: mitchell, radius: 2.5}}")
+    for k, v in spec.items():
+        if k != "kind" and (isinstance(v, bool) or not isinstance(v, int | float)):
+            raise _error(f"{where}.{k}: expected a number, got {v!r}")
+    try:
+        kind, params = split_filter(dict(spec))
+    except ValueError as e:
+        raise _error(f"{where}: {e}") from None
+    return {"kind": kind, **{k: float(v) for k, v in params.items()}}
+
+
+def _representation(spec: Any, where: str) -> dict:
+    """One entry: method, samples, optional name, filter (PS) and representation options."""
+    from ..representations import representation
+
+    if not isinstance(spec, Mapping):
+        raise _error(f"{where}: expected a mapping with 'method' and 'samples'")
+    for key in ("method", "samples"):
+        if key not in spec:
+            raise _error(f"{where}: missing required key {key!r}")
+    method = str(spec["method"]).upper()
+    samples = spec["samples"]
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise _error(f"{where}.samples: expected a positive integer, got {samples!r}")
+    filt = _filter(spec.get("filter"), f"{where}.filter")
+    if filt is not None and method != "PS":
+        raise _error(f"{where}.filter: a filter applies to point sampling (PS) only")
+    options = {k: v for k, v in spec.items() if k not in REPRESENTATION_KEYS}
+    try:
+        extra = {"filter": filt["kind"] if filt else None} if method == "PS" else {}
+        representation(method, samples, **options, **extra)
+    except ValueError as e:
+        raise _error(f"{where}: {e}") from None
+    label = f"{method}{samples}" + (f" {filt['kind']}" if filt else "")
+    name = spec.get("name", label)
+    if not isinstance(name, str) or not name:
+        raise _error(f"{where}.name: expected a non-empty string")
+    return {
+        "name": name,
+        "method": method,
+        "samples": samples,
+        "filter": filt,
+        "options": options,
+    }
+
+
+def _power_of_two(spec: Any, where: str) -> int:
+    if isinstance(spec, bool) or not isinstance(spec, int) or spec < 1 or spec & (spec - 1):
+        raise _error(f"{where}: expected a power of two (ldsampler), got {spec!r}")
+    return spec
+
+
+def validate_render(spec: Any, groups: Mapping[str, list[str]], base_dir: Path) -> dict:
+    """Resolve a ``render:`` section. ``groups`` are the config's illuminant groups (the
+    default illuminants: all of them, in order); CSV paths are relative to ``base_dir``."""
+    from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
+    from ..study._errors import check_keys
+
+    where = "render"
+    if not isinstance(spec, Mapping):
+        raise _error(f"{where}: expected a mapping (see docs/config.md)")
+    check_keys(spec, RENDER_KEYS, where)
+    refl = spec.get("reflectances", DEFAULT_REFLECTANCES)
+    if not isinstance(refl, str):
+        raise _error(f"{where}.reflectances: expected a set name or a CSV path")
+    if is_csv_path(refl):
+        path = (Path(base_dir) / refl).resolve()
+        if not path.is_file():
+            raise _error(f"{where}.reflectances: CSV file not found: {path}")
+        refl = str(path)
+    elif refl not in REFLECTANCE_SETS:
+        _choice(refl, REFLECTANCE_SETS, f"{where}.reflectances", "reflectance set")
+    default_illum = list(dict.fromkeys(n for names in groups.values() for n in names))
+    illum = _names(spec.get("illuminants", default_illum), f"{where}.illuminants")
+    valid = illuminant_names()
+    for i, n in enumerate(illum):
+        _choice(n, valid, f"{where}.illuminants[{i}]", "illuminant")
+    products = _names(spec.get("products", list(PRODUCTS)), f"{where}.products")
+    for i, p in enumerate(products):
+        _choice(p, PRODUCTS, f"{where}.products[{i}]", "product")
+    seeds = spec.get("seeds", list(DEFAULT_SEEDS))
+    if (
+        not isinstance(seeds, list)
+        or not seeds
+        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
+    ):
+        raise _error(f"{where}.seeds: expected a non-empty list of non-negative integers")
+    reps = spec.get("representations")
+    if not isinstance(reps, list) or not reps:
+        raise _error(f"{where}.representations: expected a non-empty list of representations")
+    resolved = [_representation(r, f"{where}.representations[{i}]") for i, r in enumerate(reps)]
+    names = [r["name"] for r in resolved]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            raise _error(f"{where}.representations[{i}].name: {n!r} is used by an earlier entry")
+    figure = _names(spec.get("figure", names[:3]), f"{where}.figure")
+    for i, n in enumerate(figure):
+        _choice(n, names, f"{where}.figure[{i}]", "representation name")
+    return {
+        "reflectances": refl,
+        "illuminants": illum,
+        "products": products,
+        "spp": _power_of_two(spec.get("spp", DEFAULT_SPP), f"{where}.spp"),
+        "seeds": [int(s) for s in seeds],
+        "representations": resolved,
+        "figure": figure,
+    }
+
+
+def _build(entry: Mapping):
+    from ..representations import representation
+
+    extra = {}
+    if entry["method"] == "PS":
+        extra = {"filter": entry["filter"]["kind"] if entry["filter"] else None}
+    return representation(entry["method"], entry["samples"], **entry["options"], **extra)
+
+
+def _params(entry: Mapping) -> dict:
+    f = entry["filter"] or {}
+    return {k: v for k, v in f.items() if k != "kind"}
+
+
+def _params_json(entry: Mapping) -> str:
+    return json.dumps({**entry["options"], **_params(entry)}, sort_keys=True)
+
+
+def render_section(section: Mapping, progress: bool = False) -> dict[str, Any]:
+    """Render and predict everything a resolved section asks for (no files written).
+
+    Returns ``rows`` (dicts with :data:`RENDER_COLUMNS`), ``xyz`` (name → (I, K, 3) XYZ on
+    the dense-white scale, ``"dense"`` included), ``white`` (I, 3), ``labels``, ``wall_s``.
+    """
+    from .. import evaluate
+    from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
+    from ..datasets import illuminant, reflectances
+    from ._render import render_raw_patches, represented_spectra
+
+    t0 = time.perf_counter()
+    spp, seeds = section["spp"], section["seeds"]
+    labels, refl = reflectances(section["reflectances"])
+    refl = np.asarray(refl, dtype=np.float64)
+    names = section["illuminants"]
+    illum = np.stack([np.asarray(illuminant(n), dtype=np.float64) for n in names])
+    ones = (WAVELENGTHS, np.ones(WAVELENGTHS.size))
+    dense_pairs = [(WAVELENGTHS, r) for r in refl]
+    xyz = {"dense": np.zeros((len(names), len(refl), 3))}
+    white = np.zeros((len(names), 3))
+    white_y = np.zeros(len(names))  # raw Y of the dense white render: the scale of everything
+    for i, s in enumerate(illum):
+        raw = render_raw_patches((WAVELENGTHS, s), [ones, *dense_pairs], spp, seeds)
+        white_y[i] = raw[0, 1]
+        scale = 100.0 / white_y[i]
+        white[i], xyz["dense"][i] = raw[0] * scale, raw[1:] * scale
+    lab_dense = np.asarray(xyz_to_lab(xyz["dense"], white[:, None]))
+    # the dense render against SPEC §3's interpolants reference (a check of the renderer)
+    x_ref, w_ref, _ = reference_xyz(refl[None], illum[:, None], "interpolants")
+    lab_ref = xyz_to_lab(x_ref, w_ref)
+    dense_check = np.asarray(ciede2000(lab_ref, lab_dense))
+    rows = []
+    for entry in section["representations"]:
+        rep, params = _build(entry), _params(entry)
+        state = rep.prepare(illum, refl)
+        wl_s, s_rep = represented_spectra(rep, illum, params, state)
+        wl_r, r_rep = represented_spectra(rep, refl, params, state)
+        out = np.zeros((len(names), len(refl), 3))
+        for i in range(len(names)):
+            raw = render_raw_patches((wl_s, s_rep[i]), [(wl_r, r) for r in r_rep], spp, seeds)
+            out[i] = raw * (100.0 / white_y[i])
+        xyz[entry["name"]] = out
+        de_render = np.asarray(ciede2000(lab_dense, xyz_to_lab(out, white[:, None])))
+        products = section["products"] if entry["method"] == "PS" else ["samples"]
+        for product in products:
+            extra = {"product": product} if entry["method"] == "PS" else {}
+            pred = evaluate(
+                entry["method"],
+                entry["samples"],
+                names,
+                refl,
+                filter=entry["filter"],
+                **extra,
+                **entry["options"],
+            )
+            pred = np.asarray(pred, dtype=np.float64)
+            for i, ill in enumerate(names):
+                for k, patch in enumerate(labels):
+                    rows.append(
+                        {
+                            "patch": patch,
+                            "illuminant": ill,
+                            "method": entry["method"],
+                            "samples": entry["samples"],
+                            "filter": (entry["filter"] or {}).get("kind", ""),
+                            "params": _params_json(entry),
+                            "product": product,
+                            "de_render": float(de_render[i, k]),
+                            "de_predicted": float(pred[i, k]),
+                            "name": entry["name"],
+                        }
+                    )
+    return {
+        "rows": rows,
+        "xyz": xyz,
+        "white": white,
+        "labels": list(labels),
+        "illuminants": names,
+        "dense_check": dense_check,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def summary(rows: list[Mapping]) -> list[dict]:
+    """Per (representation, illuminant, product): mean ΔE rendered and predicted, and the
+    mean and max of |predicted − rendered| over the patches."""
+    groups: dict[tuple, list[Mapping]] = {}
+    for r in rows:
+        groups.setdefault((r["name"], r["illuminant"], r["product"]), []).append(r)
+    out = []
+    for (name, ill, product), rs in groups.items():
+        ren = np.array([r["de_render"] for r in rs])
+        pre = np.array([r["de_predicted"] for r in rs])
+        gap = np.abs(pre - ren)
+        out.append(
+            {
+                "name": name,
+                "illuminant": ill,
+                "product": product,
+                "n": len(rs),
+                "de_render": float(ren.mean()),
+                "de_predicted": float(pre.mean()),
+                "gap_mean": float(gap.mean()),
+                "gap_max": float(gap.max()),
+            }
+        )
+    return out
+
+
+def markdown(result: Mapping, section: Mapping, figures: list[tuple[str, Path]], base: Path):
+    """The report section: what was rendered, the agreement table, the figures."""
+    import os
+
+    lines = [
+        "## Renderer in the loop (Mitsuba 3)",
+        "",
+        f"Mitsuba {_mitsuba_version()} `scalar_spectral`: each patch of "
+        f"`{Path(section['reflectances']).name}` is a 1×1-pixel orthographic view of a diffuse "
+        f"rectangle under a `constant` sky, `direct` integrator (BSDF sampling), `ldsampler` "
+        f"{section['spp']} spp, seeds {section['seeds']} averaged; XYZ scaled by the dense "
+        "white render (Y = 100). PS spectra are handed over as their samples at their "
+        "wavelengths; RS, CS, RE and LIN through their reconstruction on the dense 5 nm grid "
+        "(the renderer cannot take their stored values as pairs). `de_render`: ΔE00 dense "
+        "render → representation render; `de_predicted`: `sj.evaluate` for the same pair and "
+        f"product. Wall time {result['wall_s']:.1f} s.",
+        "",
+        "Dense render against SPEC §3's `interpolants` reference (ΔE00 over the patches): "
+        + ", ".join(
+            f"{ill} mean {d.mean():.5f} / max {d.max():.5f}"
+            for ill, d in zip(result["illuminants"], result["dense_check"], strict=True)
+        )
+        + ".",
+        "",
+    ]
+    body = [
+        [
+            s["name"],
+            s["illuminant"],
+            s["product"],
+            f"{s['de_render']:.4f}",
+            f"{s['de_predicted']:.4f}",
+            f"{s['gap_mean']:.5f}",
+            f"{s['gap_max']:.5f}",
+        ]
+        for s in summary(result["rows"])
+    ]
+    lines.append(
+        table(
+            [
+                "representation",
+                "illuminant",
+                "product",
+                "mean ΔE render",
+                "mean ΔE predicted",
+                "mean |pred − render|",
+                "max |pred − render|",
+            ],
+            body,
+        )
+    )
+    for caption, path in figures:
+        rel = Path(os.path.relpath(path, base)).as_posix()
+        lines += ["", f"**{caption}**", "", f"![{caption}]({rel})"]
+    return "\n".join(lines)
+
+
+def table(header: list[str], body: list[list]) -> str:
+    """A GitHub-flavoured markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return "\n".join(lines + ["| " + " | ".join(str(c) for c in row) + " |" for row in body])
+
+
+def _mitsuba_version() -> str:
+    from ._render import mitsuba
+
+    return str(mitsuba().__version__)
+
+
+def run_render(section: Mapping, out_dir: str | Path, progress: bool = False) -> dict[str, Any]:
+    """Run a resolved ``render:`` section and write render.csv, render_xyz.npz and figures
+    into ``out_dir``. Returns ``rows``, ``summary``, ``markdown``, ``figures``, ``wall_s``."""
+    from ..study._io import atomic_write_text, atomic_write_with, csv_text
+    from ._figures import write_render_figures
+
+    out = Path(out_dir)
+    result = render_section(section, progress)
+    atomic_write_text(out / "render.csv", csv_text(result["rows"], RENDER_COLUMNS))
+    arrays = {f"xyz|{k}": v for k, v in result["xyz"].items()} | {"white": result["white"]}
+    atomic_write_with(out / "render_xyz.npz", lambda fh: np.savez_compressed(fh, **arrays))
+    figures = write_render_figures(result, section, out)
+    return {
+        "rows": result["rows"],
+        "summary": summary(result["rows"]),
+        "markdown": markdown(result, section, figures, out),
+        "figures": [str(p) for _, p in figures],
+        "wall_s": result["wall_s"],
+    }
