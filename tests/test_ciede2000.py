@@ -7,8 +7,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _ciede2000_textbook import ciede2000 as _textbook_ciede2000
 from jax.test_util import check_grads
 
+from spectral_jax.colorimetry import _ciede2000 as _cd
 from spectral_jax.colorimetry import ciede2000
 
 # Compile once, reuse everywhere (keeps the file fast).
@@ -429,3 +431,81 @@ def test_check_grads_smooth_points():
     lab1 = jnp.asarray([p[0] for p in SMOOTH_POINTS])
     lab2 = jnp.asarray([p[1] for p in SMOOTH_POINTS])
     check_grads(de_jit, (lab1, lab2), order=1, modes=["rev", "fwd"])
+
+
+# --------------------------------------------------------------------------------------
+# Vector form against the textbook form; float32 at extreme chroma; the cheap helpers
+# --------------------------------------------------------------------------------------
+
+textbook_jit = jax.jit(_textbook_ciede2000)
+
+
+def test_vector_form_equals_textbook_form():
+    """The vector form (1 atan2, 1 sin, 1 exp) equals the step-by-step form to 1e-12."""
+    lab1, lab2, _, groups = random_set()
+    err = np.abs(np.asarray(de_jit(lab1, lab2)) - np.asarray(textbook_jit(lab1, lab2)))
+    for name, sl in groups.items():
+        assert err[sl].max() <= 1e-12, (name, err[sl].max())
+    t = SHARMA_2005_TABLE_1
+    sharma = np.asarray(de_jit(t[:, :3], t[:, 3:6])) - np.asarray(textbook_jit(t[:, :3], t[:, 3:6]))
+    assert np.abs(sharma).max() <= 1e-12
+
+
+def test_vector_form_gradients_equal_textbook_form():
+    """Away from Sharma's h̄' = 0/360 discontinuity of Δθ, gradients agree too."""
+    lab1, lab2, _, _ = random_set()
+    sl = slice(0, 3000)
+    g_new = grad_mean_jit(lab1[sl], lab2[sl])
+    g_old = jax.jit(jax.grad(lambda a, b: jnp.mean(_textbook_ciede2000(a, b)), argnums=(0, 1)))(
+        lab1[sl], lab2[sl]
+    )
+    for gn, go in zip(g_new, g_old, strict=True):
+        np.testing.assert_allclose(np.asarray(gn), np.asarray(go), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
+def test_extreme_chroma_finite_values_and_gradients(dtype):
+    """C̄ up to 1e30 (and L* up to 1e12): no intermediate overflows in float32."""
+    lab1 = jnp.asarray(
+        [
+            [50.0, 1e30, -3e29],
+            [50.0, 8e6, 1.0],
+            [1e12, 1e12, -1e12],
+            [50.0, 1e20, 0.0],
+            [50.0, 0.0, 0.0],
+            [60.0, -1e25, 1e25],
+        ],
+        dtype,
+    )
+    lab2 = jnp.asarray(
+        [
+            [40.0, 3e29, 1e30],
+            [55.0, 9e6, -2.0],
+            [1e11, -1e12, 1e10],
+            [50.0, -1e20, 0.0],
+            [50.0, 1e28, 1e28],
+            [60.0, -1e25, 1e25],
+        ],
+        dtype,
+    )
+    out = np.asarray(de_jit(lab1, lab2))
+    assert np.isfinite(out).all(), out
+    assert out[-1] == 0.0 and (out[:-1] > 0).all()
+    g1, g2 = grad_mean_jit(lab1, lab2)
+    assert np.isfinite(np.asarray(g1)).all() and np.isfinite(np.asarray(g2)).all()
+    # At 8e6 (where (C/25)^7 overflowed float32 before) float32 agrees with float64.
+    if dtype == jnp.float32:
+        ref = np.asarray(de_jit(np.asarray(lab1, np.float64), np.asarray(lab2, np.float64)))
+        np.testing.assert_allclose(out[:4], ref[:4], rtol=1e-5)
+
+
+def test_atan2_and_sin_helpers():
+    rng = np.random.default_rng(3)
+    h = rng.uniform(-np.pi, np.pi, 20000)
+    r = 10.0 ** rng.uniform(-3, 3, h.size)
+    x = np.concatenate([r * np.cos(h), [1.0, -1.0, 0.0, 0.0, 1.0, -1.0, 2.0, -2.0]])
+    y = np.concatenate([r * np.sin(h), [0.0, 0.0, 1.0, -1.0, 1.0, -1.0, -2.0, 2.0]])
+    out = np.asarray(jax.jit(_cd._atan2)(y, x))
+    np.testing.assert_allclose(out, np.arctan2(y, x), rtol=0, atol=1e-15)
+    s = np.linspace(0.0, np.pi / 3, 1001)
+    np.testing.assert_allclose(np.asarray(jax.jit(_cd._sin_small)(s)), np.sin(s), atol=1e-16)

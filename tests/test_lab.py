@@ -122,3 +122,24 @@ def test_nan_propagates():
     assert np.isnan(out[1]).all()
     assert np.isnan(out[2, 2]) and np.isfinite(out[2, :2]).all()
     assert np.isnan(np.asarray(lab_jit(np.full(3, 50.0), [np.nan, 100.0, 100.0])))[1]
+
+
+def test_cube_root_equals_cbrt():
+    """exp(log t / 3) + one Newton step equals cbrt to 1e-12 (relative ~4e-16) in float64."""
+    from spectral_jax.colorimetry._lab import _cbrt_positive
+
+    t = np.concatenate([np.geomspace(EPS, 1e30, 5000), np.linspace(EPS, 2.0, 5000)])
+    out = np.asarray(jax.jit(_cbrt_positive)(t))
+    np.testing.assert_allclose(out, np.cbrt(t), rtol=1e-15, atol=0)
+    rng = np.random.default_rng(7)
+    xyz = rng.uniform(0.0, 1.2, (3000, 3)) * D65
+    ref = np.stack(
+        [
+            116 * np.cbrt(xyz[:, 1] / D65[1]) - 16,
+            500 * (np.cbrt(xyz[:, 0] / D65[0]) - np.cbrt(xyz[:, 1] / D65[1])),
+            200 * (np.cbrt(xyz[:, 1] / D65[1]) - np.cbrt(xyz[:, 2] / D65[2])),
+        ],
+        -1,
+    )
+    above = (xyz / D65 > EPS).all(axis=1)
+    np.testing.assert_allclose(np.asarray(lab_jit(xyz, D65))[above], ref[above], atol=1e-12)
