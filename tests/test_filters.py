@@ -182,9 +182,38 @@ def test_ideal_src_is_the_continuous_lanczos_operator(n, r):
 
 # -- edge values ----------------------------------------------------------------------------
 @pytest.mark.parametrize("kind", KINDS)
-def test_tiny_radius_falls_back_to_linear(kind):
-    lin = F.linear_sampling_matrix(16)
-    np.testing.assert_allclose(_mat(kind, 16, 1e-3), lin, atol=1e-12)
+def test_tiny_radius_is_an_error_not_linear(kind):
+    # no dense node inside the support: never a silent unfiltered (linear) result under a
+    # filter's label (SPEC §4: "no filter" is linear interpolation, not a small radius)
+    with pytest.raises(ValueError, match="PS16 needs radius > 0.0625"):
+        _mat(kind, 16, 1e-3)
+    f = jax.jit(lambda r: F.resampling_matrix(kind, 16, r).sum())
+    with pytest.raises(Exception, match="no dense node"):
+        jax.block_until_ready(f(1e-3))
+    # just above the bound every sample reaches a node: weights rows sum to 1 in range
+    ok = np.asarray(f(F._resample.min_radius(16) * 1.01))
+    assert np.isfinite(ok)
+
+
+@pytest.mark.parametrize(
+    ("kind", "params", "bad"),
+    [("gaussian", {"alpha": -1.0}, "alpha"), ("lanczos", {"tau": 0.0}, "tau"),
+     ("mitchell", {"b": 1e4, "c": 0.0}, "b")],
+)
+def test_shape_outside_domain(kind, params, bad):
+    with pytest.raises(ValueError, match=f"{bad}=.* outside its domain"):
+        _mat(kind, 16, 2.0, **params)
+    f = jax.jit(lambda p: F.resampling_matrix(kind, 16, 2.0, **p).sum())
+    with pytest.raises(Exception, match="outside its domain"):
+        jax.block_until_ready(f({k: jnp.asarray(v) for k, v in params.items()}))
+
+
+def test_radius_domain_checked_under_grad():
+    g = jax.grad(lambda r: F.resampling_matrix("tent", 16, r)[3, 20])
+    assert np.isfinite(g(2.0))
+    for r in (40.0, -1.0):
+        with pytest.raises(Exception, match="outside its domain"):
+            jax.block_until_ready(g(r))
 
 
 def test_nan_propagates():

@@ -86,7 +86,9 @@ def test_bad_grid_specs():
     assert "does not lead" in error(scen(samples={"grid": [8, 4, 2]}))
     assert "does not lead" in error(scen(samples={"grid": [4, 8, 0]}))
     assert "unknown key 'grd'" in error(scen(samples={"grd": [4, 8, 2]}))
-    assert "more than" in error(scen(filter={"kind": "box", "radius": {"grid": [1, 1e6, 1e-3]}}))
+    assert "over the cap 100,000" in error(
+        scen(filter={"kind": "box", "radius": {"grid": [1, 1e6, 1e-3]}})
+    )
 
 
 def test_grid_values_inclusive_and_round_off_free():

@@ -16,23 +16,54 @@ __all__ = ["read_spectra_csv", "spectra_from_colour"]
 
 _HALF = WAVELENGTH_STEP / 2.0
 _NODE_ATOL = 1e-6  # nm; a file wavelength this close to a dense node counts as that node
+#: Largest |spectral value| a CSV may hold: values, gradients and ΔE stay finite up to it
+#: in float32 and float64 (tests/test_stability.py); 1e200 would overflow XYZ·Lab products.
+MAX_ABS_VALUE = 1e30
 
 
 def _read_text(path: str | os.PathLike, name: str) -> str:
+    """The file's text; gzip (by magic bytes) is decompressed in a stream. The file on disk
+    and its decompressed data may each hold at most ``limits.file_bytes`` (a gzip bomb stops
+    at the cap, never fills memory); corrupt data of any kind is a ValueError naming it."""
+    from spectral_jax._limits import limit
+
+    cap = int(limit("file_bytes"))
     try:
+        size = os.stat(path).st_size
+        if size > cap:
+            raise ValueError(
+                f"{name}: file is {size:,} bytes, over the cap {cap:,} (limits.file_bytes; "
+                "raise it with 'limits: {file_bytes: …}' if you mean it)"
+            )
         with open(path, "rb") as fh:
-            raw = fh.read()
+            raw = fh.read(cap + 1)
     except OSError as exc:
         raise ValueError(f"{name}: cannot read file ({exc.strerror or exc})") from None
     if raw[:2] == b"\x1f\x8b":  # gzip magic, whatever the file is called
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError) as exc:
-            raise ValueError(f"{name}: corrupt gzip data ({exc})") from None
+        raw = _gunzip(raw, name, cap)
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise ValueError(f"{name}: not UTF-8 text (byte {exc.start})") from None
+
+
+def _gunzip(raw: bytes, name: str, cap: int) -> bytes:
+    """Decompress (all members) without ever holding more than ``cap`` + one chunk."""
+    import zlib
+
+    out = bytearray()
+    try:
+        with gzip.GzipFile(fileobj=io.BytesIO(raw)) as fh:
+            while chunk := fh.read(1 << 20):
+                out += chunk
+                if len(out) > cap:
+                    raise ValueError(
+                        f"{name}: decompresses to more than {cap:,} bytes (limits.file_bytes; "
+                        "a gzip bomb?); raise the cap with 'limits: {file_bytes: …}' if meant"
+                    )
+    except (OSError, EOFError, zlib.error) as exc:
+        raise ValueError(f"{name}: corrupt gzip data ({exc})") from None
+    return bytes(out)
 
 
 def _is_float(s: str) -> bool:
@@ -138,6 +169,11 @@ def read_spectra_csv(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
             if not np.isfinite(v):
                 raise ValueError(
                     f"{name}: row {line}, column {j + 1} ({header[j]!r}): non-finite value {cell!r}"
+                )
+            if j > 0 and abs(v) > MAX_ABS_VALUE:
+                raise ValueError(
+                    f"{name}: row {line}, column {j + 1} ({header[j]!r}): value {cell!r} is "
+                    f"beyond ±{MAX_ABS_VALUE:g}, the range the pipeline keeps finite"
                 )
             data[i, j] = v
 

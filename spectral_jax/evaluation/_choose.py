@@ -38,9 +38,16 @@ class Candidate:
 
 
 def rank_representations(
-    illuminants, reflectances, candidates=DEFAULT_CANDIDATES, white="reference"
+    illuminants,
+    reflectances,
+    candidates=DEFAULT_CANDIDATES,
+    white="reference",
+    skipped: list[tuple[str, str]] | None = None,
 ):
-    """Evaluate every candidate on the scene; list of :class:`Candidate` sorted by cost."""
+    """Evaluate every candidate on the scene; list of :class:`Candidate` sorted by cost.
+
+    A candidate that cannot be built for this scene (LIN-n with fewer than n spectra to fit)
+    is left out; pass a list as ``skipped`` to receive ``(label, reason)`` for each."""
     illuminants = jnp.atleast_2d(jnp.asarray(illuminants))
     reflectances = jnp.atleast_2d(jnp.asarray(reflectances))
     scene = jnp.concatenate([illuminants, reflectances])
@@ -49,6 +56,14 @@ def rank_representations(
         for n in sizes:
             rep = representation(method, n) if not isinstance(method, Representation) else method
             if method == "LIN" and n > scene.shape[0]:
+                if skipped is not None:
+                    skipped.append(
+                        (
+                            f"LIN{n}",
+                            f"needs at least {n} spectra to fit, the scene has "
+                            f"{scene.shape[0]} (illuminants + reflectances)",
+                        )
+                    )
                 continue
             de = Evaluator(rep, illuminants, reflectances, white).delta_e()
             cost = float(jnp.mean(rep.stored_size(scene)))
@@ -63,12 +78,14 @@ def cheapest_representation(
     statistic: str = "mean",
     candidates=DEFAULT_CANDIDATES,
     white: str = "reference",
+    skipped: list[tuple[str, str]] | None = None,
 ) -> tuple[Candidate | None, list[Candidate]]:
-    """(cheapest candidate with ``stats[statistic] <= budget`` or None, all ranked)."""
+    """(cheapest candidate with ``stats[statistic] <= budget`` or None, all ranked);
+    ``skipped`` as in :func:`rank_representations`."""
     if statistic not in STAT_NAMES or statistic == "n":
         raise ValueError(f"unknown statistic {statistic!r}; valid: {', '.join(STAT_NAMES[1:])}")
     if not budget > 0:
         raise ValueError(f"budget must be a positive ΔE00, got {budget!r}")
-    ranked = rank_representations(illuminants, reflectances, candidates, white)
+    ranked = rank_representations(illuminants, reflectances, candidates, white, skipped)
     fits = [c for c in ranked if c.stats[statistic] <= budget]
     return (fits[0] if fits else None), ranked

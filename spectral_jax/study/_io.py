@@ -9,6 +9,7 @@ so an interruption loses at most the batch in flight; a torn last line is skippe
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import csv
 import io
 import json
@@ -18,12 +19,28 @@ from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
 
+#: Called with every path about to be written (set by the runner to its manifest's
+#: ``claim``, which refuses to replace a file the run directory's manifest does not list).
+WRITE_GUARD: contextvars.ContextVar[Callable[[Path], None] | None] = contextvars.ContextVar(
+    "spectral_jax_write_guard", default=None
+)
+
+
+def _guard(path: Path) -> None:
+    guard = WRITE_GUARD.get()
+    if guard is not None:
+        guard(path)
+
 
 @contextlib.contextmanager
 def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
-    """Open a temp file beside ``path``; on success fsync it and ``os.replace`` it there."""
+    """Open a temp file beside ``path``; on success fsync it and ``os.replace`` it there.
+
+    The temp file is removed on every exit path Python sees (exceptions, KeyboardInterrupt,
+    SIGTERM turned into one by the CLI); a SIGKILL leftover is removed by the next run."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    _guard(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         encoding = None if "b" in mode else "utf-8"
@@ -56,6 +73,20 @@ def atomic_write_with(path: str | Path, write: Callable[[IO[bytes]], None]) -> N
     """Atomically write binary content produced by ``write(fh)`` (e.g. ``savefig``)."""
     with atomic_open(path, "wb") as fh:
         write(fh)
+
+
+def safe_file_stem(text: str, max_len: int = 60) -> str:
+    """A file-name-safe stem for a label: ``[A-Za-z0-9_.-]`` kept, the rest ``_``; when that
+    changes the text or it is longer than ``max_len``, a hash of the label is appended (so two
+    labels never share a file), and the whole stays under ``max_len + 9`` characters."""
+    import hashlib
+    import re
+
+    slug = re.sub(r"[^A-Za-z0-9_.+-]+", "_", text).strip("._") or "label"
+    if slug == text and len(slug) <= max_len:
+        return slug
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:8]
+    return f"{slug[:max_len]}-{digest}"
 
 
 def atomic_write_json(path: str | Path, obj: Any) -> None:
@@ -96,6 +127,7 @@ def _cell(v: Any) -> str:
 def append_jsonl(path: str | Path, records: Iterable[Mapping[str, Any]]) -> None:
     """Append records as JSON lines and fsync, so they survive a crash right after."""
     text = "".join(json.dumps(r, separators=(",", ":"), allow_nan=True) + "\n" for r in records)
+    _guard(Path(path))
     with open(path, "a", encoding="utf-8") as fh:
         fh.write(text)
         fh.flush()

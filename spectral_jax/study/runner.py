@@ -11,11 +11,12 @@ results.json, delta_e.npz, figures and report.md, each written atomically.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime
 import functools
+import os
 import platform
-import shutil
 import subprocess
 import sys
 import time
@@ -25,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .._limits import override_limits
 from ..evaluation import (
     Evaluator,
     resolve_illuminants,
@@ -34,6 +36,7 @@ from ..evaluation import (
 from ._columns import OPTIMISE_COLUMNS, RESULT_COLUMNS
 from ._errors import ConfigError
 from ._io import (
+    WRITE_GUARD,
     append_jsonl,
     atomic_write_json,
     atomic_write_rows_json,
@@ -43,6 +46,7 @@ from ._io import (
     read_jsonl,
     repair_jsonl,
 )
+from ._outdir import Manifest, RunDirError, RunLock, check_out_path, remove_stale_temps
 from .config import config_hash, load_config, optimise_module, validate_config
 from .scenarios import Group, Scenario, expand_scenarios, plan_groups, row_label
 
@@ -53,8 +57,18 @@ OPTIMISE_PARTIAL = "optimise.partial.json"
 PAIRS_LIMIT = 50
 
 
-class RunDirError(ConfigError):
-    """The output directory holds results of a different config (or is unreadable)."""
+#: Files a run writes at fixed names (besides figures): a foreign file of one of these names
+#: (not in the manifest) is never replaced, and ``--force`` deletes only listed files.
+FIXED_OUTPUTS = (
+    "run.json",
+    PARTIAL,
+    OPTIMISE_PARTIAL,
+    "results.csv",
+    "results.json",
+    "report.md",
+    "optimise.csv",
+    "delta_e.npz",
+)
 
 
 @dataclasses.dataclass
@@ -108,23 +122,50 @@ def environment() -> dict[str, Any]:
     }
 
 
-def _load(config: str | Path | Mapping, base_dir: str | Path) -> tuple[dict, str | None]:
+def _load(
+    config: str | Path | Mapping, base_dir: str | Path, limits: Mapping | None = None
+) -> tuple[dict, str | None]:
     if isinstance(config, Mapping):
-        return validate_config(config, base_dir), None
-    return load_config(config), str(Path(config).resolve())
+        return validate_config(config, base_dir, limits), None
+    return load_config(config, limits), str(Path(config).resolve())
 
 
-def _prepare_out_dir(out: Path, digest: str, force: bool) -> dict[tuple[str, str], dict]:
-    """Create ``out``; with ``force`` clear earlier state, else check it is this config's."""
-    out.mkdir(parents=True, exist_ok=True)
+#: Files an earlier (manifest-less) version of the runner wrote, adopted as this tool's.
+_LEGACY_GLOBS = ("figures/*.png", "optimise_*.png", "render*.csv", "render*.npz", "render*.png")
+
+
+def _adopt_legacy(out: Path, manifest: Manifest) -> None:
+    """A directory written before manifests existed (run.json with a config hash, no
+    manifest): its fixed-name outputs and figures are this tool's."""
+    import json
+
+    if manifest.path.exists() or not (out / "run.json").exists():
+        return
+    try:
+        json.loads((out / "run.json").read_text(encoding="utf-8"))["config_hash"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return
+    found = [out / n for n in FIXED_OUTPUTS if (out / n).exists()]
+    found += [p for g in _LEGACY_GLOBS for p in out.glob(g)]
+    manifest.files |= {manifest.rel(p) for p in found}
+    manifest.save()
+
+
+def _prepare_out_dir(
+    out: Path, digest: str, force: bool, manifest: Manifest
+) -> dict[tuple[str, str], dict]:
+    """With ``force`` delete this tool's earlier files (manifest), else check that the
+    directory holds this config's results; refuse foreign files at the fixed output names."""
     partial, run_json = out / PARTIAL, out / "run.json"
-    if force:  # remove what a run writes (and nothing else the directory may hold)
-        written = ("results.csv", "results.json", "report.md", "optimise.csv", "delta_e.npz")
-        for p in (partial, run_json, out / OPTIMISE_PARTIAL, *(out / n for n in written)):
-            p.unlink(missing_ok=True)
-        for p in out.glob("optimise_*.png"):
-            p.unlink()
-        shutil.rmtree(out / "figures", ignore_errors=True)
+    _adopt_legacy(out, manifest)
+    foreign = [out / n for n in FIXED_OUTPUTS if (out / n).exists() and not manifest.owns(out / n)]
+    if foreign:
+        raise RunDirError(
+            f"{foreign[0]}: exists and was not written by spectral-jax (not in the "
+            "manifest); move it away or choose another --out"
+        )
+    if force:  # remove what runs wrote here (listed in the manifest), nothing else
+        manifest.remove_all()
         return {}
     hashes = set()
     if run_json.exists():
@@ -144,6 +185,35 @@ def _prepare_out_dir(out: Path, digest: str, force: bool) -> dict[tuple[str, str
         )
     repair_jsonl(partial)
     return {(r["name"], r["label"]): r for r in records}
+
+
+def _is_domain_error(e: Exception) -> bool:
+    text = str(e)
+    return "no unfiltered fallback" in text or "outside its domain" in text
+
+
+def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, pad_to: int):
+    """ΔE of a batch, and the parameter sets whose filter weights are undefined (a kernel
+    summing to zero at every dense node of some target sample, e.g. Mitchell b = 3, c = 1 at
+    the thesis's extent 3): those are skipped with their reason, never given a fallback."""
+    try:
+        return _evaluate_batch(ev, batch, chunk, pad_to), {}
+    except Exception as e:  # equinox.error_if inside the compiled batch
+        if not _is_domain_error(e):
+            raise
+    rep = g.scenarios[0].representation()
+    bad: dict[tuple, str] = {}
+    for p in batch:
+        try:
+            rep.sampling_matrix(dict(p), np.float64)
+        except ValueError as e:
+            bad[p] = str(e)
+    good = [p for p in batch if p not in bad]
+    if not bad:
+        raise RuntimeError(f"{g.scenarios[0].name}: filter domain error in a batch")
+    if not good:
+        return None, bad
+    return _evaluate_batch(ev, good, chunk, pad_to), bad
 
 
 def _row(s: Scenario, label: str, illuminants: list[str], stats: dict, wall: float) -> dict:
@@ -226,11 +296,23 @@ def _run_group(g: Group, ctx: dict, done: dict, bar) -> int:
     for start in range(0, len(todo), size):
         batch = todo[start : start + size]
         t0 = time.perf_counter()
-        de = _evaluate_batch(ev, batch, cfg["chunk"], pad_to)
+        de, bad = _evaluate_checked(g, ev, batch, cfg["chunk"], pad_to)
+        records = [
+            {"config_hash": ctx["hash"], "name": s.name, "label": g.row_label, "skipped": why}
+            for p, why in bad.items()
+            for s in uniq[p]
+            if (s.name, g.row_label) not in done
+        ]
+        batch = [p for p in batch if p not in bad]
+        if not batch:
+            append_jsonl(ctx["out"] / PARTIAL, records)
+            done.update({(r["name"], r["label"]): r for r in records})
+            bar.update(len(records))
+            written += len(records)
+            continue
         share = (time.perf_counter() - t0) / len(batch)
         means = de.reshape(len(batch), -1).mean(axis=1)
         best = int(np.argmin(means))
-        records = []
         for i, (p, d) in enumerate(zip(batch, de, strict=True)):
             stats = summary_statistics(d)
             for s in uniq[p]:
@@ -255,8 +337,32 @@ def _ordered_rows(scenarios: list[Scenario], config: Mapping, done: dict) -> lis
         for set_name in sets:
             for label in config["illuminants"]:
                 rec = done[(s.name, row_label(set_name, label, len(sets)))]
-                rows.append({c: rec[c] for c in RESULT_COLUMNS})
+                if "skipped" not in rec:
+                    rows.append({c: rec[c] for c in RESULT_COLUMNS})
     return rows
+
+
+def _skipped(done: dict) -> list[dict]:
+    return [r for r in done.values() if "skipped" in r]
+
+
+def _skipped_markdown(skipped: list[dict]) -> str:
+    if not skipped:
+        return ""
+    lines = [
+        "",
+        "## Skipped parameter sets",
+        "",
+        f"{len(skipped)} scenario row(s) have undefined filter weights (the kernel sums to "
+        "zero over the dense nodes in some target sample's support) and are left out of the "
+        "tables rather than given unfiltered numbers under a filter's label:",
+        "",
+    ]
+    lines += [f"- `{r['name']}` ({r['label']})" for r in skipped[:20]]
+    if len(skipped) > 20:
+        lines.append(f"- … and {len(skipped) - 20} more (run.json: skipped)")
+    lines.append(f"\nFirst reason: {skipped[0]['skipped']}")
+    return "\n".join(lines) + "\n"
 
 
 def _pairs(scenarios: list[Scenario], done: dict) -> dict[tuple[str, str], np.ndarray]:
@@ -339,6 +445,9 @@ def _write_outputs(
     if any(sc.method in ("CS", "RE") for sc in scenarios):
         seg = segmentation_counts(scenarios, ctx["data"].reflectances, ctx["data"].illuminants)
     report = render_report(ctx["config"], meta, rows, figures, opt, out, seg)
+    report += _skipped_markdown(ctx.get("skipped", []))
+    if ctx.get("render") is not None:  # the render: section (spectral_jax.render._study)
+        report += "\n" + ctx["render"]["markdown"] + "\n"
     atomic_write_text(out / "report.md", report)
 
 
@@ -349,44 +458,102 @@ def run_study(
     force: bool = False,
     progress: bool = True,
     base_dir: str | Path = ".",
+    limits: Mapping[str, float] | None = None,
 ) -> RunResult:
     """Run a config (a YAML path, or a parsed mapping with CSV paths relative to base_dir).
 
-    Resumes from ``out_dir/results.partial.jsonl`` when it holds this config's rows; raises
-    :class:`RunDirError` when ``out_dir`` holds another config's results and not ``force``.
+    Order: validate the config (nothing is written before it passes) → check ``out_dir``
+    → take its exclusive lock (a second run into it is refused at once) → delete temp files
+    of killed runs → resume from ``out_dir/results.partial.jsonl`` when it holds this
+    config's rows. Raises :class:`RunDirError` when ``out_dir`` is unusable, busy, holds
+    another config's results (and not ``force``) or a foreign file at an output name.
+    ``run.json``'s ``state`` is ``running``, then ``finished``, ``interrupted`` or
+    ``failed``. ``limits`` raise the caps of :mod:`spectral_jax._limits`.
     """
     t_start = time.perf_counter()
-    cfg, path = _load(config, base_dir)
+    cfg, path = _load(config, base_dir, limits)
     digest = config_hash(cfg)
-    out = Path(out_dir)
-    done = _prepare_out_dir(out, digest, force)
-    resumed = len(done)
-    meta = {
-        "name": cfg["name"],
-        "config_path": path,
-        "config_hash": digest,
-        **environment(),
-        "started": _now(),
-        "finished": None,
+    out = check_out_path(out_dir)
+    with RunLock(out), override_limits(cfg.get("limits")):
+        remove_stale_temps(out)
+        manifest = Manifest(out)
+        done = _prepare_out_dir(out, digest, force, manifest)
+        token = WRITE_GUARD.set(manifest.claim)
+        before = _existing_files(out)
+        meta = {
+            "name": cfg["name"],
+            "config_path": path,
+            "config_hash": digest,
+            **environment(),
+            "started": _now(),
+            "state": "running",
+            "pid": os.getpid(),
+            "host": platform.node(),
+            "finished": None,
+        }
+        try:
+            return _run_locked(cfg, digest, out, done, meta, progress, t_start)
+        except BaseException as e:
+            state = "interrupted" if isinstance(e, KeyboardInterrupt | SystemExit) else "failed"
+            meta |= {"state": state, "stopped": _now(), "error": str(e)[:500] or type(e).__name__}
+            with contextlib.suppress(Exception):
+                atomic_write_json(out / "run.json", {**meta, "config": cfg})
+            raise
+        finally:
+            WRITE_GUARD.reset(token)
+            _adopt_new_files(out, manifest, before)
+
+
+def _existing_files(out: Path) -> set[Path]:
+    return {p for p in out.rglob("*") if p.is_file()}
+
+
+def _adopt_new_files(out: Path, manifest: Manifest, before: set[Path]) -> None:
+    """Files that appeared during the run (written by code that does not claim them, e.g.
+    matplotlib's savefig) are this run's: list them so ``--force`` removes them."""
+    from ._outdir import LOCK_NAME
+
+    new = {
+        manifest.rel(p)
+        for p in _existing_files(out) - before
+        if p.name not in (LOCK_NAME, manifest.path.name) and not p.name.endswith(".tmp")
     }
+    if new - manifest.files:
+        manifest.files |= new
+        with contextlib.suppress(OSError):
+            manifest.save()
+
+
+def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
+    resumed = len(done)
     scenarios = expand_scenarios(cfg)
     groups = plan_groups(scenarios, cfg)
     total = sum(len(g.scenarios) for g in groups)
     meta |= {"scenarios": len(scenarios), "rows": total, "groups": len(groups)}
     atomic_write_json(out / "run.json", {**meta, "config": cfg})
     ctx = {"config": cfg, "hash": digest, "out": out, "data": _Data(cfg)}
+    skipped_before = len(_skipped(done))
+    resumed -= skipped_before  # resumed result rows (skipped records are not rows)
     evaluated = 0
-    with _progress_bar(total, min(resumed, total), progress) as bar:
+    with _progress_bar(total, min(len(done), total), progress) as bar:
         for g in groups:
             evaluated += _run_group(g, ctx, done, bar)
     opt = _run_optimise(ctx, progress)
+    if cfg.get("render") is not None:
+        from ..render._study import run_render
+
+        ctx["render"] = run_render(cfg["render"], out, progress)
     rows = _ordered_rows(scenarios, cfg, done)
+    ctx["skipped"] = _skipped(done)
     meta |= {
-        "evaluated_rows": evaluated,
+        "skipped_rows": len(ctx["skipped"]),
+        "skipped": [f"{r['name']} ({r['label']})" for r in ctx["skipped"][:100]],
+        "evaluated_rows": evaluated - (len(ctx["skipped"]) - skipped_before),
         "resumed_rows": resumed,
         "eval_wall_s": time.perf_counter() - t_start,  # up to the final files
     }
     _write_outputs(ctx, scenarios, rows, _pairs(scenarios, done), opt, meta)
-    meta |= {"finished": _now(), "wall_s": time.perf_counter() - t_start}
+    meta |= {"state": "finished", "finished": _now(), "wall_s": time.perf_counter() - t_start}
     atomic_write_json(out / "run.json", {**meta, "config": cfg})
+    evaluated = meta["evaluated_rows"]
     return RunResult(out, cfg, digest, rows, evaluated, resumed, opt)
