@@ -14,6 +14,13 @@ from pathlib import Path
 import numpy as np
 
 
+def _save(fig, path: Path, dpi: int) -> None:
+    """Atomic PNG write through the study's I/O (the run directory's manifest claims it)."""
+    from ..study._io import atomic_write_with
+
+    atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+
+
 def xyz_to_display_srgb(xyz, white) -> np.ndarray:
     """sRGB in [0, 1] (..., 3) of XYZ (Y_white = 100), the scene white adapted to D65 (CAT02)."""
     import colour
@@ -119,8 +126,7 @@ def checker_figure(result: Mapping, section: Mapping, path: Path) -> Path:
         0.5, 0.005, "\n".join(textwrap.wrap(caption, 150)), ha="center", va="bottom", fontsize=8
     )
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    _save(fig, path, 110)
     plt.close(fig)
     return path
 
@@ -165,8 +171,7 @@ def bars_figure(result: Mapping, section: Mapping, path: Path) -> Path:
         fontsize=10,
     )
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    _save(fig, path, 100)
     plt.close(fig)
     return path
 

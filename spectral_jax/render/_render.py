@@ -138,31 +138,26 @@ def render_spectra(
     return raw * scale, w_raw * scale
 
 
-def _node_wavelengths(rep, params: Mapping | None) -> np.ndarray:
-    """PS node positions: explicit ``wavelengths`` (parameter or field) or linspace(380, 780, N)."""
-    from ..colorimetry import sample_wavelengths
-
-    for source in (params or {}), {"wavelengths": getattr(rep, "wavelengths", None)}:
-        wl = source.get("wavelengths")
-        if wl is not None:
-            return np.asarray(wl, dtype=np.float64)
-    return sample_wavelengths(rep.samples)
-
-
-def represented_spectra(rep, spectra, params: Mapping | None = None, state: Any = None):
+def represented_spectra(
+    rep, spectra, params: Mapping | None = None, state: Any = None, role: str = "reflectances"
+):
     """What the renderer receives for ``spectra`` (K, 81) through representation ``rep``.
 
     Returns ``(wavelengths, values (K, len(wavelengths)))``: PS-N's samples at its own
-    wavelengths (``rep.encode``, filter included), or for the other methods their
-    reconstruction on the dense 5 nm grid — RS/RE/CS/LIN have no point samples to hand over.
+    wavelengths (``rep.sample_wavelengths(params)``: linspace or non-uniform) through the
+    filter of ``role`` (``"illuminants"`` or ``"reflectances"``, which may differ), or for
+    the other methods their reconstruction on the dense 5 nm grid — RS/RE/CS/LIN have no
+    point samples to hand over.
     """
     from ..representations import PointSampling
     from ..representations._spiked import SpikedRepresentation
 
     spectra = np.asarray(spectra, dtype=np.float64).reshape(-1, WAVELENGTHS.size)
-    coeffs = rep.encode(spectra, dict(params or {}), state)
     if isinstance(rep, PointSampling):
-        return _node_wavelengths(rep, params), np.asarray(coeffs, dtype=np.float64)
+        values = rep.encode(spectra, dict(params or {}), state, role=role)
+        wl = np.asarray(rep.sample_wavelengths(params), dtype=np.float64)
+        return wl, np.asarray(values, dtype=np.float64)
+    coeffs = rep.encode(spectra, dict(params or {}), state)
     if isinstance(rep, SpikedRepresentation):
         smooth, spikes = coeffs
         dense = np.asarray(smooth) + np.asarray(spikes)
@@ -197,7 +192,7 @@ def render_colours(
         return render_spectra(sky, [(WAVELENGTHS, r) for r in refl], None, spp, seeds)
     w_raw = render_raw_patches(sky, [(WAVELENGTHS, np.ones(WAVELENGTHS.size))], spp, seeds)[0]
     state = rep.prepare(illuminant[None], refl)
-    wl_s, s = represented_spectra(rep, illuminant[None], params, state)
-    wl_r, r = represented_spectra(rep, refl, params, state)
+    wl_s, s = represented_spectra(rep, illuminant[None], params, state, "illuminants")
+    wl_r, r = represented_spectra(rep, refl, params, state, "reflectances")
     raw = render_raw_patches((wl_s, s[0]), [(wl_r, x) for x in r], spp, seeds)
     return raw * (100.0 / w_raw[1]), w_raw * (100.0 / w_raw[1])

@@ -33,7 +33,7 @@ RENDER_KEYS = (
     "representations",
     "figure",
 )
-REPRESENTATION_KEYS = ("name", "method", "samples", "filter")
+REPRESENTATION_KEYS = ("name", "method", "samples", "filter", "wavelengths")
 RENDER_COLUMNS = (
     "patch",
     "illuminant",
@@ -73,28 +73,45 @@ def _choice(value: str, valid, where: str, what: str) -> str:
     raise _error(f"{where}: unknown {what} {value!r}{hint}")
 
 
-def _filter(spec: Any, where: str) -> dict | None:
-    """A single filter mapping with numbers (``radius`` in target spacings), or None."""
-    from ..evaluation import split_filter
+def _plain(x):
+    """JSON-able copy of YAML data (mappings, lists, numbers, strings)."""
+    if isinstance(x, Mapping):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    return x
 
+
+def _build(entry: Mapping):
+    """(representation, params) of a resolved entry, through ``sj.evaluate``'s own filter
+    resolution (``resolve_filter``: a kind with radius or extent, ``weights``, separate
+    filters for lights and materials) plus non-uniform ``wavelengths``."""
+    from ..evaluation import check_wavelengths, resolve_filter
+    from ..representations import representation
+
+    method, samples = entry["method"], entry["samples"]
+    extra, params = {}, {}
+    if method == "PS":
+        extra, params = resolve_filter(entry["filter"], samples)
+        if entry["wavelengths"] is not None:
+            params = {**params, "wavelengths": check_wavelengths(entry["wavelengths"], samples)}
+    rep = representation(method, samples, **entry["options"], **extra)
+    if method == "PS" and rep.filtered:
+        rep.sampling_matrix(params, np.float64)  # checks the numbers now (radius range …)
+    return rep, params
+
+
+def _filter_label(spec) -> str:
     if spec is None:
-        return None
-    if not isinstance(spec, Mapping):
-        raise _error(f"{where}: expected a mapping such as {{kind: mitchell, radius: 2.5}}")
-    for k, v in spec.items():
-        if k != "kind" and (isinstance(v, bool) or not isinstance(v, int | float)):
-            raise _error(f"{where}.{k}: expected a number, got {v!r}")
-    try:
-        kind, params = split_filter(dict(spec))
-    except ValueError as e:
-        raise _error(f"{where}: {e}") from None
-    return {"kind": kind, **{k: float(v) for k, v in params.items()}}
+        return ""
+    if "kind" in spec:
+        return str(spec["kind"])
+    return "/".join(f"{role}:{(spec.get(role) or {}).get('kind', 'none')}" for role in spec)
 
 
 def _representation(spec: Any, where: str) -> dict:
-    """One entry: method, samples, optional name, filter (PS) and representation options."""
-    from ..representations import representation
-
+    """One entry: method, samples, optional name, filter and wavelengths (PS) and the
+    representation's options (``edge``, ``basis``, ``threshold`` …)."""
     if not isinstance(spec, Mapping):
         raise _error(f"{where}: expected a mapping with 'method' and 'samples'")
     for key in ("method", "samples"):
@@ -104,26 +121,34 @@ def _representation(spec: Any, where: str) -> dict:
     samples = spec["samples"]
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
         raise _error(f"{where}.samples: expected a positive integer, got {samples!r}")
-    filt = _filter(spec.get("filter"), f"{where}.filter")
-    if filt is not None and method != "PS":
-        raise _error(f"{where}.filter: a filter applies to point sampling (PS) only")
-    options = {k: v for k, v in spec.items() if k not in REPRESENTATION_KEYS}
+    for key in ("filter", "wavelengths"):
+        if spec.get(key) is not None and method != "PS":
+            raise _error(f"{where}.{key}: applies to point sampling (PS) only")
+    filt = spec.get("filter")
+    if filt is not None and not isinstance(filt, Mapping):
+        raise _error(f"{where}.filter: expected a mapping such as {{kind: mitchell, radius: 2.5}}")
+    wl = spec.get("wavelengths")
+    if wl is not None and not (
+        isinstance(wl, list)
+        and all(isinstance(x, int | float) and not isinstance(x, bool) for x in wl)
+    ):
+        raise _error(f"{where}.wavelengths: expected a list of numbers (nm)")
+    entry = {
+        "method": method,
+        "samples": samples,
+        "filter": _plain(filt),
+        "wavelengths": None if wl is None else [float(x) for x in wl],
+        "options": _plain({k: v for k, v in spec.items() if k not in REPRESENTATION_KEYS}),
+    }
     try:
-        extra = {"filter": filt["kind"] if filt else None} if method == "PS" else {}
-        representation(method, samples, **options, **extra)
-    except ValueError as e:
+        _build(entry)
+    except (ValueError, TypeError) as e:
         raise _error(f"{where}: {e}") from None
-    label = f"{method}{samples}" + (f" {filt['kind']}" if filt else "")
+    label = f"{method}{samples}" + (f" {_filter_label(filt)}" if filt else "")
     name = spec.get("name", label)
     if not isinstance(name, str) or not name:
         raise _error(f"{where}.name: expected a non-empty string")
-    return {
-        "name": name,
-        "method": method,
-        "samples": samples,
-        "filter": filt,
-        "options": options,
-    }
+    return {"name": name, **entry}
 
 
 def _power_of_two(spec: Any, where: str) -> int:
@@ -189,22 +214,14 @@ def validate_render(spec: Any, groups: Mapping[str, list[str]], base_dir: Path) 
     }
 
 
-def _build(entry: Mapping):
-    from ..representations import representation
-
-    extra = {}
-    if entry["method"] == "PS":
-        extra = {"filter": entry["filter"]["kind"] if entry["filter"] else None}
-    return representation(entry["method"], entry["samples"], **entry["options"], **extra)
-
-
-def _params(entry: Mapping) -> dict:
-    f = entry["filter"] or {}
-    return {k: v for k, v in f.items() if k != "kind"}
-
-
 def _params_json(entry: Mapping) -> str:
-    return json.dumps({**entry["options"], **_params(entry)}, sort_keys=True)
+    """What was rendered and evaluated: filter numbers, wavelengths, options (JSON)."""
+    out = dict(entry["options"])
+    if entry["filter"] is not None:
+        out["filter"] = entry["filter"]
+    if entry["wavelengths"] is not None:
+        out["wavelengths"] = entry["wavelengths"]
+    return json.dumps(out, sort_keys=True)
 
 
 def render_section(section: Mapping, progress: bool = False) -> dict[str, Any]:
@@ -241,10 +258,10 @@ def render_section(section: Mapping, progress: bool = False) -> dict[str, Any]:
     dense_check = np.asarray(ciede2000(lab_ref, lab_dense))
     rows = []
     for entry in section["representations"]:
-        rep, params = _build(entry), _params(entry)
+        rep, params = _build(entry)
         state = rep.prepare(illum, refl)
-        wl_s, s_rep = represented_spectra(rep, illum, params, state)
-        wl_r, r_rep = represented_spectra(rep, refl, params, state)
+        wl_s, s_rep = represented_spectra(rep, illum, params, state, role="illuminants")
+        wl_r, r_rep = represented_spectra(rep, refl, params, state, role="reflectances")
         out = np.zeros((len(names), len(refl), 3))
         for i in range(len(names)):
             raw = render_raw_patches((wl_s, s_rep[i]), [(wl_r, r) for r in r_rep], spp, seeds)
@@ -254,6 +271,8 @@ def render_section(section: Mapping, progress: bool = False) -> dict[str, Any]:
         products = section["products"] if entry["method"] == "PS" else ["samples"]
         for product in products:
             extra = {"product": product} if entry["method"] == "PS" else {}
+            if entry["wavelengths"] is not None:
+                extra["wavelengths"] = entry["wavelengths"]
             pred = evaluate(
                 entry["method"],
                 entry["samples"],
@@ -272,7 +291,7 @@ def render_section(section: Mapping, progress: bool = False) -> dict[str, Any]:
                             "illuminant": ill,
                             "method": entry["method"],
                             "samples": entry["samples"],
-                            "filter": (entry["filter"] or {}).get("kind", ""),
+                            "filter": _filter_label(entry["filter"]),
                             "params": _params_json(entry),
                             "product": product,
                             "de_render": float(de_render[i, k]),
