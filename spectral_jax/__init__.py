@@ -3,27 +3,67 @@
 Architecture (data flows top to bottom): ``datasets`` (data in) → ``filters`` and
 ``representations`` (kernels) → ``colorimetry`` → ``evaluation`` → ``solvers`` →
 ``study`` (configs, runs, reports) and ``cli``. Conventions: SPEC.md (docs/).
+
+Submodules and the names below are imported on first use (PEP 562), so ``import
+spectral_jax`` and ``spectral-jax --help`` do not pay for importing JAX.
 """
 
-from . import colorimetry, datasets, evaluation, filters, representations
-from .colorimetry import ciede2000, xyz_to_lab
-from .evaluation import Evaluator, cheapest_representation, evaluate, summary_statistics
-from .representations import REPRESENTATION_METHODS, representation
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "REPRESENTATION_METHODS",
-    "Evaluator",
-    "cheapest_representation",
-    "ciede2000",
+_SUBMODULES = (
     "colorimetry",
     "datasets",
-    "evaluate",
     "evaluation",
     "filters",
-    "representation",
     "representations",
-    "summary_statistics",
-    "xyz_to_lab",
-]
+    "solvers",
+    "study",
+)
+#: public name → the submodule that defines it
+_NAMES = {
+    "ciede2000": "colorimetry",
+    "xyz_to_lab": "colorimetry",
+    "Evaluator": "evaluation",
+    "cheapest_representation": "evaluation",
+    "evaluate": "evaluation",
+    "summary_statistics": "evaluation",
+    "REPRESENTATION_METHODS": "representations",
+    "representation": "representations",
+}
+
+__all__ = sorted(
+    [
+        "REPRESENTATION_METHODS",
+        "Evaluator",
+        "cheapest_representation",
+        "ciede2000",
+        "colorimetry",
+        "datasets",
+        "evaluate",
+        "evaluation",
+        "filters",
+        "representation",
+        "representations",
+        "summary_statistics",
+        "xyz_to_lab",
+    ]
+)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__, *_SUBMODULES})

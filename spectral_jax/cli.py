@@ -28,6 +28,7 @@ def _parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="discard earlier results in --out and start over"
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    _add_cache_flag(run)
     ch = sub.add_parser(
         "choose", help="cheapest representation within a ΔE00 budget for a scene's spectra"
     )
@@ -40,7 +41,30 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="comma-separated, e.g. PS8,PS16,RS16,CS7,LIN8 (default: a wide built-in list)",
     )
+    _add_cache_flag(ch)
     return p
+
+
+def _add_cache_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="do not use the persistent compilation cache (forces a cold compile); the "
+        "cache lives in $SPECTRAL_JAX_CACHE_DIR, else $XDG_CACHE_HOME/spectral_jax/jax, "
+        "else ~/.cache/spectral_jax/jax",
+    )
+
+
+def _setup_jax(args: argparse.Namespace) -> None:
+    """Import JAX (only now: --help and config-key errors do not wait for it), run in
+    float64 and turn the persistent compilation cache on unless ``--no-cache``."""
+    import jax
+
+    from ._cache import disable_compilation_cache, enable_compilation_cache
+
+    jax.config.update("jax_enable_x64", True)
+    if getattr(args, "no_cache", False) or enable_compilation_cache() is None:
+        disable_compilation_cache()
 
 
 def _parse_candidates(text: str) -> tuple[tuple[str, tuple[int, ...]], ...]:
@@ -56,9 +80,7 @@ def _parse_candidates(text: str) -> tuple[tuple[str, tuple[int, ...]], ...]:
 
 
 def _choose(args: argparse.Namespace) -> int:
-    import jax
-
-    jax.config.update("jax_enable_x64", True)
+    _setup_jax(args)
     from .evaluation import cheapest_representation, resolve_illuminants, resolve_reflectances
     from .evaluation._choose import DEFAULT_CANDIDATES
 
@@ -88,10 +110,16 @@ def _choose(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import jax
+    from .study import ConfigError
+    from .study._precheck import precheck_top_level
 
-    jax.config.update("jax_enable_x64", True)
-    from .study import ConfigError, run_study
+    try:
+        precheck_top_level(args.config)
+    except ConfigError as e:
+        print(f"spectral-jax: error: {e}", file=sys.stderr)
+        return 2
+    _setup_jax(args)
+    from .study import run_study
 
     try:
         result = run_study(args.config, args.out, force=args.force, progress=not args.no_progress)

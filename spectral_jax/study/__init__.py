@@ -6,10 +6,35 @@ docs/config.md. Modules: :mod:`.config` (validation → resolved config and its 
 :mod:`.report` and :mod:`.figures` (what a person reads).
 """
 
+import importlib
+from typing import Any
+
 from ._errors import ConfigError
-from .config import config_hash, load_config, validate_config
-from .runner import OPTIMISE_COLUMNS, RESULT_COLUMNS, RunDirError, RunResult, run_study
-from .scenarios import Scenario, expand_scenarios, plan_groups
+
+#: public name → the submodule that defines it (imported on first use, PEP 562, so the
+#: command line can read a config before importing JAX)
+_NAMES = {
+    "config_hash": "config",
+    "load_config": "config",
+    "validate_config": "config",
+    "OPTIMISE_COLUMNS": "runner",
+    "RESULT_COLUMNS": "runner",
+    "RunDirError": "runner",
+    "RunResult": "runner",
+    "run_study": "runner",
+    "Scenario": "scenarios",
+    "expand_scenarios": "scenarios",
+    "plan_groups": "scenarios",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "OPTIMISE_COLUMNS",
