@@ -32,21 +32,22 @@ ROWS += [("RE", n) for n in (8, 16, 32)]
 ROWS += [("CS", m) for m in (5, 7, 11, 15)]
 
 
-def thesis_tables() -> list[dict]:
-    """Non-empty THESIS_TABLE_6_1 / 6_2 dicts, or [] when the module or its numbers are absent."""
+def thesis_tables() -> dict[str, dict]:
+    """Tables 6.1 (NF) and 6.2 (F) of the thesis by class, {} when the module is absent."""
     try:
         mod = importlib.import_module("spectral_jax.study._thesis")
     except ImportError:
-        return []
-    tables = [getattr(mod, n, None) for n in ("THESIS_TABLE_6_1", "THESIS_TABLE_6_2")]
-    return [t for t in tables if isinstance(t, dict) and t]
+        return {}
+    return {"NF": mod.THESIS_TABLE_6_1, "F": mod.THESIS_TABLE_6_2}
 
 
 def thesis_mean(tables, key) -> str:
-    for t in tables:
-        if key in t and t[key].get("mean") is not None:
-            return f"{float(t[key]['mean']):.3f}"
-    return "—"
+    """The thesis's mean for (method, N, class), printed as the thesis prints it."""
+    method, n, cls = key
+    entry = tables.get(cls, {}).get((method, n))
+    if entry is None or entry.get("mean") is None:
+        return "—"
+    return f"{float(entry['mean']):.3f}"
 
 
 def mean_de(refl, method, samples, illum, **options) -> float:

@@ -12,7 +12,9 @@ import functools
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from ..filters import radius_to_extent
 from ..representations import REPRESENTATION_METHODS
+from . import _thesis
 from .config import SHAPE_PARAMS
 
 FILTER_PARAMS = ("radius", *SHAPE_PARAMS)
@@ -125,14 +127,29 @@ def improvements(rows: list[Mapping]) -> list[dict]:
     return sorted(out, key=lambda d: (order.index(d["label"]), d["samples"]))
 
 
+def row_extent(row: Mapping) -> float:
+    """The thesis extent e of a filtered PS row: ``radius · Δ_N / 2.5`` (SPEC §4), rounded
+    to 6 decimals so grid extents come out as the integers they are."""
+    return round(float(radius_to_extent(float(row["params"]["radius"]), int(row["samples"]))), 6)
+
+
+def extent_text(row_or_radius, samples: int | None = None) -> str:
+    """``e=7`` for a grid extent, ``e=27.3`` otherwise (from a row, or a radius and N)."""
+    if isinstance(row_or_radius, Mapping):
+        e = row_extent(row_or_radius)
+    else:
+        e = round(float(radius_to_extent(float(row_or_radius), int(samples))), 6)
+    return f"{e:.0f}" if float(e).is_integer() else f"{e:.1f}"
+
+
 def extent_curves(rows: Iterable[Mapping]) -> dict[tuple, dict[float, float]]:
-    """(label, samples, variant, kind) → {extent 2r: lowest mean over shape parameters}."""
+    """(label, samples, variant, kind) → {thesis extent e: lowest mean over shape parameters}."""
     curves: dict[tuple, dict[float, float]] = {}
     for r in rows:
         if r["method"] != "PS" or not r["filter"]:
             continue
         c = curves.setdefault((r["label"], r["samples"], variant(r), r["filter"]), {})
-        e = 2.0 * float(r["params"]["radius"])
+        e = row_extent(r)
         c[e] = min(c.get(e, float("inf")), r["mean"])
     return {k: dict(sorted(v.items())) for k, v in curves.items() if len(v) > 1}
 
@@ -146,41 +163,61 @@ def unfiltered_means(rows: Iterable[Mapping]) -> dict[tuple, float]:
     }
 
 
-def thesis_tables() -> dict[str, dict]:
-    """The thesis's tables from :mod:`._thesis` if present (empty dicts otherwise)."""
-    try:
-        from . import _thesis as t
-    except Exception:  # noqa: BLE001 - written concurrently; any failure means "absent"
-        t = None
-
-    def get(name: str) -> dict:
-        value = getattr(t, name, None) if t is not None else None
-        return dict(value) if isinstance(value, Mapping) else {}
-
-    return {
-        "methods": {**get("THESIS_TABLE_6_1"), **get("THESIS_TABLE_6_2")},
-        "filters": {**get("THESIS_TABLE_A_1"), **get("THESIS_TABLE_A_2")},
-        "improvement": get("THESIS_TABLE_7_1"),
-    }
+def thesis_class(row: Mapping) -> str | None:
+    """``"NF"``/``"F"`` when the row's illuminants are exactly the thesis's set of that class
+    (CIE A, B, C / F2, F7, F11), else None: only then has a row a thesis counterpart."""
+    return _thesis.illuminant_class(str(row.get("illuminants", "")))
 
 
-def thesis_method_value(thesis: Mapping, row: Mapping) -> Mapping | None:
-    """Thesis entry for an unfiltered row (CS only with Sun's periodic ``fourier`` basis)."""
-    if row["filter"] or (row["method"] == "CS" and row["params"].get("basis") != "fourier"):
-        return None
+def label_classes(rows: Iterable[Mapping]) -> dict[str, str | None]:
+    """Label → thesis class of its rows' illuminants (first row of each label)."""
+    out: dict[str, str | None] = {}
+    for r in rows:
+        out.setdefault(r["label"], thesis_class(r))
+    return out
+
+
+def is_thesis_variant(row: Mapping) -> bool:
+    """The thesis's set-up: reference white, ``product: samples``, CS with Sun's periodic
+    Fourier basis (other PS options, e.g. edge, left at their defaults)."""
+    if row.get("white", "reference") != "reference":
+        return False
     if row["params"].get("product", "samples") != "samples":
+        return False
+    drop = ["basis"] if row["method"] == "CS" else []
+    if row["method"] == "CS" and row["params"].get("basis") != "fourier":
+        return False
+    return variant(row, drop) == ""
+
+
+def thesis_method_value(row: Mapping) -> Mapping | None:
+    """Table 6.1/6.2 entry of an unfiltered row (PS4 from Table A.1/A.2's ``none`` row)."""
+    klass = thesis_class(row)
+    if klass is None or row["filter"] or not is_thesis_variant(row):
         return None
-    value = thesis.get((row["method"], row["samples"], row["label"]))
-    return value if isinstance(value, Mapping) else None
+    value = _thesis.methods_table(klass).get((row["method"], int(row["samples"])))
+    if value is None and row["method"] == "PS":
+        value = _thesis.filters_table(klass).get((int(row["samples"]), "none"))
+    return value
 
 
-def thesis_improvement(thesis: Mapping, label: str, samples: int) -> Mapping | None:
-    """Thesis Table 7.1 entry for PS-N at a label, under any plausible key shape."""
-    for key in (("PS", samples, label), (samples, label), (label, samples)):
-        value = thesis.get(key)
-        if isinstance(value, Mapping):
-            return value
-    return None
+def thesis_filter_value(klass: str | None, samples: int, kind: str | None) -> Mapping | None:
+    """Table A.1/A.2 cell for PS-``samples`` with filter ``kind`` (None: unfiltered)."""
+    if klass is None:
+        return None
+    return _thesis.filters_table(klass).get((int(samples), kind or "none"))
+
+
+def thesis_best(klass: str | None, samples: int) -> tuple[str, Mapping] | None:
+    """The thesis's best filter at PS-N of a class (lowest legible mean in Table A.1/A.2)."""
+    if klass is None:
+        return None
+    cells = [
+        (kind, c)
+        for (n, kind), c in _thesis.filters_table(klass).items()
+        if n == samples and kind != "none" and c.get("mean") is not None
+    ]
+    return min(cells, key=lambda kc: kc[1]["mean"]) if cells else None
 
 
 def segmentation_counts(scenarios, reflectances: Mapping, illuminants: Mapping) -> list[dict]:

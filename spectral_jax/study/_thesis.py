@@ -197,3 +197,34 @@ def illuminant_class(illuminants) -> str | None:
         if names == set(members):
             return klass
     return None
+
+
+def _minus(text: str) -> str:
+    return text.replace("-", "−")
+
+
+#: How Tables A.1/A.2 print each grid-point key: symbol and decimals.
+_POINT_FORMAT = {
+    "extent": ("e", 0),
+    "alpha": ("α", 2),
+    "tau": ("τ", 2),
+    "b": ("b", 1),
+    "c": ("c", 1),
+}
+
+
+def number_text(value: float | None, digits: int = 3) -> str:
+    """A thesis number as printed (3 decimals, Unicode minus); ``—`` for an illegible one."""
+    return "—" if value is None else _minus(f"{value:.{digits}f}")
+
+
+def cell_text(cell: dict | None) -> str:
+    """A Table A.1/A.2 cell as the thesis prints it: ``2.424 (1.207) e=5``, ``— (1.436) e=3``,
+    ``9.891 (5.321)`` or ``—`` (nothing legible)."""
+    if not cell or (cell.get("mean") is None and cell.get("std") is None):
+        return "—"
+    text = f"{number_text(cell.get('mean'))} ({number_text(cell.get('std'))})"
+    for key, (symbol, digits) in _POINT_FORMAT.items():
+        if key in cell:
+            text += f" {symbol}={number_text(cell[key], digits)}"
+    return text

@@ -6,9 +6,12 @@
   at most ``PAIRS_LIMIT`` parameter sets).
 * ``filters_<label>.png`` — each filter kind at its best parameters, kernel against x in
   target sample spacings, one panel per N (Figure 4.3).
-* ``extent_<label>.png`` — mean ΔE against extent 2r per filter kind, the best over the
-  shape parameters at each extent, one panel per N (Figures 6.3/6.4); the unfiltered PS
-  mean is the dashed line.
+* ``extent_<label>.png`` — mean ΔE against the thesis's extent e (dense 5 nm samples,
+  r = 2.5·e/Δ_N) per filter kind, the best over the shape parameters at each extent, one
+  panel per N (Figures 6.3/6.4); the unfiltered PS mean is the dashed line. For a label
+  with the thesis's illuminants a star marks each filter's best extent in the thesis
+  (Table A.1/A.2), placed on our curve: the thesis's data (NCS) differ, so the star shows
+  the position of its optimum, not its height.
 """
 
 from __future__ import annotations
@@ -22,9 +25,12 @@ import numpy as np
 from ._analysis import (
     best_per_filter,
     extent_curves,
+    extent_text,
     filter_params,
     headline_rows,
+    label_classes,
     labels,
+    thesis_filter_value,
     unfiltered_means,
 )
 from ._io import atomic_write_with
@@ -106,7 +112,8 @@ def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) ->
         x = np.linspace(-radius * 1.05, radius * 1.05, 801)
         y = np.asarray(kernel(kind, x, radius, **p))
         tag = f" [{var}]" if var else ""
-        axes[n].plot(x, y, label=f"{kind} e={2 * radius:g}{tag} ({r['mean']:.3f})")
+        e = extent_text(radius, n)
+        axes[n].plot(x, y, label=f"{kind} e={e} r={radius:.3g}{tag} ({r['mean']:.3f})")
     for n, ax in axes.items():
         ax.set_title(f"PS{n}, {label}: best filters")
         ax.set_xlabel("x (target sample spacings)")
@@ -117,9 +124,14 @@ def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) ->
 
 
 def extent_sweep(
-    all_curves: Mapping[tuple, Mapping], plain: Mapping[tuple, float], label: str, path: Path
+    all_curves: Mapping[tuple, Mapping],
+    plain: Mapping[tuple, float],
+    label: str,
+    path: Path,
+    thesis_class: str | None = None,
 ) -> Path | None:
-    """Mean ΔE against extent per filter kind (best over shape parameters)."""
+    """Mean ΔE against the thesis's extent e per filter kind (best over shape parameters);
+    with ``thesis_class`` each filter's best extent in the thesis is starred on our curve."""
     curves = {k: v for k, v in all_curves.items() if k[0] == label}
     if not curves:
         return None
@@ -127,13 +139,38 @@ def extent_sweep(
     fig, axes = _panels(ns)
     for (_, n, var, kind), c in curves.items():
         tag = f" [{var}]" if var else ""
-        axes[n].plot(list(c), list(c.values()), marker="o", ms=3, label=f"{kind}{tag}")
+        (line,) = axes[n].plot(list(c), list(c.values()), marker="o", ms=3, label=f"{kind}{tag}")
+        t = thesis_filter_value(thesis_class, n, kind) if not var else None
+        e = t.get("extent") if t else None
+        if e is not None and float(e) in c:
+            axes[n].plot(
+                [e],
+                [c[float(e)]],
+                marker="*",
+                ms=13,
+                color=line.get_color(),
+                mec="k",
+                mew=0.6,
+                ls="none",
+                zorder=5,
+            )
     for n, ax in axes.items():
         for (lab, m, _), mean in plain.items():
             if lab == label and m == n:
                 ax.axhline(mean, color="k", ls="--", lw=1, label="no filter")
+        if thesis_class is not None:
+            ax.plot(
+                [],
+                [],
+                marker="*",
+                ms=10,
+                color="w",
+                mec="k",
+                ls="none",
+                label="thesis's best e (position only)",
+            )
         ax.set_title(f"PS{n}, {label}")
-        ax.set_xlabel("extent 2r (target sample spacings)")
+        ax.set_xlabel("thesis extent e (dense 5 nm samples; r = 2.5·e/Δ_N)")
         ax.set_ylabel("mean ΔE00 (best shape parameters)")
         ax.set_yscale("log")
         ax.legend(fontsize=6)
@@ -145,6 +182,7 @@ def write_figures(rows: list[Mapping], pairs: Mapping, fig_dir: Path) -> list[tu
     """All figures of a run as (caption, path); kinds without data are skipped."""
     headline, best = headline_rows(rows), best_per_filter(rows)
     curves, plain = extent_curves(rows), unfiltered_means(rows)
+    classes = label_classes(rows)
     out = []
     for label in labels(rows):
         slug = _slug(label)
@@ -155,8 +193,17 @@ def write_figures(rows: list[Mapping], pairs: Mapping, fig_dir: Path) -> list[tu
             ),
             (f"Best filters, {label}", filter_shapes(best, label, fig_dir / f"filters_{slug}.png")),
             (
-                f"Mean ΔE00 against extent, {label}",
-                extent_sweep(curves, plain, label, fig_dir / f"extent_{slug}.png"),
+                f"Mean ΔE00 against the thesis's extent e, {label} (Figures 6.3/6.4)"
+                + (
+                    f"; ★ = the thesis's best extent per filter (Table "
+                    f"{'A.1' if classes[label] == 'NF' else 'A.2'}), drawn on our curve: "
+                    "its data (NCS) differ, so the star shows the position, not the height"
+                    if classes.get(label)
+                    else ""
+                ),
+                extent_sweep(
+                    curves, plain, label, fig_dir / f"extent_{slug}.png", classes.get(label)
+                ),
             ),
         ):
             if path is not None:

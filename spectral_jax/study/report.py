@@ -2,9 +2,13 @@
 
 Tables: per label, the statistics of every scenario outside big sweeps (Tables 6.1/6.2);
 the best parameters of each filter kind per N and label (Tables A.1/A.2); the improvement
-of the best filter over unfiltered PS at the same N and label (Table 7.1). Where
-:mod:`spectral_jax.study._thesis` has the thesis's numbers they stand beside ours; the
-thesis used the NCS atlas, this project public data, so agreement is in kind, not digits.
+of the best filter over unfiltered PS at the same N and label (Table 7.1). Where a label's
+illuminants are exactly the thesis's set of a class (NF: A, B, C; F: F2, F7, F11), the
+thesis's printed numbers (:mod:`spectral_jax.study._thesis`) stand beside ours in
+``thesis (NCS)`` columns with our/thesis ratios, and Tables 6.1/6.2, A.1/A.2 and 7.1 are
+repeated in the thesis's own layout. The thesis used the NCS atlas, this project public
+data, so agreement is in kind, not digits. The report ends with the thesis's five
+conclusions, each checked on this run (:mod:`._conclusions`).
 """
 
 from __future__ import annotations
@@ -14,22 +18,44 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from . import _thesis
 from ._analysis import (
     best_per_filter,
+    extent_text,
     filter_params,
     headline_rows,
     improvements,
+    is_thesis_variant,
+    label_classes,
     labels,
-    thesis_improvement,
+    row_extent,
+    thesis_best,
+    thesis_filter_value,
     thesis_method_value,
-    thesis_tables,
 )
+from ._conclusions import check_conclusions, conclusions_markdown
 from ._values import format_number
 
 MAX_TABLE_ROWS = 200
 DATA_NOTE = (
-    "The thesis evaluated reflectances of the NCS atlas; this project uses public data "
-    "(colour-science's sets or your CSV), so compare trends and orders of magnitude, not digits."
+    f"The thesis ({_thesis.SHORT_CITATION}) evaluated the {_thesis.DATA} atlas (not public); "
+    "this project uses public data (colour-science's sets or your CSV), so compare trends and "
+    "orders of magnitude, not digits; `thesis (NCS)` columns print the thesis's own numbers."
+)
+#: Header of every column that prints a thesis number.
+THESIS_COLUMN = "thesis (NCS)"
+RATIO_COLUMN = "ours/thesis"
+#: Filters in the order of the thesis's Tables A.1/A.2.
+FILTER_ORDER = (
+    "none",
+    "box",
+    "tent",
+    "welch",
+    "gaussian",
+    "mitchell",
+    "lanczos",
+    "hann",
+    "hamming",
 )
 
 
@@ -44,21 +70,39 @@ def table(header: Sequence[str], body: Sequence[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
-def params_text(params: Mapping[str, Any]) -> str:
-    """``r=2.5 (e=5), b=-1, c=0.5`` — radius with the thesis's extent beside it."""
+def params_text(params: Mapping[str, Any], samples: int | None = None) -> str:
+    """``r=0.46875 (e=5), b=-1, c=0.5`` — the radius (target spacings) with the thesis's
+    extent e = r·Δ_N/2.5 beside it (needs N; without ``samples`` the radius alone)."""
     parts = []
     for k, v in params.items():
         if k == "radius":
-            parts.append(f"r={format_number(v)} (e={format_number(2 * float(v))})")
+            e = f" (e={extent_text(v, samples)})" if samples is not None else ""
+            parts.append(f"r={format_number(round(float(v), 6))}{e}")
         else:
             parts.append(f"{k}={format_number(v)}")
     return ", ".join(parts)
 
 
-def _thesis_text(entry: Mapping | None) -> str:
-    if not entry:
+def ratio_text(ours: float | None, thesis: float | None) -> str:
+    """ours / thesis to two decimals, ``—`` when either is missing."""
+    if ours is None or not thesis:
         return "—"
-    return ", ".join(f"{k}={format_number(v)}" for k, v in entry.items())
+    return f"{float(ours) / float(thesis):.2f}"
+
+
+def our_cell_text(row: Mapping) -> str:
+    """Our row in the thesis's cell format: ``mean (σ) e=… shape=…``."""
+    cell = {"mean": row["mean"], "std": row["std"]}
+    if row["filter"]:
+        e = row_extent(row)
+        cell["extent"] = e if not float(e).is_integer() else int(e)
+        cell.update({k: v for k, v in row["params"].items() if k in ("alpha", "tau", "b", "c")})
+    text = _thesis.cell_text(cell)
+    if row["filter"] and not float(cell["extent"]).is_integer():
+        text = text.replace(
+            f"e={_thesis.number_text(cell['extent'], 0)}", f"e={cell['extent']:.1f}"
+        )
+    return text
 
 
 def _header(config: Mapping, meta: Mapping) -> str:
@@ -85,16 +129,17 @@ def _header(config: Mapping, meta: Mapping) -> str:
     return "\n".join(lines)
 
 
-def scenario_tables(rows: list[Mapping], thesis: Mapping) -> str:
+def scenario_tables(rows: list[Mapping]) -> str:
     """Per label: statistics of each scenario outside parameter sweeps and of the best
-    setting of each sweep (Tables 6.1/6.2)."""
+    setting of each sweep (Tables 6.1/6.2), with the thesis's mean where it has one."""
     out = [
         "## Results per scenario (Tables 6.1/6.2)",
         "\nScenarios outside parameter sweeps, and the best setting of each sweep.",
     ]
-    has_thesis = bool(thesis)
     headline = headline_rows(rows)
+    classes = label_classes(rows)
     for label in labels(rows):
+        has_thesis = classes.get(label) is not None
         chosen = [r for r in headline if r["label"] == label]
         swept = sum(1 for r in rows if r["label"] == label) - len(chosen)
         out.append(f"\n### {label}\n")
@@ -103,7 +148,7 @@ def scenario_tables(rows: list[Mapping], thesis: Mapping) -> str:
             continue
         header = ["scenario", "n", "mean", "σ", "median", "q2.5", "q25", "q75", "q97.5", "max"]
         if has_thesis:
-            header.append("thesis mean")
+            header += [THESIS_COLUMN, RATIO_COLUMN]
         body = []
         for r in chosen[:MAX_TABLE_ROWS]:
             cells = [
@@ -115,8 +160,9 @@ def scenario_tables(rows: list[Mapping], thesis: Mapping) -> str:
                 ),
             ]
             if has_thesis:
-                t = thesis_method_value(thesis, r)
-                cells.append(_f(t.get("mean")) if t else "—")
+                t = thesis_method_value(r)
+                t_mean = t.get("mean") if t else None
+                cells += [_thesis.number_text(t_mean), ratio_text(r["mean"], t_mean)]
             body.append(cells)
         out.append(table(header, body))
         if len(chosen) > MAX_TABLE_ROWS:
@@ -126,24 +172,100 @@ def scenario_tables(rows: list[Mapping], thesis: Mapping) -> str:
                 f"\n{swept} further rows of parameter sweeps are summarised below "
                 "and listed in results.csv."
             )
-    if not has_thesis:
-        out.append("\nThesis values: not available (spectral_jax.study._thesis has none).")
+    if not any(classes.values()):
+        out.append(
+            "\nNo thesis counterpart: no label has exactly the thesis's illuminants "
+            "(NF: A, B, C; F: FL2, FL7, FL11)."
+        )
     return "\n".join(out)
 
 
-def best_filter_tables(rows: list[Mapping], thesis: Mapping) -> str:
-    """Per label: each filter kind's lowest-mean parameters per N (Tables A.1/A.2)."""
+def thesis_methods_tables(rows: list[Mapping]) -> str:
+    """Tables 6.1/6.2 in the thesis's layout (its row order, by its mean): our statistics of
+    each method beside the thesis's, for labels with the thesis's illuminants."""
+    classes = label_classes(rows)
+    out = []
+    stats = ("mean", "std", "median", "q2_5", "q25", "q75", "q97_5")
+    for label in labels(rows):
+        klass = classes.get(label)
+        if klass is None:
+            continue
+        ours = {
+            (r["method"], int(r["samples"])): r
+            for r in rows
+            if r["label"] == label and not r["filter"] and is_thesis_variant(r)
+        }
+        table_t = _thesis.methods_table(klass)
+        if not set(ours) & set(table_t):
+            continue
+        order = sorted((k for k in table_t if k in ours), key=lambda k: ours[k]["mean"])
+        rank = {k: i + 1 for i, k in enumerate(order)}
+        body = []
+        for t_rank, (key, t) in enumerate(table_t.items(), 1):
+            r = ours.get(key)
+            body.append(
+                [
+                    f"{key[0]}{key[1]}",
+                    *((_f(r[k]) for k in stats) if r else ["—"] * len(stats)),
+                    rank.get(key, "—"),
+                    *(_thesis.number_text(t[k]) for k in stats),
+                    t_rank,
+                    ratio_text(r["mean"] if r else None, t["mean"]),
+                ]
+            )
+        number = "6.1" if klass == "NF" else "6.2"
+        header = [
+            "method",
+            "mean",
+            "σ",
+            "median",
+            "q2.5",
+            "q25",
+            "q75",
+            "q97.5",
+            "our rank",
+            *(
+                f"{THESIS_COLUMN} {h}"
+                for h in ("mean", "σ", "median", "q2.5", "q25", "q75", "q97.5")
+            ),
+            "thesis rank",
+            RATIO_COLUMN,
+        ]
+        out += [
+            f"\n### Table {number} side by side — {label} ({klass})\n",
+            "Rows in the thesis's order (its means ascending); ranks among the methods both "
+            "have. CS: Sun's periodic Fourier basis, as in the thesis.\n",
+            table(header, body),
+        ]
+    if not out:
+        return ""
+    return "## The thesis's Tables 6.1/6.2 side by side\n" + "\n".join(out)
+
+
+def best_filter_tables(rows: list[Mapping]) -> str:
+    """Per label: each filter kind's lowest-mean parameters per N (Tables A.1/A.2), the
+    unfiltered PS row as ``none``, the thesis's printed best beside them."""
     best = best_per_filter(rows)
     out = ["## Best parameters per filter (Tables A.1/A.2)"]
     if not best:
         return out[0] + "\n\nNo filtered PS scenarios in this config."
+    classes = label_classes(rows)
+    plain = {
+        (r["label"], int(r["samples"])): r
+        for r in rows
+        if r["method"] == "PS" and not r["filter"] and is_thesis_variant(r)
+    }
     for label in labels(rows):
-        entries = sorted(
-            ((k, r) for k, r in best.items() if k[0] == label),
-            key=lambda kr: (kr[0][1], kr[0][2], kr[1]["mean"]),
-        )
+        klass = classes.get(label)
+        entries = [(k, r) for k, r in best.items() if k[0] == label]
         if not entries:
             continue
+        entries += [
+            ((label, n, "", None), plain[(label, n)])
+            for n in sorted({k[1] for k, _ in entries})
+            if (label, n) in plain
+        ]
+        entries.sort(key=lambda kr: (kr[0][1], kr[0][2], FILTER_ORDER.index(kr[0][3] or "none")))
         show_var = any(k[2] for k, _ in entries)
         header = [
             "N",
@@ -156,26 +278,63 @@ def best_filter_tables(rows: list[Mapping], thesis: Mapping) -> str:
             "q97.5",
             "max",
         ]
-        if thesis:
-            header.append("thesis")
+        if klass:
+            header += [THESIS_COLUMN, RATIO_COLUMN]
         body = []
         for (_, n, var, kind), r in entries:
             cells = [
                 n,
-                kind,
+                kind or "none",
                 *([var or "—"] if show_var else []),
-                params_text(filter_params(r)),
+                params_text(filter_params(r), n) if kind else "unfiltered",
                 *(_f(r[k]) for k in ("mean", "std", "median", "q97_5", "max")),
             ]
-            if thesis:
-                cells.append(_thesis_text(thesis.get(("PS", n, label, kind))))
+            if klass:
+                t = thesis_filter_value(klass, n, kind) if not var else None
+                cells += [_thesis.cell_text(t), ratio_text(r["mean"], t and t.get("mean"))]
             body.append(cells)
         out += [f"\n### {label}\n", table(header, body)]
+        layout = _filter_layout(label, klass, entries)
+        if layout:
+            out += ["", layout]
     return "\n".join(out)
 
 
-def improvement_table(rows: list[Mapping], thesis: Mapping) -> str:
-    """Best filtered PS vs unfiltered PS at the same N and label (Table 7.1)."""
+def _filter_layout(label: str, klass: str | None, entries) -> str:
+    """Table A.1/A.2 in the thesis's layout: filters × N, our cell beside the thesis's."""
+    if klass is None:
+        return ""
+    cells = {(n, kind or "none"): r for (_, n, var, kind), r in entries if not var}
+    ns = sorted(
+        {n for n, _ in cells if any((n, k) in _thesis.filters_table(klass) for k in FILTER_ORDER)}
+    )
+    if not ns:
+        return ""
+    number = "A.1" if klass == "NF" else "A.2"
+    header = ["filter"]
+    for n in ns:
+        header += [f"PS{n} ours", f"PS{n} {THESIS_COLUMN}"]
+    body = []
+    for kind in FILTER_ORDER:
+        if not any((n, kind) in cells for n in ns):
+            continue
+        row = [kind]
+        for n in ns:
+            r = cells.get((n, kind))
+            row += [
+                our_cell_text(r) if r else "—",
+                _thesis.cell_text(thesis_filter_value(klass, n, kind)),
+            ]
+        body.append(row)
+    return (
+        f"Table {number} layout, {label} ({klass}): mean (σ) and the best grid point "
+        "(extent e in dense 5 nm samples, r = 2.5·e/Δ_N):\n\n" + table(header, body)
+    )
+
+
+def improvement_table(rows: list[Mapping]) -> str:
+    """Best filtered PS vs unfiltered PS at the same N and label (Table 7.1), with the
+    thesis's unfiltered and best-filter means where it has them."""
     title = "## Improvement from filtering (Table 7.1)"
     has_filtered = any(r["method"] == "PS" and r["filter"] for r in rows)
     if not has_filtered:
@@ -186,6 +345,8 @@ def improvement_table(rows: list[Mapping], thesis: Mapping) -> str:
             f"{title}\n\nNeeds an unfiltered PS scenario (method: PS, no filter) at the "
             "same N and label as the filtered ones; this config has none."
         )
+    classes = label_classes(rows)
+    has_thesis = any(classes.get(d["label"]) for d in items)
     show_var = any(d["variant"] for d in items)
     header = [
         "label",
@@ -197,8 +358,13 @@ def improvement_table(rows: list[Mapping], thesis: Mapping) -> str:
         "mean",
         "reduction",
     ]
-    if thesis:
-        header.append("thesis")
+    if has_thesis:
+        header += [
+            f"{THESIS_COLUMN} unfiltered",
+            f"{THESIS_COLUMN} best filter",
+            f"{THESIS_COLUMN} reduction",
+            RATIO_COLUMN,
+        ]
     body = []
     for d in items:
         b = d["best"]
@@ -208,20 +374,76 @@ def improvement_table(rows: list[Mapping], thesis: Mapping) -> str:
             *([d["variant"] or "—"] if show_var else []),
             _f(d["unfiltered"]["mean"]),
             b["filter"],
-            params_text(filter_params(b)),
+            params_text(filter_params(b), d["samples"]),
             _f(b["mean"]),
             f"{d['reduction']:.1f} %",
         ]
-        if thesis:
-            cells.append(_thesis_text(thesis_improvement(thesis, d["label"], d["samples"])))
+        if has_thesis:
+            klass = classes.get(d["label"]) if not d["variant"] else None
+            none = thesis_filter_value(klass, d["samples"], None)
+            tb = thesis_best(klass, d["samples"])
+            t_none = none.get("mean") if none else None
+            if tb and t_none:
+                red = 100 * (t_none - tb[1]["mean"]) / t_none
+                cells += [
+                    _thesis.number_text(t_none),
+                    f"{tb[0]} {_thesis.number_text(tb[1]['mean'])}",
+                    f"{red:.2f} %",
+                    ratio_text(b["mean"], tb[1]["mean"]),
+                ]
+            else:
+                cells += [_thesis.number_text(t_none), "—", "—", "—"]
         body.append(cells)
-    note = (
-        "\n\nThe project brief summarises the thesis's result as a ~85 % reduction of "
-        "point-sampling error under fluorescent light by a well-chosen filter (NCS atlas; "
-        "the per-N figures of its Table 7.1 are not available to us)."
+    text = f"{title}\n\nReduction of the mean ΔE00 by the best filter.\n\n{table(header, body)}"
+    if has_thesis:
+        text += (
+            "\n\nThesis columns: its unfiltered PS-N and its best legible filter at that N "
+            "(Tables A.1/A.2); ours/thesis compares the best filtered means."
+        )
+    layout = _table_7_1(rows)
+    if layout:
+        text += "\n\n" + layout
+    fig = _thesis.THESIS_FIGURE_A_1
+    text += (
+        f"\n\nFor reference, the thesis's Figure A.1 (a ColorChecker rendered with point "
+        f"sampling): mean ΔE00 {_thesis.number_text(fig['without'])} without and "
+        f"{_thesis.number_text(fig['with'])} with the ideal sampling-rate conversion and a "
+        f"low-pass filter ({_thesis.number_text(fig['change_pct'], 2)} %); no counterpart here."
     )
-    return f"{title}\n\nReduction of the mean ΔE00 by the best filter.\n\n{table(header, body)}" + (
-        "" if thesis else note
+    return text
+
+
+def _table_7_1(rows: list[Mapping]) -> str:
+    """Table 7.1's layout (PS16 under F: unfiltered, Mitchell, Lanczos, tent), ours and the
+    thesis's, where the run has PS16 under the thesis's F illuminants."""
+    t71 = _thesis.THESIS_TABLE_7_1
+    n, klass = t71["samples"], t71["class"]
+    ours: dict[str, Mapping] = {}
+    for r in rows:
+        if r["method"] != "PS" or int(r["samples"]) != n or not is_thesis_variant(r):
+            continue
+        if label_classes([r]).get(r["label"]) != klass:
+            continue
+        kind = r["filter"] or "none"
+        if kind not in ours or r["mean"] < ours[kind]["mean"]:
+            ours[kind] = r
+    if "none" not in ours or not set(t71["filters"]) & set(ours):
+        return ""
+    base = ours["none"]["mean"]
+    header = ["", "none", *t71["filters"]]
+    our_cells = [_f(base)]
+    thesis_cells = [_thesis.number_text(t71["none"])]
+    ratio_cells = [ratio_text(base, t71["none"])]
+    for kind, t in t71["filters"].items():
+        r = ours.get(kind)
+        our_cells.append(f"{_f(r['mean'])} ({100 * (r['mean'] / base - 1):+.2f} %)" if r else "—")
+        thesis_cells.append(
+            f"{_thesis.number_text(t['mean'])} ({_thesis.number_text(t['change_pct'], 2)} %)"
+        )
+        ratio_cells.append(ratio_text(r["mean"] if r else None, t["mean"]))
+    body = [["ours", *our_cells], [THESIS_COLUMN, *thesis_cells], [RATIO_COLUMN, *ratio_cells]]
+    return f"Table 7.1 layout (PS{n}, {klass}, best grid setting of each filter):\n\n" + table(
+        header, body
     )
 
 
@@ -256,18 +478,20 @@ def render_report(
     base: Path | None = None,
     segmentation: list[Mapping] | None = None,
 ) -> str:
-    """The whole report.md text."""
-    thesis = thesis_tables()
+    """The whole report.md text; it ends with the thesis's conclusions checked on this run."""
     base = base or (figures[0][1].parent.parent if figures else Path("."))
     sections = [
         _header(config, meta),
-        scenario_tables(rows, thesis["methods"]),
-        best_filter_tables(rows, thesis["filters"]),
-        improvement_table(rows, thesis["improvement"]),
+        scenario_tables(rows),
+        thesis_methods_tables(rows),
+        best_filter_tables(rows),
+        improvement_table(rows),
         segmentation_table(segmentation or []),
         _figures_md(figures, base),
     ]
     if optimise is not None:
         md = str(optimise.get("markdown") or "").strip()
         sections.append(md if md.startswith("#") else f"## Optimisation\n\n{md or '(none)'}")
+    opt_rows = list(optimise.get("rows") or []) if optimise is not None else []
+    sections.append(conclusions_markdown(check_conclusions(rows, opt_rows)))
     return "\n\n".join(s for s in sections if s) + "\n"

@@ -31,8 +31,8 @@ from ..evaluation import (
     Evaluator,
     resolve_illuminants,
     resolve_reflectances,
-    summary_statistics,
 )
+from ..evaluation._stats import summary_statistics_batch
 from ._columns import OPTIMISE_COLUMNS, RESULT_COLUMNS
 from ._errors import ConfigError
 from ._io import (
@@ -311,10 +311,10 @@ def _run_group(g: Group, ctx: dict, done: dict, bar) -> int:
             written += len(records)
             continue
         share = (time.perf_counter() - t0) / len(batch)
-        means = de.reshape(len(batch), -1).mean(axis=1)
-        best = int(np.argmin(means))
+        columns = summary_statistics_batch(de)  # one numpy pass per statistic, not per row
+        best = int(np.argmin(columns["mean"]))
         for i, (p, d) in enumerate(zip(batch, de, strict=True)):
-            stats = summary_statistics(d)
+            stats = {k: v[i] for k, v in columns.items()}
             for s in uniq[p]:
                 if (s.name, g.row_label) in done:
                     continue
