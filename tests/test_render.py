@@ -198,3 +198,35 @@ def test_render_spectra_checks_before_rendering(mi):
         render_spectra(([350.0, 700.0], [1.0, 1.0]), [([400.0, 700.0], [0.5, 0.5])])
     with pytest.raises(ValueError, match="reflectance 0"):
         render_spectra(([400.0, 700.0], [1.0, 1.0]), [([400.0, 900.0], [0.5, 0.5])])
+
+
+def test_render_section_runs_in_a_study(mi, tmp_path):
+    import csv
+
+    from spectral_jax.render._study import RENDER_COLUMNS
+    from spectral_jax.study import run_study
+
+    cfg = _cfg(
+        {
+            "illuminants": ["A"],
+            "spp": 256,
+            "seeds": [0],
+            "representations": [{"method": "PS", "samples": 8}, {"method": "RS", "samples": 8}],
+        }
+    )
+    run_study(cfg, tmp_path, progress=False)
+    with open(tmp_path / "render.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == RENDER_COLUMNS
+    assert len(rows) == 24 * 3  # PS8 × (interpolants, samples) + RS8 × samples
+    assert {(r["method"], r["product"]) for r in rows} == {
+        ("PS", "interpolants"),
+        ("PS", "samples"),
+        ("RS", "samples"),
+    }
+    inter = [r for r in rows if r["product"] == "interpolants"]
+    gap = [abs(float(r["de_render"]) - float(r["de_predicted"])) for r in inter]
+    assert max(gap) < 0.005
+    assert (tmp_path / "render_checker.png").stat().st_size > 10_000
+    assert (tmp_path / "render_bars.png").stat().st_size > 10_000
+    assert "Renderer in the loop" in (tmp_path / "report.md").read_text(encoding="utf-8")

@@ -17,6 +17,7 @@ import functools
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import jax
 import numpy as np
 
 from .._grid import WAVELENGTHS
@@ -138,6 +139,15 @@ def render_spectra(
     return raw * scale, w_raw * scale
 
 
+@functools.partial(jax.jit, static_argnames=("rep", "role"))
+def _encode(rep, role, spectra, params, state):
+    """``rep.encode`` compiled once per representation (eager, the spike segmentation of
+    CS/RE dispatches hundreds of small ops)."""
+    if role is None:
+        return rep.encode(spectra, params, state)
+    return rep.encode(spectra, params, state, role=role)
+
+
 def represented_spectra(
     rep, spectra, params: Mapping | None = None, state: Any = None, role: str = "reflectances"
 ):
@@ -154,10 +164,10 @@ def represented_spectra(
 
     spectra = np.asarray(spectra, dtype=np.float64).reshape(-1, WAVELENGTHS.size)
     if isinstance(rep, PointSampling):
-        values = rep.encode(spectra, dict(params or {}), state, role=role)
+        values = _encode(rep, role, spectra, dict(params or {}), state)
         wl = np.asarray(rep.sample_wavelengths(params), dtype=np.float64)
         return wl, np.asarray(values, dtype=np.float64)
-    coeffs = rep.encode(spectra, dict(params or {}), state)
+    coeffs = _encode(rep, None, spectra, dict(params or {}), state)
     if isinstance(rep, SpikedRepresentation):
         smooth, spikes = coeffs
         dense = np.asarray(smooth) + np.asarray(spikes)
