@@ -6,7 +6,8 @@ renders the 24 ColorChecker patches under CIE A twice: on the dense grid, and ex
 360–830 nm (A from its Planck formula, each reflectance held at its end values), and prints
 the ΔE00 between the two (each against its own white render), i.e. what the truncation to
 380–780 nm changes in a renderer that would see the whole table. It also prints the largest
-difference between Mitsuba's CIE 1931 table and ours on the 5 nm nodes.
+difference between Mitsuba's CIE 1931 table and ours on the 5 nm nodes, and the render noise
+(seed-to-seed ΔE00) of the project's scene against the same scene with emitter sampling.
 
 Run: ``.venv/bin/python experiments/render_range.py`` (needs the ``render`` extra).
 """
@@ -45,5 +46,38 @@ def main() -> None:
     )
 
 
+def noise(spp: int = 4096, emitter_samples: int = 0) -> np.ndarray:
+    """Seed-to-seed ΔE00 (seed 0 vs seed 1, each against its own white render) of the 24
+    patches under FL11 with the project's scene, or with emitter sampling switched on."""
+    from spectral_jax.render import patch_scene, spectrum_dict
+
+    mi = mitsuba()
+    _, refl = sj.datasets.reflectances("ohta24")
+    sky = spectrum_dict(WAVELENGTHS, sj.datasets.illuminant("FL11"))
+
+    def raw(r, seed):
+        d = patch_scene(spectrum_dict(WAVELENGTHS, r), sky, spp, seed)
+        d["integrator"]["emitter_samples"] = emitter_samples
+        from spectral_jax.render._render import _mitsuba_value
+
+        scene = mi.load_dict(_mitsuba_value(mi, "", d))
+        return np.asarray(mi.render(scene, seed=seed), dtype=np.float64).reshape(-1)[:3]
+
+    labs = []
+    for seed in (0, 1):
+        w = raw(np.ones(81), seed)
+        xyz = np.array([raw(r, seed) for r in np.asarray(refl)]) * 100 / w[1]
+        labs.append(np.asarray(sj.xyz_to_lab(xyz, w * 100 / w[1])))
+    return np.asarray(sj.ciede2000(labs[0], labs[1]))
+
+
+def print_noise() -> None:
+    for spp, es in ((4096, 0), (65536, 0), (65536, 1)):
+        d = noise(spp, es)
+        what = "BSDF sampling only" if es == 0 else "BSDF + emitter sampling (MIS)"
+        print(f"FL11 seed 0 vs 1, {spp} spp, {what}: ΔE00 mean {d.mean():.5f}, max {d.max():.5f}")
+
+
 if __name__ == "__main__":
     main()
+    print_noise()
