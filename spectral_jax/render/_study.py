@@ -97,7 +97,10 @@ def _build(entry: Mapping):
             params = {**params, "wavelengths": check_wavelengths(entry["wavelengths"], samples)}
     rep = representation(method, samples, **entry["options"], **extra)
     if method == "PS" and rep.filtered:
-        rep.sampling_matrix(params, np.float64)  # checks the numbers now (radius range …)
+        import jax
+
+        dtype = np.float64 if jax.config.jax_enable_x64 else np.float32
+        rep.sampling_matrix(params, dtype)  # checks the numbers now (radius range …)
     return rep, params
 
 
