@@ -1,6 +1,8 @@
 # Tables A.1/A.2 and 7.1 of the thesis (Kment 2011): PS-4/8/16 through each of the eight
-# resampling filters, every odd extent 3…21 (radius = extent / 2), shape parameters on
-# the thesis's grids, plus unfiltered PS at the same N for the improvement table.
+# resampling filters, every odd extent 3…21 (dense 5 nm samples the window covers; radius
+# r = 2.5·e/Δ_N target spacings, SPEC §4: PS16 e = 3 → 0.28, e = 21 → 1.97), shape
+# parameters on the thesis's grids, plus unfiltered PS at the same N for Tables A.1/A.2's
+# "none" row and Table 7.1. The report prints the thesis's Tables A.1/A.2/7.1 beside ours.
 # Per N and label: box/tent/welch/hann/hamming 10 each, gaussian 10 × 100 alpha,
 # lanczos 10 × 100 tau, mitchell 10 × 31 b × 31 c = 9,610 → 11,660 filtered scenarios;
 # × 3 N = 34,980 (+3 unfiltered) scenarios, × 2 labels = 69,966 rows (each 3 × 342 pairs).
@@ -31,7 +33,7 @@ scenarios:
     edge: zero
     filter:
       kind: [box, tent, welch, gaussian, mitchell, lanczos, hann, hamming]
-      extent: {grid: [3, 21, 2]}
+      extent: {grid: [3, 21, 2]}       # thesis extent e → r = 2.5·e/Δ_N per N
       alpha: {grid: [0.05, 5, 0.05]}   # gaussian only
       tau: {grid: [0.05, 5, 0.05]}     # lanczos only
       b: {grid: [-3, 3, 0.2]}          # mitchell only

@@ -46,3 +46,221 @@ def test_evaluate_accepts_extent():
     with pytest.raises(ValueError, match="extent must be > 0"):
         sj.evaluate("PS", 8, filter={"kind": "hann", "extent": 0}, **kw)
     assert math.isfinite(float(by_extent.mean()))
+
+
+# -- the transcribed tables and the report's thesis columns against shared/thesis_tables.md --
+
+import re  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from spectral_jax.study import _thesis  # noqa: E402
+from spectral_jax.study._conclusions import check_conclusions, conclusions_markdown  # noqa: E402
+from spectral_jax.study.report import (  # noqa: E402
+    best_filter_tables,
+    improvement_table,
+    scenario_tables,
+    thesis_methods_tables,
+)
+
+TABLES_MD = Path(__file__).resolve().parents[2] / "shared" / "thesis_tables.md"
+STATS = ("mean", "std", "median", "q2_5", "q25", "q75", "q97_5")
+ILLUMINANTS = {"NF": "A+B+C", "F": "FL2+FL7+FL11"}
+
+
+@pytest.fixture(scope="module")
+def md():
+    """The thesis's tables parsed from the shared markdown: {section title: (header, rows)}."""
+    if not TABLES_MD.is_file():
+        pytest.skip(f"{TABLES_MD} not present")
+    out = {}
+    for block in TABLES_MD.read_text(encoding="utf-8").split("\n## ")[1:]:
+        title = block.splitlines()[0].split(" — ")[0].strip()
+        lines = [ln for ln in block.splitlines() if ln.startswith("|")]
+        cells = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in lines]
+        if cells:  # sections without a table (Figure A.1, the conclusions) are prose
+            out[title] = (cells[0], [c for c in cells[1:] if not c[0].startswith("---")])
+    return out
+
+
+def _num(text: str):
+    return None if text == "—" else float(text.replace("−", "-"))
+
+
+def md_methods(md, klass):
+    """(method, N) → the row's printed cells (mean … Q97.5) of Table 6.1 / 6.2."""
+    _, body = md["Table 6.1" if klass == "NF" else "Table 6.2"]
+    return {(m[1], int(m[2])): r[1:] for r in body for m in [re.fullmatch(r"([A-Z]+)(\d+)", r[0])]}
+
+
+def md_filters(md, klass):
+    """(N, kind) → the printed cell text of Table A.1 / A.2."""
+    head, body = md["Table A.1" if klass == "NF" else "Table A.2"]
+    ns = [int(h[2:]) for h in head[1:]]
+    return {(n, r[0].lower()): c for r in body for n, c in zip(ns, r[1:], strict=True)}
+
+
+def test_transcribed_tables_equal_the_markdown(md):
+    for klass in ("NF", "F"):
+        printed = md_methods(md, klass)
+        assert set(printed) == set(_thesis.methods_table(klass))
+        for key, cells in printed.items():
+            assert [_thesis.methods_table(klass)[key][s] for s in STATS] == [_num(c) for c in cells]
+        cells = md_filters(md, klass)
+        assert set(cells) == set(_thesis.filters_table(klass))
+        for key, text in cells.items():  # every cell, legible parts and "—" alike
+            assert _thesis.cell_text(_thesis.filters_table(klass)[key]) == text, key
+    head, (row,) = md["Table 7.1"]
+    t71 = _thesis.THESIS_TABLE_7_1
+    assert _num(row[0]) == t71["none"] and head[1:] == ["Mitchell", "Lanczos", "tent"]
+    for kind, text in zip(("mitchell", "lanczos", "tent"), row[1:], strict=True):
+        mean, pct = re.fullmatch(r"(\S+) \((\S+) %\)", text).groups()
+        assert (_num(mean), _num(pct)) == tuple(t71["filters"][kind].values())
+    text = TABLES_MD.read_text(encoding="utf-8")
+    fig = _thesis.THESIS_FIGURE_A_1
+    assert f"{fig['without']} without and {fig['with']} with" in text
+    assert "1,927" in _thesis.DATA and "NCS" in _thesis.DATA
+
+
+def _row(method, n, klass, mean, kind=None, cell=None, **params):
+    """A synthetic results row (the runner's row shape)."""
+    if kind:
+        params["radius"] = extent_to_radius(params.pop("extent", 5), n)
+    return {
+        "name": f"x/{method}{n}" + (f"/{kind}" if kind else ""),
+        "method": method,
+        "samples": n,
+        "label": klass,
+        "illuminants": ILLUMINANTS[klass],
+        "filter": kind or "",
+        "params": params,
+        "white": "reference",
+        "n": 10,
+        **dict.fromkeys(STATS[1:], 0.5),
+        "mean": mean,
+        "max": 9.0,
+    }
+
+
+def thesis_rows(klass, scale=1.0):
+    """The thesis's own tables as results rows (means × ``scale``; illegible cells left out)."""
+    rows = []
+    for (m, n), stats in _thesis.methods_table(klass).items():
+        extra = {"basis": "fourier"} if m == "CS" else {}
+        rows.append(_row(m, n, klass, scale * stats["mean"], **extra))
+    for (n, kind), c in _thesis.filters_table(klass).items():
+        if c.get("mean") is None or (kind == "none" and n != 4):
+            continue
+        if kind != "none" and "extent" not in c:  # no grid point printed: no row to build
+            continue
+        shape = {k: c[k] for k in ("alpha", "tau", "b", "c") if k in c}
+        if kind == "none":
+            rows.append(_row("PS", n, klass, scale * c["mean"]))
+        else:
+            rows.append(_row("PS", n, klass, scale * c["mean"], kind, extent=c["extent"], **shape))
+    return rows
+
+
+def _tables(text):
+    """Every markdown table of ``text`` as (header, rows of cells)."""
+    out, block = [], []
+    for line in [*text.splitlines(), ""]:
+        if line.startswith("|"):
+            block.append([c.strip() for c in line.strip().strip("|").split("|")])
+        elif block:
+            out.append((block[0], [b for b in block[2:]]))
+            block = []
+    return out
+
+
+@pytest.mark.parametrize("klass", ["NF", "F"])
+def test_report_thesis_columns_equal_the_markdown(md, klass):
+    """Each printed `thesis (NCS)` value is the shared table's, cell for cell."""
+    rows = thesis_rows(klass, scale=1.5)
+    methods, filters = md_methods(md, klass), md_filters(md, klass)
+    checked = 0
+    # Tables 6.1/6.2 side by side: seven thesis statistics per method
+    ((head, body),) = _tables(thesis_methods_tables(rows))
+    cols = [i for i, h in enumerate(head) if h.startswith("thesis (NCS)")]
+    for r in body:
+        key = re.fullmatch(r"([A-Z]+)(\d+)", r[0]).groups()
+        assert [r[i] for i in cols] == methods[(key[0], int(key[1]))]
+        assert r[head.index("ours/thesis")] == "1.50"
+        checked += len(cols)
+    # per-scenario tables: the thesis mean of each unfiltered method (PS4 from Table A.x)
+    for head, body in _tables(scenario_tables(rows)):
+        for r in body:
+            m = re.fullmatch(r"`x/([A-Z]+)(\d+)`", r[0])
+            if m and (m[1], int(m[2])) in methods:
+                assert r[head.index("thesis (NCS)")] == methods[(m[1], int(m[2]))][0]
+                checked += 1
+            elif m:
+                assert r[head.index("thesis (NCS)")] == filters[(int(m[2]), "none")].split()[0]
+                checked += 1
+    # Tables A.1/A.2: the long table and the layout table
+    long_table, layout = _tables(best_filter_tables(rows))
+    head, body = long_table
+    for r in body:
+        cell = r[head.index("thesis (NCS)")]
+        assert cell == filters[(int(r[0]), r[1])], r
+        checked += 1
+    head, body = layout
+    for r in body:
+        for i, h in enumerate(head):
+            if h.endswith("thesis (NCS)"):
+                assert r[i] == filters[(int(h.split()[0][2:]), r[0])]
+                checked += 1
+    # Table 7.1: best filter per N from Tables A.x, and the 7.1 layout (F only)
+    tables = _tables(improvement_table(rows))
+    head, body = tables[0]
+    for r in body:
+        none = filters[(int(r[1]), "none")].split()[0]
+        assert r[head.index("thesis (NCS) unfiltered")] == none
+        kind, mean = r[head.index("thesis (NCS) best filter")].split()
+        assert filters[(int(r[1]), kind)].split()[0] == mean
+        checked += 2
+    if klass == "F":
+        head, body = tables[1]
+        _, t71 = md["Table 7.1"]
+        assert body[1][0] == "thesis (NCS)" and body[1][1:] == t71[0]
+        checked += 4
+    assert checked > 60
+
+
+def test_conclusions_reproduced_on_the_thesis_own_numbers():
+    """Fed the thesis's own tables, every claim its tables can decide holds — except
+    conclusion 4's "tent the best one-parameter filter", which its Table A.2 contradicts
+    (box 2.424 < tent 2.598 at PS16 under F)."""
+    c = check_conclusions(thesis_rows("NF") + thesis_rows("F"))
+    assert [x.status for x in c] == ["✓", "✓", "✓", "✗", "✓"]
+    failing = [p for p in c[3].parts if p.ok is False]
+    assert [p.claim for p in failing] == ["tent the best one-parameter filter"]
+    assert "box 2.424" in failing[0].figures
+    assert c[4].parts[1].ok is None  # no optimise rows: the solver part is not testable
+    text = conclusions_markdown(c)
+    assert text.count("✓ reproduced") == 4 and "✗ differs" in text
+    assert "not testable in this run" in text
+
+
+def test_conclusions_differ_with_the_deciding_figures():
+    nf = [_row("PS", 16, "NF", 0.8), _row("RS", 16, "NF", 0.7), _row("RE", 16, "NF", 0.75)]
+    f = [
+        _row("PS", 16, "F", 1.5),
+        _row("RS", 16, "F", 2.0),
+        _row("CS", 15, "F", 0.9, basis="fourier"),
+        _row("PS", 16, "F", 1.6, "tent", extent=7),
+        _row("PS", 16, "F", 1.2, "lanczos", extent=9, tau=2.0),
+    ]
+    c = check_conclusions(nf + f)
+    assert c[0].status == "✗" and "PS16 0.800 > RS16 0.700" in c[0].parts[1].figures
+    assert c[1].status == "✗" and "RS16 2.000 ≥ PS16 1.500" in c[1].parts[1].figures
+    assert c[1].parts[2].ok is False and "1.9×" in c[1].parts[2].figures
+    assert c[2].status == "✗" and "tent 1.600 ≥ unfiltered 1.500" in c[2].parts[0].figures
+    assert c[2].parts[1].ok is None  # no filtered PS16 under NF
+    assert c[3].parts[0].ok is None  # no Mitchell: the ranking cannot be tested
+
+
+def test_conclusions_not_testable_without_matching_rows():
+    other = {**_row("PS", 16, "F", 1.0), "illuminants": "D65", "label": "day"}
+    c = check_conclusions([other])
+    assert [x.status for x in c] == ["not testable"] * 5
+    assert "not testable in this run" in conclusions_markdown(c)

@@ -21,8 +21,9 @@ from ._analysis import is_thesis_variant, row_extent, thesis_class
 METHODS = ("PS", "RS", "RE", "CS")
 #: Filters with the extent as their only parameter (Gaussian has α, Lanczos τ, Mitchell b, c).
 ONE_PARAMETER = ("box", "tent", "welch", "hann", "hamming")
-#: Under NF at PS16 "slightly worsen": the filter's best is at most this factor of unfiltered.
-SLIGHTLY = 1.10
+#: Under NF at PS16 "slightly worsen": the filter's best is at most this factor of
+#: unfiltered (the thesis's own worst, Table A.1: Welch 0.675 vs 0.605, +11.6 %).
+SLIGHTLY = 1.20
 #: "Degrades sharply": PS under F at least this many times its NF error at the same N.
 SHARPLY = 3.0
 #: "Good enough" under NF (the thesis: most means below 1.0 ΔE00).
@@ -61,11 +62,13 @@ def _f(v: float) -> str:
 
 
 def method_rows(rows: Iterable[Mapping], klass: str) -> dict[tuple[str, int], Mapping]:
-    """(method, N) → the unfiltered row of the thesis's set-up under class ``klass``."""
+    """(method, N) → the unfiltered row of the thesis's set-up under class ``klass``, for
+    the (method, N) of Tables 6.1/6.2 (conclusions 1 and 2 are about those)."""
+    sizes = set(_thesis.methods_table(klass))
     out: dict[tuple[str, int], Mapping] = {}
     for r in rows:
         if r["method"] in METHODS and not r["filter"] and thesis_class(r) == klass:
-            if is_thesis_variant(r):
+            if is_thesis_variant(r) and (r["method"], int(r["samples"])) in sizes:
                 out.setdefault((r["method"], int(r["samples"])), r)
     return out
 
@@ -99,11 +102,16 @@ def conclusion_1(rows: Sequence[Mapping]) -> Conclusion:
         parts = (Part("NF means", None, "no unfiltered method rows under A, B, C"),)
         return Conclusion(1, _thesis.THESIS_CONCLUSIONS[0], parts)
     below = sorted((r for r in nf.values() if r["mean"] < GOOD_ENOUGH), key=lambda r: r["mean"])
+    several = len({m for m, _ in nf}) > 1  # "almost every method" needs more than one
     most = Part(
         f"most NF means < {GOOD_ENOUGH:g}",
-        len(below) > len(nf) / 2,
-        f"{len(below)} of {len(nf)} below {GOOD_ENOUGH:g} "
-        f"({', '.join(_named(r) for r in below) or 'none'})",
+        len(below) > len(nf) / 2 if several else None,
+        (
+            f"{len(below)} of {len(nf)} below {GOOD_ENOUGH:g} "
+            f"({', '.join(_named(r) for r in below) or 'none'})"
+        )
+        if several
+        else f"one method only ({', '.join(_named(r) for r in nf.values())})",
     )
     lines, ok = [], []
     for n in sorted({n for (m, n) in nf if m == "PS"}):
@@ -232,11 +240,28 @@ def conclusion_4(rows: Sequence[Mapping]) -> Conclusion:
     if {"mitchell", "lanczos"} <= set(kinds):
         order_ok = kinds[:2] == ["mitchell", "lanczos"]
     ranking = Part("Mitchell first, Lanczos second", order_ok, text)
-    one = [k for k in kinds if k in ONE_PARAMETER]
+    one = [(k, r) for k, r in best if k in ONE_PARAMETER]
+    t_cells = [
+        (k, c["mean"])
+        for (m, k), c in _thesis.filters_table("F").items()
+        if m == n and k in ONE_PARAMETER and c.get("mean") is not None
+    ]
+    t_best = min(t_cells, key=lambda kc: kc[1]) if t_cells else None
     tent = Part(
         "tent the best one-parameter filter",
-        (one[0] == "tent") if "tent" in one and len(one) > 1 else None,
-        f"best one-parameter filter: {one[0]}" if one else "no one-parameter filters",
+        (one[0][0] == "tent") if "tent" in dict(one) and len(one) > 1 else None,
+        (
+            f"best one-parameter filter: {one[0][0]} {_f(one[0][1]['mean'])}"
+            + (f", tent {_f(dict(one)['tent']['mean'])}" if "tent" in dict(one) else "")
+            + (
+                f" (the thesis's own Table A.2 at PS{n}: {t_best[0]} {_f(t_best[1])} is its "
+                "best one-parameter filter)"
+                if t_best
+                else ""
+            )
+        )
+        if one
+        else "no one-parameter filters",
     )
     if len(ns) < 2:
         return Conclusion(4, claim, (ranking, tent, Part("wide filters", None, "one N only")))

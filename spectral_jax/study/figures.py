@@ -123,6 +123,17 @@ def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) ->
     return _save(fig, path)
 
 
+def _plain_log_labels(minor: bool = False):
+    """Log-axis tick labels as plain numbers (``0.6``, ``20``) instead of ``6×10⁻¹``."""
+    from matplotlib.ticker import LogFormatter
+
+    class Plain(LogFormatter):
+        def __call__(self, x, pos=None):  # label where LogFormatter would, as %.3g
+            return f"{x:.3g}" if super().__call__(x, pos) else ""
+
+    return Plain(labelOnlyBase=False, minor_thresholds=(2, 0.5) if minor else (2, 0.4))
+
+
 def extent_sweep(
     all_curves: Mapping[tuple, Mapping],
     plain: Mapping[tuple, float],
@@ -169,12 +180,24 @@ def extent_sweep(
                 ls="none",
                 label="thesis's best e (position only)",
             )
-        ax.set_title(f"PS{n}, {label}")
-        ax.set_xlabel("thesis extent e (dense 5 nm samples; r = 2.5·e/Δ_N)")
+        ax.set_title(f"PS{n}, {label}  (r = 2.5·e/Δ_N)")
+        ax.set_xlabel("thesis extent e (dense 5 nm samples)")
+        xs = sorted({e for k, c in curves.items() if k[1] == n for e in c})
+        if len(xs) <= 12:
+            ax.set_xticks(xs, [f"{e:g}" for e in xs])
         ax.set_ylabel("mean ΔE00 (best shape parameters)")
         ax.set_yscale("log")
-        ax.legend(fontsize=6)
-    fig.tight_layout()
+        ax.yaxis.set_major_formatter(_plain_log_labels())
+        ax.yaxis.set_minor_formatter(_plain_log_labels(minor=True))
+        ax.grid(alpha=0.3, which="both")
+    # one legend below the panels: the curves stay uncovered
+    handles, names = max((ax.get_legend_handles_labels() for ax in axes.values()), key=len)
+    w, h = fig.get_size_inches()
+    ncol = max(1, min(len(names), int(w / 1.15)))
+    extra = 0.25 * -(-len(names) // ncol) + 0.2
+    fig.set_size_inches(w, h + extra)
+    fig.legend(handles, names, loc="lower center", ncol=ncol, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, extra / (h + extra), 1, 1))
     return _save(fig, path)
 
 
