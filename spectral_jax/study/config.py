@@ -22,6 +22,7 @@ from typing import Any
 
 import yaml
 
+from .._limits import check_limit, current_limits, limit, override_limits, validate_limits
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
 from ..evaluation import WHITE_MODES
 from ..filters import EDGE_MODES, FILTER_KERNELS, MAX_RADIUS, extent_to_radius
@@ -40,11 +41,13 @@ TOP_KEYS = (
     "white",
     "scenarios",
     "optimise",
+    "render",
     "chunk",
     "batch_size",
+    "limits",
 )
 #: Keys that steer how a run is executed but not its numbers: left out of the hash.
-EXECUTION_KEYS = ("chunk", "batch_size")
+EXECUTION_KEYS = ("chunk", "batch_size", "limits")
 DEFAULT_CHUNK = 64
 DEFAULT_BATCH_SIZE = 256
 #: Options with a closed set of values (validated here to name the key and the choices).
@@ -237,6 +240,7 @@ def _scenario(spec: Any, where: str, default_white: str) -> dict:
         lambda x: is_number(x) and float(x).is_integer() and x >= 1,
         "a positive integer",
     )
+    check_limit("samples", max(samples), f"{where}.samples", ConfigError)
     white = value_list(
         spec.get("white", default_white), f"{where}.white", lambda x: isinstance(x, str), "a string"
     )
@@ -254,6 +258,8 @@ def _scenario(spec: Any, where: str, default_white: str) -> dict:
         options[key] = _option(key, spec[key], f"{where}.{key}")
         if key == "max_radius" and min(options[key]) <= 0:
             raise ConfigError(f"{where}.max_radius: must be > 0, got {options[key]}")
+        if key == "max_radius":
+            check_limit("max_radius", max(options[key]), f"{where}.max_radius", ConfigError)
     filters: list[dict] = []
     if spec.get("filter") is not None:
         if methods != ["PS"]:
@@ -331,28 +337,56 @@ def _optimise(spec: Any, base_dir: Path) -> dict:
     return opt.validate_optimise(dict(spec), where="optimise")
 
 
-def validate_config(raw: Any, base_dir: str | Path = ".") -> dict:
-    """Check a parsed config strictly and return the resolved config (see module doc)."""
+def validate_config(
+    raw: Any, base_dir: str | Path = ".", limits: Mapping[str, float] | None = None
+) -> dict:
+    """Check a parsed config strictly and return the resolved config (see module doc).
+
+    Sizes are checked against the caps of :mod:`spectral_jax._limits` before anything is
+    built: the defaults, raised or lowered by the config's ``limits:`` section and then by
+    ``limits`` (the CLI's ``--limit``). The caps in force are kept in the resolved config
+    (``limits``, an execution key: not part of the hash)."""
     expect_type(raw, Mapping, "config", "a mapping at the top level")
     check_keys(raw, TOP_KEYS, "config")
+    try:
+        own = validate_limits(raw.get("limits"), "limits")
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+    with override_limits({**own, **(limits or {})}):
+        config = _validate_config(raw, base_dir)
+        config["limits"] = current_limits()
+    return config
+
+
+def _validate_config(raw: Any, base_dir: str | Path) -> dict:
     for key in ("name", "illuminants"):
         if key not in raw:
             raise ConfigError(f"config: missing required key {key!r}")
-    if "scenarios" not in raw and "optimise" not in raw:
-        raise ConfigError("config: missing required key 'scenarios' (or an 'optimise' section)")
+    if "scenarios" not in raw and "optimise" not in raw and "render" not in raw:
+        raise ConfigError(
+            "config: missing required key 'scenarios' (or an 'optimise' or 'render' section)"
+        )
     name = expect_type(raw["name"], str, "name", "a string")
     white = _choice(raw.get("white", "reference"), WHITE_MODES, "white", "white")
     scenarios = expect_type(raw.get("scenarios", []), list, "scenarios", "a list of scenarios")
-    if not scenarios and "optimise" not in raw:
-        raise ConfigError("scenarios: needs at least one scenario (or an 'optimise' section)")
+    if not scenarios and "optimise" not in raw and "render" not in raw:
+        raise ConfigError(
+            "scenarios: needs at least one scenario (or an 'optimise' or 'render' section)"
+        )
+    check_limit("scenarios", len(scenarios), "scenarios", ConfigError)
     resolved = [_scenario(s, f"scenarios[{i}]", white) for i, s in enumerate(scenarios)]
+    from .scenarios import count_scenarios
+
+    check_limit("scenarios", count_scenarios({"scenarios": resolved}), "scenarios", ConfigError)
     names = [s["name"] for s in resolved]
     for i, n in enumerate(names):
         if n in names[:i]:
             raise ConfigError(f"scenarios[{i}].name: {n!r} is used by an earlier scenario")
+    description = expect_type(raw.get("description", ""), str, "description", "text")
+    check_limit("description_chars", len(description), "description", ConfigError)
     config = {
         "name": name,
-        "description": expect_type(raw.get("description", ""), str, "description", "text"),
+        "description": description,
         "reflectances": _reflectances(raw.get("reflectances", "builtin"), Path(base_dir)),
         "illuminants": _illuminants(raw["illuminants"]),
         "white": white,
@@ -363,6 +397,10 @@ def validate_config(raw: Any, base_dir: str | Path = ".") -> dict:
         "chunk": _positive_int(raw.get("chunk", DEFAULT_CHUNK), "chunk"),
         "batch_size": _positive_int(raw.get("batch_size", DEFAULT_BATCH_SIZE), "batch_size"),
     }
+    if raw.get("render") is not None:  # only when present: other configs keep their hash
+        from ..render._study import validate_render
+
+        config["render"] = validate_render(raw["render"], config["illuminants"], Path(base_dir))
     from .scenarios import check_representations, check_unique_names
 
     check_representations(config)
@@ -395,15 +433,33 @@ _StrictLoader.add_constructor(
 )
 
 
-def load_config(path: str | Path) -> dict:
+def load_config(path: str | Path, limits: Mapping[str, float] | None = None) -> dict:
     """Parse a YAML file and validate it (CSV paths are relative to the file).
 
-    Errors name the file: ``cfg.yaml: scenarios[0].filter.kind: unknown filter …``."""
+    Errors name the file: ``cfg.yaml: scenarios[0].filter.kind: unknown filter …``. A file
+    larger than ``limits.config_bytes`` (only ``limits`` can raise it: the file is not read)
+    or not UTF-8 text is rejected before parsing."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with override_limits(limits):
+            cap = limit("config_bytes")
+        size = path.stat().st_size
+        if size > cap:
+            raise ConfigError(
+                f"{path}: config file is {size:,} bytes, over the cap {int(cap):,} "
+                f"(limits.config_bytes; raise it with --limit config_bytes=… if you mean it)"
+            )
+        with open(path, "rb") as fh:
+            data = fh.read(int(cap) + 1)
+        text = data.decode("utf-8")
     except OSError as e:
         raise ConfigError(f"{path}: cannot read config ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not a YAML text file (not UTF-8 at byte {e.start})") from None
+    except ValueError as e:  # a bad --limit value
+        raise ConfigError(f"{path}: {e}") from None
+    if "\x00" in text:
+        raise ConfigError(f"{path}: not a YAML text file (contains NUL bytes)")
     try:
         raw = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as e:
@@ -412,7 +468,7 @@ def load_config(path: str | Path) -> dict:
         at = f" (line {mark.line + 1})" if mark is not None else ""
         raise ConfigError(f"{path}: invalid YAML{at}: {first}") from None
     try:
-        return validate_config(raw, path.resolve().parent)
+        return validate_config(raw, path.resolve().parent, limits)
     except ConfigError as e:
         raise type(e)(f"{path}: {e}") from None
 
