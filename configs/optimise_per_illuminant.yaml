@@ -1,7 +1,9 @@
 # Gradient tuning vs the thesis's grid search, per illuminant and per class.
 # Mitchell, Lanczos and Gaussian for PS8 and PS16; tuned jointly per class (NF, F) and for
 # each illuminant alone (A, B, C, FL2, FL7, FL11); optimistix BFGS and jaxopt L-BFGS-B next
-# to the thesis-resolution grid. Run: spectral-jax run configs/optimise_per_illuminant.yaml --out DIR
+# to the thesis-resolution grid (extents 3…21, r = 2.5·e/Δ_N). The radius bounds are the
+# per-N defaults (optimise.default_radius_bounds: from e = 2 to 10.5 target spacings), which
+# contain the whole thesis grid. Run: spectral-jax run configs/optimise_per_illuminant.yaml --out DIR
 name: optimise_per_illuminant
 reflectances: builtin
 illuminants:
@@ -16,14 +18,14 @@ optimise:
   filters:
     mitchell:
       tune: [radius, b, c]
-      bounds: {radius: [0.5, 10.5], b: [-3, 3], c: [-3, 3]}
+      bounds: {b: [-3, 3], c: [-3, 3]}   # radius: default_radius_bounds(N)
       start: {radius: 2.5, b: 0.33, c: 0.33}
     lanczos:
       tune: [radius, tau]
-      bounds: {radius: [0.5, 10.5], tau: [0.05, 5]}
+      bounds: {tau: [0.05, 5]}
     gaussian:
       tune: [radius, alpha]
-      bounds: {radius: [0.5, 10.5], alpha: [0.0001, 5]}
+      bounds: {alpha: [0.0001, 5]}
   per: [label, illuminant]
   solvers: [optimistix-bfgs, jaxopt-lbfgsb, grid]
   starts: 6                  # 6 starts keep Mitchell PS16 under 2 % of the grid's evaluations

@@ -1,6 +1,6 @@
 # What `make demo` runs (about two minutes on 2 CPU cores): the study's key result in small.
 # Unfiltered point sampling is fine under smooth (NF) light and poor under fluorescent (F)
-# light; a good resampling filter (Mitchell, b = -1, c = 0.5, extent 5 at PS16) recovers
+# light; a good resampling filter (e.g. Mitchell, b = -1, c = 0.5, radius 2.5 at PS16) recovers
 # most of it, close to Riemann sums (RS), enhanced Riemann sums (RE) and Sun's composite
 # model (CS) at the same storage.
 name: quickstart
@@ -13,6 +13,7 @@ illuminants:
   NF: [A, B, C]
   F: [FL2, FL7, FL11]
 white: reference
+# Extents e are the thesis's (dense 5 nm samples): radius r = 2.5·e/Δ_N (PS16: e = 11 → 1.03).
 scenarios:
   - name: unfiltered
     method: PS

@@ -264,3 +264,38 @@ def test_conclusions_not_testable_without_matching_rows():
     c = check_conclusions([other])
     assert [x.status for x in c] == ["not testable"] * 5
     assert "not testable in this run" in conclusions_markdown(c)
+
+
+def test_optimise_side_by_side_three_rows(md):
+    """Per target: the thesis's printed best (Table A.2 cell), the thesis grid on our data and
+    the gradient optimum, each with the thesis's mean and ours/thesis; an optimum beyond
+    e = 21 is flagged."""
+    from types import SimpleNamespace
+
+    from spectral_jax.study.optimise import _side_by_side_table, default_radius_bounds
+
+    cfg = {"product": "samples", "grid": {}, "filters": {"mitchell": {"bounds": {}}}}
+    grid = SimpleNamespace(
+        solver="grid", mean=0.787, params={"radius": extent_to_radius(21, 16), "b": -0.4, "c": 1.2}
+    )
+    bfgs = SimpleNamespace(
+        solver="optimistix-bfgs", mean=0.70, params={"radius": 3.3, "b": -1.9, "c": -0.7}
+    )
+    items = [("F: FL2+FL7+FL11", [bfgs, grid], ["radius", "b", "c"])]
+    ((head, body),) = _tables(_side_by_side_table(cfg, "mitchell", 16, items))
+    assert [r[1] for r in body] == [
+        "thesis's printed best (NCS, 1,927 colours)",
+        "thesis grid, our data",
+        "gradient optimum (optimistix-bfgs)",
+    ]
+    printed = md_filters(md, "F")[(16, "mitchell")]  # 1.644 (0.793) e=19 b=−0.4 c=1.0
+    assert all(r[head.index("thesis (NCS)")] == printed.split()[0] for r in body)
+    assert body[0][head.index("extent e")] == "19" and body[1][head.index("extent e")] == "21"
+    assert body[1][head.index("ours/thesis")] == f"{0.787 / 1.644:.2f}"
+    assert body[2][head.index("extent e")] == f"{radius_to_extent(3.3, 16):.1f}"  # 35.2
+    assert "outside the thesis's grid" in body[2][-1] and body[1][-1] == ""
+    lo, hi = default_radius_bounds(16)
+    assert lo < extent_to_radius(3, 16) and hi > 3.3  # the defaults hold grid and optimum
+    for n in (4, 8, 16, 32):
+        lo, hi = default_radius_bounds(n)
+        assert lo < extent_to_radius(3, n) and hi > extent_to_radius(21, n)

@@ -449,6 +449,11 @@ def _side_by_side_table(cfg, kind: str, n: int, items) -> str:
 
     thesis_grid = {**THESIS_GRID, **cfg["grid"]} == THESIS_GRID
     grid_name = "thesis grid, our data" if thesis_grid else "configured grid, our data"
+    given = cfg["filters"].get(kind)
+    bounds = given.get("bounds") if isinstance(given, Mapping) else None
+    lo, hi = (bounds or {}).get("radius", default_radius_bounds(n))
+    if thesis_grid and (lo > extent_to_radius(3, n) + 1e-12 or hi < extent_to_radius(21, n)):
+        grid_name = f"thesis grid inside radius bounds [{lo:g}, {hi:g}], our data"
     e_lo, e_hi = min(EXTENTS), max(EXTENTS)
     lines = [
         f"| target | setting | mean ΔE00 | thesis ({DATA.split(',')[0]}) | ours/thesis | "

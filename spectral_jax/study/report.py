@@ -447,6 +447,30 @@ def _table_7_1(rows: list[Mapping]) -> str:
     )
 
 
+def thesis_filter_layouts(rows: list[Mapping]) -> str:
+    """Only the Table A.1/A.2 layout tables of :func:`best_filter_tables` (for summaries)."""
+    best = best_per_filter(rows)
+    classes = label_classes(rows)
+    plain = {
+        (r["label"], int(r["samples"])): r
+        for r in rows
+        if r["method"] == "PS" and not r["filter"] and is_thesis_variant(r)
+    }
+    parts = []
+    for label in labels(rows):
+        entries = [(k, r) for k, r in best.items() if k[0] == label]
+        entries += [((label, n, "", None), r) for (lab, n), r in plain.items() if lab == label]
+        layout = _filter_layout(label, classes.get(label), entries)
+        if layout:
+            parts.append(layout)
+    return "\n\n".join(parts)
+
+
+def table_7_1_layout(rows: list[Mapping]) -> str:
+    """Table 7.1 in the thesis's layout (public form of the improvement section's table)."""
+    return _table_7_1(rows)
+
+
 def _figures_md(figures: list[tuple[str, Path]], base: Path) -> str:
     if not figures:
         return "## Figures\n\nNone (no data of the kinds plotted)."
