@@ -2,8 +2,8 @@
 
 Tunes Mitchell (radius, b, c) and Lanczos (radius, tau) under F jointly (FL2+FL7+FL11) with
 optimistix BFGS and jaxopt L-BFGS-B, runs the thesis-resolution grid (extent 3..21 step 2 →
-radius e/2; b, c in [−3, 3] step 0.2; tau in [0.05, 5] step 0.05), then Mitchell alone under
-FL2 and FL7, and prints a side-by-side table. Run: ``.venv/bin/python
+radius 2.5·e/Δ_N, SPEC §4; b, c in [−3, 3] step 0.2; tau in [0.05, 5] step 0.05), then
+Mitchell alone under FL2 and FL7, and prints a side-by-side table. Run: ``.venv/bin/python
 experiments/optimise_compare.py [--starts 6]``.
 """
 
@@ -20,10 +20,13 @@ import spectral_jax as sj  # noqa: E402
 from spectral_jax.evaluation import Evaluator, resolve_illuminants  # noqa: E402
 from spectral_jax.representations import PointSampling  # noqa: E402
 from spectral_jax.solvers import Objective, tune  # noqa: E402
+from spectral_jax.study.optimise import default_radius_bounds  # noqa: E402
 
+#: Radius bounds: the per-N default (from e = 2 to 10.5 spacings), around the whole thesis grid.
+RADIUS = default_radius_bounds(16)
 BOUNDS = {
-    "mitchell": {"radius": (0.5, 10.5), "b": (-3.0, 3.0), "c": (-3.0, 3.0)},
-    "lanczos": {"radius": (0.5, 10.5), "tau": (0.05, 5.0)},
+    "mitchell": {"radius": RADIUS, "b": (-3.0, 3.0), "c": (-3.0, 3.0)},
+    "lanczos": {"radius": RADIUS, "tau": (0.05, 5.0)},
 }
 SOLVERS = ("optimistix-bfgs", "jaxopt-lbfgsb", "grid")
 
