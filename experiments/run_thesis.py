@@ -139,6 +139,28 @@ def readme_table(methods: list[dict], filters: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def reductions(filters: list[dict]) -> str:
+    """One sentence: the best grid filter's reduction of PS-N's mean under F, ours and the
+    thesis's (Tables A.2/7.1)."""
+    from spectral_jax.study._analysis import extent_text, improvements, thesis_best
+    from spectral_jax.study._thesis import THESIS_TABLE_A_2
+
+    parts = []
+    for d in improvements(filters):
+        if d["label"] != "F" or d["variant"]:
+            continue
+        n, b = d["samples"], d["best"]
+        t = thesis_best("F", n)
+        none = _best(filters, "F", n, None)
+        t_none = THESIS_TABLE_A_2[(n, "none")]["mean"]
+        t_red = 100 * (t_none - t[1]["mean"]) / t_none if t else None
+        parts.append(
+            f"PS{n}'s by {d['reduction']:.1f} % ({none['mean']:.3f} → {b['mean']:.3f}, "
+            f"{b['filter']} e = {extent_text(b)}; thesis {t_red:.1f} %, {t[0]})"
+        )
+    return "Under F the best grid filter cuts " + "; ".join(parts) + "."
+
+
 def machine(meta: Mapping) -> str:
     return (
         f"jax {meta.get('jax')} on {meta.get('device')}, x64 {meta.get('x64')}, "
@@ -174,7 +196,7 @@ def summary(runs: Path) -> tuple[str, str]:
         "",
         must_show(filters),
         "",
-        thesis_methods_tables(methods).replace("## ", "### ", 1),
+        thesis_methods_tables(methods).split("\n", 1)[1].strip(),  # without its ## title
         "",
         "### Tables A.1/A.2 side by side",
         "",
@@ -194,6 +216,8 @@ def summary(runs: Path) -> tuple[str, str]:
         f"written by `python experiments/run_thesis.py --write` from the two thesis runs "
         f"(2-core CPU, float64; {f_meta.get('started', '')[:10]}); e is the thesis's extent:\n\n"
         + readme_table(methods, filters)
+        + "\n\n"
+        + reductions(filters)
     )
     return "\n".join(head), readme
 

@@ -83,6 +83,11 @@ def params_text(params: Mapping[str, Any], samples: int | None = None) -> str:
     return ", ".join(parts)
 
 
+def _named_class(label: str, klass: str) -> str:
+    """``NF`` for a label named after its class, else ``day (NF)``."""
+    return label if label == klass else f"{label} ({klass})"
+
+
 def ratio_text(ours: float | None, thesis: float | None) -> str:
     """ours / thesis to two decimals, ``—`` when either is missing."""
     if ours is None or not thesis:
@@ -232,7 +237,7 @@ def thesis_methods_tables(rows: list[Mapping]) -> str:
             RATIO_COLUMN,
         ]
         out += [
-            f"\n### Table {number} side by side — {label} ({klass})\n",
+            f"\n### Table {number} side by side — {_named_class(label, klass)}\n",
             "Rows in the thesis's order (its means ascending); ranks among the methods both "
             "have. CS: Sun's periodic Fourier basis, as in the thesis.\n",
             table(header, body),
@@ -327,7 +332,7 @@ def _filter_layout(label: str, klass: str | None, entries) -> str:
             ]
         body.append(row)
     return (
-        f"Table {number} layout, {label} ({klass}): mean (σ) and the best grid point "
+        f"Table {number} layout, {_named_class(label, klass)}: mean (σ) and the best grid point "
         "(extent e in dense 5 nm samples, r = 2.5·e/Δ_N):\n\n" + table(header, body)
     )
 
