@@ -213,11 +213,11 @@ def summary(runs: Path) -> tuple[str, str]:
     ]
     readme = (
         f"Mean ΔE00 on `builtin` (342 reflectances) beside the thesis's (NCS, 1,927 colours), "
-        f"written by `python experiments/run_thesis.py --write` from the two thesis runs "
-        f"(2-core CPU, float64; {f_meta.get('started', '')[:10]}); e is the thesis's extent:\n\n"
-        + readme_table(methods, filters)
-        + "\n\n"
-        + reductions(filters)
+        f"written by `python experiments/run_thesis.py --write` from `spectral-jax run "
+        f"configs/thesis_methods.yaml` and `configs/thesis_filters.yaml` (this project's 2-core "
+        f"CPU machine, float64; {f_meta.get('started', '')[:10]}); e is the thesis's extent "
+        "(r = 2.5·e/Δ_N); ours and thesis Mitchell/Lanczos/tent are each one's best grid "
+        "point:\n\n" + readme_table(methods, filters) + "\n\n" + reductions(filters)
     )
     return "\n".join(head), readme
 
