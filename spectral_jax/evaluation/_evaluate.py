@@ -64,6 +64,8 @@ def _delta_e(rep, white, params, illum, refl, lab_ref, white_ref, k, state):
 
 @functools.partial(jax.jit, static_argnames=("rep", "white", "chunk", "reduce"))
 def _delta_e_batch(rep, white, params, illum, refl, lab_ref, white_ref, k, state, chunk, reduce):
+    """ΔE of P parameter sets, P a multiple of ``chunk``: ``lax.map`` over chunks of
+    ``chunk`` sets, ``vmap`` within a chunk (bounded memory)."""
     one = functools.partial(
         _delta_e.__wrapped__,
         rep,
@@ -81,13 +83,27 @@ def _delta_e_batch(rep, white, params, illum, refl, lab_ref, white_ref, k, state
         return jnp.mean(d) if reduce == "mean" else d
 
     size = jax.tree.leaves(params)[0].shape[0]
-    n_chunks = -(-size // chunk)
-    pad = n_chunks * chunk - size
-    padded = jax.tree.map(lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], pad, 0)]), params)
-    chunks = jax.tree.map(lambda x: x.reshape(n_chunks, chunk, *x.shape[1:]), padded)
+    n_chunks = size // chunk
+    chunks = jax.tree.map(lambda x: x.reshape(n_chunks, chunk, *x.shape[1:]), params)
     out = jax.lax.map(jax.vmap(f), chunks)
-    out = out.reshape(n_chunks * chunk, *out.shape[2:])
-    return out[:size]
+    return out.reshape(n_chunks * chunk, *out.shape[2:])
+
+
+@functools.cache
+def parameter_mesh(devices: int):
+    """A 1-D ``jax.sharding.Mesh`` (axis ``"p"``) over the first ``devices`` local devices."""
+    from jax.sharding import Mesh
+
+    local = jax.local_devices()
+    if not 1 <= devices <= len(local):
+        raise ValueError(f"devices must be in 1..{len(local)} (local devices), got {devices}")
+    return Mesh(np.asarray(local[:devices]), ("p",))
+
+
+def bucket_size(size: int) -> int:
+    """The padded batch size for ``size`` parameter sets: the next power of two (so ragged
+    groups of 3, 5, 7 … sets reuse one compiled program per bucket)."""
+    return 1 << max(0, int(size) - 1).bit_length()
 
 
 def _is_concrete(x) -> bool:
@@ -321,11 +337,67 @@ class Evaluator:
     def mean(self, params: Mapping | None = None):
         return jnp.mean(self.delta_e(params))
 
-    def batch(self, params: Mapping, chunk: int = 64, reduce: str | None = "mean"):
-        """ΔE for P parameter sets (dict of (P,) arrays): (P,) means or (P, I, K)."""
+    #: Local devices :meth:`batch` splits the parameter axis over (None: all of them).
+    devices: int | None = None
+
+    def batch(
+        self,
+        params: Mapping,
+        chunk: int = 64,
+        reduce: str | None = "mean",
+        devices: int | None = None,
+    ):
+        """ΔE for P parameter sets (dict of (P,) arrays): (P,) means or (P, I, K).
+
+        P is padded (repeating the last set) to a power of two and to a multiple of
+        ``devices × chunk``, so batches of nearby sizes share one compiled program. The
+        parameter axis is sharded over ``devices`` local devices (default
+        :attr:`devices`, else all local devices: ``jax.local_device_count()``) with a
+        ``Mesh`` and ``NamedSharding``; the values equal a one-device run exactly. For
+        several hosts call ``jax.distributed.initialize()`` first and give each process
+        its share of the parameter sets (:func:`spectral_jax.solvers.grid_search` does).
+        """
         params = self._canonical(params)
-        chunk = int(max(1, min(chunk, jax.tree.leaves(params)[0].shape[0])))
-        return _delta_e_batch(self.rep, self.white, params, *self._args(), chunk, reduce)
+        size = int(jax.tree.leaves(params)[0].shape[0])
+        n_dev = int(devices or self.devices or jax.local_device_count())
+        bucket = bucket_size(size)
+        chunk = int(max(1, min(chunk, bucket)))
+        step = n_dev * chunk
+        padded = -(-bucket // step) * step
+        if padded != size:
+            params = jax.tree.map(
+                lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], padded - size, 0)]), params
+            )
+        traced = any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params))
+        if n_dev > 1 and not traced:
+            out = self._sharded_batch(params, chunk, reduce, n_dev)
+        else:
+            out = _delta_e_batch(self.rep, self.white, params, *self._args(), chunk, reduce)
+        return out if padded == size else out[:size]
+
+    def _sharded_batch(self, params: dict, chunk: int, reduce, n_dev: int):
+        """:meth:`batch` with the parameter axis split over ``n_dev`` local devices.
+
+        The parameters are placed with a ``NamedSharding`` over a 1-D ``Mesh`` (axis
+        ``"p"``); each device then runs the *same* single-device program on its shard
+        (dispatched asynchronously, so the devices work concurrently), and the shards are
+        assembled into one global array with that sharding. Running the identical program
+        makes the values equal a one-device run bit for bit (an SPMD-partitioned
+        ``shard_map`` program fuses differently and differs by rounding, ~1e-13).
+        """
+        from jax.sharding import NamedSharding, PartitionSpec
+
+        mesh = parameter_mesh(n_dev)
+        sharding = NamedSharding(mesh, PartitionSpec("p"))
+        leaves, tree = jax.tree.flatten(jax.device_put(params, sharding))
+        by_device = [{s.device: s.data for s in leaf.addressable_shards} for leaf in leaves]
+        outs = []
+        for d in mesh.devices.flat:
+            shard = jax.tree.unflatten(tree, [m[d] for m in by_device])
+            args = jax.device_put(self._args(), d)
+            outs.append(_delta_e_batch(self.rep, self.white, shard, *args, chunk, reduce))
+        shape = (sum(o.shape[0] for o in outs), *outs[0].shape[1:])
+        return jax.make_array_from_single_device_arrays(shape, sharding, outs)
 
 
 def evaluate(
