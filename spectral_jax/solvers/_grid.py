@@ -105,6 +105,30 @@ def timed_batch(
     return np.concatenate(values), sum(times) - compile_s, compile_s
 
 
+def _timed_batch_all_processes(objective: Objective, points: np.ndarray, chunk: int, block: int):
+    """:func:`timed_batch` on this process's share of the points (every ``process_count``-th
+    point from ``process_index``), the values gathered from all processes (multi-host runs
+    after ``jax.distributed.initialize()``); with one process simply :func:`timed_batch`.
+    Within a process, ``Evaluator.batch`` shards the points over the local devices."""
+    import jax
+
+    count, index = jax.process_count(), jax.process_index()
+    if count == 1:
+        return timed_batch(objective, points, chunk, block)
+    from jax.experimental import multihost_utils
+
+    share = -(-len(points) // count)
+    mine = points[index::count]
+    mine = np.concatenate([mine, np.repeat(points[-1:], share - len(mine), 0)])
+    local, wall_s, compile_s = timed_batch(objective, mine, chunk, block)
+    gathered = np.asarray(multihost_utils.process_allgather(local))  # (count, share)
+    values = np.empty(len(points))
+    for i in range(count):
+        n_i = len(points[i::count])
+        values[i::count] = gathered[i, :n_i]
+    return values, wall_s, compile_s
+
+
 def grid_search(
     objective: Objective,
     grid: Mapping[str, Sequence[float]] | None = None,
@@ -124,7 +148,7 @@ def grid_search(
             )
         axes[name] = v[keep]
     points = grid_points(axes, objective.free)
-    values, wall_s, compile_s = timed_batch(objective, points, chunk, block)
+    values, wall_s, compile_s = _timed_batch_all_processes(objective, points, chunk, block)
     lo = np.asarray([axes[n].min() for n in objective.free])
     hi = np.asarray([axes[n].max() for n in objective.free])
     result, best = finish(
