@@ -105,6 +105,30 @@ def timed_batch(
     return np.concatenate(values), sum(times) - compile_s, compile_s
 
 
+def _sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
+    """``objective`` on a float32 copy of its evaluator when asked and the evaluator is
+    float64 (cached on the objective), else ``objective`` itself."""
+    import jax.numpy as jnp
+
+    ev = objective.evaluator
+    if sweep_dtype is None or jnp.dtype(sweep_dtype) == ev.reflectances.dtype:
+        return objective
+    if sweep_dtype != "float32":
+        raise ValueError(f"grid: sweep_dtype must be 'float32' or None, got {sweep_dtype!r}")
+    cached = getattr(objective, "_sweep32", None)
+    if cached is None:
+        ev32 = type(ev)(
+            ev.rep,
+            jnp.asarray(ev.illuminants, jnp.float32),
+            jnp.asarray(ev.reflectances, jnp.float32),
+            ev.white,
+        )
+        ev32.devices = ev.devices
+        cached = Objective(ev32, objective.free, objective.bounds, objective.fixed, objective.tail)
+        objective._sweep32 = cached
+    return cached
+
+
 def _timed_batch_all_processes(objective: Objective, points: np.ndarray, chunk: int, block: int):
     """:func:`timed_batch` on this process's share of the points (every ``process_count``-th
     point from ``process_index``), the values gathered from all processes (multi-host runs
@@ -134,9 +158,20 @@ def grid_search(
     grid: Mapping[str, Sequence[float]] | None = None,
     chunk: int = 64,
     block: int = 2048,
+    sweep_dtype: str | None = "float32",
+    refine: int = 16,
     **_,
 ) -> TuneResult:
-    """Evaluate the objective on the grid (``grid_axes`` spec) and return the best point."""
+    """Evaluate the objective on the grid (``grid_axes`` spec) and return the best point.
+
+    float32 sweeps, float64 answers: with ``sweep_dtype="float32"`` (the default) and a
+    float64 evaluator the grid is swept by a float32 copy of the evaluator (faster, half the
+    memory) and the ``refine`` best points are re-evaluated in float64; the best of those is
+    the answer, and ``result.sweep_gap`` is the largest |f32 − f64| objective difference
+    measured at them (``None`` for a float64 sweep). ``evaluations`` counts the grid points
+    (the float64 re-evaluations, like :func:`finish`'s, are not counted).
+    ``sweep_dtype=None`` sweeps in the evaluator's own dtype.
+    """
     axes = grid_axes(objective.free, grid, int(objective.evaluator.rep.samples))
     for i, name in enumerate(objective.free):  # the grid inside the objective's box only
         v = axes[name]
@@ -148,12 +183,36 @@ def grid_search(
             )
         axes[name] = v[keep]
     points = grid_points(axes, objective.free)
-    values, wall_s, compile_s = _timed_batch_all_processes(objective, points, chunk, block)
+    sweep, gap = _sweep_objective(objective, sweep_dtype), None
+    values, wall_s, compile_s = _timed_batch_all_processes(sweep, points, chunk, block)
+    if sweep is not objective:
+        t0 = time.perf_counter()
+        top = np.argsort(np.where(np.isfinite(values), values, np.inf), kind="stable")
+        top = top[: max(1, int(refine))]
+        saved = dict(objective.counts)
+        exact = objective.value_batch(points[top], chunk=chunk)
+        # like finish's re-evaluation, the float64 check is not counted; the sweep is
+        objective.counts.update(saved)
+        objective.counts["value"] += len(points)
+        gap = float(np.max(np.abs(exact - values[top])))
+        values = np.full(len(points), np.inf)
+        values[top] = exact  # the answer is picked among the float64 re-evaluations
+        wall_s += time.perf_counter() - t0
     lo = np.asarray([axes[n].min() for n in objective.free])
     hi = np.asarray([axes[n].max() for n in objective.free])
     result, best = finish(
-        objective, "grid", points, values, points[:0], [], len(points), 0, wall_s, compile_s
+        objective,
+        "grid",
+        points,
+        values,
+        points[:0],
+        [],
+        len(points),
+        0,
+        wall_s,
+        compile_s,
     )
+    result.sweep_gap = gap
     theta = points[best]
     result.on_bound = bool(np.any(((theta <= lo) | (theta >= hi)) & (hi > lo)))
     result.path = [list(map(float, theta))]
