@@ -245,6 +245,10 @@ def test_optimise_section_with_fake_module(tmp_path, monkeypatch):
         "wall_s",
         "compile_s",
         "on_bound",
+        "unfiltered_mean",
+        "start_mean",
+        "best_start_mean",
+        "worse_than_baseline",
     ]
     assert json.loads(rows[0]["params"]) == {"radius": 1.0} and float(rows[0]["mean"]) == 1.5
     assert "FAKE OPTIMISE SUMMARY" in (tmp_path / "report.md").read_text()

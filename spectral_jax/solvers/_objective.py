@@ -41,9 +41,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..evaluation import Evaluator, delta_e_from
-from ..filters import filter_defaults, filter_parameter_names
+from ..filters import filter_defaults
 
 TAIL_KINDS = ("lse", "q97.5")
+#: Shape parameters whose domain is (0, ∞): bounds must stay above 0.
+POSITIVE_PARAMETERS = ("radius", "tau", "alpha")
 #: Incremented each time an objective's value function is traced (tests count retraces).
 TRACE_COUNT = {"objective": 0}
 
@@ -108,12 +110,92 @@ def _tail_key(tail: Mapping | None):
     return None if tail is None else tuple(sorted(tail.items()))
 
 
-def objective_params(static, theta, data) -> dict[str, Any]:
-    """theta (d,) and the fixed values in ``data`` → the full parameter dict (traceable)."""
-    _, _, free, fixed_names, _ = static
-    out = {k: data["fixed"][i] for i, k in enumerate(fixed_names)}
-    out.update({name: theta[i] for i, name in enumerate(free)})
+#: Free-parameter names of learned PS wavelengths: ends fixed at 380/780 nm (N − 2 logits)
+#: or free (N logits).
+WAVELENGTH_NAMES = ("wavelengths", "wavelengths+ends")
+WAVELENGTH_MIN, WAVELENGTH_MAX = 380.0, 780.0
+
+
+def wavelength_logits(samples: int, name: str) -> int:
+    """Number of free logits of learned wavelengths ``name`` at PS-``samples``."""
+    return int(samples) if name == "wavelengths+ends" else int(samples) - 2
+
+
+def wavelengths_from_logits(z, samples: int, free_ends: bool = False):
+    """Logits (m,) → N strictly increasing positions in [380, 780] nm (traceable).
+
+    The gaps between consecutive positions (and the two end gaps when ``free_ends``) are
+    400 nm · softmax([z, 0]): positive for every finite z, so every iterate is ordered; z = 0
+    is the uniform grid. Fixed ends: N − 1 gaps, m = N − 2; free ends: N + 1 gaps, m = N.
+    """
+    z = jnp.asarray(z)
+    gaps = jax.nn.softmax(jnp.concatenate([z, jnp.zeros((1,), z.dtype)]))
+    c = WAVELENGTH_MIN + (WAVELENGTH_MAX - WAVELENGTH_MIN) * jnp.cumsum(gaps)
+    n = int(samples)
+    if free_ends:
+        return c[:n]
+    ends = jnp.asarray([WAVELENGTH_MIN, WAVELENGTH_MAX], z.dtype)
+    return jnp.concatenate([ends[:1], c[: n - 2], ends[1:]])
+
+
+def logits_from_wavelengths(wavelengths, free_ends: bool = False) -> np.ndarray:
+    """Inverse of :func:`wavelengths_from_logits` (NumPy)."""
+    w = np.asarray(wavelengths, float)
+    pts = np.concatenate([[WAVELENGTH_MIN], w, [WAVELENGTH_MAX]]) if free_ends else w
+    g = np.diff(pts)
+    if np.any(g <= 0):
+        raise ValueError("wavelengths must be strictly increasing inside [380, 780] nm")
+    return np.log(g[:-1]) - np.log(g[-1])
+
+
+def nest_params(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """``{"illuminants.radius": r, ...}`` → ``{"illuminants": {"radius": r}, ...}``."""
+    out: dict[str, Any] = {}
+    for key, v in flat.items():
+        if "." in key:
+            role, name = key.split(".", 1)
+            out.setdefault(role, {})[name] = v
+        else:
+            out[key] = v
     return out
+
+
+def rep_parameters(rep) -> dict[str, float]:
+    """Scalar filter parameters of a PS representation and their defaults: the shared
+    filter's (``radius``, shape) or, for separate filters, ``illuminants.<name>`` and
+    ``reflectances.<name>``. Radius has no default (NaN)."""
+    if getattr(rep, "separate", None) is None:
+        kind = getattr(rep, "filter", None)
+        if kind is None:
+            return {}
+        return {"radius": np.nan, **filter_defaults(kind)}
+    out = {}
+    for role, (kind, _) in zip(("illuminants", "reflectances"), rep.separate, strict=True):
+        if kind is not None:
+            out[f"{role}.radius"] = np.nan
+            out.update({f"{role}.{k}": v for k, v in filter_defaults(kind).items()})
+    return out
+
+
+def objective_params(static, theta, data) -> dict[str, Any]:
+    """theta (d,) and the fixed values in ``data`` → the full (nested) parameter dict
+    (traceable): learned wavelength logits become ``"wavelengths"`` positions."""
+    rep, _, free, fixed_names, _ = static
+    out = {k: data["fixed"][i] for i, k in enumerate(fixed_names)}
+    i = 0
+    for name in free:
+        if name in WAVELENGTH_NAMES:
+            m = wavelength_logits(rep.samples, name)
+            out["wavelengths"] = wavelengths_from_logits(
+                theta[i : i + m], rep.samples, name == "wavelengths+ends"
+            )
+            i += m
+        else:
+            out[name] = theta[i]
+            i += 1
+    if "wavelengths" in data:
+        out["wavelengths"] = data["wavelengths"]
+    return nest_params(out)
 
 
 def objective_delta_e(static, theta, data):
@@ -154,39 +236,64 @@ class Objective:
     fixed: Mapping[str, float] = dataclasses.field(default_factory=dict)
     tail: Mapping | None = None
     counts: dict = dataclasses.field(default_factory=lambda: {"value": 0, "gradient": 0})
+    #: Fixed non-uniform PS positions (N,) (e.g. Meyer's quadrature nodes); None: uniform
+    #: unless learned (a ``"wavelengths"`` entry in ``free``).
+    wavelengths: Sequence[float] | None = None
 
     def __post_init__(self):
-        kind = getattr(self.evaluator.rep, "filter", None)
-        if kind is None:
-            raise ValueError("Objective needs an evaluator of a filtered PS-N representation")
-        self.kind = kind
-        names = filter_parameter_names(kind)
+        rep = self.evaluator.rep
+        if not hasattr(rep, "filter_of"):
+            raise ValueError("Objective needs an evaluator of a PS-N representation")
+        self.kind = None if getattr(rep, "separate", None) is not None else rep.filter
+        defaults = rep_parameters(rep)
+        names = (*defaults, *WAVELENGTH_NAMES)
         self.free = tuple(self.free)
         if not self.free:
             raise ValueError("Objective: no free parameters")
         for name in (*self.free, *self.fixed):
             if name not in names:
                 raise ValueError(
-                    f"filter {kind!r}: unknown parameter {name!r}; valid: {', '.join(names)}"
+                    f"PS{rep.samples} ({rep.filter or rep.separate}): unknown parameter "
+                    f"{name!r}; valid: {', '.join(names)}"
                 )
         if len(set(self.free)) != len(self.free) or set(self.free) & set(self.fixed):
             raise ValueError("Objective: a parameter is listed twice (free and/or fixed)")
-        fixed = {**filter_defaults(kind), **{k: float(v) for k, v in self.fixed.items()}}
+        if len(set(self.free) & set(WAVELENGTH_NAMES)) > 1 or set(self.fixed) & set(
+            WAVELENGTH_NAMES
+        ):
+            raise ValueError("Objective: learned wavelengths are one free entry, never fixed")
+        fixed = {
+            **{k: v for k, v in defaults.items() if not np.isnan(v)},
+            **{k: float(v) for k, v in self.fixed.items()},
+        }
         self.fixed = {k: v for k, v in fixed.items() if k not in self.free}
-        if "radius" not in self.free and "radius" not in self.fixed:
-            raise ValueError("Objective: 'radius' must be free or fixed")
-        lo, hi = [], []
+        for key in (k for k in defaults if k.endswith("radius")):
+            if key not in self.free and key not in self.fixed:
+                raise ValueError(f"Objective: {key!r} must be free or fixed")
+        lo, hi, coords = [], [], []
         for name in self.free:
             if name not in self.bounds:
                 raise ValueError(f"Objective: no bounds for free parameter {name!r}")
             a, b = (float(x) for x in self.bounds[name])
             if not (np.isfinite(a) and np.isfinite(b) and a < b):
                 raise ValueError(f"Objective: bounds of {name!r} must be finite with lo < hi")
-            if name == "radius" and a <= 0:
-                raise ValueError("Objective: radius bounds must be > 0")
-            lo.append(a)
-            hi.append(b)
-        self.bounds = {n: (a, b) for n, a, b in zip(self.free, lo, hi, strict=True)}
+            if name.rsplit(".", 1)[-1] in POSITIVE_PARAMETERS and a <= 0:
+                raise ValueError(
+                    f"Objective: bounds of {name!r} must be > 0 (the kernel's domain), got "
+                    f"[{a:g}, {b:g}]"
+                )
+            m = wavelength_logits(rep.samples, name) if name in WAVELENGTH_NAMES else 1
+            if m < 1:
+                raise ValueError(f"Objective: PS{rep.samples} has no inner wavelengths to learn")
+            lo += [a] * m
+            hi += [b] * m
+            coords += (
+                [name]
+                if m == 1 and name not in WAVELENGTH_NAMES
+                else [f"{name}[{j}]" for j in range(m)]
+            )
+        self.bounds = {n: (float(self.bounds[n][0]), float(self.bounds[n][1])) for n in self.free}
+        self.coords = tuple(coords)
         self.lower, self.upper = np.asarray(lo), np.asarray(hi)
         self.tail = validate_tail(self.tail)
         ev = self.evaluator
@@ -197,11 +304,24 @@ class Objective:
             "lower": jnp.asarray(self.lower),
             "upper": jnp.asarray(self.upper),
         }
+        if self.wavelengths is not None:
+            if set(self.free) & set(WAVELENGTH_NAMES):
+                raise ValueError("Objective: wavelengths are either learned or fixed, not both")
+            from ..evaluation import check_wavelengths
+
+            w = np.asarray(check_wavelengths(self.wavelengths, rep.samples), float)
+            self.wavelengths = tuple(float(x) for x in w)
+            self.data["wavelengths"] = jnp.asarray(w)
         self._value_jit, self._vg_jit, self._mean_jit = _programs(self.static)
 
     @property
     def dim(self) -> int:
-        return len(self.free)
+        return len(self.coords)
+
+    @property
+    def legacy(self) -> bool:
+        """True for a shared filter with scalar free parameters only (the grid's case)."""
+        return self.kind is not None and self.coords == self.free
 
     def value_fn(self, theta):
         """The objective at theta with this objective's data (pure, traceable)."""
@@ -227,14 +347,63 @@ class Objective:
         """The plain mean ΔE00 at theta, whatever the tail (not counted: a report value)."""
         return float(self._mean_jit(jnp.asarray(theta, float), self.data))
 
-    def params(self, theta) -> dict[str, float]:
-        """theta → all parameters as plain floats (free and fixed)."""
+    def params(self, theta) -> dict[str, Any]:
+        """theta → all parameters as plain floats (free and fixed; dotted names for separate
+        filters) and, when learned, ``"wavelengths"``: the N positions (nm) as a list."""
         theta = np.asarray(theta, float)
-        return {**self.fixed, **{n: float(theta[i]) for i, n in enumerate(self.free)}}
+        out = dict(self.fixed)
+        flat = objective_params(self.static, jnp.asarray(theta), self.data)
+        if self.wavelengths is not None:
+            out["wavelengths"] = list(self.wavelengths)
+        for name in self.free:
+            if name in WAVELENGTH_NAMES:
+                out["wavelengths"] = [float(x) for x in np.asarray(flat["wavelengths"])]
+            elif "." in name:
+                role, key = name.split(".", 1)
+                out[name] = float(flat[role][key])
+            else:
+                out[name] = float(flat[name])
+        return out
+
+    def evaluator_params(self, theta) -> dict[str, Any]:
+        """theta → the nested parameter dict an :class:`Evaluator` takes."""
+        return jax.tree.map(
+            np.asarray, objective_params(self.static, jnp.asarray(theta, float), self.data)
+        )
+
+    def spec_params(self, theta) -> dict[str, Any]:
+        """What was evaluated, in SPEC §6 form (optimise.csv ``params``): the filter's
+        numbers with ``radius`` (and ``weights`` when not sampled), or
+        ``{"illuminants": {"kind": ..., ...}, "reflectances": {...}}`` for separate filters
+        (an unfiltered side is null), plus ``"wavelengths": [...]`` when learned."""
+        rep = self.evaluator.rep
+        p = jax.tree.map(lambda v: np.asarray(v).tolist(), self.evaluator_params(theta))
+        wavelengths = p.pop("wavelengths", None)
+        if rep.separate is None:
+            out = dict(p)
+            if rep.filter is not None and rep.weights != "sampled":
+                out["weights"] = rep.weights
+        else:
+            out = {}
+            for role, (kind, weights) in zip(
+                ("illuminants", "reflectances"), rep.separate, strict=True
+            ):
+                if kind is None:
+                    out[role] = None
+                    continue
+                side = {"kind": kind, **p.get(role, {})}
+                if weights != "sampled":
+                    side["weights"] = weights
+                out[role] = side
+        if wavelengths is not None:
+            out["wavelengths"] = wavelengths
+        return out
 
     def with_evaluator(self, evaluator: Evaluator) -> Objective:
         """The same objective on another evaluator (e.g. a test reflectance set)."""
-        return Objective(evaluator, self.free, self.bounds, self.fixed, self.tail)
+        return Objective(
+            evaluator, self.free, self.bounds, self.fixed, self.tail, wavelengths=self.wavelengths
+        )
 
     def value_batch(self, thetas, chunk: int = 64, block: int = 2048) -> np.ndarray:
         """Objective at P points (P, d) via ``Evaluator.batch``, in blocks of ``block``
@@ -253,12 +422,16 @@ class Objective:
         return np.concatenate(out)
 
     def _batch_block(self, thetas: np.ndarray, chunk: int):
-        params = {k: np.full(thetas.shape[0], v) for k, v in self.fixed.items()}
-        params.update({n: thetas[:, i] for i, n in enumerate(self.free)})
+        params = _params_batch(self.static)(jnp.asarray(thetas), self.data)
         if self.tail is None:
             return self.evaluator.batch(params, chunk=chunk, reduce="mean")
         d = self.evaluator.batch(params, chunk=chunk, reduce=None)
         return _tail_batch(_tail_key(self.tail))(d)
+
+
+@functools.cache
+def _params_batch(static):
+    return jax.jit(jax.vmap(functools.partial(objective_params, static), in_axes=(0, None)))
 
 
 @functools.cache

@@ -46,9 +46,17 @@ class TuneResult:
     per_start: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     #: Evaluations spent screening radius levels before the gradient runs (in evaluations).
     screened: int = 0
+    #: The solver's point (one value per objective coordinate, e.g. wavelength logits).
+    x: list[float] = dataclasses.field(default_factory=list)
+    #: What was evaluated at the best point, in SPEC §6 form (optimise.csv ``params``).
+    evaluated: dict[str, Any] = dataclasses.field(default_factory=dict)
+    #: Honest baselines filled in by the study (unfiltered, start means, the flag).
+    baseline: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     @property
     def theta(self) -> np.ndarray:
+        if self.x:
+            return np.asarray(self.x)
         return np.asarray([self.params[n] for n in self.free])
 
 
@@ -82,7 +90,7 @@ def make_starts(
         first = (lo + hi) / 2
         if start:
             first = np.asarray(
-                [float(start.get(n, c)) for n, c in zip(objective.free, first, strict=True)]
+                [float(start.get(n, c)) for n, c in zip(objective.coords, first, strict=True)]
             )
         rest = lo + (hi - lo) * halton(int(starts) - 1, objective.dim, skip=1000 * int(seed))
         points = np.concatenate([first[None], rest])
@@ -147,6 +155,8 @@ def finish(
         on_bound=on_bound(objective, theta, gradient=grad),
         starts=[list(map(float, s)) for s in starts],
         per_start=per_start,
+        x=[float(v) for v in theta],
+        evaluated=objective.spec_params(theta),
     )
     return result, best
 

@@ -10,7 +10,8 @@ level is evaluated at ``screen`` shape-parameter points (the start/box centre, t
 and the gradient solver starts from the best (level, shape) pair of the ``starts`` best
 distinct levels; the radius stays on its level while the shape parameters are tuned. The
 screening evaluations are counted in ``evaluations`` (and in ``TuneResult.screened``) and
-their time in ``wall_s``.
+their time in ``wall_s``. With ``weights: integrated`` (SPEC §4) every kernel is continuous
+in the radius, so there is no screening: the gradient solver moves the radius directly.
 """
 
 from __future__ import annotations
@@ -115,10 +116,20 @@ def tune(
     if solver not in SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; valid: {', '.join(SOLVERS)}")
     if solver == "grid":
+        if not objective.legacy:
+            raise ValueError(
+                "the grid solver tunes one shared filter's scalar parameters only; separate "
+                "filters and learned wavelengths need a gradient solver "
+                f"({', '.join(s for s in SOLVERS if s != 'grid')})"
+            )
         return grid_search(objective, grid, chunk=chunk)
+    # integrated weights are continuous in the radius for every kernel: no screening
+    sampled = getattr(objective.evaluator.rep, "weights", "sampled") == "sampled"
     use_levels = (
         radius_levels in (True, "auto")
         and isinstance(starts, int)
+        and objective.kind is not None
+        and sampled
         and "radius" in objective.free
         and (radius_levels is True or edge_discontinuous(objective.kind))
     )

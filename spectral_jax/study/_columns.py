@@ -27,4 +27,9 @@ OPTIMISE_COLUMNS = (
     "wall_s",
     "compile_s",
     "on_bound",
+    # honest baselines (issue 9): PS-N unfiltered (uniform), the first start, the best start
+    "unfiltered_mean",
+    "start_mean",
+    "best_start_mean",
+    "worse_than_baseline",
 )

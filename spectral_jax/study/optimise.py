@@ -66,8 +66,10 @@ from ..filters import (
 from ..representations import PointSampling
 from ..representations.point import PRODUCT_MODES
 from ..solvers import SOLVERS, THESIS_GRID, Objective, TuneResult, tune, validate_tail
+from . import _beyond
 from ._columns import OPTIMISE_COLUMNS
 from ._errors import ConfigError, check_keys, expect_type
+from ._io import safe_file_stem
 
 #: The columns of optimise.csv (SPEC §6), in order.
 COLUMNS = OPTIMISE_COLUMNS
@@ -244,6 +246,7 @@ def validate_optimise(section: dict, where: str = "optimise") -> dict:
 
     Raises :class:`ConfigError` naming the bad key (and the closest valid key or value).
     """
+    section = {k: v for k, v in section.items() if k != "_beyond"}  # our own output
     check_keys(section, SECTION_KEYS, where)
     if "filters" not in section:
         raise ConfigError(f"{where}: missing key 'filters'")
@@ -257,8 +260,16 @@ def validate_optimise(section: dict, where: str = "optimise") -> dict:
     filters = section["filters"]
     if not isinstance(filters, Mapping) or not filters:
         raise ConfigError(f"{where}.filters: expected a non-empty mapping kind → settings")
-    out["filters"] = {}
+    # beyond-thesis entries (integrated / separate / learned wavelengths) stay as given in
+    # ``filters`` (so the output validates again) and are normalised into ``_beyond``
+    out["filters"], out["_beyond"] = {}, {}
     for kind, spec in filters.items():
+        if _beyond.is_beyond(kind, spec):
+            out["_beyond"][kind] = _beyond.validate_entry(
+                kind, spec, f"{where}.filters.{kind}", out["samples"], _validate_filter
+            )
+            out["filters"][kind] = spec
+            continue
         _choice(kind, list(FILTER_KERNELS), f"{where}.filters")
         out["filters"][kind] = _validate_filter(
             kind, spec, f"{where}.filters.{kind}", out["samples"]
@@ -285,6 +296,8 @@ def validate_optimise(section: dict, where: str = "optimise") -> dict:
         raise ConfigError(f"{where}.tail: {e}") from None
     out["grid"] = _validate_grid(section.get("grid"), f"{where}.grid")
     for kind, spec in out["filters"].items():
+        if kind in out["_beyond"]:
+            continue
         for name in spec["tune"]:
             if name != "radius" and name not in {**THESIS_GRID, **out["grid"]}:
                 raise ConfigError(f"{where}.grid: no grid for {kind} parameter {name!r}")
@@ -309,7 +322,8 @@ def validate_optimise(section: dict, where: str = "optimise") -> dict:
         ]
         gen = {"train": train, "test": tests}
     out["generalise"] = gen
-    _check_budgets_and_domains(out, where)
+    legacy = {k: v for k, v in out["filters"].items() if k not in out["_beyond"]}
+    _check_budgets_and_domains({**out, "filters": legacy}, where)
     return out
 
 
@@ -386,6 +400,7 @@ def _targets(groups: Mapping[str, list[str]], per: list[str]) -> list[tuple[str,
 
 
 def _row(n: int, label: str, illums: list[str], kind: str, r: TuneResult) -> dict:
+    b = r.baseline
     return {
         "method": "PS",
         "samples": n,
@@ -393,34 +408,56 @@ def _row(n: int, label: str, illums: list[str], kind: str, r: TuneResult) -> dic
         "illuminants": "+".join(illums),
         "filter": kind,
         "solver": r.solver,
-        "params": json.dumps(r.params, sort_keys=True),
+        "params": json.dumps(r.evaluated or r.params, sort_keys=True),
         "mean": r.mean,
         "evaluations": r.evaluations,
         "wall_s": r.wall_s,
         "compile_s": r.compile_s,
         "on_bound": r.on_bound,
+        "unfiltered_mean": b.get("unfiltered"),
+        "start_mean": b.get("start"),
+        "best_start_mean": b.get("best_start"),
+        "worse_than_baseline": b.get("worse"),
     }
 
 
+def _fmt_value(v) -> str:
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(f"{x:.1f}" for x in v) + "]"
+    return f"{v:.3f}"
+
+
 def _fmt_params(params: Mapping[str, float], names) -> str:
-    return ", ".join(f"{k}={params[k]:.3f}" for k in names)
+    keys = ["wavelengths" if k in ("wavelengths", "wavelengths+ends") else k for k in names]
+    if "wavelengths" in params and "wavelengths" not in keys:
+        keys.append("wavelengths")  # fixed (Meyer) positions
+    return ", ".join(f"{k}={_fmt_value(params[k])}" for k in keys)
+
+
+def _num(v, fmt=".4f") -> str:
+    return "–" if v is None else format(v, fmt)
 
 
 def _comparison_table(items) -> str:
     head = (
-        "| target | solver | mean ΔE00 | vs grid | evaluations | % of grid evals | "
-        "wall s | compile s | tuned parameters | on bound |"
+        "| target | solver | mean ΔE00 | unfiltered | start | best start | vs grid | "
+        "evaluations | % of grid evals | wall s | compile s | tuned parameters | on bound | "
+        "flag |"
     )
-    lines = [head, "|" + " --- |" * 10]
+    lines = [head, "|" + " --- |" * 14]
     for target, results, free in items:
         grid = next((r for r in results if r.solver == "grid"), None)
         for r in results:
             dv = f"{r.mean - grid.mean:+.4f}" if grid else "–"
             pct = f"{100 * r.evaluations / grid.evaluations:.1f}" if grid else "–"
+            b = r.baseline
             lines.append(
-                f"| {target} | {r.solver} | {r.mean:.4f} | {dv} | {r.evaluations} | {pct} | "
+                f"| {target} | {r.solver} | {r.mean:.4f} | {_num(b.get('unfiltered'))} | "
+                f"{_num(b.get('start'))} | {_num(b.get('best_start'))} | {dv} | "
+                f"{r.evaluations} | {pct} | "
                 f"{r.wall_s:.2f} | {r.compile_s:.2f} | {_fmt_params(r.params, free)} | "
-                f"{'yes' if r.on_bound else 'no'} |"
+                f"{'yes' if r.on_bound else 'no'} | "
+                f"{'**worse_than_baseline**' if b.get('worse') else ''} |"
             )
     return "\n".join(lines)
 
@@ -507,7 +544,10 @@ def _parameter_table(items) -> str:
     ]
     for target, results, _ in items:
         best = min(results, key=lambda r: r.mean)
-        vals = " | ".join(f"{best.params[k]:.3f}" for k in free)
+        vals = " | ".join(
+            _fmt_value(best.params["wavelengths" if k.startswith("wavelengths") else k])
+            for k in free
+        )
         lines.append(f"| {target} | {best.solver} | {best.mean:.4f} | {vals} |")
     return "\n".join(lines)
 
@@ -595,24 +635,39 @@ def run_optimise(
 
         jobs = tqdm(jobs, desc="optimise", leave=False)
     rows, figures, done = [], [], {}
-    gen_rows = []
+    gen_rows, skipped, unfiltered = [], [], {}
     for n, kind, (label, illums) in jobs:
-        spec = cfg["filters"][kind]
-        rep = PointSampling(n, kind, cfg["edge"], cfg["product"])
+        beyond = kind in cfg["_beyond"]
+        spec = cfg["_beyond"][kind] if beyond else cfg["filters"][kind]
         _, s = resolve_illuminants(illums)
-        bounds = dict(spec["bounds"])
-        if "radius" in spec["tune"] and "radius" not in bounds:
-            bounds["radius"] = default_radius_bounds(n)
+        fixed_w = None
+        if beyond:
+            rep = _beyond.representation_for(spec, n, cfg["edge"], cfg["product"])
+            bounds = _beyond.full_bounds(spec, n, default_radius_bounds)
+            fixed_w = _beyond.fixed_wavelengths(spec, n)
+        else:
+            rep = PointSampling(n, kind, cfg["edge"], cfg["product"])
+            bounds = dict(spec["bounds"])
+            if "radius" in spec["tune"] and "radius" not in bounds:
+                bounds["radius"] = default_radius_bounds(n)
         objective = Objective(
             Evaluator(rep, s, train, white),
             spec["tune"],
             bounds,
             spec["fixed"],
             cfg["tail"],
+            wavelengths=fixed_w,
         )
+        key = (n, tuple(illums))
+        if key not in unfiltered:  # the honest baseline: PS-N, uniform, no filter
+            plain = PointSampling(n, None, cfg["edge"], cfg["product"])
+            unfiltered[key] = float(Evaluator(plain, s, train, white).mean())
         test_evaluators = {t: Evaluator(rep, s, refl, white) for t, refl in tests.items()}
         results = []
         for solver in cfg["solvers"]:
+            if solver == "grid" and not objective.legacy:
+                skipped.append(f"PS{n} {kind} ({'+'.join(illums)})")
+                continue
             r = tune(
                 objective,
                 solver,
@@ -626,18 +681,23 @@ def run_optimise(
                 grid=cfg["grid"],
                 screen=cfg["screen"],
             )
+            r.baseline = _baseline(objective, r, unfiltered[key])
             results.append(r)
             rows.append(_row(n, label, illums, kind, r))
             for tname, test_ev in test_evaluators.items():
-                test_mean = float(test_ev.mean(r.params))
+                test_mean = float(test_ev.mean(objective.evaluator_params(r.theta)))
                 shown = pathlib.Path(tname).name  # a CSV by its file name
                 gen_rows.append((kind, n, "+".join(illums), r.solver, r.mean, shown, test_mean))
         target = f"{label}: {'+'.join(illums)}"
         done.setdefault((kind, n), []).append((target, results, list(spec["tune"])))
+        if beyond and results:
+            figures += _beyond_figures(
+                cfg, kind, spec, n, label, illums, s, objective, results, out_dir, tag
+            )
         if kind == "mitchell" and cfg["heatmap"] and {"b", "c"} <= set(spec["tune"]):
             safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
             prefix = f"optimise_{safe}_" if tag else "optimise_"
-            name = f"{prefix}PS{n}_mitchell_{label}_{'+'.join(illums)}.png"
+            name = f"{prefix}PS{n}_mitchell_{safe_file_stem(label + '_' + '+'.join(illums))}.png"
             figures.append(
                 _heatmap(
                     objective,
@@ -648,11 +708,174 @@ def run_optimise(
                     f"PS{n} Mitchell, {target}",
                 )
             )
+    markdown = _markdown(cfg, done, gen_rows, figures, out_dir)
+    if cfg["_beyond"]:
+        markdown += _beyond_markdown(cfg, done, unfiltered, skipped, train, white)
+    return {"rows": rows, "markdown": markdown, "figures": figures}
+
+
+#: Slack for the worse-than-baseline flag (round-off of re-evaluations).
+_BASELINE_SLACK = 1e-9
+
+
+def _baseline(objective: Objective, r: TuneResult, unfiltered: float) -> dict:
+    """Unfiltered mean, the first start's and the best start's mean, and the flag: a tuned
+    mean above the unfiltered mean or above its best start (a solver that made things
+    worse, or a start already better than the optimum it reports)."""
+    saved = dict(objective.counts)
+    if objective.tail is None:  # the objective is the mean: reuse its compiled program
+        starts = [objective.value_and_grad(np.asarray(x))[0] for x in r.starts]
+    else:
+        starts = [objective.mean(np.asarray(x)) for x in r.starts]
+    objective.counts.update(saved)  # report values, not solver evaluations
+    first = starts[0] if starts else None
+    best = min(starts) if starts else None
+    reasons = []
+    if r.mean > unfiltered + _BASELINE_SLACK:
+        reasons.append("above unfiltered")
+    if best is not None and r.mean > best + _BASELINE_SLACK:
+        reasons.append("above its best start")
     return {
-        "rows": rows,
-        "markdown": _markdown(cfg, done, gen_rows, figures, out_dir),
-        "figures": figures,
+        "unfiltered": unfiltered,
+        "start": first,
+        "best_start": best,
+        "worse": bool(reasons),
+        "why": "; ".join(reasons),
     }
+
+
+def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, out_dir, tag):
+    """Learned/Meyer wavelengths on the illuminants' spectra; for a shared integrated
+    filter, mean ΔE against the radius with sampled and integrated weights."""
+    out = []
+    safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
+    stem = f"optimise_{safe + '_' if tag else ''}PS{n}_{kind}_" + safe_file_stem(
+        label + "_" + "+".join(illums)
+    )
+    best = min(results, key=lambda r: r.mean)
+    if spec["wavelengths"] != "uniform":
+        from ..colorimetry._quadrature import gauss_wavelengths
+
+        rows = [
+            (f"{spec['wavelengths']} ({best.mean:.3f})", best.params["wavelengths"]),
+            ("uniform", list(np.linspace(380, 780, n))),
+            ("Meyer, x̄+ȳ+z̄", list(gauss_wavelengths(n, "cmf_sum"))),
+            ("Meyer, ȳ", list(gauss_wavelengths(n, "ybar"))),
+        ]
+        out.append(
+            _beyond.wavelength_figure(
+                illums,
+                s,
+                rows,
+                out_dir / f"{stem}_wavelengths.png",
+                f"PS{n} sample wavelengths, {kind} ({label})",
+            )
+        )
+    rep = objective.evaluator.rep
+    if spec["separate"] is None and spec["kind"] is not None and spec["weights"] != "sampled":
+        shape = {k: v for k, v in best.params.items() if k not in ("radius", "wavelengths")}
+        evs = {}
+        for weights in ("sampled", "integrated"):
+            r2 = PointSampling(n, spec["kind"], rep.edge, rep.product, weights=weights)
+            evs[weights] = Evaluator(
+                r2, objective.evaluator.illuminants, objective.evaluator.reflectances
+            )
+        lo, hi = objective.bounds.get("radius", default_radius_bounds(n))
+        path, sweep = _beyond.radius_sweep_figure(
+            evs,
+            shape,
+            (lo, min(hi, 6.0)),
+            out_dir / f"{stem}_radius_sweep.png",
+            f"PS{n} {spec['kind']} ({label}), shape at the integrated optimum",
+        )
+        best.baseline["sweep"] = sweep
+        out.append(path)
+    return out
+
+
+def _beyond_markdown(cfg, done, unfiltered, skipped, train, white) -> str:
+    """Side-by-side summary of the beyond entries: every entry's best mean per (N, target)
+    beside the uniform unfiltered PS-N and Meyer's Gauss wavelengths unfiltered, and the
+    flags explained."""
+    from ..colorimetry._quadrature import gauss_wavelengths
+
+    parts = ["", "## Beyond the thesis: integrated weights, separate filters, learned wavelengths"]
+    parts += [
+        "",
+        "Every tuned mean beside its baselines: PS-N unfiltered at uniform wavelengths, "
+        "Meyer's (1988) Gaussian-quadrature wavelengths unfiltered (weight x̄+ȳ+z̄ and ȳ on "
+        "380–780 nm), and, per entry, its first and best start.",
+        "",
+        "| N | target | entry | what | best mean ΔE00 | unfiltered | best start | "
+        "evaluations | solver | flag |",
+        "|" + " --- |" * 10,
+    ]
+    meyer_rows = {}
+    flags = []
+    for (kind, n), items in done.items():
+        entry = cfg["_beyond"].get(kind)
+        what = _beyond.describe(entry) if entry else f"{kind} (thesis schema)"
+        for target, results, _ in items:
+            if not results:
+                continue
+            best = min(results, key=lambda r: r.mean)
+            b = best.baseline
+            illums = target.rsplit(": ", 1)[-1].split("+")
+            meyer_rows.setdefault((n, target), illums)
+            parts.append(
+                f"| {n} | {target} | {kind} | {what} | {best.mean:.4f} | "
+                f"{_num(b.get('unfiltered'))} | {_num(b.get('best_start'))} | "
+                f"{best.evaluations} | {best.solver} | "
+                f"{'worse_than_baseline' if b.get('worse') else ''} |"
+            )
+            for r in results:
+                if r.baseline.get("worse"):
+                    flags.append(
+                        f"- PS{n} {kind}, {target}, {r.solver}: {r.mean:.4f} is "
+                        f"{r.baseline['why']} (unfiltered {r.baseline['unfiltered']:.4f}, best "
+                        f"start {_num(r.baseline.get('best_start'))}): the solver stopped "
+                        "before reaching the better point (a local minimum or the step "
+                        "limit); the better start's value is the honest one to use."
+                    )
+            sweep = best.baseline.get("sweep")
+            if sweep:
+                (rs, ms), (ri, mi) = sweep["sampled"], sweep["integrated"]
+                parts.append(
+                    f"| {n} | {target} | {kind} | radius sweep at the tuned shape: best "
+                    f"sampled r = {rs:.3f} ({ms:.4f}), integrated r = {ri:.3f} ({mi:.4f}) | "
+                    "– | – | – | – | sweep | |"
+                )
+    if meyer_rows:
+        parts += [
+            "",
+            "Meyer's wavelengths without a filter (samples product, linear reconstruction "
+            "between the nodes, zero outside them):",
+            "",
+            "| N | target | uniform unfiltered | Meyer x̄+ȳ+z̄ | Meyer ȳ |",
+            "|" + " --- |" * 5,
+        ]
+        for (n, target), illums in meyer_rows.items():
+            key = (n, tuple(illums))
+            vals = []
+            for w in ("cmf_sum", "ybar"):
+                _, s = resolve_illuminants(illums)
+                plain = PointSampling(n, None, cfg["edge"], cfg["product"])
+                ev = Evaluator(plain, s, train, white)
+                vals.append(float(ev.mean({"wavelengths": np.asarray(gauss_wavelengths(n, w))})))
+            parts.append(
+                f"| {n} | {target} | {_num(unfiltered.get(key))} | {vals[0]:.4f} | {vals[1]:.4f} |"
+            )
+    if skipped:
+        parts += [
+            "",
+            "Grid search not run (no thesis grid for separate filters or learned "
+            "wavelengths): " + ", ".join(sorted(set(skipped))) + ".",
+        ]
+    if flags:
+        parts += ["", "Flagged results (`worse_than_baseline`):", "", *flags]
+    else:
+        parts += ["", "No tuned result is worse than its unfiltered mean or its best start."]
+    return "\n".join(parts) + "\n"
 
 
 def _markdown(cfg, done, gen_rows, figures, out_dir) -> str:
@@ -667,14 +890,20 @@ def _markdown(cfg, done, gen_rows, figures, out_dir) -> str:
         "compilation (0 when an already compiled program was reused)."
     )
     for (kind, n), items in done.items():
-        parts += ["", f"### PS{n}, {kind}", "", _comparison_table(items)]
-        parts += [
-            "",
-            f"The thesis side by side, PS{n} {kind} (extent e in dense 5 nm samples, "
-            "r = 2.5·e/Δ_N; the thesis's data differ, so compare positions, not digits):",
-            "",
-            _side_by_side_table(cfg, kind, n, items),
-        ]
+        beyond = kind in cfg.get("_beyond", {})
+        title = f"{kind} — {_beyond.describe(cfg['_beyond'][kind])}" if beyond else kind
+        parts += ["", f"### PS{n}, {title}", "", _comparison_table(items)]
+        parts += (
+            []
+            if beyond
+            else [
+                "",
+                f"The thesis side by side, PS{n} {kind} (extent e in dense 5 nm samples, "
+                "r = 2.5·e/Δ_N; the thesis's data differ, so compare positions, not digits):",
+                "",
+                _side_by_side_table(cfg, kind, n, items),
+            ]
+        )
         if len(items) > 1:
             parts += [
                 "",

@@ -1,0 +1,275 @@
+"""Optimise entries beyond the thesis's three knobs (issue 9): integrated weights, separate
+filters for lights and materials, learned (or Meyer's quadrature) PS wavelengths.
+
+A ``filters:`` entry of the ``optimise:`` section is a *beyond* entry when its name is not
+a kernel kind or it uses one of the keys below; every other entry keeps the thesis schema::
+
+    filters:
+      lanczos_integrated: {kind: lanczos, weights: integrated, tune: [radius, tau]}
+      separate_mitchell:                     # separate filters, tuned jointly
+        illuminants: {kind: mitchell}        # each side: a filter entry, or none
+        reflectances: {kind: mitchell, weights: integrated}
+      learned_mitchell:
+        kind: mitchell                       # or none: learn the positions alone
+        wavelengths: learned                 # uniform | learned | meyer-cmf_sum | meyer-ybar
+        endpoints: fixed                     # learned only: fixed (380, 780) or free
+        bounds: {wavelengths: [-4, 4]}       # the gap logits' box (z = 0 is uniform)
+
+Learned wavelengths: N − 2 (fixed ends) or N (free ends) logits z; the gaps are
+400 nm · softmax([z, 0]), so every iterate is strictly increasing in [380, 780].
+"""
+
+from __future__ import annotations
+
+import pathlib
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..colorimetry._quadrature import QUADRATURE_WEIGHTS, gauss_wavelengths
+from ..filters import FILTER_KERNELS, filter_parameter_names
+from ..filters._integrated import WEIGHT_MODES
+from ..representations import PointSampling
+from ._errors import ConfigError, check_keys
+
+ROLES = ("illuminants", "reflectances")
+WAVELENGTH_MODES = ("uniform", "learned", *(f"meyer-{w}" for w in QUADRATURE_WEIGHTS))
+ENDPOINT_MODES = ("fixed", "free")
+#: Default box of the wavelength gap logits: gaps may differ by a factor e⁸ ≈ 3000.
+WAVELENGTH_BOUNDS = (-4.0, 4.0)
+FILTER_KEYS = ("tune", "bounds", "start", "fixed")
+ENTRY_KEYS = ("kind", "weights", "wavelengths", "endpoints", *FILTER_KEYS, *ROLES)
+SIDE_KEYS = ("kind", "weights", *FILTER_KEYS)
+
+
+def is_beyond(name: str, spec) -> bool:
+    """True if a ``filters`` entry needs this module: it uses a key beyond the thesis schema
+    (``kind``, ``weights``, ``wavelengths``, ``endpoints``, ``illuminants``,
+    ``reflectances``). Other entries (an unknown name included) keep the thesis path."""
+    return isinstance(spec, Mapping) and bool(set(spec) & (set(ENTRY_KEYS) - set(FILTER_KEYS)))
+
+
+def _none(v) -> bool:
+    return v is None or (isinstance(v, str) and v.lower() == "none")
+
+
+def _side(kind, spec: dict, where: str, samples, validate_filter) -> dict:
+    """One filter (shared or one side): the thesis validator plus ``weights``."""
+    if kind not in FILTER_KERNELS:
+        valid = ", ".join(FILTER_KERNELS)
+        raise ConfigError(f"{where}.kind: unknown filter {kind!r} (valid: {valid}, none)")
+    weights = spec.get("weights", "sampled")
+    if weights not in WEIGHT_MODES:
+        raise ConfigError(
+            f"{where}.weights: unknown value {weights!r} (valid: {', '.join(WEIGHT_MODES)})"
+        )
+    core = {k: v for k, v in spec.items() if k in FILTER_KEYS}
+    out = validate_filter(kind, core, where, samples)
+    from ..filters._kernels import check_filter_params
+
+    try:
+        for name, (lo, hi) in out["bounds"].items():
+            check_filter_params(kind, {name: lo}, f"{where}.bounds.{name}")
+            check_filter_params(kind, {name: hi}, f"{where}.bounds.{name}")
+        check_filter_params(kind, out["fixed"], f"{where}.fixed")
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+    return {"kind": kind, "weights": weights, **out}
+
+
+def validate_entry(name: str, spec, where: str, samples, validate_filter) -> dict:
+    """A beyond entry → normalised dict (``kind``, ``weights``, ``separate``, ``tune``,
+    ``bounds``, ``start``, ``fixed``, ``wavelengths``, ``endpoints``); names of separate
+    filters are ``illuminants.<p>`` / ``reflectances.<p>``."""
+    spec = {} if spec is None else dict(spec)
+    check_keys(spec, ENTRY_KEYS, where)
+    mode = spec.get("wavelengths", "uniform")
+    if mode not in WAVELENGTH_MODES:
+        raise ConfigError(
+            f"{where}.wavelengths: unknown value {mode!r} (valid: {', '.join(WAVELENGTH_MODES)})"
+        )
+    endpoints = spec.get("endpoints", "fixed")
+    if endpoints not in ENDPOINT_MODES:
+        raise ConfigError(f"{where}.endpoints: expected fixed or free, got {endpoints!r}")
+    if "endpoints" in spec and mode != "learned":
+        raise ConfigError(f"{where}.endpoints: applies to wavelengths: learned only")
+    bounds = dict(spec.get("bounds") or {})
+    wl_bounds = bounds.pop("wavelengths", WAVELENGTH_BOUNDS)
+    if (
+        not isinstance(wl_bounds, list | tuple)
+        or len(wl_bounds) != 2
+        or not all(isinstance(x, int | float) and np.isfinite(x) for x in wl_bounds)
+        or not wl_bounds[0] < wl_bounds[1]
+    ):
+        raise ConfigError(f"{where}.bounds.wavelengths: expected [lo, hi] with lo < hi")
+    if "wavelengths" in (spec.get("bounds") or {}) and mode != "learned":
+        raise ConfigError(f"{where}.bounds.wavelengths: applies to wavelengths: learned only")
+    out = {
+        "wavelengths": mode,
+        "endpoints": endpoints,
+        "separate": None,
+        "kind": None,
+        "weights": "sampled",
+        "tune": [],
+        "bounds": {},
+        "start": {},
+        "fixed": {},
+    }
+    if set(spec) & set(ROLES):
+        clash = set(spec) & {"kind", "weights", "tune", "start", "fixed"}
+        if bounds:
+            clash.add("bounds")
+        if clash:
+            raise ConfigError(
+                f"{where}: with separate filters give {sorted(clash)} inside illuminants / "
+                "reflectances"
+            )
+        sides = []
+        for role in ROLES:
+            side = spec.get(role)
+            if _none(side):
+                sides.append((None, "sampled"))
+                continue
+            if not isinstance(side, Mapping) or "kind" not in side:
+                raise ConfigError(f"{where}.{role}: expected none or a mapping with 'kind'")
+            check_keys(side, SIDE_KEYS, f"{where}.{role}")
+            v = _side(side["kind"], dict(side), f"{where}.{role}", samples, validate_filter)
+            sides.append((v["kind"], v["weights"]))
+            for key in ("bounds", "start", "fixed"):
+                out[key].update({f"{role}.{k}": x for k, x in v[key].items()})
+            out["tune"] += [f"{role}.{k}" for k in v["tune"]]
+        out["separate"] = tuple(sides)
+        if all(k is None for k, _ in sides) and mode != "learned":
+            raise ConfigError(f"{where}: both sides unfiltered and nothing learned")
+    else:
+        kind = spec.get("kind", name if name in FILTER_KERNELS else None)
+        if "kind" not in spec and name not in FILTER_KERNELS:
+            raise ConfigError(f"{where}: give 'kind' (a filter kind or none)")
+        if _none(kind):
+            if mode != "learned":
+                raise ConfigError(f"{where}: kind none needs wavelengths: learned")
+            if set(spec) & set(FILTER_KEYS) - {"bounds"} or bounds:
+                raise ConfigError(f"{where}: kind none has no filter parameters")
+        else:
+            core = {k: v for k, v in spec.items() if k in (*FILTER_KEYS, "weights")}
+            if "bounds" in core:
+                core["bounds"] = bounds
+            v = _side(kind, core, where, samples, validate_filter)
+            out.update({k: v[k] for k in ("kind", "weights", "tune", "bounds", "start", "fixed")})
+    if mode == "learned":
+        key = "wavelengths" if endpoints == "fixed" else "wavelengths+ends"
+        out["tune"] = [*out["tune"], key]
+        out["bounds"][key] = (float(wl_bounds[0]), float(wl_bounds[1]))
+    return out
+
+
+def representation_for(entry: dict, n: int, edge: str, product: str) -> PointSampling:
+    """The PS-n representation of a beyond entry."""
+    if entry["separate"] is not None:
+        return PointSampling(n, edge=edge, product=product, separate=entry["separate"])
+    return PointSampling(n, entry["kind"], edge, product, weights=entry["weights"])
+
+
+def fixed_wavelengths(entry: dict, n: int) -> tuple[float, ...] | None:
+    """Meyer's quadrature nodes for ``meyer-*`` entries, else None."""
+    mode = entry["wavelengths"]
+    if mode.startswith("meyer-"):
+        return gauss_wavelengths(n, mode.split("-", 1)[1])
+    return None
+
+
+def full_bounds(entry: dict, n: int, default_radius) -> dict:
+    """The entry's bounds with the per-N default radius bounds filled in."""
+    out = dict(entry["bounds"])
+    for name in entry["tune"]:
+        if name.rsplit(".", 1)[-1] == "radius" and name not in out:
+            out[name] = default_radius(n)
+    return out
+
+
+def describe(entry: dict) -> str:
+    """One line naming what an entry tunes (report headings)."""
+    parts = []
+    if entry["separate"] is not None:
+        s = [
+            f"{role}: {k or 'none'}{'' if w == 'sampled' else ' (' + w + ')'}"
+            for role, (k, w) in zip(ROLES, entry["separate"], strict=True)
+        ]
+        parts.append("separate filters — " + "; ".join(s))
+    elif entry["kind"] is not None:
+        parts.append(f"{entry['kind']}, weights {entry['weights']}")
+    else:
+        parts.append("no filter")
+    if entry["wavelengths"] == "learned":
+        parts.append(f"learned wavelengths ({entry['endpoints']} ends)")
+    elif entry["wavelengths"] != "uniform":
+        parts.append(f"{entry['wavelengths']} wavelengths (Meyer 1988 Gauss nodes)")
+    return ", ".join(parts)
+
+
+def wavelength_figure(names, spectra, rows, path: pathlib.Path, title: str) -> pathlib.Path:
+    """The illuminants' spectra (each scaled to peak 1) with sample positions as ticks:
+    ``rows`` = [(label, wavelengths), ...] drawn one above another."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .._grid import WAVELENGTHS
+
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    for name, s in zip(names, np.asarray(spectra), strict=True):
+        ax.plot(WAVELENGTHS, s / max(float(np.max(s)), 1e-12), lw=1, label=name)
+    for i, (label, w) in enumerate(rows):
+        y = -0.08 - 0.1 * i
+        ax.plot(w, np.full(len(w), y), "|", ms=10, mew=1.5, color=f"C{len(names) + i}")
+        ax.text(782, y, label, va="center", fontsize=7)
+    ax.set(xlabel="wavelength (nm)", ylabel="relative power", title=title, xlim=(375, 860))
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def radius_sweep_figure(
+    evaluators: dict, shape: dict, bounds, path: pathlib.Path, title: str, points: int = 161
+) -> tuple[pathlib.Path, dict]:
+    """Mean ΔE against the radius for each evaluator (label → Evaluator of one filter kind)
+    at fixed ``shape`` parameters; also returns the best radius and mean per label."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    r = np.linspace(bounds[0], bounds[1], points)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    best = {}
+    for label, ev in evaluators.items():
+        params = {"radius": r, **{k: np.full(points, v) for k, v in shape.items()}}
+        mean = np.asarray(ev.batch(params, chunk=32))
+        ax.plot(r, mean, lw=1.2, label=label)
+        i = int(np.argmin(mean))
+        best[label] = (float(r[i]), float(mean[i]))
+    ax.set(xlabel="radius r (target spacings)", ylabel="mean ΔE00", title=title)
+    ax.set_yscale("log")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path, best
+
+
+__all__ = [
+    "ENDPOINT_MODES",
+    "WAVELENGTH_MODES",
+    "describe",
+    "filter_parameter_names",
+    "fixed_wavelengths",
+    "full_bounds",
+    "is_beyond",
+    "radius_sweep_figure",
+    "representation_for",
+    "validate_entry",
+    "wavelength_figure",
+]
