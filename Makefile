@@ -28,7 +28,7 @@ format: $(STAMP)
 	$(BIN)/ruff format spectral_jax tests experiments
 
 bench: $(STAMP)
-	$(BIN)/python experiments/benchmark.py
+	$(BIN)/spectral-jax bench --out runs/bench $(BENCH_FLAGS)
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -42,7 +42,27 @@ def _parser() -> argparse.ArgumentParser:
         help="comma-separated, e.g. PS8,PS16,RS16,CS7,LIN8 (default: a wide built-in list)",
     )
     _add_cache_flag(ch)
+    be = sub.add_parser(
+        "bench", help="measure speed and accuracy (report.md, frontier.png, bench.json)"
+    )
+    be.add_argument("--out", default="runs/bench", help="output directory (default runs/bench)")
+    be.add_argument("--quick", action="store_true", help="fewer sizes and repeats (< 1 min)")
+    _add_cache_flag(be)
     return p
+
+
+def _bench(args: argparse.Namespace) -> int:
+    _setup_jax(args)
+    from .bench import run_bench
+
+    res = run_bench(args.out, quick=args.quick)
+    nj = res["numpy_vs_jax"]
+    print(
+        f"evaluator vs numpy/colour-science (K={nj['K']}): {nj['f64']['ratio_vs_numpy']:.1f}× "
+        f"float64, {nj['f32']['ratio_vs_numpy']:.1f}× float32; wall {res['wall_s']:.1f} s "
+        f"→ {args.out}/report.md"
+    )
+    return 0
 
 
 def _add_cache_flag(p: argparse.ArgumentParser) -> None:
@@ -147,6 +167,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run(args)
     if args.command == "choose":
         return _choose(args)
+    if args.command == "bench":
+        return _bench(args)
     return 2  # pragma: no cover - argparse rejects unknown commands
 
 

@@ -1,0 +1,712 @@
+"""``spectral-jax bench``: speed and accuracy measured in one run, written as a report.
+
+Sections (each measured here, on this machine, in this run):
+
+1. **numpy/colour-science way vs the JAX evaluator** (PS16 + Mitchell under F, K = 342):
+   the same computation written with numpy matrices and ``colour.XYZ_to_Lab`` /
+   ``colour.delta_E(..., "CIE 2000")``, data loaded once and vectorised over reflectances,
+   one parameter set at a time, against ``Evaluator.batch`` in float64 and float32; the
+   ratio of steady-state times, the compile time (first call) and the largest ΔE
+   difference between the two ways.
+2. **float32 vs float64**: speed, and the largest |ΔE| gap (per pair and of the mean) over
+   random parameter sets.
+3. **Per-stage time** (filter weights; encode + product + to-XYZ; XYZ → Lab; CIEDE2000) and
+   the **transcendental-count bound**: the elementwise transcendental and division
+   operations of the compiled program counted from its optimised HLO, times their unit
+   cost measured here, against the measured time per parameter set.
+4. **K and N scaling** (342 → 10,000 spectra; PS4 … PS32), **peak memory** (max RSS).
+5. **Sharding**: the batched evaluator on 1 device vs all local devices (efficiency).
+6. **Speed/accuracy frontier**: every method and size (PS also with its Mitchell filter
+   tuned by a float32 grid sweep whose best points are re-evaluated in float64) as mean and
+   q97.5 ΔE00 and the measured time per (illuminant, reflectance) pair, NF and F; a table
+   and a Pareto plot (``frontier.png``).
+
+Writes ``report.md``, ``frontier.png`` and ``bench.json`` to ``--out``. ``--quick`` uses
+fewer sizes and repetitions (well under a minute on 2 CPU cores with a warm compilation
+cache).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import re
+import resource
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+GROUPS = {"NF": ["A", "B", "C"], "F": ["FL2", "FL7", "FL11"]}
+#: The reference scenario of sections 1–3.
+REFERENCE = {"radius": 2.5, "b": -1.0, "c": 0.5}
+TRANSCENDENTALS = (
+    "atan2",
+    "sine",
+    "cosine",
+    "exponential",
+    "log",
+    "sqrt",
+    "rsqrt",
+    "cbrt",
+    "divide",
+    "power",
+)
+
+
+def _best_time(fn: Callable[[], Any], repeats: int) -> float:
+    """Best wall time of ``repeats`` calls (after the caller's warm-up)."""
+    best = float("inf")
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        _block(fn())
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _block(x):
+    import jax
+
+    return jax.block_until_ready(x)
+
+
+def _machine() -> dict:
+    import jax
+
+    try:
+        load = os.getloadavg()
+    except OSError:
+        load = (float("nan"),) * 3
+    return {
+        "device": str(jax.devices()[0]),
+        "platform": jax.default_backend(),
+        "local_devices": jax.local_device_count(),
+        "cpu_count": os.cpu_count(),
+        "loadavg_1_5_15": [round(v, 2) for v in load],
+        "machine": platform.machine(),
+        "python": platform.python_version(),
+        "jax": jax.__version__,
+    }
+
+
+# ----------------------------------------------------------------------------------------
+# 1. numpy / colour-science way
+# ----------------------------------------------------------------------------------------
+
+
+def _numpy_mitchell_matrix(n: int, radius: float, b: float, c: float) -> np.ndarray:
+    """The (n, 81) PS-n Mitchell weights, in numpy (edge ``zero``, sampled weights)."""
+    from .filters import MAX_RADIUS
+    from .filters._resample import _offsets
+
+    x, inside = _offsets(n, float(MAX_RADIUS))
+    t = np.abs(2.0 * x / radius)
+    t2, t3 = t * t, t * t * t
+    near = (12 - 9 * b - 6 * c) * t3 + (-18 + 12 * b + 6 * c) * t2 + (6 - 2 * b)
+    far = (-b - 6 * c) * t3 + (6 * b + 30 * c) * t2 + (-12 * b - 48 * c) * t + (8 * b + 24 * c)
+    k = np.where(t < 1, near, np.where(t < 2, far, 0.0)) / 6
+    return k[:, inside] / k.sum(axis=1, keepdims=True)
+
+
+class NumpyWay:
+    """ΔE00 (I, K) of PS-n + Mitchell with numpy and colour-science, data prepared once."""
+
+    def __init__(self, illuminants: np.ndarray, reflectances: np.ndarray, n: int = 16):
+        import colour
+
+        from .datasets import cmfs
+        from .representations.point import _reconstruction_xyz
+
+        self.colour = colour
+        self.n = n
+        self.S = np.asarray(illuminants, float)
+        self.R = np.asarray(reflectances, float)
+        c = cmfs()
+        self.k = 100.0 / (self.S @ c[:, 1])
+        self.white = self.k[:, None] * (self.S @ c)  # (I, 3), Y = 100
+        xyz = self.k[:, None, None] * ((self.S[:, None, :] * self.R[None]) @ c)
+        self.xy = colour.XYZ_to_xy(self.white / 100.0)[:, None, :]
+        self.lab_ref = colour.XYZ_to_Lab(xyz / 100.0, self.xy)
+        self.recon = _reconstruction_xyz(n)
+
+    def __call__(self, radius: float, b: float, c: float) -> np.ndarray:
+        w = _numpy_mitchell_matrix(self.n, radius, b, c)
+        s, r = self.S @ w.T, self.R @ w.T
+        xyz = self.k[:, None, None] * ((s[:, None, :] * r[None]) @ self.recon)
+        lab = self.colour.XYZ_to_Lab(xyz / 100.0, self.xy)
+        return self.colour.delta_E(self.lab_ref, lab, method="CIE 2000")
+
+
+def _params(p: int, dtype, seed: int = 0) -> dict:
+    import jax.numpy as jnp
+
+    rng = np.random.default_rng(seed)
+    return {
+        "radius": jnp.asarray(rng.uniform(1.5, 4.0, p), dtype),
+        "b": jnp.asarray(rng.uniform(-2.0, 2.0, p), dtype),
+        "c": jnp.asarray(rng.uniform(-1.5, 1.5, p), dtype),
+    }
+
+
+def compare_numpy(refl, ill, sizes: dict) -> dict:
+    """Section 1 and 2: numpy way vs JAX f64/f32, and the f32–f64 gap."""
+    import jax.numpy as jnp
+
+    from .evaluation import Evaluator
+    from .representations import representation
+
+    rep = representation("PS", 16, filter="mitchell")
+    ref = NumpyWay(ill, refl)
+    ref(**REFERENCE)  # warm (imports, caches)
+    t_np = _best_time(lambda: ref(**REFERENCE), sizes["np_repeats"])
+    out: dict[str, Any] = {"K": int(refl.shape[0]), "I": int(ill.shape[0]), "numpy_s_per_set": t_np}
+    p = sizes["P"]
+    means, pairs = {}, {}
+    for name, dtype in (("f64", jnp.float64), ("f32", jnp.float32)):
+        ev = Evaluator(rep, jnp.asarray(ill, dtype), jnp.asarray(refl, dtype))
+        params = _params(p, dtype)
+        t0 = time.perf_counter()
+        _block(ev.batch(params, chunk=64))
+        first = time.perf_counter() - t0
+        steady = _best_time(lambda ev=ev, params=params: ev.batch(params, chunk=64), 3)
+        out[name] = {
+            "first_call_s": first,
+            "steady_s_per_set": steady / p,
+            "ratio_vs_numpy": t_np / (steady / p),
+            "compile_s_estimate": max(0.0, first - steady),
+        }
+        means[name] = np.asarray(ev.batch(params, chunk=64), np.float64)
+        pairs[name] = np.asarray(ev.batch(params, chunk=64, reduce=None), np.float64)
+        if name == "f64":
+            de = pairs[name][0]
+            first_set = {k: float(v[0]) for k, v in params.items()}
+            out["max_abs_diff_vs_numpy"] = float(np.abs(de - ref(**first_set)).max())
+    out["f32_f64"] = {
+        "parameter_sets": p,
+        "max_gap_mean": float(np.abs(means["f32"] - means["f64"]).max()),
+        "max_gap_pair": float(np.abs(pairs["f32"] - pairs["f64"]).max()),
+        "pairs_checked": int(pairs["f64"].size),
+        "speedup_f32": out["f64"]["steady_s_per_set"] / out["f32"]["steady_s_per_set"],
+    }
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# 3. per-stage time and the transcendental bound
+# ----------------------------------------------------------------------------------------
+
+
+def _unit_costs(dtype, n: int = 1 << 20) -> dict[str, float]:
+    """Seconds per element of each elementwise operation, measured here (XLA, jit)."""
+    import jax
+    import jax.numpy as jnp
+
+    x = jnp.asarray(np.random.default_rng(0).uniform(0.1, 2.0, n), dtype)
+    y = x[::-1]
+    ops = {
+        "atan2": lambda x, y: jnp.arctan2(x, y),
+        "sine": lambda x, y: jnp.sin(x) + y,
+        "cosine": lambda x, y: jnp.cos(x) + y,
+        "exponential": lambda x, y: jnp.exp(x) + y,
+        "log": lambda x, y: jnp.log(x) + y,
+        "sqrt": lambda x, y: jnp.sqrt(x) + y,
+        "rsqrt": lambda x, y: jax.lax.rsqrt(x) + y,
+        "cbrt": lambda x, y: jnp.cbrt(x) + y,
+        "divide": lambda x, y: x / y,
+        "power": lambda x, y: x**y,
+        "add": lambda x, y: x + y,
+    }
+    cost = {}
+    for name, f in ops.items():
+        g = jax.jit(f)
+        _block(g(x, y))
+        cost[name] = _best_time(lambda g=g: g(x, y), 5) / n
+    base = cost.pop("add")  # memory traffic of one elementwise pass
+    return {k: max(v - base, 0.0) for k, v in cost.items()}
+
+
+def hlo_transcendentals(compiled_text: str) -> dict[str, int]:
+    """Elements computed per transcendental / division op in an optimised HLO module."""
+    pat = re.compile(r"= (?:f64|f32)\[([\d,]*)\][^ ]* (" + "|".join(TRANSCENDENTALS) + r")\(")
+    counts: dict[str, int] = {}
+    for line in compiled_text.splitlines():
+        m = pat.search(line)
+        if m:
+            dims = [int(d) for d in m.group(1).split(",") if d]
+            counts[m.group(2)] = counts.get(m.group(2), 0) + int(np.prod(dims) if dims else 1)
+    return counts
+
+
+def _stages_one(refl, ill, sizes: dict, dtype) -> dict:
+    import jax
+    import jax.numpy as jnp
+
+    from .colorimetry import ciede2000, xyz_to_lab
+    from .evaluation import Evaluator, delta_e_from
+    from .representations import representation
+    from .representations.point import _reconstruction_xyz
+
+    rep = representation("PS", 16, filter="mitchell")
+    ev = Evaluator(rep, jnp.asarray(ill, dtype), jnp.asarray(refl, dtype))
+    p = sizes["P_stage"]
+    params = _params(p, dtype)
+    recon = jnp.asarray(_reconstruction_xyz(16), dtype)
+
+    def weights(q):
+        return jax.vmap(lambda one: rep.sampling_matrix(one, dtype))(q)
+
+    def xyz_of(w):
+        s = jnp.einsum("if,pnf->pin", ev.illuminants, w)
+        r = jnp.einsum("kf,pnf->pkn", ev.reflectances, w)
+        return ev.k[None, :, None, None] * jnp.einsum("pin,pkn,nc->pikc", s, r, recon)
+
+    def lab_of(xyz):
+        return xyz_to_lab(xyz, ev.white_ref[None, :, None, :])
+
+    def de_of(lab):
+        return ciede2000(ev.lab_ref[None], lab)
+
+    stage_names = ["filter weights", "encode + product + to-XYZ", "XYZ → Lab", "CIEDE2000"]
+    x, times = params, {}
+    for sname, f in zip(stage_names, (weights, xyz_of, lab_of, de_of), strict=True):
+        f = jax.jit(f)
+        y = _block(f(x))
+        times[sname] = _best_time(lambda f=f, x=x: f(x), 3) / p
+        x = y
+    _block(ev.batch(params, chunk=64))
+    full = _best_time(lambda: ev.batch(params, chunk=64), 3) / p
+    one = {k: v[0] for k, v in params.items()}
+    text = (
+        jax.jit(lambda q, a: delta_e_from(rep, "reference", q, a))
+        .lower(one, ev.arrays)
+        .compile()
+        .as_text()
+    )
+    counts = hlo_transcendentals(text)
+    unit = _unit_costs(dtype)
+    bound = sum(unit.get(op, 0.0) * n for op, n in counts.items())
+    pairs = int(ill.shape[0] * refl.shape[0])
+    return {
+        "stages_s_per_set": times,
+        "batch_s_per_set": full,
+        "transcendentals_per_set": counts,
+        "transcendentals_per_pair": {op: n / pairs for op, n in counts.items()},
+        "unit_cost_ns": {op: v * 1e9 for op, v in unit.items()},
+        "bound_s_per_set": bound,
+        "fraction_of_bound": bound / full if full > 0 else float("nan"),
+    }
+
+
+def stages_and_bound(refl, ill, sizes: dict) -> dict:
+    """Section 3: per-stage time of the batched pipeline and the transcendental bound."""
+    import jax.numpy as jnp
+
+    out = {}
+    for name in sizes["stage_dtypes"]:
+        out[name] = _stages_one(
+            refl, ill, sizes, jnp.dtype({"f64": "float64", "f32": "float32"}[name])
+        )
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# 4. scaling, memory; 5. sharding
+# ----------------------------------------------------------------------------------------
+
+
+def _mixed_spectra(refl: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
+    """``k`` spectra: the set itself, then random convex mixtures of pairs of its members."""
+    if k <= refl.shape[0]:
+        return refl[:k]
+    rng = np.random.default_rng(seed)
+    i, j = rng.integers(0, refl.shape[0], (2, k - refl.shape[0]))
+    t = rng.uniform(0, 1, (k - refl.shape[0], 1))
+    return np.concatenate([refl, t * refl[i] + (1 - t) * refl[j]])
+
+
+def scaling(refl, ill, sizes: dict) -> dict:
+    """Section 4: time per pair against K (PS16 Mitchell) and per set against N."""
+    import jax.numpy as jnp
+
+    from .evaluation import Evaluator
+    from .representations import representation
+
+    rep = representation("PS", 16, filter="mitchell")
+    by_k = {}
+    for k in sizes["K"]:
+        spectra = _mixed_spectra(np.asarray(refl), k)
+        ev = Evaluator(rep, jnp.asarray(ill), jnp.asarray(spectra))
+        p = max(8, sizes["P_scale"] * 342 // max(k, 342))
+        params = _params(p, jnp.float64)
+        _block(ev.batch(params, chunk=min(64, p)))
+        t = _best_time(lambda ev=ev, params=params, p=p: ev.batch(params, chunk=min(64, p)), 2)
+        by_k[k] = t / p / (ill.shape[0] * k)
+    by_n = {}
+    for n in sizes["N"]:
+        ev = Evaluator(representation("PS", n, filter="mitchell"), jnp.asarray(ill), refl)
+        params = _params(sizes["P_scale"], jnp.float64)
+        _block(ev.batch(params))
+        by_n[n] = _best_time(lambda ev=ev, params=params: ev.batch(params), 2) / len(params["b"])
+    base = by_k[min(by_k)]
+    return {
+        "s_per_pair_by_K": by_k,
+        "relative_per_pair_by_K": {k: v / base for k, v in by_k.items()},
+        "s_per_set_by_N": by_n,
+    }
+
+
+def sharding_efficiency(refl, ill, sizes: dict) -> dict:
+    """Section 5: Evaluator.batch on one device vs all local devices."""
+    import jax
+    import jax.numpy as jnp
+
+    from .evaluation import Evaluator
+    from .representations import representation
+
+    n = jax.local_device_count()
+    if n == 1:
+        return {"local_devices": 1}
+    ev = Evaluator(representation("PS", 16, filter="mitchell"), jnp.asarray(ill), refl)
+    params = _params(sizes["P"], jnp.float64)
+    times = {}
+    for d in (1, n):
+        _block(ev.batch(params, devices=d))
+        times[d] = _best_time(lambda d=d: ev.batch(params, devices=d), 3)
+    same = bool(
+        np.array_equal(np.asarray(ev.batch(params, devices=1)), np.asarray(ev.batch(params)))
+    )
+    return {
+        "local_devices": n,
+        "s_one_device": times[1],
+        "s_all_devices": times[n],
+        "speedup": times[1] / times[n],
+        "efficiency": times[1] / (n * times[n]),
+        "equal_to_one_device": same,
+    }
+
+
+# ----------------------------------------------------------------------------------------
+# 6. frontier
+# ----------------------------------------------------------------------------------------
+
+
+def _tuned_mitchell(n: int, ill, refl, grid: dict) -> tuple[dict, float | None]:
+    """Mitchell (radius, b, c) for PS-n by a float32 grid sweep + float64 refinement."""
+    from .evaluation import Evaluator
+    from .representations import representation
+    from .solvers import Objective, grid_search
+
+    ev = Evaluator(representation("PS", n, filter="mitchell"), ill, refl)
+    bounds = {k: (min(v[0], v[1]) - 1e-9, max(v[0], v[1]) + 1e-9) for k, v in grid.items()}
+    obj = Objective(ev, ("radius", "b", "c"), bounds)
+    r = grid_search(obj, grid=grid, sweep_dtype="float32")
+    return dict(r.params), r.sweep_gap
+
+
+def frontier(refl, sizes: dict) -> list[dict]:
+    """Section 6: every method and size, NF and F: mean, q97.5 and time per pair."""
+    import jax.numpy as jnp
+
+    from .evaluation import Evaluator, resolve_illuminants
+    from .representations import representation
+
+    rows = []
+    for group, names in GROUPS.items():
+        _, ill = resolve_illuminants(names)
+        ill = jnp.asarray(ill)
+        pairs = ill.shape[0] * refl.shape[0]
+        for method, n in sizes["methods"]:
+            variants = [(None, {})]
+            if method == "PS" and sizes["grid"] is not None:
+                params, gap = _tuned_mitchell(n, ill, refl, sizes["grid"])
+                variants.append(("mitchell", {**params, "_gap": gap}))
+            for kind, params in variants:
+                rep = representation(method, n, **({"filter": kind} if kind else {}))
+                ev = Evaluator(rep, ill, refl)
+                p = {k: v for k, v in params.items() if not k.startswith("_")}
+                d = np.asarray(_block(ev.delta_e(p)))
+                t = _best_time(lambda ev=ev, p=p: ev.delta_e(p), sizes["repeats"]) / pairs
+                label = rep.label + (" Mitchell (tuned)" if kind else "")
+                rows.append(
+                    {
+                        "group": group,
+                        "method": label,
+                        "stored": n,
+                        "mean": float(d.mean()),
+                        "q97_5": float(np.quantile(d, 0.975)),
+                        "s_per_pair": t,
+                        "params": {k: round(float(v), 4) for k, v in p.items()},
+                        "f32_sweep_gap": params.get("_gap"),
+                    }
+                )
+    return rows
+
+
+def pareto(rows: list[dict]) -> set[int]:
+    """Indices of rows on the (time, mean) Pareto front within each group."""
+    keep = set()
+    for i, r in enumerate(rows):
+        dominated = any(
+            o["group"] == r["group"]
+            and o["s_per_pair"] <= r["s_per_pair"]
+            and o["mean"] <= r["mean"]
+            and (o["s_per_pair"] < r["s_per_pair"] or o["mean"] < r["mean"])
+            for o in rows
+        )
+        if not dominated:
+            keep.add(i)
+    return keep
+
+
+def plot_frontier(rows: list[dict], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    front = pareto(rows)
+    fig, axes = plt.subplots(1, len(GROUPS), figsize=(6.2 * len(GROUPS), 4.6), squeeze=False)
+    for ax, group in zip(axes[0], GROUPS, strict=True):
+        idx = [i for i, r in enumerate(rows) if r["group"] == group]
+        for i in idx:
+            r = rows[i]
+            x, y = r["s_per_pair"] * 1e9, max(r["mean"], 1e-4)
+            ax.scatter(x, y, color="C3" if i in front else "C0", s=28, zorder=3)
+            ax.annotate(r["method"], (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        fr = sorted((rows[i] for i in idx if i in front), key=lambda r: r["s_per_pair"])
+        ax.plot([r["s_per_pair"] * 1e9 for r in fr], [max(r["mean"], 1e-4) for r in fr], "C3-")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("time per (illuminant, reflectance) pair [ns], JAX, float64")
+        ax.set_ylabel("mean ΔE00")
+        ax.set_title(f"{group} ({', '.join(GROUPS[group])}): red = Pareto front")
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# ----------------------------------------------------------------------------------------
+# driver and report
+# ----------------------------------------------------------------------------------------
+
+
+def bench_sizes(quick: bool, smoke: bool = False) -> dict:
+    """What ``bench`` measures at each level (``smoke``: tiny, for the unit test)."""
+    if smoke:
+        return {
+            "set": "ohta24",
+            "P": 16,
+            "P_stage": 16,
+            "P_scale": 16,
+            "np_repeats": 1,
+            "repeats": 1,
+            "K": [24],
+            "N": [16],
+            "methods": [("RS", 8)],
+            "grid": None,
+            "stage_dtypes": ["f64"],
+        }
+    if quick:
+        return {
+            "set": "builtin",
+            "P": 256,
+            "P_stage": 64,
+            "P_scale": 64,
+            "np_repeats": 3,
+            "repeats": 3,
+            "K": [342, 3000],
+            "N": [8, 16],
+            "methods": [("PS", 8), ("PS", 16), ("RS", 16), ("RE", 16), ("CS", 7), ("LIN", 8)],
+            "grid": {"radius": (1.5, 3.5, 0.5), "b": (-2.0, 1.0, 0.5), "c": (-1.0, 1.0, 0.5)},
+            "stage_dtypes": ["f64", "f32"],
+        }
+    return {
+        "set": "builtin",
+        "P": 1024,
+        "P_stage": 128,
+        "P_scale": 128,
+        "np_repeats": 5,
+        "repeats": 5,
+        "K": [342, 1000, 3000, 10000],
+        "N": [4, 8, 16, 32],
+        "methods": [("PS", n) for n in (4, 8, 16, 32)]
+        + [("RS", n) for n in (8, 16, 32)]
+        + [("RE", n) for n in (8, 16, 32)]
+        + [("CS", m) for m in (5, 7, 11, 15)]
+        + [("LIN", n) for n in (3, 5, 8)],
+        "grid": {"radius": (1.0, 4.0, 0.25), "b": (-3.0, 2.0, 0.25), "c": (-2.0, 2.0, 0.25)},
+        "stage_dtypes": ["f64", "f32"],
+    }
+
+
+def run_bench(out_dir: str | Path, quick: bool = False, smoke: bool = False) -> dict:
+    """Run every section, write ``report.md``, ``frontier.png``, ``bench.json``; return
+    the results. JAX must already be configured (the CLI enables float64)."""
+    import jax.numpy as jnp
+
+    from .datasets import reflectances
+    from .evaluation import resolve_illuminants
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sizes = bench_sizes(quick, smoke)
+    t_start = time.perf_counter()
+    _, refl = reflectances(sizes["set"])
+    refl = jnp.asarray(refl)
+    _, ill = resolve_illuminants(GROUPS["F"])
+    res: dict[str, Any] = {
+        "machine": _machine(),
+        "mode": "smoke" if smoke else "quick" if quick else "full",
+        "sizes": {k: v for k, v in sizes.items() if k != "methods"},
+    }
+    timings = {}
+    for name, fn in (
+        ("numpy_vs_jax", lambda: compare_numpy(np.asarray(refl), np.asarray(ill), sizes)),
+        ("stages", lambda: stages_and_bound(refl, jnp.asarray(ill), sizes)),
+        ("scaling", lambda: scaling(np.asarray(refl), jnp.asarray(ill), sizes)),
+        ("sharding", lambda: sharding_efficiency(refl, jnp.asarray(ill), sizes)),
+        ("frontier", lambda: frontier(refl, sizes)),
+    ):
+        t0 = time.perf_counter()
+        res[name] = fn()
+        timings[name] = time.perf_counter() - t0
+    res["section_wall_s"] = timings
+    res["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    res["wall_s"] = time.perf_counter() - t_start
+    plot_frontier(res["frontier"], out / "frontier.png")
+    (out / "bench.json").write_text(json.dumps(res, indent=1, default=str) + "\n")
+    (out / "report.md").write_text(report_markdown(res))
+    return res
+
+
+def _f(x: float, digits: int = 3) -> str:
+    return f"{x:.{digits}g}"
+
+
+def report_markdown(res: dict) -> str:
+    m, nj = res["machine"], res["numpy_vs_jax"]
+    lines = [
+        "# spectral-jax bench",
+        "",
+        f"Mode `{res['mode']}`; device `{m['device']}` ({m['local_devices']} local device(s)), "
+        f"{m['cpu_count']} CPU cores, load average {m['loadavg_1_5_15']} at the end; "
+        f"jax {m['jax']}, Python {m['python']}. Wall time {res['wall_s']:.1f} s; peak RSS "
+        f"{res['peak_rss_mib']:.0f} MiB. Every number below was measured in this run.",
+        "",
+        f"## 1. numpy/colour-science way vs the JAX evaluator (PS16 Mitchell, F, K = {nj['K']})",
+        "",
+        "| way | s per parameter set | ratio vs numpy | first call (compile + run) [s] |",
+        "| --- | --- | --- | --- |",
+        f"| numpy + colour-science | {_f(nj['numpy_s_per_set'])} | 1 | — |",
+    ]
+    for name in ("f64", "f32"):
+        r = nj[name]
+        lines.append(
+            f"| JAX `Evaluator.batch` {name} | {_f(r['steady_s_per_set'])} | "
+            f"**{r['ratio_vs_numpy']:.1f}×** | {r['first_call_s']:.2f} |"
+        )
+    g = nj["f32_f64"]
+    lines += [
+        "",
+        f"Largest |ΔE| between the numpy way and JAX (float64): {nj['max_abs_diff_vs_numpy']:.2e}.",
+        "",
+        "## 2. float32 vs float64",
+        "",
+        f"float32 is {g['speedup_f32']:.2f}× faster; over {g['parameter_sets']} random "
+        f"parameter sets (r ∈ [1.5, 4], b ∈ [−2, 2], c ∈ [−1.5, 1.5]) the mean ΔE differs by "
+        f"at most {g['max_gap_mean']:.2e}, a single pair by at most {g['max_gap_pair']:.2e} "
+        f"({g['pairs_checked']} pairs).",
+        "",
+        "## 3. Per-stage time and the transcendental bound (per parameter set)",
+        "",
+    ]
+    st = res["stages"]
+    names = list(st["f64"]["stages_s_per_set"])
+    if "f32" not in st:
+        st = {**st, "f32": st["f64"]}  # smoke mode measures float64 only
+    lines += ["| stage | float64 [µs] | float32 [µs] |", "| --- | --- | --- |"]
+    for n in names:
+        lines.append(
+            f"| {n} | {st['f64']['stages_s_per_set'][n] * 1e6:.1f} | "
+            f"{st['f32']['stages_s_per_set'][n] * 1e6:.1f} |"
+        )
+    lines.append(
+        f"| whole batched evaluator | {st['f64']['batch_s_per_set'] * 1e6:.1f} | "
+        f"{st['f32']['batch_s_per_set'] * 1e6:.1f} |"
+    )
+    lines += ["", "| op (elements per pair) | float64 | float32 | unit cost f64 / f32 [ns] |"]
+    lines += ["| --- | --- | --- | --- |"]
+    ops = sorted(
+        set(st["f64"]["transcendentals_per_pair"]) | set(st["f32"]["transcendentals_per_pair"])
+    )
+    for op in ops:
+        a = st["f64"]["transcendentals_per_pair"].get(op, 0)
+        b = st["f32"]["transcendentals_per_pair"].get(op, 0)
+        ua = st["f64"]["unit_cost_ns"].get(op, float("nan"))
+        ub = st["f32"]["unit_cost_ns"].get(op, float("nan"))
+        lines.append(f"| {op} | {a:.1f} | {b:.1f} | {ua:.2f} / {ub:.2f} |")
+    lines += [
+        "",
+        f"Bound (Σ count × unit cost): float64 {st['f64']['bound_s_per_set'] * 1e6:.1f} µs "
+        f"per set = {st['f64']['fraction_of_bound']:.0%} of the measured time; float32 "
+        f"{st['f32']['bound_s_per_set'] * 1e6:.1f} µs = {st['f32']['fraction_of_bound']:.0%}. "
+        "(The atan2 and sine of CIEDE2000 are polynomial here, so XLA counts them as "
+        "multiply-adds and divisions.)",
+        "",
+        "## 4. Scaling",
+        "",
+        "| K (spectra) | ns per pair | relative to the smallest K |",
+        "| --- | --- | --- |",
+    ]
+    sc = res["scaling"]
+    for k, v in sc["s_per_pair_by_K"].items():
+        lines.append(f"| {k} | {v * 1e9:.1f} | {sc['relative_per_pair_by_K'][k]:.2f} |")
+    lines += ["", "| PS-N (Mitchell) | µs per parameter set (K as above, F) |", "| --- | --- |"]
+    for n, v in sc["s_per_set_by_N"].items():
+        lines.append(f"| PS{n} | {v * 1e6:.1f} |")
+    sh = res["sharding"]
+    lines += ["", "## 5. Sharding over local devices", ""]
+    if sh["local_devices"] == 1:
+        lines.append(
+            "One local device. Run `XLA_FLAGS=--xla_force_host_platform_device_count=2 "
+            "spectral-jax bench` (CPU) or on several GPUs to measure the scaling."
+        )
+    else:
+        lines.append(
+            f"{sh['local_devices']} devices: {sh['s_one_device']:.3f} s on one, "
+            f"{sh['s_all_devices']:.3f} s on all: speedup {sh['speedup']:.2f}×, efficiency "
+            f"{sh['efficiency']:.0%}; equal to one device: {sh['equal_to_one_device']}."
+        )
+    lines += [
+        "",
+        "## 6. Speed/accuracy frontier",
+        "",
+        "Time per (illuminant, reflectance) pair of the whole evaluation (encode, product, "
+        "XYZ, Lab, ΔE00; float64, `Evaluator.delta_e`). PS Mitchell (tuned): a float32 grid "
+        "sweep over (radius, b, c), its best points re-evaluated in float64 (the gap is the "
+        "largest |f32 − f64| seen there). Bold: on the Pareto front of its group.",
+        "",
+        "| group | method | mean ΔE00 | q97.5 | ns per pair | tuned params | f32 gap |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    front = pareto(res["frontier"])
+    for i, r in enumerate(res["frontier"]):
+        name = f"**{r['method']}**" if i in front else r["method"]
+        gap = "" if r["f32_sweep_gap"] is None else f"{r['f32_sweep_gap']:.1e}"
+        params = ", ".join(f"{k}={v:g}" for k, v in r["params"].items())
+        lines.append(
+            f"| {r['group']} | {name} | {r['mean']:.3f} | {r['q97_5']:.3f} | "
+            f"{r['s_per_pair'] * 1e9:.1f} | {params} | {gap} |"
+        )
+    lines += ["", "![frontier](frontier.png)", ""]
+    lines += [
+        "Section wall times [s]: "
+        + ", ".join(f"{k} {v:.1f}" for k, v in res["section_wall_s"].items()),
+        "",
+    ]
+    return "\n".join(lines)
