@@ -105,7 +105,7 @@ def _safe_hypot(x, y):
     big = jnp.maximum(jnp.abs(x), jnp.abs(y)) > _HYPOT_BIG
     s = jnp.where(big, _HYPOT_SCALE, 1.0)
     xs, ys = x * s, y * s
-    return _safe_sqrt(xs * xs + ys * ys) / s
+    return _safe_sqrt(xs * xs + ys * ys) * jnp.where(big, 1.0 / _HYPOT_SCALE, 1.0)  # exact
 
 
 def _safe_recip(x):
@@ -128,7 +128,8 @@ def _c7_ratio_sqrt(c):
     u_hi = jnp.where(low, 2.0, u)  # 2.0: any safe value > 1
     lo7 = u_lo**7
     hi7 = (1.0 / u_hi) ** 7
-    return _safe_sqrt(jnp.where(low, lo7 / (lo7 + 1.0), 1.0 / (1.0 + hi7)))
+    # one division for both branches: u^7 / (u^7 + 1) or 1 / (1 + u^-7)
+    return _safe_sqrt(jnp.where(low, lo7, 1.0) / (1.0 + jnp.where(low, lo7, hi7)))
 
 
 def _angle_addition_T(c1, s1):
