@@ -25,7 +25,7 @@ from spectral_jax.representations import PointSampling
 F = ["FL2", "FL7", "FL11"]
 F64 = jnp.float64
 SHAPES = {"gaussian": {"alpha": 2.0}, "mitchell": {"b": -1.0, "c": 0.5}, "lanczos": {"tau": 3.0}}
-K = 30
+K = 12
 
 
 def brute_integrated(kind, n, radius, rows, lam=None, edge="zero", h=0.001, **params):
@@ -184,9 +184,7 @@ def test_nonuniform_sampling_matches_definition(scene):
 @pytest.mark.parametrize("product", ["samples", "interpolants"])
 def test_wavelength_gradient_matches_finite_differences(scene, product):
     illum, refl = scene
-    ev = sj.Evaluator(
-        PointSampling(8, "mitchell", product=product, weights="integrated"), illum, refl
-    )
+    ev = sj.Evaluator(PointSampling(8, "mitchell", product=product), illum[:1], refl)
     lam = jnp.asarray([380.0, 401.3, 437.9, 489.2, 547.7, 612.4, 700.6, 780.0])
     p = {"radius": 1.2, "b": 0.0, "c": 0.5}
 

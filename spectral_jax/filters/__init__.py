@@ -3,6 +3,7 @@
 A new filter goes in :mod:`._kernels` as one function plus a ``FILTER_KERNELS`` entry.
 """
 
+from ._integrated import WEIGHT_MODES, integrated_weights
 from ._kernels import (
     FILTER_KERNELS,
     filter_defaults,
@@ -33,10 +34,12 @@ __all__ = [
     "EDGE_MODES",
     "FILTER_KERNELS",
     "MAX_RADIUS",
+    "WEIGHT_MODES",
     "extent_to_radius",
     "filter_defaults",
     "filter_parameter_names",
     "ideal_src",
+    "integrated_weights",
     "ideal_src_matrix",
     "kernel",
     "kernel_box",

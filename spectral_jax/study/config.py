@@ -65,7 +65,8 @@ def _option_table() -> dict[str, tuple[type, tuple[str, ...]]]:
     table: dict[str, tuple[type, list[str]]] = {}
     for method, cls in REPRESENTATION_METHODS.items():
         for f in dataclasses.fields(cls):
-            if f.name in ("samples", "filter") or f.default is dataclasses.MISSING:
+            # separate filters (PS) are an optimise entry, not a scenario option
+            if f.name in ("samples", "filter", "separate") or f.default is dataclasses.MISSING:
                 continue
             kind = type(f.default)
             table.setdefault(f.name, (kind, []))[1].append(method)
