@@ -29,6 +29,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _add_cache_flag(run)
+    run.add_argument(
+        "--limit",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="raise a size cap (docs/config.md 'limits'), e.g. --limit scenarios=2000000",
+    )
     ch = sub.add_parser(
         "choose", help="cheapest representation within a ΔE00 budget for a scene's spectra"
     )
@@ -99,19 +106,49 @@ def _parse_candidates(text: str) -> tuple[tuple[str, tuple[int, ...]], ...]:
     return tuple(out)
 
 
+def _parse_limits(items: Sequence[str]) -> dict[str, float]:
+    """``["scenarios=1e6", …]`` → validated overrides (ValueError naming the bad item)."""
+    from ._limits import validate_limits
+
+    out: dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = None
+        if not sep or number is None:
+            raise ValueError(f"--limit: expected KEY=NUMBER, got {item!r}")
+        out[key.strip()] = number
+    return validate_limits(out, "--limit")
+
+
+def _error(message: object) -> int:
+    text = " ".join(str(message).split()) or "error"
+    print(f"spectral-jax: error: {text}", file=sys.stderr)
+    return 2
+
+
 def _choose(args: argparse.Namespace) -> int:
     _setup_jax(args)
     from .evaluation import cheapest_representation, resolve_illuminants, resolve_reflectances
     from .evaluation._choose import DEFAULT_CANDIDATES
 
+    skipped: list[tuple[str, str]] = []
     try:
         _, ill = resolve_illuminants([s.strip() for s in args.illuminants.split(",") if s.strip()])
         _, refl = resolve_reflectances(args.reflectances)
         cands = _parse_candidates(args.candidates) if args.candidates else DEFAULT_CANDIDATES
-        best, ranked = cheapest_representation(ill, refl, args.budget, args.statistic, cands)
-    except ValueError as e:
-        print(f"spectral-jax: error: {e}", file=sys.stderr)
-        return 2
+        best, ranked = cheapest_representation(
+            ill, refl, args.budget, args.statistic, cands, skipped=skipped
+        )
+    except (ValueError, OSError) as e:
+        return _error(e)
+    if args.candidates:  # asked for explicitly: say so on stderr
+        for label, why in skipped:
+            print(f"spectral-jax: skipped candidate {label}: {why}", file=sys.stderr)
+    if not ranked:
+        return _error("no candidate could be evaluated on this scene (all skipped)")
     print("| representation | stored values | ops/multiply | mean | q97_5 | max |")
     print("|---|---|---|---|---|---|")
     for c in ranked:
@@ -120,6 +157,8 @@ def _choose(args: argparse.Namespace) -> int:
             f"| {c.label}{mark} | {c.cost:.1f} | {c.rep.ops_multiply} | {c.stats['mean']:.3f} "
             f"| {c.stats['q97_5']:.3f} | {c.stats['max']:.3f} |"
         )
+    for label, why in skipped:
+        print(f"\nskipped {label}: {why}")
     if best is None:
         print(f"\nno candidate meets {args.statistic} ≤ {args.budget}")
         return 1
@@ -136,16 +175,22 @@ def _run(args: argparse.Namespace) -> int:
     try:
         precheck_top_level(args.config)
     except ConfigError as e:
-        print(f"spectral-jax: error: {e}", file=sys.stderr)
-        return 2
+        return _error(e)
     _setup_jax(args)
     from .study import run_study
 
+    previous = _signals_raise_interrupt()
     try:
-        result = run_study(args.config, args.out, force=args.force, progress=not args.no_progress)
-    except (ConfigError, ValueError, FileNotFoundError) as e:  # one line naming the culprit
-        print(f"spectral-jax: error: {e}", file=sys.stderr)
-        return 2
+        limits = _parse_limits(args.limit)
+        result = run_study(
+            args.config,
+            args.out,
+            force=args.force,
+            progress=not args.no_progress,
+            limits=limits,
+        )
+    except (ConfigError, ValueError, OSError) as e:  # one line naming the culprit
+        return _error(e)
     except KeyboardInterrupt:
         print(
             f"\nspectral-jax: interrupted; finished scenarios are in {args.out}/"
@@ -153,11 +198,38 @@ def _run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
+    finally:
+        _restore_signals(previous)
     print(
         f"{len(result.rows)} rows ({result.evaluated} evaluated, {result.resumed} resumed) "
         f"→ {result.out_dir}/results.csv, report.md"
     )
     return 0
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def _signals_raise_interrupt() -> dict:
+    """SIGTERM and SIGHUP raise KeyboardInterrupt like Ctrl-C, so temp files are removed and
+    run.json says ``interrupted`` (SIGKILL cannot be caught: the next run cleans up)."""
+    import signal
+
+    previous = {}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        try:
+            previous[sig] = signal.signal(sig, _interrupt)
+        except (ValueError, OSError):  # not the main thread
+            pass
+    return previous
+
+
+def _restore_signals(previous: dict) -> None:
+    import signal
+
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -31,13 +31,32 @@ WHITE_MODES = ("reference", "represented")
 TRACE_COUNT = {"delta_e": 0}
 
 
+#: Methods whose colour is a bilinear form of two coefficient arrays (illuminant, reflectance).
+_BILINEAR = ("PS", "RS", "LIN")
+
+
+def _scaled_product_xyz(rep: Representation, s, r, k, state):
+    """k · product(s, r) for a bilinear product, evaluated without intermediate overflow:
+    ``σ_r · product(k·s, r/σ_r)`` with σ_r = max|r| per reflectance (gradient-free; exact by
+    bilinearity). float32 otherwise overflows at S·R·weights ≳ 3e38 (a reflectance of 1e30
+    through an amplifying filter) long before the colour itself does."""
+    mag = jax.lax.stop_gradient(jnp.max(jnp.abs(r), axis=-1, keepdims=True))
+    ok = (mag > 0) & jnp.isfinite(mag)
+    sigma = jnp.where(ok, mag, 1.0)
+    out = rep.product_xyz((k[:, None] * s)[:, None], (r / sigma)[None, :], state)
+    return sigma[None, :, :] * out
+
+
 def _test_lab(rep: Representation, white: str, params, illum, refl, white_ref, k, state):
     state = rep.bind(params, state)
     s = rep.encode_illuminants(illum, params, state)
     r = rep.encode_reflectances(refl, params, state)
-    s_b = jax.tree.map(lambda x: x[:, None], s)
-    r_b = jax.tree.map(lambda x: x[None, :], r)
-    xyz = k[:, None, None] * rep.product_xyz(s_b, r_b, state)
+    if rep.method in _BILINEAR and isinstance(s, jax.Array) and isinstance(r, jax.Array):
+        xyz = _scaled_product_xyz(rep, s, r, k, state)
+    else:
+        s_b = jax.tree.map(lambda x: x[:, None], s)
+        r_b = jax.tree.map(lambda x: x[None, :], r)
+        xyz = k[:, None, None] * rep.product_xyz(s_b, r_b, state)
     if white == "represented":
         ones = rep.encode_reflectances(jnp.ones_like(illum[:1]), params, state)
         w = k[:, None] * rep.product_xyz(s, jax.tree.map(lambda x: x[0], ones), state)

@@ -151,6 +151,8 @@ FILTER_DOMAINS: dict[str, dict[str, tuple[float, float]]] = {
     "hamming": {},
 }
 assert set(FILTER_DOMAINS) == set(FILTER_KERNELS)  # one domain entry per kernel
+#: Relative tolerance at the closed ends of a domain (a bound rounded to float32 is inside).
+_SLACK = 1e-6
 
 
 def parameter_domain(kind: str, name: str, max_radius: float | None = None) -> tuple:
@@ -183,7 +185,8 @@ def check_filter_params(
             continue
         lo, hi, lo_open = parameter_domain(kind, name, max_radius)
         v = np.asarray(value, dtype=float)
-        ok = np.isfinite(v) & (v <= hi) & ((v > lo) if lo_open else (v >= lo))
+        lo_t, hi_t = lo - _SLACK * abs(lo), hi + _SLACK * abs(hi)  # float32 rounding of a bound
+        ok = np.isfinite(v) & (v <= hi_t) & ((v > lo) if lo_open else (v >= lo_t))
         if not np.all(ok):
             bad = v[~ok].ravel()[0] if v.ndim else float(v)
             raise ValueError(
@@ -199,11 +202,11 @@ def check_filter_params(
 
 def domain_violation(kind: str, radius, params: dict, max_radius: float):
     """Traced boolean: some parameter is NaN or outside its domain (for ``eqx.error_if``)."""
-    bad = ~((radius > 0) & (radius <= max_radius))
+    bad = ~((radius > 0) & (radius <= max_radius * (1 + _SLACK)))
     for name, (lo, hi) in FILTER_DOMAINS[kind].items():
         if name in params:
             v = jnp.asarray(params[name])
-            bad = bad | ~((v >= lo) & (v <= hi))
+            bad = bad | ~((v >= lo - _SLACK * abs(lo)) & (v <= hi + _SLACK * abs(hi)))
     return jnp.any(bad)
 
 

@@ -32,6 +32,8 @@ MAX_RADIUS = 12.0
 #: A kernel sum at most this fraction of Σ|kernel| counts as empty (no dense node in the
 #: support, or weights cancelling to rounding noise): an error, never a silent fallback.
 _TINY = 1e-6
+#: Σ|k| over a support at most this fraction of the kernel's peak: no node inside it.
+_EMPTY = 1e-9
 
 
 def target_spacing(n: int) -> float:
@@ -147,10 +149,19 @@ def resampling_matrix(
         k = integrated_weights(kind, x, WAVELENGTH_STEP / target_spacing(n), radius, **params)
     else:
         k = kernel(kind, x, radius, **params)
+    # scaled by the kernel's peak |k| over its support first (exact: the weights are a
+    # ratio; gradient-free scale): a tiny radius or α gives kernel sums ~1e-12, whose
+    # 1/total² in the quotient rule overflows float32 gradients (inf − inf) although the
+    # weights are O(1). Relative to that peak, nodes whose |k| sum to ≤ _EMPTY are an empty
+    # support (rounding noise of a kernel that is zero there, e.g. Mitchell b = 3, c = 1).
+    probe = jnp.linspace(-1.0, 1.0, 65, dtype=dtype) * radius
+    peak = jax.lax.stop_gradient(jnp.max(jnp.abs(kernel(kind, probe, radius, **params))))
+    k = k / jnp.where(peak > 0, peak, 1.0)
     k_in = k[:, inside]
     summed = k_in if edge == "renormalize" else k
     total = jnp.sum(summed, axis=1, keepdims=True)
-    ok = jnp.abs(total) > _TINY * jnp.sum(jnp.abs(summed), axis=1, keepdims=True)
+    mass = jnp.sum(jnp.abs(summed), axis=1, keepdims=True)
+    ok = (mass > _EMPTY) & (jnp.abs(total) > _TINY * mass)
     out = jnp.where(ok, k_in / jnp.where(ok, total, 1.0), 0.0)
     del fallback  # no silent unfiltered result: an empty support is an error (below)
     if concrete and not isinstance(ok, jax.core.Tracer):

@@ -25,7 +25,9 @@ import yaml
 from .._limits import check_limit, current_limits, limit, override_limits, validate_limits
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
 from ..evaluation import WHITE_MODES
-from ..filters import EDGE_MODES, FILTER_KERNELS, MAX_RADIUS, extent_to_radius
+from ..filters import EDGE_MODES, FILTER_KERNELS, MAX_RADIUS, extent_to_radius, radius_to_extent
+from ..filters._kernels import check_filter_params
+from ..filters._resample import min_radius
 from ..representations import REPRESENTATION_METHODS
 from ..representations.composite import BASES
 from ..representations.linear import FITS
@@ -215,6 +217,11 @@ def _filter(spec: Any, where: str) -> dict:
                 f"(kinds that do: {', '.join(takers)})"
             )
         params[name] = _number_list(spec[name], f"{where}.{name}")
+        for kind in set(takers) & set(kinds):  # the domain declared with the kernel
+            try:
+                check_filter_params(kind, {name: params[name]}, f"{where}.{name}")
+            except ValueError as e:
+                raise ConfigError(str(e)) from None
     return {"kind": kinds, "params": params}
 
 
@@ -290,6 +297,20 @@ def _scenario(spec: Any, where: str, default_white: str) -> dict:
                     f"{where}.filter: radius {widest:g} ({what}) exceeds "
                     f"max_radius {reach:g} target spacings, the reach of the extended grid"
                 )
+            for n in (n for n in samples if n >= 2):  # every sample's support needs a node
+                narrow = (
+                    float(extent_to_radius(min(p["extent"]), n))
+                    if "extent" in p
+                    else min(p["radius"])
+                )
+                if not narrow > min_radius(n):
+                    e_min = float(radius_to_extent(min_radius(n), n))
+                    raise ConfigError(
+                        f"{where}.filter: radius {narrow:g} on PS{n} leaves target samples "
+                        f"with no dense 5 nm node in the support; PS{n} needs radius > "
+                        f"{min_radius(n):.4g} (extent > {e_min:.3g});"
+                        " for no filter leave 'filter' out (linear interpolation)"
+                    )
     return {
         "name": name,
         "method": methods,

@@ -16,7 +16,6 @@
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -33,7 +32,7 @@ from ._analysis import (
     thesis_filter_value,
     unfiltered_means,
 )
-from ._io import atomic_write_with
+from ._io import atomic_write_with, safe_file_stem
 
 MAX_BOXES = 40
 
@@ -48,7 +47,8 @@ def _pyplot():
 
 
 def _slug(label: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", label)
+    """File-name part for a label: safe characters, length-capped, hashed when changed."""
+    return safe_file_stem(label)
 
 
 def _save(fig, path: Path) -> Path:

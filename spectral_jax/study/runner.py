@@ -207,6 +207,8 @@ def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, p
         try:
             rep.sampling_matrix(dict(p), np.float64)
         except ValueError as e:
+            if "outside its domain" in str(e):  # a config error, not a degenerate kernel
+                raise ConfigError(f"{g.scenarios[0].name}: {e}") from None
             bad[p] = str(e)
     good = [p for p in batch if p not in bad]
     if not bad:
@@ -291,7 +293,9 @@ def _run_group(g: Group, ctx: dict, done: dict, bar) -> int:
     except ValueError as e:  # data-dependent preparation, e.g. LIN-n with < n spectra
         raise ConfigError(f"{g.scenarios[0].name} ({g.row_label}): {e}") from None
     keep_pairs = len(uniq) <= PAIRS_LIMIT
-    pad_to = size if len(todo) > size else 0
+    # every batch of a group has one shape whatever was resumed (min(size, distinct sets)),
+    # so a resumed run evaluates with the same compiled program: equal to the last bit
+    pad_to = min(size, len(uniq))
     written = 0
     for start in range(0, len(todo), size):
         batch = todo[start : start + size]
