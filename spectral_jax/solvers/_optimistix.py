@@ -18,10 +18,10 @@ of that linearisation). So ``evaluations = Σ num_steps`` and
 accept/reject branch becomes a select, so the hardware computes the gradient on every step;
 the counts are the algorithm's, not the hardware's.)
 
-Path: the best start is replayed step by step with the solver's own ``init``/``step``/
-``terminate`` (a Python loop over a compiled step); it is the same iteration, the end point
-agrees with the batched run up to rounding. Its time is in neither ``wall_s`` nor
-``compile_s``.
+Path: the iteration is optimistix's own (``init``, then ``step`` while not ``terminate`` and
+below ``max_steps``), written out as a ``lax.while_loop`` so that each start's accepted
+iterates are recorded in a (max_steps + 1, d) buffer of the same batched run: the path costs
+no extra program (:func:`replay_path` replays one start step by step, for checks).
 """
 
 from __future__ import annotations
@@ -67,13 +67,44 @@ def _programs(static, max_steps: int, rtol: float, atol: float):
         return fn(u, data), None
 
     def one(u0, data):
-        sol = optx.minimise(fn, solver, u0, args=data, max_steps=max_steps, throw=False)
+        # optimistix's own iteration (init, then step while not terminate and below
+        # max_steps), written out so that the accepted iterates are recorded in the same
+        # compiled, batched run: no replay program for the path.
+        f_struct = jax.ShapeDtypeStruct((), u0.dtype)
+        state0 = solver.init(fn_aux, u0, data, {}, f_struct, None, _TAGS)
+        dyn0, static_state = eqx.partition(state0, eqx.is_array)
+        path0 = jnp.full((max_steps + 1, u0.shape[0]), jnp.nan, u0.dtype)
+        path0 = path0.at[0].set(to_theta(u0, data))
+
+        def terminate(y, dyn):
+            return solver.terminate(fn_aux, y, data, {}, eqx.combine(dyn, static_state), _TAGS)
+
+        def cond(carry):
+            y, dyn, k, _, _ = carry
+            done, _ = terminate(y, dyn)
+            return jnp.logical_not(done) & (k < max_steps)
+
+        def body(carry):
+            y, dyn, k, n_path, path = carry
+            y, state, _ = solver.step(fn_aux, y, data, {}, eqx.combine(dyn, static_state), _TAGS)
+            theta = to_theta(y, data)
+            new = jnp.any(theta != path[n_path - 1])
+            path = jnp.where(new, path.at[n_path].set(theta), path)
+            dyn = eqx.partition(state, eqx.is_array)[0]
+            return y, dyn, k + 1, n_path + new.astype(n_path.dtype), path
+
+        init = (u0, dyn0, jnp.asarray(0), jnp.asarray(1), path0)
+        y, dyn, k, n_path, path = jax.lax.while_loop(cond, body, init)
+        done, result = terminate(y, dyn)
+        state = eqx.combine(dyn, static_state)
         return (
-            sol.value,
-            sol.state.f_info.f,
-            sol.stats["num_steps"],
-            sol.state.num_accepted_steps,
-            sol.result == optx.RESULTS.successful,
+            y,
+            state.f_info.f,
+            k,
+            state.num_accepted_steps,
+            done & (result == optx.RESULTS.successful),
+            path,
+            n_path,
         )
 
     run = jax.jit(jax.vmap(one, in_axes=(0, None)))
@@ -122,11 +153,11 @@ def optimistix_bfgs(
     t0 = time.perf_counter()
     out = jax.block_until_ready(exe(u0, objective.data))
     wall_s = time.perf_counter() - t0
-    u, f, steps, accepted, ok = (np.asarray(x) for x in out)
+    u, f, steps, accepted, ok, paths, n_path = (np.asarray(x) for x in out)
     thetas = np.asarray(to_theta(jnp.asarray(u), objective.data))
     result, best = finish_starts(
         objective, "optimistix-bfgs", starts, thetas, f, steps, accepted, ok, wall_s, compile_s
     )
     if record_path:
-        result.path = replay_path(objective, u0[best], *key[1:])
+        result.path = paths[best, : int(n_path[best])].tolist()
     return result

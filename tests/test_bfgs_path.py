@@ -1,0 +1,42 @@
+"""The BFGS path is recorded inside the batched run and equals a step-by-step replay; the
+written-out loop gives optimistix.minimise's answer and counts."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+
+import spectral_jax as sj
+from spectral_jax.evaluation import Evaluator, resolve_illuminants
+from spectral_jax.representations import PointSampling
+from spectral_jax.solvers import Objective, tune
+from spectral_jax.solvers._objective import objective_value
+from spectral_jax.solvers._optimistix import replay_path, to_theta, to_u
+
+STEPS = 15  # as in test_solvers, so the compiled program is shared
+
+
+def test_recorded_path_equals_replay_and_minimise():
+    _, r = sj.datasets.reflectances("builtin")
+    _, s = resolve_illuminants(["FL2"])
+    ev = Evaluator(PointSampling(8, "mitchell"), s, np.asarray(r)[::11][:30])
+    obj = Objective(ev, ("radius", "b", "c"), {"radius": (0.5, 10.5), "b": (-3, 3), "c": (-3, 3)})
+    res = tune(obj, "optimistix-bfgs", starts=3, max_steps=STEPS, radius_levels=False)
+    best = int(np.argmin([p["objective"] for p in res.per_start]))
+    u0 = jnp.asarray(to_u(obj, res.starts[best]))
+    replay = replay_path(obj, u0, STEPS, 1e-6, 1e-8)
+    assert len(res.path) == len(replay) >= 2
+    np.testing.assert_allclose(res.path, replay, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(res.path[-1], res.per_start[best]["theta"], rtol=0, atol=1e-12)
+
+    def fn(u, data):
+        return objective_value(obj.static, to_theta(u, data), data)
+
+    sol = optx.minimise(
+        fn, optx.BFGS(rtol=1e-6, atol=1e-8), u0, args=obj.data, max_steps=STEPS, throw=False
+    )
+    theta = np.asarray(to_theta(sol.value, obj.data))
+    np.testing.assert_allclose(res.per_start[best]["theta"], theta, rtol=0, atol=1e-9)
+    assert res.per_start[best]["evaluations"] == int(sol.stats["num_steps"])
+    assert res.per_start[best]["gradient_evaluations"] == int(sol.state.num_accepted_steps)
+    assert jax.numpy.isfinite(sol.state.f_info.f)
