@@ -130,7 +130,8 @@ def main() -> int:
     )
     print(f"exit codes of attempts that ended before their kill: {codes}")
     print(
-        f"baseline exit {base_proc.returncode}{(' ' + base_err.strip()[-200:]) if base_proc.returncode else ''}; "
+        f"baseline exit {base_proc.returncode}"
+        f"{(' ' + base_err.strip()[-200:]) if base_proc.returncode else ''}; "
         f"final rerun exit {final.returncode} in {final_s:.0f} s: {final.stdout.strip()[-200:]}"
     )
     print(f"results.csv: {n} rows, {diff} differing cells (wall_s excluded), max |Δ| = {worst:g}")

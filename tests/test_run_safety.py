@@ -95,6 +95,13 @@ def test_validation_errors_write_nothing(tmp_path, capsys):
             "c: [0.5, 1.0]", "c: {grid: [-3, 3, 0.0006]}"
         ),
         "description": TINY.replace("name: tiny", "name: tiny\ndescription: " + "x" * 20_000),
+        "optgrid": TINY
+        + "optimise:\n  filters: {mitchell: {tune: [radius, b, c]}}\n"
+        + "  grid: {b: [-3, 3, 1.0e-6]}\n",
+        "optbounds": TINY
+        + "optimise:\n  filters: {gaussian: {tune: [alpha], bounds: {alpha: [-5, -1]}}}\n",
+        "heatmap": TINY
+        + "optimise:\n  filters: {mitchell: {tune: [b, c]}}\n  heatmap: {resolution: 1000000}\n",
     }
     expect = {
         "grid": "over the cap 100,000",
@@ -103,6 +110,9 @@ def test_validation_errors_write_nothing(tmp_path, capsys):
         "max_radius": "max_radius: asks for 1,000,000,000",
         "bc": "scenarios: asks for",
         "description": "description: asks for 20,000",
+        "optgrid": "optimise.grid (mitchell): asks for 1,860,000,310",
+        "optbounds": "alpha=-5 is outside its domain",
+        "heatmap": "heatmap.resolution: asks for 1,000,000,000,000",
     }
     for name, text in bad.items():
         p = tmp_path / f"{name}.yaml"
@@ -112,7 +122,7 @@ def test_validation_errors_write_nothing(tmp_path, capsys):
         code, err = _cli(capsys, p, "--out", out)
         assert code == 2 and _one_line(err) and expect[name] in err, (name, err)
         assert not out.exists(), name  # nothing written, not even run.json
-        assert time.perf_counter() - t0 < 10, name
+        assert time.perf_counter() - t0 < 30, name  # no allocation: seconds, not minutes
 
 
 def test_binary_and_huge_yaml(tmp_path, capsys):

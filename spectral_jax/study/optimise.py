@@ -368,8 +368,7 @@ def _check_budgets_and_domains(out: dict, where: str) -> None:
         if "grid" in out["solvers"]:
             points = 1.0
             for name in f["tune"]:
-                key = "radius" if name == "radius" and "radius" in spec else name
-                key = "extent" if name == "radius" and key != "radius" else key
+                key = name if name != "radius" or "radius" in spec else "extent"
                 points *= _grid_count(spec[key])
             check_limit("grid_points", points, f"{where}.grid ({kind})", ConfigError)
 
