@@ -11,6 +11,7 @@ import csv
 import gzip
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -44,11 +45,19 @@ batch_size: 4
 """
 
 
-@pytest.fixture
-def cfg(tmp_path):
-    p = tmp_path / "tiny.yaml"
+@pytest.fixture(scope="module")
+def cfg(tmp_path_factory):
+    p = tmp_path_factory.mktemp("cfg") / "tiny.yaml"
     p.write_text(TINY)
     return p
+
+
+@pytest.fixture(scope="module")
+def base(cfg, tmp_path_factory):
+    """One uninterrupted run of the tiny config (shared: copies are resumed, not redone)."""
+    out = tmp_path_factory.mktemp("base") / "run"
+    run_study(cfg, out, progress=False)
+    return out
 
 
 def _cli(capsys, *argv):
@@ -159,9 +168,9 @@ def test_corrupt_and_bomb_gzip(tmp_path, cfg, capsys):
         assert code == 2 and path.name in err and "Traceback" not in err
 
 
-def test_lock_refuses_a_second_run_and_stale_lock_is_harmless(cfg, tmp_path, capsys):
+def test_lock_refuses_a_second_run_and_stale_lock_is_harmless(cfg, base, tmp_path, capsys):
     out = tmp_path / "busy"
-    out.mkdir()
+    shutil.copytree(base, out)
     with RunLock(out):
         t0 = time.perf_counter()
         code, err = _cli(capsys, cfg, "--out", out)
@@ -173,9 +182,9 @@ def test_lock_refuses_a_second_run_and_stale_lock_is_harmless(cfg, tmp_path, cap
     assert len(result.rows) == 2 + 3 + 3 * 2 * 2 - 1  # one Mitchell set is skipped (below)
 
 
-def test_manifest_protects_foreign_files_and_force_removes_only_ours(cfg, tmp_path, capsys):
+def test_manifest_protects_foreign_files_and_force_removes_only_ours(cfg, base, tmp_path, capsys):
     out = tmp_path / "run"
-    run_study(cfg, out, progress=False)
+    shutil.copytree(base, out)
     mine = out / "figures" / "my_notes.png"
     mine.write_bytes(b"user figure")
     stale = out / ".results.csv.abcd.tmp"  # what a SIGKILL during the final write leaves
@@ -195,10 +204,10 @@ def test_manifest_protects_foreign_files_and_force_removes_only_ours(cfg, tmp_pa
     assert sorted(p.name for p in fresh.iterdir()) == ["report.md"]
 
 
-def test_degenerate_weights_are_skipped_and_reported(cfg, tmp_path):
-    out = tmp_path / "deg"
-    result = run_study(cfg, out, progress=False)
-    names = {r["name"] for r in result.rows}
+def test_degenerate_weights_are_skipped_and_reported(base):
+    out = base
+    with open(out / "results.csv", newline="") as fh:
+        names = {r["name"] for r in csv.DictReader(fh)}
     assert "f/PS8/mitchell/r=0.13125,b=3,c=1" not in names  # kernel 0 at every node: skipped
     assert "f/PS8/mitchell/r=0.21875,b=3,c=1" in names
     import json
@@ -213,9 +222,7 @@ def _rows(path: Path) -> list[dict]:
         return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(fh)]
 
 
-def test_sigkill_at_random_moments_then_resume_equals_uninterrupted(cfg, tmp_path):
-    base = tmp_path / "base"
-    run_study(cfg, base, progress=False)
+def test_sigkill_at_a_random_moment_then_resume_equals_uninterrupted(cfg, base, tmp_path):
     out = tmp_path / "killed"
     cmd = [
         sys.executable,
@@ -229,7 +236,7 @@ def test_sigkill_at_random_moments_then_resume_equals_uninterrupted(cfg, tmp_pat
     ]
     rng = random.Random(int(time.time()))
     kills = 0
-    for _ in range(2):
+    for _ in range(1):  # experiments/kill_resume.py does 20 kills of thesis_filters.yaml
         p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             p.wait(timeout=rng.uniform(2.0, 8.0))
