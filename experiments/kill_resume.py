@@ -42,6 +42,17 @@ def _cmd(config: Path, out: Path) -> list[str]:
     ]
 
 
+def _text(path: Path) -> str:
+    return path.read_text(encoding="utf-8") if path.exists() else ""
+
+
+def _count(path: Path) -> int:
+    if not path.exists():
+        return 0
+    with open(path, "rb") as fh:
+        return sum(1 for _ in fh)
+
+
 def _rows(path: Path) -> list[dict]:
     if not path.exists():
         return []
@@ -74,17 +85,26 @@ def main() -> int:
     ap.add_argument("--work", default=str(ROOT / "runs/kill_resume"))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--max-delay", type=float, default=None)
+    ap.add_argument(
+        "--late", type=int, default=3, help="kills landed after evaluation (final writes)"
+    )
+    ap.add_argument("--reuse-base", action="store_true", help="keep a finished WORK/base")
     args = ap.parse_args()
     rng = random.Random(args.seed)
     config, work = Path(args.config).resolve(), Path(args.work)
     base, killed = work / "base", work / "killed"
-    for d in (base, killed):
+    reuse = args.reuse_base and '"state": "finished"' in _text(base / "run.json")
+    for d in (killed,) if reuse else (base, killed):
         shutil.rmtree(d, ignore_errors=True)
     work.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
     base_proc = subprocess.Popen(
-        _cmd(config, base), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+        ["true"] if reuse else _cmd(config, base),
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     kills, attempts, delays, codes = 0, 0, [], []
     max_delay = args.max_delay
@@ -95,6 +115,11 @@ def main() -> int:
             _cmd(config, killed), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
         )
         started = time.perf_counter()
+        if kills >= args.kills - args.late:  # land in the final writes: after evaluation
+            base_records = _count(base / "results.partial.jsonl")
+            while p.poll() is None and _count(killed / "results.partial.jsonl") < base_records:
+                time.sleep(0.5)
+            delay = rng.uniform(0.0, 20.0)
         try:
             code = p.wait(timeout=delay)
             codes.append(code)  # finished (or failed) before the kill

@@ -57,7 +57,7 @@ def check_out_path(out: str | os.PathLike) -> Path:
     probe = path / f".spectral-jax-probe.{os.getpid()}.tmp"
     try:
         probe.write_bytes(b"")
-        probe.unlink()
+        probe.unlink(missing_ok=True)  # a starting run's temp sweep may have taken it
     except OSError as e:
         raise RunDirError(f"{path}: output directory is not writable ({_reason(e)})") from None
     return path
