@@ -5,7 +5,8 @@
 # "none" row and Table 7.1. The report prints the thesis's Tables A.1/A.2/7.1 beside ours.
 # Per N and label: box/tent/welch/hann/hamming 10 each, gaussian 10 × 100 alpha,
 # lanczos 10 × 100 tau, mitchell 10 × 31 b × 31 c = 9,610 → 11,660 filtered scenarios;
-# × 3 N = 34,980 (+3 unfiltered) scenarios, × 2 labels = 69,966 rows (each 3 × 342 pairs).
+# × 3 N = 34,980 (+3 unfiltered) scenarios, × 2 labels = 69,966 rows (each 3 × 342 pairs);
+# 6 are skipped (Mitchell b = 3, c = 1 at extent 3: the kernel is 0 at every dense node).
 # Measured (2 CPU cores, float64): Evaluator.batch runs ~3,500-4,300 parameter sets/s for
 # PS16 (chunk 64); the whole run (54 groups, compilation and ~110 MB of output included)
 # takes about 1.5-2 minutes. See docs/config.md.
