@@ -2,7 +2,7 @@
 # Mitchell, Lanczos and Gaussian for PS8 and PS16; tuned jointly per class (NF, F) and for
 # each illuminant alone (A, B, C, FL2, FL7, FL11); optimistix BFGS and jaxopt L-BFGS-B next
 # to the thesis-resolution grid (extents 3…21, r = 2.5·e/Δ_N). The radius bounds are the
-# per-N defaults (optimise.default_radius_bounds: from e = 2 to 10.5 target spacings), which
+# per-N defaults (optimise.default_radius_bounds: from e = 3 to 10.5 target spacings), which
 # contain the whole thesis grid. Run: spectral-jax run configs/optimise_per_illuminant.yaml --out DIR
 name: optimise_per_illuminant
 reflectances: builtin

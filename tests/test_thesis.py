@@ -295,7 +295,7 @@ def test_optimise_side_by_side_three_rows(md):
     assert body[2][head.index("extent e")] == f"{radius_to_extent(3.3, 16):.1f}"  # 35.2
     assert "outside the thesis's grid" in body[2][-1] and body[1][-1] == ""
     lo, hi = default_radius_bounds(16)
-    assert lo < extent_to_radius(3, 16) and hi > 3.3  # the defaults hold grid and optimum
+    assert lo == extent_to_radius(3, 16) and hi > 3.3  # the defaults hold grid and optimum
     for n in (4, 8, 16, 32):
         lo, hi = default_radius_bounds(n)
-        assert lo < extent_to_radius(3, n) and hi > extent_to_radius(21, n)
+        assert lo <= extent_to_radius(3, n) and hi > extent_to_radius(21, n)
