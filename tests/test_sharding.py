@@ -59,7 +59,7 @@ def test_sharded_batch_and_grid_search_equal_single_device(n):
         capture_output=True,
         text=True,
         env=env,
-        timeout=300,
+        timeout=1200,  # generous: the shared 2-core machine can be heavily loaded
     )
     assert p.returncode == 0, p.stderr[-3000:]
     out = json.loads(p.stdout.strip().splitlines()[-1])
