@@ -1,7 +1,7 @@
 # Held-out scoring of the issue-9 knobs: tune on the rawtoaces 190 spectra (aces190), score
 # the tuned settings on the CIE 2017 colour samples (99) and the Munsell matte atlas (UEF,
 # 1269 chips, research use only: read from ../shared when present, never shipped — remove
-# that line if you do not have it). PS8 and PS16 under F jointly, optimistix BFGS, 8 starts.
+# that line if you do not have it). PS8 and PS16 under F jointly, optimistix BFGS, 6 starts.
 # Run: spectral-jax run configs/optimise_beyond_generalise.yaml --out runs/optimise_beyond_generalise
 name: optimise_beyond_generalise
 reflectances: builtin
@@ -29,8 +29,8 @@ optimise:
       start: {radius: 2.5, b: 0.33, c: 0.33}
   per: [label]
   solvers: [optimistix-bfgs]
-  starts: 8
-  max_steps: 300
+  starts: 6
+  max_steps: 250
   heatmap: false
   generalise:
     train: aces190

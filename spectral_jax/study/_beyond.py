@@ -178,12 +178,20 @@ def fixed_wavelengths(entry: dict, n: int) -> tuple[float, ...] | None:
     return None
 
 
+#: Smallest default radius of beyond entries (target spacings): with learned wavelengths a
+#: sample may sit anywhere between two 5 nm nodes, so the support must reach one from every
+#: position (half-width > 2.5 nm); 0.5 target spacings is ≥ 2.5 nm for every N ≤ 81.
+BEYOND_RADIUS_MIN = 0.5
+
+
 def full_bounds(entry: dict, n: int, default_radius) -> dict:
-    """The entry's bounds with the per-N default radius bounds filled in."""
+    """The entry's bounds with the default radius bounds filled in: the per-N defaults
+    raised to :data:`BEYOND_RADIUS_MIN`."""
     out = dict(entry["bounds"])
     for name in entry["tune"]:
         if name.rsplit(".", 1)[-1] == "radius" and name not in out:
-            out[name] = default_radius(n)
+            lo, hi = default_radius(n)
+            out[name] = (max(lo, BEYOND_RADIUS_MIN), hi)
     return out
 
 
