@@ -478,6 +478,8 @@ def load_config(path: str | Path, limits: Mapping[str, float] | None = None) -> 
         raise ConfigError(f"{path}: cannot read config ({e.strerror or e})") from None
     except UnicodeDecodeError as e:
         raise ConfigError(f"{path}: not a YAML text file (not UTF-8 at byte {e.start})") from None
+    except ConfigError:
+        raise
     except ValueError as e:  # a bad --limit value
         raise ConfigError(f"{path}: {e}") from None
     if "\x00" in text:
