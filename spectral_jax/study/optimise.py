@@ -482,7 +482,7 @@ def _thesis_cell(cfg, kind: str, n: int, illums: list[str]) -> dict | None:
 def _side_by_side_table(cfg, kind: str, n: int, items) -> str:
     """Per target three rows: the thesis's printed best (NCS), the thesis grid evaluated on
     our data, and the best gradient optimum, each with the thesis's mean and our/thesis."""
-    from ._thesis import DATA, EXTENTS
+    from ._thesis import DATA, EXTENTS, number_text
 
     thesis_grid = {**THESIS_GRID, **cfg["grid"]} == THESIS_GRID
     grid_name = "thesis grid, our data" if thesis_grid else "configured grid, our data"
@@ -504,7 +504,10 @@ def _side_by_side_table(cfg, kind: str, n: int, items) -> str:
         t_text = "—" if t_mean is None else f"{t_mean:.3f}"
         if cell:
             e = cell.get("extent")
-            shape = ", ".join(f"{k}={cell[k]:.2f}" for k in ("alpha", "tau", "b", "c") if k in cell)
+            digits = {"alpha": 2, "tau": 2, "b": 1, "c": 1}  # as the thesis prints them
+            shape = ", ".join(
+                f"{k}={number_text(cell[k], d)}" for k, d in digits.items() if k in cell
+            )
             lines.append(
                 f"| {target} | thesis's printed best ({DATA}) | {t_text} | {t_text} | – | "
                 f"{e if e is not None else '—'} | "
