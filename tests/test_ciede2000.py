@@ -465,7 +465,7 @@ def test_vector_form_gradients_equal_textbook_form():
 
 @pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
 def test_extreme_chroma_finite_values_and_gradients(dtype):
-    """C̄ up to 1e30 (and L* up to 1e12): no intermediate overflows in float32."""
+    """C̄ up to 1e30 and |L*| up to 3e33: no intermediate overflows in float32."""
     lab1 = jnp.asarray(
         [
             [50.0, 1e30, -3e29],
@@ -474,6 +474,8 @@ def test_extreme_chroma_finite_values_and_gradients(dtype):
             [50.0, 1e20, 0.0],
             [50.0, 0.0, 0.0],
             [60.0, -1e25, 1e25],
+            [1e12, 0.0, 2e5],
+            [3e33, 1e33, -1e33],
         ],
         dtype,
     )
@@ -485,12 +487,14 @@ def test_extreme_chroma_finite_values_and_gradients(dtype):
             [50.0, -1e20, 0.0],
             [50.0, 1e28, 1e28],
             [60.0, -1e25, 1e25],
+            [-6e19, -7e19, -1e20],
+            [-2e33, 5e32, 1e30],
         ],
         dtype,
     )
     out = np.asarray(de_jit(lab1, lab2))
     assert np.isfinite(out).all(), out
-    assert out[-1] == 0.0 and (out[:-1] > 0).all()
+    assert out[5] == 0.0 and np.delete(out, 5).min() > 0
     g1, g2 = grad_mean_jit(lab1, lab2)
     assert np.isfinite(np.asarray(g1)).all() and np.isfinite(np.asarray(g2)).all()
     # At 8e6 (where (C/25)^7 overflowed float32 before) float32 agrees with float64.

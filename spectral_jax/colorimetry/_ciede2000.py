@@ -132,6 +132,17 @@ def _c7_ratio_sqrt(c):
     return _safe_sqrt(jnp.where(low, lo7, 1.0) / (1.0 + jnp.where(low, lo7, hi7)))
 
 
+def _sl_term(d):
+    """d² / sqrt(20 + d²) for d = |L̄' − 50| >= 0, without overflow of d² (float32 |L̄'| up
+    to ~3e38): d / sqrt(1 + 20 / d²) for d > 1 (double-``where``: each branch sees only its
+    own range)."""
+    big = d > 1.0
+    d_hi = jnp.where(big, d, 2.0)
+    d_lo = jnp.where(big, 1.0, d)
+    lo = d_lo * d_lo
+    return jnp.where(big, d_hi / jnp.sqrt(1.0 + 20.0 / (d_hi * d_hi)), lo / jnp.sqrt(20.0 + lo))
+
+
 def _angle_addition_T(c1, s1):
     """T(h̄') from c1 = cos h̄', s1 = sin h̄' by angle addition (no trigonometric calls)."""
     c2 = c1 * c1 - s1 * s1
@@ -264,8 +275,7 @@ def ciede2000(lab1, lab2, k_L=1.0, k_C=1.0, k_H=1.0):
     d275 = jnp.where(first, d275 - 360.0, d275)
     d_theta = 30.0 * jnp.exp(-((d275 / 25.0) ** 2))
     R_C = 2.0 * _c7_ratio_sqrt(C_bar_p)
-    L50_sq = (L_bar_p - 50.0) ** 2
-    S_L = 1.0 + 0.015 * L50_sq / jnp.sqrt(20.0 + L50_sq)
+    S_L = 1.0 + 0.015 * _sl_term(jnp.abs(L_bar_p - 50.0))
     S_C = 1.0 + 0.045 * C_bar_p
     S_H = 1.0 + 0.015 * C_bar_p * T
     R_T = -_sin_small(jnp.radians(2.0 * d_theta)) * R_C  # 2Δθ ∈ [0°, 60°]
