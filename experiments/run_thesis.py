@@ -183,7 +183,7 @@ def summary(runs: Path) -> tuple[str, str]:
     head = [
         "## The thesis side by side (`configs/thesis_methods.yaml`, `configs/thesis_filters.yaml`)",
         "",
-        f"Written by `python experiments/run_thesis.py --run --write` from "
+        f"Written by `python experiments/run_thesis.py --write` (`--run` also runs them) from "
         f"`spectral-jax run configs/thesis_methods.yaml --out {rel['methods']}` "
         f"({len(methods)} rows; {machine(m_meta)}) and "
         f"`spectral-jax run configs/thesis_filters.yaml --out {rel['filters']}` "
