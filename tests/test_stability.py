@@ -188,9 +188,9 @@ def _nonfinite_report(dtype_name, ns=NS):
     return bad, de.shape[0]
 
 
-#: N of the unit-suite matrix (one compile per dtype, ~10 s on 2 cores); the slow variant
-#: (SPECTRAL_JAX_SLOW=1) runs every N of the issue.
-UNIT_NS = (3, 16)
+#: N of the unit-suite matrix (one compile per dtype); the slow variant (SPECTRAL_JAX_SLOW=1)
+#: runs every N of the issue (2, 3, 8, 16, 81).
+UNIT_NS = (16,)
 slow = pytest.mark.skipif(
     not os.environ.get("SPECTRAL_JAX_SLOW"), reason="slow: set SPECTRAL_JAX_SLOW=1"
 )
@@ -224,7 +224,7 @@ def _check(bad, cases, dtype_name):
 @pytest.mark.parametrize("dtype_name", ["float64", "float32"])
 def test_matrix_values_and_gradients_finite(dtype_name):
     bad, cases = _nonfinite_report(dtype_name, UNIT_NS)
-    assert cases > 120  # the matrix really ran (8 kernels × 2 N × radii × shapes)
+    assert cases > 60  # the matrix really ran (8 kernels × radii × shapes)
     _check(bad, cases, dtype_name)
 
 
@@ -245,7 +245,8 @@ def test_matrix_invalid_cases_raise(dtype_name):
     kinds = {(k, n) for k, n, p in invalid if p["radius"] == 1e-6}
     assert {(k, 16) for k in FILTER_KERNELS} <= kinds
     # nodes lie on the samples at N = 3 (380, 580, 780 nm): radius 1e-6 is valid there
-    assert ("box", 3) not in kinds
+    valid3, _ = _cases(dtype, (3,))
+    assert {"radius": 1e-6} in valid3[("box", 3)]
     # the library raises for each (first per kernel and N: eager calls are not free)
     seen = set()
     for kind, n, p in invalid:
@@ -267,7 +268,7 @@ def test_padded_pipeline_equals_evaluator():
         rep = representation("PS", n, filter=kind)
         m = jnp.zeros((81, 81)).at[:n].set(rep.sampling_matrix(p, jnp.float64))
         w = jnp.zeros((81, 3)).at[:n].set(jnp.asarray(_reconstruction_xyz(n)))
-        got = _delta_e_from_matrix(m, w, illum, refl)
+        got = jax.jit(_delta_e_from_matrix)(m, w, illum, refl)
         want = sj.Evaluator(rep, illum, refl).delta_e(p)
         np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=1e-10, atol=1e-12)
 
