@@ -182,7 +182,7 @@ def test_error_messages(builtin):
         sj.evaluate("PS", 16, ["FL2", "FL99"])
     with pytest.raises(ValueError, match=r"unknown reflectance set 'munsell'.*builtin"):
         sj.evaluate("PS", 16, F, reflectances="munsell")
-    with pytest.raises(ValueError, match="'radius' is required"):
+    with pytest.raises(ValueError, match="give 'radius' .* or 'extent'"):
         sj.evaluate("PS", 16, F, filter={"kind": "tent"})
     with pytest.raises(ValueError, match="point sampling"):
         sj.evaluate("RS", 16, F, filter={"kind": "tent", "radius": 1.5})
