@@ -108,6 +108,15 @@ def _delta_e_batch(rep, white, params, illum, refl, lab_ref, white_ref, k, state
     return out.reshape(n_chunks * chunk, *out.shape[2:])
 
 
+@functools.partial(jax.jit, static_argnames=("product",))
+def _reference(illuminants, reflectances, product):
+    """Reference Lab (I, K, 3), white (I, 3) and k (I,): one compiled program per shape
+    (run eagerly, these ~40 small operations would each compile a program)."""
+    xyz, w, k = reference_xyz(reflectances[None], illuminants[:, None], product)
+    white = w[:, 0]
+    return xyz_to_lab(xyz, white[:, None]), white, k[:, 0]
+
+
 @functools.cache
 def parameter_mesh(devices: int):
     """A 1-D ``jax.sharding.Mesh`` (axis ``"p"``) over the first ``devices`` local devices."""
@@ -327,10 +336,9 @@ class Evaluator:
         self.reflectances = jnp.asarray(reflectances)
         product = getattr(rep, "product", "samples")
         check_luminance(self.illuminants)
-        xyz, w, k = reference_xyz(self.reflectances[None], self.illuminants[:, None], product)
-        self.white_ref = w[:, 0]
-        self.k = k[:, 0]
-        self.lab_ref = xyz_to_lab(xyz, self.white_ref[:, None])
+        self.lab_ref, self.white_ref, self.k = _reference(
+            self.illuminants, self.reflectances, product
+        )
         self.state = rep.prepare(self.illuminants, self.reflectances)
 
     @property
@@ -383,16 +391,24 @@ class Evaluator:
         chunk = int(max(1, min(chunk, bucket)))
         step = n_dev * chunk
         padded = -(-bucket // step) * step
-        if padded != size:
-            params = jax.tree.map(
-                lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], padded - size, 0)]), params
-            )
         traced = any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params))
+        if padded != size:
+            # concrete parameters are padded and the result sliced on the host: eager jnp
+            # ops would compile small programs for every distinct batch size
+            xp = jnp if traced else np
+            params = jax.tree.map(
+                lambda x: jnp.asarray(
+                    xp.concatenate([x, xp.repeat(xp.asarray(x)[-1:], padded - size, 0)])
+                ),
+                params if traced else jax.tree.map(np.asarray, params),
+            )
         if n_dev > 1 and not traced:
             out = self._sharded_batch(params, chunk, reduce, n_dev)
         else:
             out = _delta_e_batch(self.rep, self.white, params, *self._args(), chunk, reduce)
-        return out if padded == size else out[:size]
+        if padded == size:
+            return out
+        return out[:size] if traced else jnp.asarray(np.asarray(out)[:size])
 
     def _sharded_batch(self, params: dict, chunk: int, reduce, n_dev: int):
         """:meth:`batch` with the parameter axis split over ``n_dev`` local devices.
