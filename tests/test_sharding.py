@@ -43,7 +43,8 @@ SCRIPT = textwrap.dedent(
     print(json.dumps({
         "means_equal": bool(np.array_equal(np.asarray(m1), np.asarray(mn))),
         "pairs_equal": bool(np.array_equal(np.asarray(d1), np.asarray(dn))),
-        "devices_used": len(mn.sharding.device_set),
+        "devices_used": len(many.batch({k: v[:32] for k, v in params.items()},
+                                        chunk=4).sharding.device_set),
         "shape": list(np.shape(dn)),
         "grid": results,
     }))

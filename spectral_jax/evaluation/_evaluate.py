@@ -377,7 +377,8 @@ class Evaluator:
         """ΔE for P parameter sets (dict of (P,) arrays): (P,) means or (P, I, K).
 
         P is padded (repeating the last set) to a power of two and to a multiple of
-        ``devices × chunk``, so batches of nearby sizes share one compiled program. The
+        ``devices × chunk``, so batches of nearby sizes share one compiled program, and every
+        set is computed by the same per-chunk program whatever the batch (equal values). The
         parameter axis is sharded over ``devices`` local devices (default
         :attr:`devices`, else all local devices: ``jax.local_device_count()``) with a
         ``Mesh`` and ``NamedSharding``; the values equal a one-device run exactly. For
@@ -388,7 +389,9 @@ class Evaluator:
         size = int(jax.tree.leaves(params)[0].shape[0])
         n_dev = int(devices or self.devices or jax.local_device_count())
         bucket = bucket_size(size)
-        chunk = int(max(1, min(chunk, bucket)))
+        # the chunk never shrinks with the batch: every batch size runs the same per-chunk
+        # program, so a parameter set's ΔE does not depend on the batch it came in
+        chunk = int(max(1, chunk))
         step = n_dev * chunk
         padded = -(-bucket // step) * step
         traced = any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params))
