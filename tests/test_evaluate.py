@@ -194,7 +194,7 @@ def test_error_messages(builtin):
         sj.evaluate("PS", 16, F, reflectances=bad)
     with pytest.raises(ValueError, match="valid kinds"):
         sj.evaluate("PS", 16, F, filter={"kind": "sinc", "radius": 1.0})
-    with pytest.raises(ValueError, match=r"radius must be in \(0, 12\]"):
+    with pytest.raises(ValueError, match=r"radius=-?[0-9]+ is outside its domain \(0, 12\]"):
         sj.evaluate("PS", 16, F, filter={"kind": "tent", "radius": -1.0})
 
 
@@ -258,7 +258,7 @@ def test_float32_inputs_stay_float32_for_every_method():
 
 
 def test_more_invalid_input():
-    with pytest.raises(ValueError, match=r"radius must be in \(0, 12\]"):
+    with pytest.raises(ValueError, match=r"radius=-?[0-9]+ is outside its domain \(0, 12\]"):
         sj.evaluate("PS", 16, ["A"], "ohta24", filter={"kind": "tent", "radius": 20.0})
     with pytest.raises(ValueError, match="samples must be an integer"):
         sj.evaluate("PS", 16.7, ["A"], "ohta24")

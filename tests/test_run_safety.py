@@ -246,6 +246,15 @@ def test_sigkill_at_a_random_moment_then_resume_equals_uninterrupted(cfg, base, 
             kills += 1
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert _rows(out / "results.csv") == _rows(base / "results.csv")
+    got, want = _rows(out / "results.csv"), _rows(base / "results.csv")
+    assert [r["name"] for r in got] == [r["name"] for r in want]
+    # the baseline ran in this (pytest) process, the resumed run in the CLI: equal to rounding
+    # here (CLI against CLI is bit-identical: experiments/kill_resume.py, 20 kills)
+    for g, w in zip(got, want, strict=True):
+        for k in w:
+            try:
+                assert float(g[k]) == pytest.approx(float(w[k]), rel=1e-12, abs=1e-12), k
+            except ValueError:
+                assert g[k] == w[k], k
     assert not list(out.rglob("*.tmp")) and not (out / LOCK_NAME).exists()
     assert '"state": "finished"' in (out / "run.json").read_text()
