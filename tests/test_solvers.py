@@ -193,3 +193,23 @@ def test_halton_is_the_radical_inverse_sequence():
         halton(4, 2), [[1 / 4, 2 / 3], [3 / 4, 1 / 9], [1 / 8, 4 / 9], [5 / 8, 7 / 9]]
     )
     np.testing.assert_allclose(halton(2, 1, skip=1000)[:, 0], [0.3427734375, 0.8427734375])
+
+
+def test_undefined_filter_is_a_penalty_for_solvers_and_an_error_elsewhere(refl):
+    """Mitchell b = 3, c = 1 at the thesis's e = 3 on PS16 is zero at every dense node of
+    an on-node target: a solver's line search may probe it inside the bounds, so the
+    objective is a finite penalty with a finite (zero) gradient, the reported mean is NaN,
+    and a plain evaluation still refuses it."""
+    from spectral_jax.solvers._objective import DEGENERATE_PENALTY
+
+    _, s = resolve_illuminants(["FL2"])
+    ev = Evaluator(PointSampling(16, "mitchell"), s, refl[:4])
+    obj = Objective(ev, ("radius", "b", "c"), {"radius": (0.2, 3.0), "b": (-3, 3), "c": (-3, 3)})
+    bad = np.array([sj.filters.extent_to_radius(3, 16), 3.0, 1.0])
+    v, g = obj.value_and_grad(bad)
+    assert v == DEGENERATE_PENALTY and np.all(np.isfinite(g))
+    assert np.isnan(obj.mean(bad))
+    good = np.array([2.5, -1.0, 0.5])
+    assert 0 < obj.value(good) < 50 and obj.mean(good) == pytest.approx(obj.value(good))
+    with pytest.raises(Exception, match="no unfiltered fallback"):  # equinox.error_if
+        ev.delta_e({"radius": bad[0], "b": 3.0, "c": 1.0}).block_until_ready()

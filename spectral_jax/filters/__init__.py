@@ -21,6 +21,7 @@ from ._kernels import (
 from ._resample import (
     EDGE_MODES,
     MAX_RADIUS,
+    collect_filter_violations,
     extent_to_radius,
     linear_sampling_matrix,
     radius_to_extent,
@@ -31,6 +32,7 @@ from ._resample import (
 from ._src import ideal_src, ideal_src_matrix, src_factors, src_fir
 
 __all__ = [
+    "collect_filter_violations",
     "EDGE_MODES",
     "FILTER_KERNELS",
     "MAX_RADIUS",

@@ -13,8 +13,10 @@ in 380–780 nm (traced; the kernel argument keeps the uniform spacing Δ_N, SPE
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
+from collections.abc import Iterator
 
 import equinox as eqx
 import jax
@@ -163,12 +165,14 @@ def resampling_matrix(
     mass = jnp.sum(jnp.abs(summed), axis=1, keepdims=True)
     ok = (mass > _EMPTY) & (jnp.abs(total) > _TINY * mass)
     out = jnp.where(ok, k_in / jnp.where(ok, total, 1.0), 0.0)
-    del fallback  # no silent unfiltered result: an empty support is an error (below)
     if concrete and not isinstance(ok, jax.core.Tracer):
         if not bool(jnp.all(ok)):
             raise ValueError(_empty_message(kind, n, float(radius), ok, params))
         return out
     bad = domain_violation(kind, radius, params, float(max_radius)) | ~jnp.all(ok)
+    if _COLLECTORS:  # a solver's objective: flag it, keep every value and gradient finite
+        _COLLECTORS[-1].append(bad)
+        return jnp.where(ok, out, fallback)
     return eqx.error_if(
         out,
         bad,
@@ -176,6 +180,30 @@ def resampling_matrix(
         f"FILTER_DOMAINS, 0 < radius <= max_radius {float(max_radius):g}) or a target "
         "sample's support holds no dense node (radius too small); no unfiltered fallback",
     )
+
+
+#: Active collectors of :func:`collect_filter_violations` (innermost last; trace time only).
+_COLLECTORS: list[list] = []
+
+
+@contextlib.contextmanager
+def collect_filter_violations() -> Iterator[list]:
+    """Trace filter domain checks into flags instead of runtime errors.
+
+    Inside the block, a traced :func:`resampling_matrix` whose parameters leave the kernel's
+    domain or whose support holds no dense node does not raise: such rows get finite
+    linear-interpolation weights (so values *and* gradients stay finite) and the traced
+    violation flag is appended to the yielded list. The caller must turn a raised flag into
+    something that is never mistaken for a result (a solver's objective: a penalty value;
+    a reported mean: NaN). Used by :mod:`spectral_jax.solvers`, whose line searches may
+    probe such points inside the bounds (e.g. Mitchell b = 3 at the narrowest radius).
+    """
+    flags: list = []
+    _COLLECTORS.append(flags)
+    try:
+        yield flags
+    finally:
+        _COLLECTORS.pop()
 
 
 def _empty_message(kind: str, n: int, radius: float, ok, params) -> str:
@@ -223,7 +251,13 @@ def resample(
             jnp.result_type(spectra, radius, *params.values(), 1.0), jnp.float32
         )
         m = resampling_matrix(
-            kind, n, radius, edge=edge, dtype=dtype, weights=weights, wavelengths=wavelengths,
+            kind,
+            n,
+            radius,
+            edge=edge,
+            dtype=dtype,
+            weights=weights,
+            wavelengths=wavelengths,
             **params,
         )
     return spectra @ m.T

@@ -41,7 +41,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..evaluation import Evaluator, delta_e_from
-from ..filters import filter_defaults
+from ..filters import collect_filter_violations, filter_defaults
 
 TAIL_KINDS = ("lse", "q97.5")
 #: Shape parameters whose domain is (0, ∞): bounds must stay above 0.
@@ -206,18 +206,37 @@ def objective_delta_e(static, theta, data):
     )
 
 
+#: Objective value where the filter is undefined (parameters outside the kernel's domain,
+#: or a support with no dense node): far above any mean ΔE00, with zero gradient, so a line
+#: search backs off; never reported as a mean (:func:`objective_mean` gives NaN there).
+DEGENERATE_PENALTY = 1.0e4
+
+
+def _flagged(flags):
+    return jnp.any(jnp.stack([jnp.asarray(f) for f in flags])) if flags else False
+
+
 def objective_value(static, theta, data):
     """The objective at theta (pure, traceable; what every solver compiles)."""
     TRACE_COUNT["objective"] += 1
     tail = static[4]
-    return reduce_delta_e(objective_delta_e(static, theta, data), tail and dict(tail))
+    with collect_filter_violations() as flags:
+        v = reduce_delta_e(objective_delta_e(static, theta, data), tail and dict(tail))
+    return jnp.where(_flagged(flags), jnp.asarray(DEGENERATE_PENALTY, v.dtype), v)
+
+
+def objective_mean(static, theta, data):
+    """Plain mean ΔE00 at theta; NaN where the filter is undefined (see above)."""
+    with collect_filter_violations() as flags:
+        v = jnp.mean(objective_delta_e(static, theta, data))
+    return jnp.where(_flagged(flags), jnp.nan, v)
 
 
 @functools.cache
 def _programs(static):
     """Compiled value, value-and-gradient and mean for one static key (shared)."""
     value = functools.partial(objective_value, static)
-    mean = jax.jit(lambda th, data: jnp.mean(objective_delta_e(static, th, data)))
+    mean = jax.jit(functools.partial(objective_mean, static))
     return jax.jit(value), jax.jit(jax.value_and_grad(value)), mean
 
 
