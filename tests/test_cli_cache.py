@@ -13,10 +13,20 @@ from spectral_jax import _cache
 from spectral_jax.study import _precheck
 
 
-def test_precheck_keys_equal_the_validator_keys():
+def test_precheck_rejects_what_the_validator_rejects(tmp_path):
+    """Same message for an unknown top-level key; silent on what only the validator sees."""
     from spectral_jax.study import config
 
-    assert _precheck.TOP_KEYS == config.TOP_KEYS
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nscenaros: []\n")
+    with pytest.raises(config.ConfigError) as quick:
+        _precheck.precheck_top_level(bad)
+    with pytest.raises(config.ConfigError) as full:
+        config.load_config(bad)
+    assert "scenaros" in str(quick.value) and str(quick.value) == str(full.value)
+    good_keys = tmp_path / "deep.yaml"
+    good_keys.write_text("name: x\nscenarios: [{method: XX}]\n")
+    _precheck.precheck_top_level(good_keys)  # a deep error is the full validator's
 
 
 def test_cache_dir_precedence(monkeypatch, tmp_path):

@@ -197,8 +197,11 @@ def test_tiny_radius_is_an_error_not_linear(kind):
 
 @pytest.mark.parametrize(
     ("kind", "params", "bad"),
-    [("gaussian", {"alpha": -1.0}, "alpha"), ("lanczos", {"tau": 0.0}, "tau"),
-     ("mitchell", {"b": 1e4, "c": 0.0}, "b")],
+    [
+        ("gaussian", {"alpha": -1.0}, "alpha"),
+        ("lanczos", {"tau": 0.0}, "tau"),
+        ("mitchell", {"b": 1e4, "c": 0.0}, "b"),
+    ],
 )
 def test_shape_outside_domain(kind, params, bad):
     with pytest.raises(ValueError, match=f"{bad}=.* outside its domain"):

@@ -4,9 +4,8 @@
 is reported in a fraction of a second instead of after the ~2 s it takes to import JAX and
 the validator. It only ever *rejects* what :func:`spectral_jax.study.config.validate_config`
 rejects too (an unknown top-level key, with the same message); anything else, including a
-file it cannot read or parse, is left to the full validation. The key list is a literal
-here (importing :mod:`.config` imports JAX); a unit test keeps it equal to
-``config.TOP_KEYS``.
+file it cannot read or parse, is left to the full validation. The top-level key list
+lives here (importing :mod:`.config` imports JAX); :mod:`.config` imports it.
 """
 
 from __future__ import annotations

@@ -33,21 +33,9 @@ from ..representations.composite import BASES
 from ..representations.linear import FITS
 from ..representations.point import PRODUCT_MODES
 from ._errors import ConfigError, check_keys, expect_type
+from ._precheck import TOP_KEYS
 from ._values import is_number, unique, value_list
 
-TOP_KEYS = (
-    "name",
-    "description",
-    "reflectances",
-    "illuminants",
-    "white",
-    "scenarios",
-    "optimise",
-    "render",
-    "chunk",
-    "batch_size",
-    "limits",
-)
 #: Keys that steer how a run is executed but not its numbers: left out of the hash.
 EXECUTION_KEYS = ("chunk", "batch_size", "limits")
 DEFAULT_CHUNK = 64
