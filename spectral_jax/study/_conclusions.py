@@ -252,7 +252,11 @@ def conclusion_4(rows: Sequence[Mapping]) -> Conclusion:
         (one[0][0] == "tent") if "tent" in dict(one) and len(one) > 1 else None,
         (
             f"best one-parameter filter: {one[0][0]} {_f(one[0][1]['mean'])}"
-            + (f", tent {_f(dict(one)['tent']['mean'])}" if "tent" in dict(one) else "")
+            + (
+                f", tent {_f(dict(one)['tent']['mean'])}"
+                if "tent" in dict(one) and one[0][0] != "tent"
+                else ""
+            )
             + (
                 f" (the thesis's own Table A.2 at PS{n}: {t_best[0]} {_f(t_best[1])} is its "
                 "best one-parameter filter)"
