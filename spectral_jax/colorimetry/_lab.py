@@ -9,6 +9,9 @@ _DELTA = 6.0 / 29.0
 _T_THRESHOLD = _DELTA**3  # (24/116)^3 = 216/24389
 _LINEAR_SLOPE = 1.0 / (3.0 * _DELTA**2)  # 841/108
 _LINEAR_OFFSET = 4.0 / 29.0  # 16/116
+#: |XYZ / white| is clamped at this fraction of the dtype's largest value (float32: 3.4e25,
+#: float64: 1.8e295), so L*a*b* (≤ ~4e3 times it) and CIEDE2000 of it stay finite.
+_T_MAX_FRACTION = 1e-13
 
 
 def _cbrt_positive(t):
@@ -46,8 +49,10 @@ def xyz_to_lab(xyz, white):
 
     Values and gradients are finite for every finite input, including black (XYZ = 0) and
     negative XYZ (which resampling filters with negative lobes can produce): those fall on
-    the linear branch of f. A zero white component is invalid; there the ratio is taken as
-    0 (rather than inf / NaN) so gradients stay finite. NaN in ``xyz`` (or ``white``)
+    the linear branch of f. Ratios |XYZ / white| beyond 1e-13 of the dtype's largest value
+    (3.4e25 in float32) are clamped there, where no Lab value would be representable. A
+    zero white component is invalid; there the ratio is taken as 0 (rather than inf / NaN)
+    so gradients stay finite. NaN in ``xyz`` (or ``white``)
     propagates to the affected outputs. The dtype follows the inputs (float32 stays
     float32).
     """
@@ -59,6 +64,10 @@ def xyz_to_lab(xyz, white):
 
     white_ok = white != 0
     t = jnp.where(white_ok, xyz / jnp.where(white_ok, white, 1.0), 0.0)
+    # beyond ±t_max the Lab values (up to ~4e3·|t| on the linear branch) would leave the
+    # float range, or CIEDE2000's; such colours are clamped there (zero gradient beyond)
+    t_max = float(jnp.finfo(dtype).max) * _T_MAX_FRACTION
+    t = jnp.clip(t, -t_max, t_max)
 
     fx = _f(t[..., 0])
     fy = _f(t[..., 1])
