@@ -196,24 +196,7 @@ slow = pytest.mark.skipif(
 )
 
 
-def _lab_overflows_float32() -> bool:
-    """CIELAB itself leaves float32: a 1e30 reflectance through a Mitchell filter with
-    |b|, |c| = 1e3 under the laser line gives XYZ ≈ −1e36 against a white Z_n ≈ 0.6 (z̄ is
-    ~0 at 555 nm); the linear branch f(t) = t/(3δ²) + 4/29 then makes b* = 200 (f_y − f_z)
-    ≈ −4e38 > float32's 3.4e38. Mathematically ΔE00 is ~100 there; only a rescaled Lab could
-    keep it. True while xyz_to_lab overflows on that input."""
-    xyz = jnp.asarray([-5e35, -1e36, -1e36], jnp.float32)
-    white = jnp.asarray([51.2, 100.0, 0.575], jnp.float32)
-    return not bool(jnp.all(jnp.isfinite(xyz_to_lab(xyz, white))))
-
-
 def _check(bad, cases, dtype_name):
-    known = [b for b in bad if "'1e30'" in b or "reflectance 1e30" in b]
-    if dtype_name == "float32" and bad and len(known) == len(bad) and _lab_overflows_float32():
-        pytest.xfail(
-            f"{len(bad)} of {cases} float32 cases, all with the 1e30 reflectance: CIELAB of "
-            "XYZ/white ≳ 1e35 (laser-line white, amplifying Mitchell) overflows float32"
-        )
     assert not bad, f"{len(bad)} of {cases} cases non-finite in {dtype_name}:\n" + "\n".join(
         bad[:20]
     )
