@@ -1,6 +1,6 @@
 """The thesis side by side (issue 8): the extent mapping r = 2.5·e/Δ_N (SPEC §4), the
-transcribed tables against ``shared/thesis_tables.md``, the report's thesis columns and the
-checks of the thesis's conclusions."""
+transcribed tables and the report's thesis columns against ``docs/thesis_tables.md`` (the
+project's copy of ``shared/thesis_tables.md``), and the checks of the thesis's conclusions."""
 
 from __future__ import annotations
 
@@ -62,7 +62,10 @@ from spectral_jax.study.report import (  # noqa: E402
     thesis_methods_tables,
 )
 
-TABLES_MD = Path(__file__).resolve().parents[2] / "shared" / "thesis_tables.md"
+#: The project's copy of the thesis's tables (docs/, like docs/SPEC.md), checked below
+#: against the shared original when the workspace has it.
+TABLES_MD = Path(__file__).resolve().parents[1] / "docs" / "thesis_tables.md"
+SHARED_TABLES_MD = Path(__file__).resolve().parents[2] / "shared" / "thesis_tables.md"
 STATS = ("mean", "std", "median", "q2_5", "q25", "q75", "q97_5")
 ILLUMINANTS = {"NF": "A+B+C", "F": "FL2+FL7+FL11"}
 
@@ -70,8 +73,6 @@ ILLUMINANTS = {"NF": "A+B+C", "F": "FL2+FL7+FL11"}
 @pytest.fixture(scope="module")
 def md():
     """The thesis's tables parsed from the shared markdown: {section title: (header, rows)}."""
-    if not TABLES_MD.is_file():
-        pytest.skip(f"{TABLES_MD} not present")
     out = {}
     for block in TABLES_MD.read_text(encoding="utf-8").split("\n## ")[1:]:
         title = block.splitlines()[0].split(" — ")[0].strip()
@@ -80,6 +81,12 @@ def md():
         if cells:  # sections without a table (Figure A.1, the conclusions) are prose
             out[title] = (cells[0], [c for c in cells[1:] if not c[0].startswith("---")])
     return out
+
+
+def test_docs_copy_of_the_tables_is_the_shared_one():
+    if not SHARED_TABLES_MD.is_file():
+        pytest.skip(f"{SHARED_TABLES_MD} not present (a clean clone outside the workspace)")
+    assert TABLES_MD.read_text(encoding="utf-8") == SHARED_TABLES_MD.read_text(encoding="utf-8")
 
 
 def _num(text: str):
