@@ -6,8 +6,9 @@ synthesis", Diplomarbeit, Fakultät für Informatik, Technische Universität Wie
 public; :data:`DATA`) under CIE A, B, C (NF) and F2, F7, F11 (F), CIEDE2000 with the
 reference white of the dense illuminant. The figures below are transcribed from the
 project's shared copy of its tables (``shared/thesis_tables.md``, copied verbatim to
-``docs/thesis_tables.md``; tests compare every value with that file). A cell that is not legible there is ``None`` (never guessed); a grid-point
-key (``extent``, ``alpha``, ``tau``, ``b``, ``c``) is absent where the cell prints none.
+``docs/thesis_tables.md``; tests compare every value with that file). A cell that is not
+legible there is ``None`` (never guessed); a grid-point key (``extent``, ``alpha``, ``tau``,
+``b``, ``c``) is absent where the cell prints none.
 
 Conventions
 -----------
