@@ -13,12 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def _save(fig, path: Path, dpi: int) -> None:
-    """Atomic PNG write through the study's I/O (the run directory's manifest claims it)."""
-    from ..study._io import atomic_write_with
-
-    atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+from ..study._io import save_png
 
 
 def xyz_to_display_srgb(xyz, white) -> np.ndarray:
@@ -126,8 +121,7 @@ def checker_figure(result: Mapping, section: Mapping, path: Path) -> Path:
         0.5, 0.005, "\n".join(textwrap.wrap(caption, 150)), ha="center", va="bottom", fontsize=8
     )
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    _save(fig, path, 110)
-    plt.close(fig)
+    save_png(fig, path, 110)
     return path
 
 
@@ -171,8 +165,7 @@ def bars_figure(result: Mapping, section: Mapping, path: Path) -> Path:
         fontsize=10,
     )
     fig.tight_layout()
-    _save(fig, path, 100)
-    plt.close(fig)
+    save_png(fig, path, 100)
     return path
 
 

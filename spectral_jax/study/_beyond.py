@@ -31,6 +31,7 @@ from ..filters import FILTER_KERNELS, filter_parameter_names
 from ..filters._integrated import WEIGHT_MODES
 from ..representations import PointSampling
 from ._errors import ConfigError, check_keys
+from ._io import save_png
 
 ROLES = ("illuminants", "reflectances")
 WAVELENGTH_MODES = ("uniform", "learned", *(f"meyer-{w}" for w in QUADRATURE_WEIGHTS))
@@ -235,8 +236,7 @@ def wavelength_figure(names, spectra, rows, path: pathlib.Path, title: str) -> p
     ax.set(xlabel="wavelength (nm)", ylabel="relative power", title=title, xlim=(375, 860))
     ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_png(fig, path, 120)
     return path
 
 
@@ -263,8 +263,7 @@ def radius_sweep_figure(
     ax.set_yscale("log")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_png(fig, path, 120)
     return path, best
 
 

@@ -75,6 +75,15 @@ def atomic_write_with(path: str | Path, write: Callable[[IO[bytes]], None]) -> N
         write(fh)
 
 
+def save_png(fig, path: str | Path, dpi: int = 110) -> Path:
+    """Write a matplotlib figure as PNG atomically and close it."""
+    atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return Path(path)
+
+
 def safe_file_stem(text: str, max_len: int = 60) -> str:
     """A file-name-safe stem for a label: ``[A-Za-z0-9_.-]`` kept, the rest ``_``; when that
     changes the text or it is longer than ``max_len``, a hash of the label is appended (so two

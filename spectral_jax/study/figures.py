@@ -32,7 +32,7 @@ from ._analysis import (
     thesis_filter_value,
     unfiltered_means,
 )
-from ._io import atomic_write_with, safe_file_stem
+from ._io import safe_file_stem, save_png
 
 MAX_BOXES = 40
 
@@ -49,12 +49,6 @@ def _pyplot():
 def _slug(label: str) -> str:
     """File-name part for a label: safe characters, length-capped, hashed when changed."""
     return safe_file_stem(label)
-
-
-def _save(fig, path: Path) -> Path:
-    atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=110))
-    _pyplot().close(fig)
-    return path
 
 
 def short_name(row: Mapping) -> str:
@@ -88,7 +82,7 @@ def box_plot(headline: list[Mapping], pairs: Mapping, label: str, path: Path) ->
     ax.set_title(f"ΔE00 distribution per scenario — {label}")
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _panels(samples: list[int]):
@@ -120,7 +114,7 @@ def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) ->
         ax.axhline(0, color="k", lw=0.5)
         ax.legend(fontsize=6)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _plain_log_labels(minor: bool = False):
@@ -198,7 +192,7 @@ def extent_sweep(
     fig.set_size_inches(w, h + extra)
     fig.legend(handles, names, loc="lower center", ncol=ncol, fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, extra / (h + extra), 1, 1))
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def write_figures(rows: list[Mapping], pairs: Mapping, fig_dir: Path) -> list[tuple[str, Path]]:

@@ -69,7 +69,7 @@ from ..solvers import SOLVERS, THESIS_GRID, Objective, TuneResult, tune, validat
 from . import _beyond
 from ._columns import OPTIMISE_COLUMNS
 from ._errors import ConfigError, check_keys, expect_type
-from ._io import safe_file_stem
+from ._io import safe_file_stem, save_png
 
 #: The columns of optimise.csv (SPEC §6), in order.
 COLUMNS = OPTIMISE_COLUMNS
@@ -606,8 +606,7 @@ def _heatmap(
     ax.set(xlabel="b", ylabel="c", title=f"{title}, radius {radius:.3f}")
     ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_png(fig, path, 120)
     return path
 
 
