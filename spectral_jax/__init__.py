@@ -31,6 +31,8 @@ _NAMES = {
     "Evaluator": "evaluation",
     "cheapest_representation": "evaluation",
     "evaluate": "evaluation",
+    "resolve_illuminants": "evaluation",
+    "resolve_reflectances": "evaluation",
     "summary_statistics": "evaluation",
     "REPRESENTATION_METHODS": "representations",
     "representation": "representations",
@@ -49,6 +51,8 @@ __all__ = sorted(
         "filters",
         "representation",
         "representations",
+        "resolve_illuminants",
+        "resolve_reflectances",
         "summary_statistics",
         "xyz_to_lab",
     ]

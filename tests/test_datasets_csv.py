@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 
 from spectral_jax._grid import WAVELENGTHS
-from spectral_jax.datasets._csv import read_spectra_csv, spectra_from_colour
+from spectral_jax.datasets._csv import (
+    SpectrumExtendedWarning,
+    read_spectra_csv,
+    spectra_from_colour,
+)
 
 
 def _write(tmp_path, text, name="spectra.csv"):
@@ -252,7 +256,8 @@ def test_colour_sd_uneven_source():
     sd = colour.SDS_COLOURCHECKERS["ColorChecker N Ohta"]["dark skin"]
     # A 10 nm, 400-700 copy exercises interpolation and extrapolation.
     src = sd.copy().align(colour.SpectralShape(400, 700, 10))
-    labels, out = spectra_from_colour(src)
+    with pytest.warns(SpectrumExtendedWarning, match=r"'dark skin' measured over 400–700 nm"):
+        labels, out = spectra_from_colour(src)
     assert labels == ["dark skin"]
     assert out.shape == (1, 81) and out.dtype == np.float64
     np.testing.assert_array_equal(out[0], src.copy().align(SHAPE).values)
@@ -288,6 +293,21 @@ def test_colour_msds():
 def test_colour_bad_input(bad):
     with pytest.raises(ValueError, match="spectra_from_colour"):
         spectra_from_colour(bad)
+
+
+def test_colour_short_range_warns_once_and_full_range_is_silent():
+    import warnings
+
+    babel = colour.SDS_COLOURCHECKERS["BabelColor Average"]  # 380–730 nm
+    with pytest.warns(SpectrumExtendedWarning) as record:
+        _, out = spectra_from_colour(list(babel.values()))
+    assert len(record) == 1
+    assert "'dark skin' and 23 more of 24 measured over 380–730 nm" in str(record[0].message)
+    # constant extrapolation: the 730 nm value repeated up to 780 nm
+    np.testing.assert_array_equal(out[:, -10:], np.repeat(out[:, 70:71], 10, 1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        spectra_from_colour(colour.SDS_COLOURCHECKERS["ColorChecker N Ohta"])
 
 
 def test_colour_duplicate_labels():

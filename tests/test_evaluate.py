@@ -219,6 +219,15 @@ def test_colour_science_objects_as_input():
     by_name = sj.evaluate("PS", 16, ["FL2"], reflectances="ohta24")
     by_object = sj.evaluate("PS", 16, fl2, reflectances=cc)
     np.testing.assert_allclose(np.asarray(by_object), np.asarray(by_name), rtol=1e-12)
+    # a list of SpectralDistributions, and an Evaluator built from names / objects
+    by_list = sj.evaluate("PS", 16, [fl2], reflectances=list(cc.values()))
+    np.testing.assert_allclose(np.asarray(by_list), np.asarray(by_name), rtol=1e-12)
+    rep = sj.representation("PS", 16)
+    ev = sj.Evaluator(rep, ["FL2"], "ohta24")
+    assert ev.illuminant_labels == ["FL2"] and ev.reflectance_labels[0] == "dark skin"
+    np.testing.assert_allclose(np.asarray(ev.delta_e()), np.asarray(by_name), rtol=1e-12)
+    ev2 = sj.Evaluator(rep, fl2, list(cc.values()))
+    np.testing.assert_allclose(np.asarray(ev2.delta_e()), np.asarray(by_name), rtol=1e-12)
 
 
 def test_represented_white_makes_a_perfect_reflector_exact():

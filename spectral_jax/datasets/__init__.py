@@ -10,7 +10,7 @@ from ._builtin import (
     reflectances,
     wavelengths,
 )
-from ._csv import read_spectra_csv, spectra_from_colour
+from ._csv import SpectrumExtendedWarning, read_spectra_csv, spectra_from_colour
 
 __all__ = [
     "BUILTIN_SETS",
@@ -22,5 +22,6 @@ __all__ = [
     "read_spectra_csv",
     "reflectances",
     "spectra_from_colour",
+    "SpectrumExtendedWarning",
     "wavelengths",
 ]

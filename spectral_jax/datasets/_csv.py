@@ -225,6 +225,34 @@ def _resample(wl: np.ndarray, values: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(_interp(wl, values, WAVELENGTHS).T)
 
 
+class SpectrumExtendedWarning(UserWarning):
+    """A spectrum that does not cover 380–780 nm was extended to it."""
+
+
+def _short_range(shape) -> tuple[float, float] | None:
+    """The measured range of a spectrum that does not cover 380–780 nm, else None."""
+    lo, hi = float(shape.start), float(shape.end)
+    return None if lo <= WAVELENGTH_MIN and hi >= WAVELENGTH_MAX else (lo, hi)
+
+
+def _warn_extension(short: list[tuple[str, tuple[float, float]]], total: int) -> None:
+    """One warning for the spectra that colour-science's ``align`` extended beyond their
+    measured range (its default extrapolator repeats the end values: constant extension)."""
+    if not short:
+        return
+    import warnings
+
+    name, (lo, hi) = short[0]
+    more = f" and {len(short) - 1} more of {total}" if len(short) > 1 else ""
+    warnings.warn(
+        f"spectra_from_colour: {name!r}{more} measured over {lo:g}–{hi:g} nm only, extended "
+        f"to {WAVELENGTH_MIN:g}–{WAVELENGTH_MAX:g} nm by repeating the end values "
+        "(colour-science's default constant extrapolation)",
+        SpectrumExtendedWarning,
+        stacklevel=3,
+    )
+
+
 def spectra_from_colour(obj) -> tuple[list[str], np.ndarray]:
     """Spectra from colour-science objects, aligned to the dense 380–780 nm, 5 nm grid.
 
@@ -234,7 +262,9 @@ def spectra_from_colour(obj) -> tuple[list[str], np.ndarray]:
     ``colour.SDS_COLOURCHECKERS["ColorChecker N Ohta"]``) or a list/tuple of
     ``SpectralDistribution`` (labels = their names). Each is resampled with
     ``obj.copy().align(colour.SpectralShape(380, 780, 5))`` (colour-science's default
-    interpolator and extrapolator); the input is not modified.
+    interpolator and extrapolator); the input is not modified. A spectrum that does not
+    cover 380–780 nm is extended by repeating its end values (constant extrapolation) and a
+    :class:`SpectrumExtendedWarning` says so.
 
     Returns ``(labels, values)`` with values float64 of shape (K, 81). Raises
     ``ValueError`` for any other input, an empty collection, or duplicate labels.
@@ -244,6 +274,7 @@ def spectra_from_colour(obj) -> tuple[list[str], np.ndarray]:
     shape = colour.SpectralShape(WAVELENGTH_MIN, WAVELENGTH_MAX, WAVELENGTH_STEP)
     SD = colour.SpectralDistribution
     MSDS = colour.MultiSpectralDistributions
+    short: list[tuple[str, tuple[float, float]]] = []
 
     def one(sd, what: str) -> np.ndarray:
         if not isinstance(sd, SD):
@@ -251,10 +282,14 @@ def spectra_from_colour(obj) -> tuple[list[str], np.ndarray]:
                 f"spectra_from_colour: {what} is {type(sd).__name__}, "
                 f"expected colour.SpectralDistribution"
             )
+        if (r := _short_range(sd.shape)) is not None:
+            short.append((str(sd.name), r))
         return np.asarray(sd.copy().align(shape).values, dtype=np.float64)
 
     if isinstance(obj, MSDS):
         labels = [str(x) for x in obj.labels]
+        if (r := _short_range(obj.shape)) is not None:
+            short.extend((label, r) for label in labels)
         values = np.asarray(obj.copy().align(shape).values, dtype=np.float64).T
     elif isinstance(obj, SD):
         labels = [str(obj.name)]
@@ -283,4 +318,5 @@ def spectra_from_colour(obj) -> tuple[list[str], np.ndarray]:
         if label in seen:
             raise ValueError(f"spectra_from_colour: duplicate label {label!r}")
         seen.add(label)
+    _warn_extension(short, len(labels))
     return labels, np.ascontiguousarray(values)

@@ -142,6 +142,8 @@ def _is_colour_object(x) -> bool:
     """A colour-science SpectralDistribution / MultiSpectralDistributions (or a dict of them)."""
     if isinstance(x, Mapping):
         return bool(x) and all(hasattr(v, "align") for v in x.values())
+    if isinstance(x, list | tuple):
+        return bool(x) and all(hasattr(v, "align") and hasattr(v, "wavelengths") for v in x)
     return hasattr(x, "align") and hasattr(x, "wavelengths")
 
 
@@ -324,14 +326,19 @@ def check_wavelengths(wavelengths, samples: int):
 class Evaluator:
     """Prepared scenario: ``Evaluator(rep, illuminants, reflectances).delta_e(params)``.
 
-    ``illuminants`` (I, 81) and ``reflectances`` (K, 81) arrays; ``product`` follows the
-    representation (``interpolants`` for PS changes the reference integral too).
+    ``illuminants`` and ``reflectances`` take what :func:`evaluate` takes (resolved by
+    :func:`resolve_illuminants` / :func:`resolve_reflectances`): names (``["FL2", "FL7"]``,
+    ``"builtin"``), a CSV path, colour-science spectra (one, a list, a dict) or arrays
+    (I, 81) / (K, 81) on the 380–780/5 nm grid. ``product`` follows the representation
+    (``interpolants`` for PS changes the reference integral too).
     """
 
     def __init__(self, rep: Representation, illuminants, reflectances, white="reference"):
         if white not in WHITE_MODES:
             raise ValueError(f"unknown white {white!r}; valid: {', '.join(WHITE_MODES)}")
         self.rep, self.white = rep, white
+        self.illuminant_labels, illuminants = resolve_illuminants(illuminants)
+        self.reflectance_labels, reflectances = resolve_reflectances(reflectances)
         self.illuminants = jnp.asarray(illuminants)
         self.reflectances = jnp.asarray(reflectances)
         product = getattr(rep, "product", "samples")
