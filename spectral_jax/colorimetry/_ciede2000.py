@@ -210,8 +210,8 @@ def ciede2000(lab1, lab2, k_L=1.0, k_C=1.0, k_H=1.0):
     lab1 = jnp.asarray(lab1)
     lab2 = jnp.asarray(lab2)
     dtype = jnp.result_type(lab1, lab2, 1.0)
-    lab1 = lab1.astype(dtype)
-    lab2 = lab2.astype(dtype)
+    # leading axes broadcast explicitly (rank promotion is an error in the tests)
+    lab1, lab2 = jnp.broadcast_arrays(lab1.astype(dtype), lab2.astype(dtype))
     L1, a1, b1 = lab1[..., 0], lab1[..., 1], lab1[..., 2]
     L2, a2, b2 = lab2[..., 0], lab2[..., 1], lab2[..., 2]
 

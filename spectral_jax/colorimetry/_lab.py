@@ -59,8 +59,8 @@ def xyz_to_lab(xyz, white):
     xyz = jnp.asarray(xyz)
     white = jnp.asarray(white)
     dtype = jnp.result_type(xyz, white, 1.0)
-    xyz = xyz.astype(dtype)
-    white = white.astype(dtype)
+    # leading axes broadcast explicitly (rank promotion is an error in the tests)
+    xyz, white = jnp.broadcast_arrays(xyz.astype(dtype), white.astype(dtype))
 
     white_ok = white != 0
     t = jnp.where(white_ok, xyz / jnp.where(white_ok, white, 1.0), 0.0)

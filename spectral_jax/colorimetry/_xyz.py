@@ -25,7 +25,7 @@ def _safe_div(num, den):
 def normalising_factor(illuminant):
     """``k = 100 / Σ S ȳ`` for illuminants (..., 81) → (...)."""
     ybar = jnp.asarray(cmfs()[:, 1], dtype=jnp.result_type(illuminant, jnp.float32))
-    return _safe_div(100.0, jnp.sum(illuminant * ybar, axis=-1))
+    return _safe_div(100.0, jnp.einsum("...i,i->...", illuminant, ybar))
 
 
 def spectra_to_xyz(reflectances, illuminant, k=None):
@@ -39,7 +39,11 @@ def spectra_to_xyz(reflectances, illuminant, k=None):
     if k is None:
         k = normalising_factor(illuminant)
     c = jnp.asarray(cmfs(), dtype=dtype)
-    return jnp.asarray(k)[..., None] * ((reflectances * illuminant) @ c)
+    # leading axes broadcast explicitly (rank promotion is an error in the tests)
+    reflectances, illuminant = jnp.broadcast_arrays(reflectances, illuminant)
+    xyz = (reflectances * illuminant) @ c
+    k = jnp.broadcast_to(jnp.asarray(k), xyz.shape[:-1])
+    return k[..., None] * xyz
 
 
 def white_xyz(illuminant):

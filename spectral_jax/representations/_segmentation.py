@@ -71,7 +71,7 @@ def split_spikes(spectra, mask):
     (to one rounding on the spiky nodes)."""
     s = jnp.asarray(spectra)
     n = s.shape[-1]
-    idx = jnp.arange(n)
+    idx = jnp.broadcast_to(jnp.arange(n), s.shape)
     keep = ~mask
     prev = jax.lax.cummax(jnp.where(keep, idx, 0), axis=s.ndim - 1)
     nxt = jax.lax.cummin(jnp.where(keep, idx, n - 1), axis=s.ndim - 1, reverse=True)

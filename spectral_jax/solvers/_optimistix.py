@@ -44,7 +44,7 @@ _TAGS: frozenset = frozenset()
 
 def to_theta(u, data):
     """u (unconstrained) → θ inside the box ``data["lower"], data["upper"]``."""
-    lo, hi = data["lower"], data["upper"]
+    lo, hi = (jnp.broadcast_to(data[k], jnp.shape(u)) for k in ("lower", "upper"))
     return lo + (hi - lo) * jax.nn.sigmoid(u)
 
 
