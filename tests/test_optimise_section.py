@@ -73,6 +73,10 @@ def test_run_optimise_tiny(tmp_path):
     assert rows[0]["mean"] <= grid["mean"] + 0.05
     assert "### PS8, mitchell" in out["markdown"] and "| grid |" in out["markdown"]
     assert out["figures"] and all(f.exists() and f.suffix == ".png" for f in out["figures"])
+    (heat,) = out["figures"]  # the heat map lands under figures/, as the docs say
+    assert heat.parent == tmp_path / "figures" and heat.name.startswith("optimise_PS8_mitchell_")
+    assert f"](figures/{heat.name})" in out["markdown"]
+    assert "projection onto the slice" in out["markdown"]
 
 
 def test_generalise_to_a_user_csv(tmp_path):

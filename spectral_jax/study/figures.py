@@ -6,6 +6,9 @@
   at most ``PAIRS_LIMIT`` parameter sets).
 * ``filters_<label>.png`` — each filter kind at its best parameters, kernel against x in
   target sample spacings, one panel per N (Figure 4.3).
+* ``optimise_PS<N>_mitchell_<target>.png`` (written by the ``optimise:`` section,
+  :func:`mitchell_heatmap`) — mean ΔE over (b, c) of a tuned Mitchell filter, one panel per
+  solver at that solver's own radius; gradient paths projected onto the slice, labelled so.
 * ``extent_<label>.png`` — mean ΔE against the thesis's extent e (dense 5 nm samples,
   r = 2.5·e/Δ_N) per filter kind, the best over the shape parameters at each extent, one
   panel per N (Figures 6.3/6.4); the unfiltered PS mean is the dashed line. For a label
@@ -16,7 +19,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -193,6 +196,143 @@ def extent_sweep(
     fig.legend(handles, names, loc="lower center", ncol=ncol, fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, extra / (h + extra), 1, 1))
     return save_png(fig, path)
+
+
+def heatmap_panels(results: Sequence, free: Sequence[str]) -> list[dict]:
+    """The panels of :func:`mitchell_heatmap`, one per solver result, in order.
+
+    Each panel is the (b, c) slice at that result's own parameters (its radius and any
+    other parameter; only b and c vary), so the result's optimum lies on it. ``path_bc`` is
+    the result's path (iterates of ``free``) projected onto (b, c) and ``radius_span`` the
+    radius at its first and last iterate (None when the radius is not tuned or the path has
+    one point, e.g. the grid search). ``grid`` is True for the grid solver: only on its
+    slice do the grid's (b, c) points sit at a radius the grid evaluated.
+    """
+    free = list(free)
+    i_b, i_c = free.index("b"), free.index("c")
+    i_r = free.index("radius") if "radius" in free else None
+    panels = []
+    for r in results:
+        path = np.asarray(r.path, dtype=float).reshape(-1, len(free)) if len(r.path) else None
+        moved = path is not None and len(path) > 1
+        span = None
+        if moved and i_r is not None:
+            span = (float(path[0, i_r]), float(path[-1, i_r]))
+        panels.append(
+            {
+                "solver": r.solver,
+                "mean": float(r.mean),
+                "radius": float(r.params["radius"]),
+                "point": (float(r.params["b"]), float(r.params["c"])),
+                "others": {k: v for k, v in r.params.items() if k not in ("b", "c")},
+                "path_bc": path[:, [i_b, i_c]] if moved else None,
+                "radius_span": span,
+                "grid": r.solver == "grid",
+            }
+        )
+    return panels
+
+
+def _slice_key(others: Mapping) -> tuple:
+    return tuple(
+        sorted((k, np.round(np.asarray(v, dtype=float), 12).tobytes()) for k, v in others.items())
+    )
+
+
+def mitchell_heatmap(
+    objective,
+    results: Sequence,
+    grid_spec: Mapping,
+    resolution: int,
+    path: Path,
+    title: str,
+) -> Path:
+    """Mean ΔE00 over (b, c) of a tuned Mitchell filter: one panel per solver, each the
+    slice at that solver's own radius (:func:`heatmap_panels`), on one log colour scale.
+
+    A solver's optimum (★) lies on its own slice; a gradient path moves in (radius, b, c)
+    and is drawn dashed as its projection onto the slice, with the radius at both ends in
+    the legend. The grid's (b, c) points appear on the grid solver's slice only. Cost: one
+    batched evaluation (``objective.evaluator.batch``) of ``resolution²`` parameter sets
+    per distinct slice.
+    """
+    from matplotlib.colors import LogNorm
+
+    from ..solvers import grid_axes
+
+    panels = heatmap_panels(results, objective.free)
+    (b_lo, b_hi), (c_lo, c_hi) = objective.bounds["b"], objective.bounds["c"]
+    bs, cs = np.linspace(b_lo, b_hi, resolution), np.linspace(c_lo, c_hi, resolution)
+    bb, cc = np.meshgrid(bs, cs, indexing="ij")
+    size = bb.size
+    slices: dict[tuple, tuple[int, Mapping]] = {}  # distinct slices: one evaluation each
+    for p in panels:
+        slices.setdefault(_slice_key(p["others"]), (len(slices), p["others"]))
+    columns: dict[str, list] = {}
+    for _, others in slices.values():
+        for k, v in others.items():
+            v = np.asarray(v, dtype=float)
+            columns.setdefault(k, []).append(np.broadcast_to(v, (size, *v.shape)))
+    params = {k: np.concatenate(v) for k, v in columns.items()}
+    params["b"] = np.tile(bb.ravel(), len(slices))
+    params["c"] = np.tile(cc.ravel(), len(slices))
+    means = np.asarray(objective.evaluator.batch(params, chunk=64)).reshape(-1, *bb.shape)
+    lo = max(float(np.nanmin(means)), 1e-6)
+    norm = LogNorm(vmin=lo, vmax=max(float(np.nanquantile(means, 0.9)), lo * 1.01))
+    g = grid_axes(["b", "c"], grid_spec)
+    gb, gc = np.meshgrid(g["b"], g["c"], indexing="ij")
+    plt = _pyplot()
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(4.4 * len(panels) + 1.0, 4.6), squeeze=False, layout="constrained"
+    )
+    im = None
+    for ax, p in zip(axes[0], panels, strict=True):
+        mean = means[slices[_slice_key(p["others"])][0]]
+        im = ax.pcolormesh(bs, cs, mean.T, shading="auto", cmap="viridis", norm=norm)
+        if p["grid"]:
+            ax.plot(
+                gb.ravel(),
+                gc.ravel(),
+                ".",
+                color="white",
+                ms=3,
+                alpha=0.8,
+                label="grid (b, c) points",
+            )
+        if p["path_bc"] is not None:
+            pb = p["path_bc"]
+            span = p["radius_span"]
+            what = f", r {span[0]:.3f} → {span[1]:.3f}" if span else ""
+            ax.plot(
+                pb[:, 0],
+                pb[:, 1],
+                "--",
+                marker="o",
+                ms=2.5,
+                color="tab:red",
+                lw=1,
+                label=f"path projected onto this slice{what}",
+            )
+        ax.plot(
+            *p["point"],
+            "*",
+            ms=13,
+            color="tab:orange",
+            mec="k",
+            mew=0.6,
+            label=f"{p['solver']} optimum ({p['mean']:.3f})",
+        )
+        ax.set(
+            xlabel="b",
+            ylabel="c",
+            xlim=(b_lo, b_hi),
+            ylim=(c_lo, c_hi),
+            title=f"{p['solver']}: slice at its radius r = {p['radius']:.4f}",
+        )
+        ax.legend(fontsize=7, loc="upper right")
+    fig.colorbar(im, ax=list(axes[0]), label="mean ΔE00 (log scale)")
+    fig.suptitle(title)
+    return save_png(fig, path, 120)
 
 
 def write_figures(rows: list[Mapping], pairs: Mapping, fig_dir: Path) -> list[tuple[str, Path]]:

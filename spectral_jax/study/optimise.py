@@ -34,7 +34,8 @@ Schema (every key optional except ``filters``; defaults shown)::
         c: [-3, 3, 0.2]
         tau: [0.05, 5, 0.05]
         alpha: [0.05, 5, 0.05]
-      heatmap: {resolution: 41}   # Mitchell (b, c) maps at the tuned radius; false: none
+      heatmap: {resolution: 41}   # Mitchell (b, c) slices, one per solver at its own radius
+                                  #   (figures/optimise_PS<N>_mitchell_<target>.png); false: none
       generalise: {train: aces190, test: [cie2017]}   # tune on one set, score on others
 
 ``tail`` changes what is minimised; the reported ``mean`` is always the plain mean ΔE00.
@@ -48,6 +49,7 @@ import difflib
 import json
 import math
 import pathlib
+import sys
 from collections.abc import Mapping
 
 import numpy as np
@@ -61,7 +63,6 @@ from ..filters import (
     MAX_RADIUS,
     extent_to_radius,
     filter_parameter_names,
-    radius_to_extent,
 )
 from ..representations import PointSampling
 from ..representations.point import PRODUCT_MODES
@@ -69,10 +70,21 @@ from ..solvers import SOLVERS, THESIS_GRID, Objective, TuneResult, tune, validat
 from . import _beyond
 from ._columns import OPTIMISE_COLUMNS
 from ._errors import ConfigError, check_keys, expect_type
-from ._io import safe_file_stem, save_png
+from ._io import safe_file_stem
+from ._optimise_tables import (
+    beyond_markdown,
+    meyer_targets,
+    optimise_markdown,
+    side_by_side_table,
+)
+from .figures import mitchell_heatmap
 
 #: The columns of optimise.csv (SPEC §6), in order.
 COLUMNS = OPTIMISE_COLUMNS
+#: Where the section's figures go, relative to the run directory (as the study's own).
+FIGURES_DIR = "figures"
+#: The thesis side-by-side table (:mod:`._optimise_tables`), under its earlier name.
+_side_by_side_table = side_by_side_table
 #: Default bounds of the shape parameters; the radius default depends on N
 #: (:func:`default_radius_bounds`).
 DEFAULT_BOUNDS = {
@@ -421,195 +433,6 @@ def _row(n: int, label: str, illums: list[str], kind: str, r: TuneResult) -> dic
     }
 
 
-def _fmt_value(v) -> str:
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(f"{x:.1f}" for x in v) + "]"
-    return f"{v:.3f}"
-
-
-def _fmt_params(params: Mapping[str, float], names) -> str:
-    keys = ["wavelengths" if k in ("wavelengths", "wavelengths+ends") else k for k in names]
-    if "wavelengths" in params and "wavelengths" not in keys:
-        keys.append("wavelengths")  # fixed (Meyer) positions
-    return ", ".join(f"{k}={_fmt_value(params[k])}" for k in keys)
-
-
-def _num(v, fmt=".4f") -> str:
-    return "–" if v is None else format(v, fmt)
-
-
-def _comparison_table(items) -> str:
-    head = (
-        "| target | solver | mean ΔE00 | unfiltered | start | best start | vs grid | "
-        "evaluations | % of grid evals | wall s | compile s | tuned parameters | on bound | "
-        "flag |"
-    )
-    lines = [head, "|" + " --- |" * 14]
-    for target, results, free in items:
-        grid = next((r for r in results if r.solver == "grid"), None)
-        for r in results:
-            dv = f"{r.mean - grid.mean:+.4f}" if grid else "–"
-            pct = f"{100 * r.evaluations / grid.evaluations:.1f}" if grid else "–"
-            b = r.baseline
-            lines.append(
-                f"| {target} | {r.solver} | {r.mean:.4f} | {_num(b.get('unfiltered'))} | "
-                f"{_num(b.get('start'))} | {_num(b.get('best_start'))} | {dv} | "
-                f"{r.evaluations} | {pct} | "
-                f"{r.wall_s:.2f} | {r.compile_s:.2f} | {_fmt_params(r.params, free)} | "
-                f"{'yes' if r.on_bound else 'no'} | "
-                f"{'**worse_than_baseline**' if b.get('worse') else ''} |"
-            )
-    return "\n".join(lines)
-
-
-def _extent_text(radius: float, n: int) -> str:
-    """The thesis extent of a radius at PS-n: an integer on its grid, else one decimal."""
-    e = float(radius_to_extent(radius, n))
-    return f"{round(e)}" if abs(e - round(e)) < 1e-6 else f"{e:.1f}"
-
-
-def _thesis_cell(cfg, kind: str, n: int, illums: list[str]) -> dict | None:
-    """The thesis's printed best setting (Table A.1/A.2) for this target, or None when the
-    target has no counterpart (not the thesis's NF/F illuminant set, another product)."""
-    from ._thesis import filters_table, illuminant_class
-
-    klass = illuminant_class(illums)
-    if klass is None or cfg["product"] != "samples":
-        return None
-    return filters_table(klass).get((n, kind))
-
-
-def _side_by_side_table(cfg, kind: str, n: int, items) -> str:
-    """Per target three rows: the thesis's printed best (NCS), the thesis grid evaluated on
-    our data, and the best gradient optimum, each with the thesis's mean and our/thesis."""
-    from ._thesis import DATA, EXTENTS, number_text
-
-    thesis_grid = {**THESIS_GRID, **cfg["grid"]} == THESIS_GRID
-    grid_name = "thesis grid, our data" if thesis_grid else "configured grid, our data"
-    given = cfg["filters"].get(kind)
-    bounds = given.get("bounds") if isinstance(given, Mapping) else None
-    lo, hi = (bounds or {}).get("radius", default_radius_bounds(n))
-    if thesis_grid and (lo > extent_to_radius(3, n) + 1e-12 or hi < extent_to_radius(21, n)):
-        grid_name = f"thesis grid inside radius bounds [{lo:g}, {hi:g}], our data"
-    e_lo, e_hi = min(EXTENTS), max(EXTENTS)
-    lines = [
-        f"| target | setting | mean ΔE00 | thesis ({DATA.split(',')[0]}) | ours/thesis | "
-        "extent e | radius r | shape parameters | note |",
-        "|" + " --- |" * 9,
-    ]
-    for target, results, free in items:
-        illums = target.rsplit(": ", 1)[-1].split("+")
-        cell = _thesis_cell(cfg, kind, n, illums)
-        t_mean = cell.get("mean") if cell else None
-        t_text = "—" if t_mean is None else f"{t_mean:.3f}"
-        if cell:
-            e = cell.get("extent")
-            digits = {"alpha": 2, "tau": 2, "b": 1, "c": 1}  # as the thesis prints them
-            shape = ", ".join(
-                f"{k}={number_text(cell[k], d)}" for k, d in digits.items() if k in cell
-            )
-            lines.append(
-                f"| {target} | thesis's printed best ({DATA}) | {t_text} | {t_text} | – | "
-                f"{e if e is not None else '—'} | "
-                f"{f'{extent_to_radius(e, n):.4f}' if e is not None else '—'} | "
-                f"{shape or '–'} | Table A.{1 if 'A' in illums else 2} |"
-            )
-        grid = next((r for r in results if r.solver == "grid"), None)
-        gradient = [r for r in results if r.solver != "grid"]
-        chosen = [(grid_name, grid)] if grid else []
-        if gradient:
-            best = min(gradient, key=lambda r: r.mean)
-            chosen.append((f"gradient optimum ({best.solver})", best))
-        for name, r in chosen:
-            radius = r.params.get("radius")
-            shape = ", ".join(f"{k}={r.params[k]:.3f}" for k in free if k != "radius")
-            note = ""
-            if radius is not None:
-                e = float(radius_to_extent(radius, n))
-                if e > e_hi + 1e-6 or e < e_lo - 1e-6:
-                    note = f"outside the thesis's grid (e = {e_lo}…{e_hi})"
-            ratio = "—" if not t_mean else f"{r.mean / t_mean:.2f}"
-            lines.append(
-                f"| {target} | {name} | {r.mean:.4f} | {t_text} | {ratio} | "
-                f"{_extent_text(radius, n) if radius is not None else '–'} | "
-                f"{f'{radius:.4f}' if radius is not None else '–'} | {shape or '–'} | "
-                f"{note} |"
-            )
-    return "\n".join(lines)
-
-
-def _parameter_table(items) -> str:
-    """Best result (lowest mean over solvers) per target: how parameters move."""
-    free = items[0][2]
-    lines = [
-        "| target | best solver | mean ΔE00 | " + " | ".join(free) + " |",
-        "|" + " --- |" * (3 + len(free)),
-    ]
-    for target, results, _ in items:
-        best = min(results, key=lambda r: r.mean)
-        vals = " | ".join(
-            _fmt_value(best.params["wavelengths" if k.startswith("wavelengths") else k])
-            for k in free
-        )
-        lines.append(f"| {target} | {best.solver} | {best.mean:.4f} | {vals} |")
-    return "\n".join(lines)
-
-
-def _heatmap(
-    objective: Objective,
-    results: list[TuneResult],
-    grid_spec: dict,
-    resolution: int,
-    path: pathlib.Path,
-    title: str,
-) -> pathlib.Path:
-    """Mean ΔE over (b, c) at the tuned radius, thesis grid points and solver paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..solvers import grid_axes
-
-    best = min([r for r in results if r.solver != "grid"] or results, key=lambda r: r.mean)
-    radius = best.params["radius"]
-    (b_lo, b_hi), (c_lo, c_hi) = objective.bounds["b"], objective.bounds["c"]
-    bs, cs = np.linspace(b_lo, b_hi, resolution), np.linspace(c_lo, c_hi, resolution)
-    bb, cc = np.meshgrid(bs, cs, indexing="ij")
-    ev = objective.evaluator
-    params = {
-        **{k: np.full(bb.size, v) for k, v in best.params.items()},
-        "radius": np.full(bb.size, radius),
-        "b": bb.ravel(),
-        "c": cc.ravel(),
-    }
-    mean = np.asarray(ev.batch(params, chunk=64)).reshape(bb.shape)
-    fig, ax = plt.subplots(figsize=(6, 5))
-    from matplotlib.colors import LogNorm
-
-    lo = max(float(np.nanmin(mean)), 1e-6)
-    norm = LogNorm(vmin=lo, vmax=max(float(np.nanquantile(mean, 0.9)), lo * 1.01))
-    im = ax.pcolormesh(bs, cs, mean.T, shading="auto", cmap="viridis", norm=norm)
-    fig.colorbar(im, ax=ax, label="mean ΔE00 (log scale)")
-    g = grid_axes(["b", "c"], grid_spec)
-    gb, gc = np.meshgrid(g["b"], g["c"], indexing="ij")
-    ax.plot(
-        gb.ravel(), gc.ravel(), ".", color="white", ms=1.5, alpha=0.6, label="thesis grid (b, c)"
-    )
-    i_b, i_c = objective.free.index("b"), objective.free.index("c")
-    for r, colour in zip(results, ("tab:red", "tab:orange", "tab:pink", "k"), strict=False):
-        p = np.asarray(r.path)
-        if p.size:
-            ax.plot(
-                p[:, i_b], p[:, i_c], "-o", ms=2.5, color=colour, label=f"{r.solver} ({r.mean:.3f})"
-            )
-    ax.set(xlabel="b", ylabel="c", title=f"{title}, radius {radius:.3f}")
-    ax.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
-    save_png(fig, path, 120)
-    return path
-
-
 def run_optimise(
     section: dict,
     reflectances: tuple[list[str], np.ndarray],
@@ -623,20 +446,23 @@ def run_optimise(
 
     ``groups`` maps labels to illuminant names; ``reflectances`` is (labels, array (K, 81));
     ``tag`` (e.g. the reflectance set's name when a run has several) prefixes figure names.
+    Figures are written to ``out_dir/figures/``. ``progress`` shows a progress bar on
+    stderr, only when stderr is a terminal (never in logs or CI).
     """
     cfg = validate_optimise(section)
     out_dir = pathlib.Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    fig_dir = out_dir / FIGURES_DIR
+    fig_dir.mkdir(parents=True, exist_ok=True)
     gen = cfg["generalise"]
     train = _subset(reflectances, gen["train"]) if gen else np.asarray(reflectances[1])
     tests = {t: _subset(reflectances, t) for t in gen["test"]} if gen else {}
     targets = _targets(groups, cfg["per"])
     jobs = [(n, kind, t) for n in cfg["samples"] for kind in cfg["filters"] for t in targets]
-    if progress:
+    if progress and sys.stderr.isatty():
         from tqdm import tqdm
 
-        jobs = tqdm(jobs, desc="optimise", leave=False)
-    rows, figures, done = [], [], {}
+        jobs = tqdm(jobs, desc="optimise", leave=False, file=sys.stderr)
+    rows, figures, heatmaps, done = [], [], [], {}
     gen_rows, skipped, unfiltered = [], [], {}
     for n, kind, (label, illums) in jobs:
         beyond = kind in cfg["_beyond"]
@@ -694,26 +520,44 @@ def run_optimise(
         done.setdefault((kind, n), []).append((target, results, list(spec["tune"])))
         if beyond and results:
             figures += _beyond_figures(
-                cfg, kind, spec, n, label, illums, s, objective, results, out_dir, tag
+                cfg, kind, spec, n, label, illums, s, objective, results, fig_dir, tag
             )
         if kind == "mitchell" and cfg["heatmap"] and {"b", "c"} <= set(spec["tune"]):
             safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
             prefix = f"optimise_{safe}_" if tag else "optimise_"
             name = f"{prefix}PS{n}_mitchell_{safe_file_stem(label + '_' + '+'.join(illums))}.png"
-            figures.append(
-                _heatmap(
+            heatmaps.append(
+                mitchell_heatmap(
                     objective,
                     results,
                     cfg["grid"],
                     cfg["heatmap"]["resolution"],
-                    out_dir / name,
+                    fig_dir / name,
                     f"PS{n} Mitchell, {target}",
                 )
             )
-    markdown = _markdown(cfg, done, gen_rows, figures, out_dir)
+            figures.append(heatmaps[-1])
+    markdown = optimise_markdown(cfg, done, gen_rows, figures, out_dir, heatmaps)
     if cfg["_beyond"]:
-        markdown += _beyond_markdown(cfg, done, unfiltered, skipped, train, white)
+        meyer = _meyer_means(cfg, done, train, white)
+        markdown += beyond_markdown(cfg, done, unfiltered, skipped, meyer)
     return {"rows": rows, "markdown": markdown, "figures": figures}
+
+
+def _meyer_means(cfg, done, train, white) -> dict[tuple[int, str], tuple[float, float]]:
+    """Unfiltered PS-N means at Meyer's Gauss wavelengths (weight x̄+ȳ+z̄, weight ȳ) for each
+    (N, target) of :func:`~._optimise_tables.meyer_targets`: the beyond table's baselines."""
+    from ..colorimetry._quadrature import gauss_wavelengths
+
+    out = {}
+    for (n, target), illums in meyer_targets(done).items():
+        _, s = resolve_illuminants(illums)
+        ev = Evaluator(PointSampling(n, None, cfg["edge"], cfg["product"]), s, train, white)
+        out[(n, target)] = tuple(
+            float(ev.mean({"wavelengths": np.asarray(gauss_wavelengths(n, w))}))
+            for w in ("cmf_sum", "ybar")
+        )
+    return out
 
 
 #: Slack for the worse-than-baseline flag (round-off of re-evaluations).
@@ -746,9 +590,9 @@ def _baseline(objective: Objective, r: TuneResult, unfiltered: float) -> dict:
     }
 
 
-def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, out_dir, tag):
+def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, fig_dir, tag):
     """Learned/Meyer wavelengths on the illuminants' spectra; for a shared integrated
-    filter, mean ΔE against the radius with sampled and integrated weights."""
+    filter, mean ΔE against the radius with sampled and integrated weights (in ``fig_dir``)."""
     out = []
     safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
     stem = f"optimise_{safe + '_' if tag else ''}PS{n}_{kind}_" + safe_file_stem(
@@ -769,7 +613,7 @@ def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, ou
                 illums,
                 s,
                 rows,
-                out_dir / f"{stem}_wavelengths.png",
+                fig_dir / f"{stem}_wavelengths.png",
                 f"PS{n} sample wavelengths, {kind} ({label})",
             )
         )
@@ -787,146 +631,9 @@ def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, ou
             evs,
             shape,
             (lo, min(hi, 6.0)),
-            out_dir / f"{stem}_radius_sweep.png",
+            fig_dir / f"{stem}_radius_sweep.png",
             f"PS{n} {spec['kind']} ({label}), shape at the integrated optimum",
         )
         best.baseline["sweep"] = sweep
         out.append(path)
     return out
-
-
-def _beyond_markdown(cfg, done, unfiltered, skipped, train, white) -> str:
-    """Side-by-side summary of the beyond entries: every entry's best mean per (N, target)
-    beside the uniform unfiltered PS-N and Meyer's Gauss wavelengths unfiltered, and the
-    flags explained."""
-    from ..colorimetry._quadrature import gauss_wavelengths
-
-    parts = ["", "## Beyond the thesis: integrated weights, separate filters, learned wavelengths"]
-    parts += [
-        "",
-        "Every tuned mean beside its baselines: PS-N unfiltered at uniform wavelengths, "
-        "Meyer's (1988) Gaussian-quadrature wavelengths unfiltered (weight x̄+ȳ+z̄ and ȳ on "
-        "380–780 nm), and, per entry, its first and best start.",
-        "",
-        "| N | target | entry | what | best mean ΔE00 | unfiltered | best start | "
-        "evaluations | solver | flag |",
-        "|" + " --- |" * 10,
-    ]
-    meyer_rows = {}
-    flags = []
-    for (kind, n), items in done.items():
-        entry = cfg["_beyond"].get(kind)
-        what = _beyond.describe(entry) if entry else f"{kind} (thesis schema)"
-        for target, results, _ in items:
-            if not results:
-                continue
-            best = min(results, key=lambda r: r.mean)
-            b = best.baseline
-            illums = target.rsplit(": ", 1)[-1].split("+")
-            meyer_rows.setdefault((n, target), illums)
-            parts.append(
-                f"| {n} | {target} | {kind} | {what} | {best.mean:.4f} | "
-                f"{_num(b.get('unfiltered'))} | {_num(b.get('best_start'))} | "
-                f"{best.evaluations} | {best.solver} | "
-                f"{'worse_than_baseline' if b.get('worse') else ''} |"
-            )
-            for r in results:
-                if r.baseline.get("worse"):
-                    flags.append(
-                        f"- PS{n} {kind}, {target}, {r.solver}: {r.mean:.4f} is "
-                        f"{r.baseline['why']} (unfiltered {r.baseline['unfiltered']:.4f}, best "
-                        f"start {_num(r.baseline.get('best_start'))}): the solver stopped "
-                        "before reaching the better point (a local minimum or the step "
-                        "limit); the better start's value is the honest one to use."
-                    )
-            sweep = best.baseline.get("sweep")
-            if sweep:
-                (rs, ms), (ri, mi) = sweep["sampled"], sweep["integrated"]
-                parts.append(
-                    f"| {n} | {target} | {kind} | radius sweep at the tuned shape: best "
-                    f"sampled r = {rs:.3f} ({ms:.4f}), integrated r = {ri:.3f} ({mi:.4f}) | "
-                    "– | – | – | – | sweep | |"
-                )
-    if meyer_rows:
-        parts += [
-            "",
-            "Meyer's wavelengths without a filter (samples product, linear reconstruction "
-            "between the nodes, zero outside them):",
-            "",
-            "| N | target | uniform unfiltered | Meyer x̄+ȳ+z̄ | Meyer ȳ |",
-            "|" + " --- |" * 5,
-        ]
-        for (n, target), illums in meyer_rows.items():
-            key = (n, tuple(illums))
-            vals = []
-            for w in ("cmf_sum", "ybar"):
-                _, s = resolve_illuminants(illums)
-                plain = PointSampling(n, None, cfg["edge"], cfg["product"])
-                ev = Evaluator(plain, s, train, white)
-                vals.append(float(ev.mean({"wavelengths": np.asarray(gauss_wavelengths(n, w))})))
-            parts.append(
-                f"| {n} | {target} | {_num(unfiltered.get(key))} | {vals[0]:.4f} | {vals[1]:.4f} |"
-            )
-    if skipped:
-        parts += [
-            "",
-            "Grid search not run (no thesis grid for separate filters or learned "
-            "wavelengths): " + ", ".join(sorted(set(skipped))) + ".",
-        ]
-    if flags:
-        parts += ["", "Flagged results (`worse_than_baseline`):", "", *flags]
-    else:
-        parts += ["", "No tuned result is worse than its unfiltered mean or its best start."]
-    return "\n".join(parts) + "\n"
-
-
-def _markdown(cfg, done, gen_rows, figures, out_dir) -> str:
-    parts = ["## Filter tuning: gradient solvers vs the thesis's grid search", ""]
-    tail = cfg["tail"]
-    parts.append(
-        f"Objective: {'mean ΔE00' if tail is None else 'mean ΔE00 + tail ' + json.dumps(tail)}"
-        f"; reported means are always the plain mean ΔE00. Solvers: "
-        f"{', '.join(cfg['solvers'])}; {cfg['starts']} starts (seed {cfg['seed']}), at most "
-        f"{cfg['max_steps']} steps. Grid: the thesis's resolution unless configured. "
-        "Evaluations count objective evaluations (grid: grid points); wall time excludes "
-        "compilation (0 when an already compiled program was reused)."
-    )
-    for (kind, n), items in done.items():
-        beyond = kind in cfg.get("_beyond", {})
-        title = f"{kind} — {_beyond.describe(cfg['_beyond'][kind])}" if beyond else kind
-        parts += ["", f"### PS{n}, {title}", "", _comparison_table(items)]
-        parts += (
-            []
-            if beyond
-            else [
-                "",
-                f"The thesis side by side, PS{n} {kind} (extent e in dense 5 nm samples, "
-                "r = 2.5·e/Δ_N; the thesis's data differ, so compare positions, not digits):",
-                "",
-                _side_by_side_table(cfg, kind, n, items),
-            ]
-        )
-        if len(items) > 1:
-            parts += [
-                "",
-                f"Tuned parameters by target (best solver), PS{n} {kind}:",
-                "",
-                _parameter_table(items),
-            ]
-    if figures:
-        parts += ["", "### Mitchell (b, c) maps at the tuned radius", ""]
-        parts += [f"![{f.stem}]({f.relative_to(out_dir)})" for f in figures]
-    if gen_rows:
-        g = cfg["generalise"]
-        parts += [
-            "",
-            f"### Generalisation: tuned on {g['train']}",
-            "",
-            "| filter | N | illuminants | solver | train mean | test set | test mean |",
-            "|" + " --- |" * 7,
-        ]
-        parts += [
-            f"| {k} | {n} | {il} | {s} | {tr:.4f} | {t} | {te:.4f} |"
-            for k, n, il, s, tr, t, te in gen_rows
-        ]
-    return "\n".join(parts) + "\n"
