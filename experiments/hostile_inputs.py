@@ -428,7 +428,7 @@ def main() -> int:
                 cands,
             ]
         )
-        skipped = [l for l in stdout.splitlines() if "skipped" in l]
+        skipped = [l for l in stdout.splitlines() if "dropped" in l]
         row(
             f"`choose --candidates {cands}` on 24 spectra",
             f"exit {code}: stderr `{last}`; stdout `{skipped}`",

@@ -131,6 +131,8 @@ def _error(message: object) -> int:
 
 def _choose(args: argparse.Namespace) -> int:
     _setup_jax(args)
+    import numpy as np
+
     from .evaluation import cheapest_representation, resolve_illuminants, resolve_reflectances
     from .evaluation._choose import DEFAULT_CANDIDATES
 
@@ -144,28 +146,53 @@ def _choose(args: argparse.Namespace) -> int:
         )
     except (ValueError, OSError) as e:
         return _error(e)
-    if args.candidates:  # asked for explicitly: say so on stderr
-        for label, why in skipped:
-            print(f"spectral-jax: skipped candidate {label}: {why}", file=sys.stderr)
     if not ranked:
-        return _error("no candidate could be evaluated on this scene (all skipped)")
-    print("| representation | stored values | ops/multiply | mean | q97_5 | max |")
-    print("|---|---|---|---|---|---|")
+        for label, why in skipped:
+            print(f"spectral-jax: dropped candidate {label}: {why}", file=sys.stderr)
+        return _error("no candidate could be evaluated on this scene (all dropped)")
+    n_ill, n_refl = (len(np.atleast_2d(x)) for x in (ill, refl))
+    print(_choose_text(ranked, best, skipped, n_ill, n_refl, args))
+    return 0 if best is not None else 1
+
+
+def _choose_text(ranked, best, skipped, n_ill: int, n_refl: int, args) -> str:
+    """The ranking as a markdown table, with what its columns mean and what was dropped."""
+    n_all = n_ill + n_refl
+    lines = [
+        f"Scene: {n_ill} illuminants × {n_refl} reflectances; ΔE00 statistics over the "
+        f"{n_ill * n_refl} pairs.",
+        f"stored values: values per spectrum, the mean over all {n_all} spectra of the scene "
+        f"(illuminants and reflectances together, {n_ill} + {n_refl}; CS/RE store n + 2 per "
+        "spike node, so spiky lamps cost more than n); the means over the illuminants alone "
+        "and the reflectances alone are beside it (tables of a method under the illuminants, "
+        "e.g. experiments/methods_table.py, show the former).",
+        "ops/multiply: multiplications to multiply two stored spectra (PS/RS n; LIN-n n³, "
+        "Peercy's tensor; CS/RE 2·81·n + 81, both reconstructed on the 81-sample 5 nm "
+        "grid); it breaks ties in stored values.",
+        "",
+        "| representation | stored values (all spectra) | over illuminants | "
+        "over reflectances | ops/multiply | mean | q97_5 | max |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for c in ranked:
         mark = " ←" if c is best else ""
-        print(
-            f"| {c.label}{mark} | {c.cost:.1f} | {c.rep.ops_multiply} | {c.stats['mean']:.3f} "
+        lines.append(
+            f"| {c.label}{mark} | {c.cost:.1f} | {c.cost_illuminants:.1f} | "
+            f"{c.cost_reflectances:.1f} | {c.rep.ops_multiply} | {c.stats['mean']:.3f} "
             f"| {c.stats['q97_5']:.3f} | {c.stats['max']:.3f} |"
         )
-    for label, why in skipped:
-        print(f"\nskipped {label}: {why}")
+    if skipped:
+        lines += ["", f"Dropped (not ranked), {len(skipped)}:"]
+        lines += [f"- dropped {label}: {why}" for label, why in skipped]
     if best is None:
-        print(f"\nno candidate meets {args.statistic} ≤ {args.budget}")
-        return 1
-    print(
-        f"\ncheapest within {args.statistic} ≤ {args.budget}: {best.label} ({best.cost:.1f} values)"
-    )
-    return 0
+        lines += ["", f"no candidate meets {args.statistic} ≤ {args.budget}"]
+    else:
+        lines += [
+            "",
+            f"cheapest within {args.statistic} ≤ {args.budget}: {best.label} "
+            f"({best.cost:.1f} values)",
+        ]
+    return "\n".join(lines)
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -48,6 +48,21 @@ def test_cli_choose(capsys):
     assert main([*argv, "PS8,RS8,PS16", "--budget", "100"]) == 0
     out = capsys.readouterr().out
     assert "cheapest within mean ≤ 100.0: PS8" in out
+    # the header says over which spectra "stored values" are averaged, and a legend
+    # explains ops/multiply
+    assert (
+        "mean over all 25 spectra of the scene (illuminants and reflectances together, 1 + 24"
+        in out
+    )
+    assert "| over illuminants | over reflectances | ops/multiply |" in out
+    assert "ops/multiply: multiplications to multiply two stored spectra" in out
+    assert "Dropped" not in out
+    # candidates left out are listed with the reason, not dropped silently
+    assert main([*argv, "PS8,PS8,LIN30", "--budget", "100"]) == 0
+    out = capsys.readouterr().out
+    assert "- dropped PS8: listed twice" in out
+    assert "- dropped LIN30: needs at least 30 spectra to fit, the scene has 25" in out
+    assert out.count("| PS8 ← |") == 1
     assert main([*argv, "PS8", "--budget", "1e-9"]) == 1
     assert main([*argv, "XX8", "--budget", "1"]) == 2
     assert "unknown method" in capsys.readouterr().err

@@ -1,9 +1,13 @@
 """Let a scene model only what it requires: the cheapest representation within a ΔE budget.
 
 Each candidate is evaluated on the scene's own spectra (illuminants × reflectances); its
-cost is the stored values per spectrum (mean over the scene's spectra, spikes included),
-ties broken by the operations per multiply. The answer is the cheapest candidate whose
-chosen statistic (mean, q97_5, max, …) of ΔE00 is within the budget.
+cost is the stored values per spectrum, the mean over all the scene's spectra (illuminants
+and reflectances together, spike nodes included: CS/RE store n + 2 per spike node, so a
+spiky lamp costs more than n), ties broken by the operations per multiply. The means over
+the illuminants alone and over the reflectances alone are kept beside it (tables that list
+a method under the illuminants, e.g. ``experiments/methods_table.py``, print the former).
+The answer is the cheapest candidate whose chosen statistic (mean, q97_5, max, …) of ΔE00
+is within the budget.
 """
 
 from __future__ import annotations
@@ -28,9 +32,15 @@ DEFAULT_CANDIDATES: tuple[tuple[str, tuple[int, ...]], ...] = (
 
 @dataclasses.dataclass(frozen=True)
 class Candidate:
+    """One ranked representation: ``cost`` is the mean stored values per spectrum over all
+    the scene's spectra, ``cost_illuminants``/``cost_reflectances`` the means over each
+    part, ``stats`` the ΔE00 summary statistics over the scene's pairs."""
+
     rep: Representation
     cost: float
     stats: dict
+    cost_illuminants: float = float("nan")
+    cost_reflectances: float = float("nan")
 
     @property
     def label(self) -> str:
@@ -47,14 +57,20 @@ def rank_representations(
     """Evaluate every candidate on the scene; list of :class:`Candidate` sorted by cost.
 
     A candidate that cannot be built for this scene (LIN-n with fewer than n spectra to fit)
-    is left out; pass a list as ``skipped`` to receive ``(label, reason)`` for each."""
+    or that is listed twice is left out (once); pass a list as ``skipped`` to receive
+    ``(label, reason)`` for each left-out candidate, so a caller can say what it dropped."""
     illuminants = jnp.atleast_2d(jnp.asarray(illuminants))
     reflectances = jnp.atleast_2d(jnp.asarray(reflectances))
     scene = jnp.concatenate([illuminants, reflectances])
-    out = []
+    out, seen = [], set()
     for method, sizes in candidates:
         for n in sizes:
             rep = representation(method, n) if not isinstance(method, Representation) else method
+            if rep.label in seen:
+                if skipped is not None:
+                    skipped.append((rep.label, "listed twice; ranked once"))
+                continue
+            seen.add(rep.label)
             if method == "LIN" and n > scene.shape[0]:
                 if skipped is not None:
                     skipped.append(
@@ -66,8 +82,15 @@ def rank_representations(
                     )
                 continue
             de = Evaluator(rep, illuminants, reflectances, white).delta_e()
-            cost = float(jnp.mean(rep.stored_size(scene)))
-            out.append(Candidate(rep, cost, summary_statistics(de)))
+            out.append(
+                Candidate(
+                    rep,
+                    float(jnp.mean(rep.stored_size(scene))),
+                    summary_statistics(de),
+                    float(jnp.mean(rep.stored_size(illuminants))),
+                    float(jnp.mean(rep.stored_size(reflectances))),
+                )
+            )
     return sorted(out, key=lambda c: (c.cost, c.rep.ops_multiply))
 
 
