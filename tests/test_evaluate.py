@@ -162,6 +162,23 @@ def test_no_retrace_on_new_parameter_values(evaluators):
     assert TRACE_COUNT["delta_e"] == before  # in fact none
 
 
+def test_every_kind_shares_one_program(evaluators):
+    """The kind is data (filters.INDEXED): evaluators of all 8 kinds on the same data run one
+    compiled program, and each still gives its own kernel's value."""
+    from spectral_jax.evaluation._evaluate import _delta_e_batch
+
+    values, before = [], TRACE_COUNT["delta_e"]
+    for kind in FILTER_KERNELS:
+        values.append(float(evaluators(kind).mean({"radius": 1.5})))
+    assert TRACE_COUNT["delta_e"] - before <= 1
+    assert len(set(values)) == len(values)  # eight different kernels, eight different means
+    ev = evaluators("lanczos")
+    before_batch = _delta_e_batch._cache_size()
+    ev.batch({"radius": np.array([1.2, 1.9]), "tau": np.array([2.0, 3.0])})
+    evaluators("gaussian").batch({"radius": np.array([1.2, 1.9])})
+    assert _delta_e_batch._cache_size() - before_batch <= 1
+
+
 def test_batch_chunks_equal_single_means(evaluators):
     ev = evaluators("mitchell")
     rng = np.random.default_rng(0)
@@ -224,7 +241,7 @@ def test_colour_science_objects_as_input():
     np.testing.assert_allclose(np.asarray(by_list), np.asarray(by_name), rtol=1e-12)
     rep = sj.representation("PS", 16)
     ev = sj.Evaluator(rep, ["FL2"], "ohta24")
-    assert ev.illuminant_labels == ["FL2"] and ev.reflectance_labels[0] == "dark skin"
+    assert ev.illuminant_labels == ["FL2"] and ev.reflectance_labels[0] == "ohta24:dark skin"
     np.testing.assert_allclose(np.asarray(ev.delta_e()), np.asarray(by_name), rtol=1e-12)
     ev2 = sj.Evaluator(rep, fl2, list(cc.values()))
     np.testing.assert_allclose(np.asarray(ev2.delta_e()), np.asarray(by_name), rtol=1e-12)

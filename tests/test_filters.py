@@ -264,3 +264,66 @@ def test_unknown_kind_and_params():
         F.kernel("tent", 0.0, 1.0, tau=2.0)
     with pytest.raises(ValueError, match="edge"):
         F.resampling_matrix("tent", 16, 1.0, edge="wrap")
+
+
+# -- the registry and the kind as data ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_registry_continuity_matches_the_kernel(kind):
+    """``KernelSpec.continuous`` (what the radius screening relies on) is what the kernel
+    does just inside its cut-off, at its default shape parameters."""
+    spec = F.filter_spec(kind)
+    r = 1.37
+    inside = float(F.kernel(kind, r * (1 - 1e-9), r, **F.filter_defaults(kind)))
+    assert spec.continuous == (abs(inside) < 1e-6)
+    # every shape parameter has a domain, default bounds inside it and a thesis grid
+    for name, default in spec.defaults.items():
+        lo, hi = spec.domain[name]
+        assert lo <= default <= hi
+        assert lo <= spec.bounds[name][0] < spec.bounds[name][1] <= hi
+        start, stop, step = spec.thesis_grid[name]
+        assert lo <= start < stop <= hi and step > 0
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_kind_as_data_equals_the_named_kernel(kind):
+    rng = np.random.default_rng(kind_seed := F.kind_index(kind))
+    x = jnp.asarray(rng.uniform(-3, 3, 101))
+    shape = {n: d * (1 + 0.3 * kind_seed / 8) for n, d in F.filter_defaults(kind).items()}
+    p = F.indexed_params(kind, {"radius": 2.3, **shape})
+    assert F.named_params(p["kind_index"], p["shape"]) == (kind, pytest.approx(shape))
+    named = F.kernel(kind, x, 2.3, **shape)
+    indexed = F.kernel_indexed(p["kind_index"], x, 2.3, p["shape"])
+    np.testing.assert_allclose(np.asarray(indexed), np.asarray(named), rtol=1e-14, atol=1e-15)
+    m_named = F.resampling_matrix(kind, 16, 2.3, **shape)
+    m_indexed = F.resampling_matrix(F.INDEXED, 16, **p)
+    np.testing.assert_allclose(np.asarray(m_indexed), np.asarray(m_named), rtol=0, atol=1e-15)
+
+
+def test_kind_as_data_domain_and_batches():
+    """The kind-as-data form checks each kind's own domain, concrete and traced, and batches
+    a mixed-kind (P,) set under vmap."""
+    with pytest.raises(ValueError, match="lanczos tau=-1 is outside its domain"):
+        F.resampling_matrix(
+            F.INDEXED, 16, **F.indexed_params("lanczos", {"radius": 2.0, "tau": -1.0})
+        )
+    p = F.indexed_params("mitchell", {"radius": 2.0, "b": 5e3, "c": 0.0})
+    assert bool(
+        F._kernels.domain_violation_indexed(p["kind_index"], 2.0, jnp.asarray(p["shape"]), 12.0)
+    )
+    ok = F.indexed_params("mitchell", {"radius": 2.0, "b": 5.0, "c": 0.0})
+    assert not bool(
+        F._kernels.domain_violation_indexed(ok["kind_index"], 2.0, jnp.asarray(ok["shape"]), 12.0)
+    )
+    kinds = ["box", "gaussian", "mitchell", "lanczos"]
+    parts = [F.indexed_params(k, {"radius": np.array([1.5])}) for k in kinds]
+    batch = {k: np.concatenate([q[k] for q in parts]) for k in parts[0]}
+    mats = jax.vmap(
+        lambda q: F.resampling_matrix(
+            F.INDEXED, 16, q["radius"], **{k: v for k, v in q.items() if k != "radius"}
+        )
+    )(batch)
+    for i, k in enumerate(kinds):
+        expect = F.resampling_matrix(k, 16, 1.5, **F.filter_defaults(k))
+        np.testing.assert_allclose(np.asarray(mats[i]), np.asarray(expect), atol=1e-15)

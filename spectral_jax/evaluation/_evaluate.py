@@ -21,11 +21,12 @@ from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
-from ..filters import MAX_RADIUS, extent_to_radius, filter_defaults
+from ..filters import MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
 from ..filters._kernels import check_filter_params
 from ..representations import Representation, representation
 
 WHITE_MODES = ("reference", "represented")
+_INT = jnp.int32
 
 #: Incremented each time the core is traced (tests count retraces with it).
 TRACE_COUNT = {"delta_e": 0}
@@ -59,7 +60,7 @@ def _test_lab(rep: Representation, white: str, params, illum, refl, white_ref, k
         xyz = k[:, None, None] * rep.product_xyz(s_b, r_b, state)
     if white == "represented":
         ones = rep.encode_reflectances(jnp.ones_like(illum[:1]), params, state)
-        w = k[:, None] * rep.product_xyz(s, jax.tree.map(lambda x: x[0], ones), state)
+        w = k[:, None] * rep.product_xyz(s, jax.tree.map(lambda x: x[:1], ones), state)
     else:
         w = white_ref
     return xyz_to_lab(xyz, w[:, None, :])
@@ -347,6 +348,10 @@ class Evaluator:
             self.illuminants, self.reflectances, product
         )
         self.state = rep.prepare(self.illuminants, self.reflectances)
+        # a shared, sampled filter runs with its kind as data: one compiled program for
+        # every kind (filters.INDEXED); ``rep`` stays what the caller gave
+        to_data = getattr(rep, "with_kind_as_data", None)
+        self.core_rep = to_data() if to_data is not None else rep
 
     @property
     def arrays(self) -> dict:
@@ -361,12 +366,24 @@ class Evaluator:
         Python float, an int, np.float64 or a float32 array of the same value all hit one
         compiled program."""
         dtype = jnp.result_type(self.reflectances.dtype, jnp.float32)
-        return jax.tree.map(lambda v: jnp.asarray(v, dtype=dtype), dict(params))
+        params = dict(params)
+        if self.core_rep is not self.rep:
+            wavelengths = params.pop("wavelengths", None)
+            if "radius" not in params:
+                raise ValueError(f"filter {self.rep.filter!r}: parameters need a 'radius'")
+            params = indexed_params(self.rep.filter, params)
+            if wavelengths is not None:
+                params["wavelengths"] = wavelengths
+
+        return {
+            k: jax.tree.map(lambda v, k=k: jnp.asarray(v, _INT if k == "kind_index" else dtype), v)
+            for k, v in params.items()
+        }
 
     def delta_e(self, params: Mapping | None = None):
         """ΔE00 (I, K) for one parameter set (dict of scalars; ``{}`` for none)."""
         params = self._canonical(params or {})
-        return _delta_e(self.rep, self.white, params, *self._args())
+        return _delta_e(self.core_rep, self.white, params, *self._args())
 
     def mean(self, params: Mapping | None = None):
         return jnp.mean(self.delta_e(params))
@@ -415,7 +432,7 @@ class Evaluator:
         if n_dev > 1 and not traced:
             out = self._sharded_batch(params, chunk, reduce, n_dev)
         else:
-            out = _delta_e_batch(self.rep, self.white, params, *self._args(), chunk, reduce)
+            out = _delta_e_batch(self.core_rep, self.white, params, *self._args(), chunk, reduce)
         if padded == size:
             return out
         return out[:size] if traced else jnp.asarray(np.asarray(out)[:size])
@@ -440,7 +457,7 @@ class Evaluator:
         for d in mesh.devices.flat:
             shard = jax.tree.unflatten(tree, [m[d] for m in by_device])
             args = jax.device_put(self._args(), d)
-            outs.append(_delta_e_batch(self.rep, self.white, shard, *args, chunk, reduce))
+            outs.append(_delta_e_batch(self.core_rep, self.white, shard, *args, chunk, reduce))
         shape = (sum(o.shape[0] for o in outs), *outs[0].shape[1:])
         return jax.make_array_from_single_device_arrays(shape, sharding, outs)
 
@@ -458,8 +475,10 @@ def evaluate(
 ):
     """ΔE00 (len(illuminants), K) of ``method``-``samples`` against the dense reference.
 
-    >>> evaluate("PS", 16, ["FL2", "FL7", "FL11"], filter={"kind": "mitchell",
-    ...          "radius": 2.5, "b": -1.0, "c": 0.5}).mean()   # 0.809 (SPEC §5)
+    >>> de = evaluate("PS", 16, ["FL2", "FL7", "FL11"], filter={"kind": "mitchell",
+    ...               "radius": 2.5, "b": -1.0, "c": 0.5})
+    >>> de.shape, round(float(de.mean()), 3)  # SPEC §5: 0.809
+    ((3, 342), 0.809)
 
     ``jax.grad`` works with respect to the numbers in ``filter`` and an array of
     reflectances. ``options`` go to the representation (``edge``, ``basis``, ``threshold``…).

@@ -1,22 +1,36 @@
 """Resampling filters (SPEC §4): kernels, their registry, and the dense → PS-N operator.
 
-A new filter goes in :mod:`._kernels` as one function plus a ``FILTER_KERNELS`` entry.
+A new filter goes in :mod:`._kernels` as one function plus a ``FILTER_SPECS`` entry
+(:class:`KernelSpec`: defaults, domain, tuning bounds, thesis grid, continuity).
 """
 
 from ._integrated import WEIGHT_MODES, integrated_weights
 from ._kernels import (
+    FILTER_DOMAINS,
     FILTER_KERNELS,
+    FILTER_SPECS,
+    INDEXED,
+    KINDS,
+    SHAPE_PARAMETERS,
+    SHAPE_SLOTS,
+    THESIS_EXTENTS,
+    KernelSpec,
     filter_defaults,
     filter_parameter_names,
+    filter_spec,
+    indexed_params,
     kernel,
     kernel_box,
     kernel_gaussian,
     kernel_hamming,
     kernel_hann,
+    kernel_indexed,
     kernel_lanczos,
     kernel_mitchell,
     kernel_tent,
     kernel_welch,
+    kind_index,
+    named_params,
 )
 from ._resample import (
     EDGE_MODES,
@@ -32,6 +46,19 @@ from ._resample import (
 from ._src import ideal_src, ideal_src_matrix, src_factors, src_fir
 
 __all__ = [
+    "FILTER_DOMAINS",
+    "FILTER_SPECS",
+    "INDEXED",
+    "KINDS",
+    "KernelSpec",
+    "SHAPE_PARAMETERS",
+    "SHAPE_SLOTS",
+    "THESIS_EXTENTS",
+    "filter_spec",
+    "indexed_params",
+    "kernel_indexed",
+    "kind_index",
+    "named_params",
     "collect_filter_violations",
     "EDGE_MODES",
     "FILTER_KERNELS",

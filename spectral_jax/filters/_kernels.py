@@ -7,10 +7,13 @@ and its shape parameter (double-``where`` on every division by ``r``).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import dataclasses
+from collections.abc import Callable, Mapping
 from typing import Any
 
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 
 def _safe_r(r):
@@ -57,7 +60,41 @@ def _mitchell_t(t, b, c):
 
 
 def kernel_mitchell(x, r, b=1.0 / 3.0, c=1.0 / 3.0):
-    """Mitchell–Netravali (1988) cubic at t = 2|x|/r (support |x| < r)."""
+    """Mitchell–Netravali cubic (BC-spline) at t = 2|x|/r (support |x| < r).
+
+    The piecewise cubic of Mitchell & Netravali (1988) in their two parameters:
+    (b, c) = (1, 0) is the cubic B-spline, (0, 1/2) Catmull–Rom, (1/3, 1/3) their
+    recommended compromise (the default). The paper's support |t| < 2 is scaled to the
+    radius ``r``.
+
+    Parameters
+    ----------
+    x : array_like
+        Positions in target sample spacings.
+    r : array_like
+        Radius (> 0; traced, so a new radius never recompiles). A non-positive radius gives
+        0 with a finite gradient.
+    b, c : array_like
+        The shape parameters B and C of the paper.
+
+    Returns
+    -------
+    jax.Array
+        The (unnormalised) kernel value at ``x``.
+
+    References
+    ----------
+    D. P. Mitchell and A. N. Netravali (1988), "Reconstruction filters in computer
+    graphics", Computer Graphics (Proc. SIGGRAPH '88) 22(4), 221–228.
+    doi:10.1145/378456.378514
+
+    Examples
+    --------
+    Catmull–Rom interpolates: 1 at the centre, 0 one sample away (r = 2, t = 1).
+
+    >>> [round(float(kernel_mitchell(x, 2.0, b=0.0, c=0.5)), 6) for x in (0.0, 1.0)]
+    [1.0, 0.0]
+    """
     ok, rs = _safe_r(r)
     return jnp.where(ok, _mitchell_t(2.0 * x / rs, b, c), 0.0)
 
@@ -81,42 +118,124 @@ def kernel_hamming(x, r):
     return jnp.where(ok & (jnp.abs(x) < r), 0.54 + 0.46 * jnp.cos(jnp.pi * x / rs), 0.0)
 
 
-#: kind → (kernel, default shape parameters). Order is the thesis's.
-FILTER_KERNELS: dict[str, tuple[Callable[..., Any], dict[str, float]]] = {
-    "box": (kernel_box, {}),
-    "tent": (kernel_tent, {}),
-    "welch": (kernel_welch, {}),
-    "gaussian": (kernel_gaussian, {"alpha": 1.0}),
-    "mitchell": (kernel_mitchell, {"b": 1.0 / 3.0, "c": 1.0 / 3.0}),
-    "lanczos": (kernel_lanczos, {"tau": 2.0}),
-    "hann": (kernel_hann, {}),
-    "hamming": (kernel_hamming, {}),
+# -- the registry: every fact about a filter kind, in one place ------------------------------
+
+#: Largest |shape parameter| accepted (b, c, τ, α): beyond it the normalised weights lose
+#: every digit to cancellation (Mitchell) or the kernel is a delta/box to machine precision.
+SHAPE_CAP = 1e3
+#: The thesis's extents e (dense 5 nm samples; radius 2.5·e/Δ_N, SPEC §4): (start, stop,
+#: step), stop included — the same for every kind.
+THESIS_EXTENTS = (3, 21, 2)
+
+
+@dataclasses.dataclass(frozen=True)
+class KernelSpec:
+    """What the library knows about one filter kind (SPEC §4), declared once.
+
+    Attributes
+    ----------
+    fn : the kernel ``fn(x, r, **shape)``, ``x`` and ``r`` in target spacings.
+    defaults : shape parameters in order, with their defaults (their order is the kind's
+        slot order in :func:`kernel_indexed`).
+    domain : closed interval [lo, hi] of each shape parameter; the radius domain is common
+        to all kinds, ``0 < r ≤ max_radius`` (:func:`parameter_domain`).
+    bounds : default tuning box of each shape parameter (the radius box depends on N).
+    thesis_grid : the thesis's grid of each shape parameter, (start, stop, step).
+    continuous : the kernel tends to 0 at its cut-off (a radius change moves the weights
+        continuously); False for box, Lanczos and Hamming, whose objective is piecewise
+        constant in the radius with sampled weights (:mod:`spectral_jax.solvers._tune`).
+    """
+
+    fn: Callable[..., Any]
+    defaults: Mapping[str, float]
+    domain: Mapping[str, tuple[float, float]]
+    bounds: Mapping[str, tuple[float, float]]
+    thesis_grid: Mapping[str, tuple[float, float, float]]
+    continuous: bool
+
+
+_BC_DOMAIN = (-SHAPE_CAP, SHAPE_CAP)
+_POSITIVE_DOMAIN = (1e-6, SHAPE_CAP)
+
+#: kind → :class:`KernelSpec`. Order is the thesis's. A new filter: one function above and
+#: one entry here (plus its test).
+FILTER_SPECS: dict[str, KernelSpec] = {
+    "box": KernelSpec(kernel_box, {}, {}, {}, {}, continuous=False),
+    "tent": KernelSpec(kernel_tent, {}, {}, {}, {}, continuous=True),
+    "welch": KernelSpec(kernel_welch, {}, {}, {}, {}, continuous=True),
+    "gaussian": KernelSpec(
+        kernel_gaussian,
+        {"alpha": 1.0},
+        {"alpha": _POSITIVE_DOMAIN},
+        {"alpha": (1e-4, 5.0)},
+        {"alpha": (0.05, 5, 0.05)},
+        continuous=True,
+    ),
+    "mitchell": KernelSpec(
+        kernel_mitchell,
+        {"b": 1.0 / 3.0, "c": 1.0 / 3.0},
+        {"b": _BC_DOMAIN, "c": _BC_DOMAIN},
+        {"b": (-3.0, 3.0), "c": (-3.0, 3.0)},
+        {"b": (-3, 3, 0.2), "c": (-3, 3, 0.2)},
+        continuous=True,
+    ),
+    "lanczos": KernelSpec(
+        kernel_lanczos,
+        {"tau": 2.0},
+        {"tau": _POSITIVE_DOMAIN},
+        {"tau": (0.05, 5.0)},
+        {"tau": (0.05, 5, 0.05)},
+        continuous=False,
+    ),
+    "hann": KernelSpec(kernel_hann, {}, {}, {}, {}, continuous=True),
+    "hamming": KernelSpec(kernel_hamming, {}, {}, {}, {}, continuous=False),
 }
+
+# Views of the registry under the names earlier code and tests use.
+#: kind → (kernel, default shape parameters).
+FILTER_KERNELS: dict[str, tuple[Callable[..., Any], dict[str, float]]] = {
+    k: (s.fn, dict(s.defaults)) for k, s in FILTER_SPECS.items()
+}
+#: kind → {shape parameter: (lo, hi)}.
+FILTER_DOMAINS: dict[str, dict[str, tuple[float, float]]] = {
+    k: dict(s.domain) for k, s in FILTER_SPECS.items()
+}
+#: Every shape parameter name, in registry order (b, c, τ, α …).
+SHAPE_PARAMETERS: tuple[str, ...] = tuple(
+    dict.fromkeys(p for s in FILTER_SPECS.values() for p in s.defaults)
+)
+
+
+def filter_spec(kind: str) -> KernelSpec:
+    """The :class:`KernelSpec` of ``kind`` (ValueError naming the valid kinds)."""
+    try:
+        return FILTER_SPECS[kind]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"unknown filter kind {kind!r}; valid kinds: {', '.join(FILTER_SPECS)}"
+        ) from None
 
 
 def filter_parameter_names(kind: str) -> tuple[str, ...]:
     """Continuous parameters of a filter kind: ``("radius", *shape parameters)``."""
-    return ("radius", *_entry(kind)[1])
-
-
-def _entry(kind: str):
-    try:
-        return FILTER_KERNELS[kind]
-    except KeyError:
-        raise ValueError(
-            f"unknown filter kind {kind!r}; valid kinds: {', '.join(FILTER_KERNELS)}"
-        ) from None
+    return ("radius", *filter_spec(kind).defaults)
 
 
 def filter_defaults(kind: str) -> dict[str, float]:
     """Default shape parameters of a filter kind."""
-    return dict(_entry(kind)[1])
+    return dict(filter_spec(kind).defaults)
+
+
+def _entry(kind: str):
+    spec = filter_spec(kind)
+    return spec.fn, spec.defaults
 
 
 def kernel(kind: str, x, radius, **params):
     """Evaluate the kernel ``kind`` at ``x`` (target spacings) with the given radius.
 
-    >>> kernel("mitchell", 0.0, 2.0, b=1.0, c=0.0)  # cubic B-spline peak 2/3
+    >>> round(float(kernel("mitchell", 0.0, 2.0, b=1.0, c=0.0)), 6)  # cubic B-spline peak 2/3
+    0.666667
     """
     fn, defaults = _entry(kind)
     unknown = set(params) - set(defaults)
@@ -131,26 +250,6 @@ def kernel(kind: str, x, radius, **params):
 
 # -- parameter domains ----------------------------------------------------------------------
 
-#: Largest |shape parameter| accepted (b, c, τ, α): beyond it the normalised weights lose
-#: every digit to cancellation (Mitchell) or the kernel is a delta/box to machine precision.
-SHAPE_CAP = 1e3
-
-#: Closed interval [lo, hi] of each shape parameter, per kind (declared once, next to
-#: FILTER_KERNELS; every entry point checks values through :func:`check_filter_params`).
-#: The radius is common to all kinds: ``0 < radius ≤ max_radius`` (the extended grid's reach,
-#: ``filters.MAX_RADIUS`` by default), and its support must hold a dense node for every target
-#: sample (checked with N, in :func:`spectral_jax.filters.check_support`).
-FILTER_DOMAINS: dict[str, dict[str, tuple[float, float]]] = {
-    "box": {},
-    "tent": {},
-    "welch": {},
-    "gaussian": {"alpha": (1e-6, SHAPE_CAP)},
-    "mitchell": {"b": (-SHAPE_CAP, SHAPE_CAP), "c": (-SHAPE_CAP, SHAPE_CAP)},
-    "lanczos": {"tau": (1e-6, SHAPE_CAP)},
-    "hann": {},
-    "hamming": {},
-}
-assert set(FILTER_DOMAINS) == set(FILTER_KERNELS)  # one domain entry per kernel
 #: Relative tolerance at the closed ends of a domain (a bound rounded to float32 is inside).
 _SLACK = 1e-6
 
@@ -178,8 +277,6 @@ def check_filter_params(
 ) -> None:
     """Raise ValueError naming the parameter, its value and its domain when a concrete value
     lies outside it (traced values are skipped: :func:`domain_violation` checks those)."""
-    import numpy as np
-
     for name, value in params.items():
         if name == "kind" or _is_tracer(value):
             continue
@@ -202,6 +299,7 @@ def check_filter_params(
 
 def domain_violation(kind: str, radius, params: dict, max_radius: float):
     """Traced boolean: some parameter is NaN or outside its domain (for ``eqx.error_if``)."""
+    radius = jnp.asarray(radius)
     bad = ~((radius > 0) & (radius <= max_radius * (1 + _SLACK)))
     for name, (lo, hi) in FILTER_DOMAINS[kind].items():
         if name in params:
@@ -211,6 +309,99 @@ def domain_violation(kind: str, radius, params: dict, max_radius: float):
 
 
 def _is_tracer(x) -> bool:
-    import jax
-
     return isinstance(x, jax.core.Tracer)
+
+
+# -- the kind as data --------------------------------------------------------------------------
+
+#: Pseudo-kind of a filter whose kind is data, so one compiled program serves every kind:
+#: ``params["kind_index"]`` (int, the kind's position in :data:`FILTER_SPECS`) and
+#: ``params["shape"]`` (:data:`SHAPE_SLOTS` values in the kind's ``defaults`` order, unused
+#: slots 0). :func:`indexed_params` converts named parameters.
+INDEXED = "indexed"
+KINDS: tuple[str, ...] = tuple(FILTER_SPECS)
+#: Shape-parameter slots of the kind-as-data form (the most any kind has).
+SHAPE_SLOTS = max(len(s.defaults) for s in FILTER_SPECS.values())
+
+
+def _slot_array(field: str, fill: float) -> np.ndarray:
+    """(kinds, slots) table of each kind's shape-parameter domain ends (``fill`` if unused)."""
+    out = np.full((len(KINDS), SHAPE_SLOTS), fill)
+    for i, spec in enumerate(FILTER_SPECS.values()):
+        for j, name in enumerate(spec.defaults):
+            out[i, j] = spec.domain[name][0 if field == "lo" else 1]
+    return out
+
+
+_SLOT_LO, _SLOT_HI = _slot_array("lo", -np.inf), _slot_array("hi", np.inf)
+
+
+def kind_index(kind: str) -> int:
+    """Position of ``kind`` in :data:`FILTER_SPECS` (its ``kind_index``)."""
+    filter_spec(kind)
+    return KINDS.index(kind)
+
+
+def indexed_params(kind: str, params: Mapping) -> dict:
+    """Named parameters of ``kind`` (``{"radius": r, "b": …}``; missing shape parameters take
+    their defaults) → the kind-as-data form ``{"radius", "kind_index", "shape"}``.
+
+    Values may be scalars or (P,) batches (then ``shape`` is (P, SHAPE_SLOTS)); concrete
+    values stay NumPy (host side), traced ones JAX.
+    """
+    spec = filter_spec(kind)
+    unknown = set(params) - {"radius", *spec.defaults}
+    if unknown:
+        raise ValueError(f"filter {kind!r}: unknown parameter(s) {sorted(unknown)}")
+    xp = jnp if any(_is_tracer(v) for v in params.values()) else np
+    radius = xp.asarray(params["radius"])
+    slots = [params.get(n, d) for n, d in spec.defaults.items()]
+    slots += [0.0] * (SHAPE_SLOTS - len(slots))
+    shape = xp.stack(
+        [xp.broadcast_to(xp.asarray(v, radius.dtype), radius.shape) for v in slots], axis=-1
+    )
+    index = xp.full(radius.shape, kind_index(kind), dtype=np.int32)
+    return {"radius": radius, "kind_index": index, "shape": shape}
+
+
+def named_params(index: int, shape) -> tuple[str, dict[str, float]]:
+    """Inverse of :func:`indexed_params` for one concrete set: (kind, shape parameters)."""
+    kind = KINDS[int(index)]
+    values = np.asarray(shape, dtype=float).reshape(-1)
+    return kind, {n: float(values[j]) for j, n in enumerate(FILTER_SPECS[kind].defaults)}
+
+
+def _branch(spec: KernelSpec):
+    names = tuple(spec.defaults)
+
+    def call(x, r, shape):
+        return spec.fn(x, r, **{n: shape[j] for j, n in enumerate(names)})
+
+    return call
+
+
+_BRANCHES = tuple(_branch(s) for s in FILTER_SPECS.values())
+
+
+def kernel_indexed(index, x, radius, shape):
+    """The kernel of kind ``KINDS[index]`` (``index`` traced: ``lax.switch`` over the
+    registry; under ``vmap`` over mixed kinds every branch is computed and selected)."""
+    x = jnp.asarray(x)
+    dtype = x.dtype
+    return jax.lax.switch(
+        jnp.asarray(index, jnp.int32),
+        _BRANCHES,
+        x,
+        jnp.asarray(radius, dtype),
+        jnp.asarray(shape, dtype),
+    )
+
+
+def domain_violation_indexed(index, radius, shape, max_radius: float):
+    """Traced boolean: the kind-as-data parameters are NaN or outside the kind's domain."""
+    radius, shape = jnp.asarray(radius), jnp.asarray(shape)
+    bad = ~((radius > 0) & (radius <= max_radius * (1 + _SLACK)))
+    lo = jnp.asarray(_SLOT_LO, shape.dtype)[index]
+    hi = jnp.asarray(_SLOT_HI, shape.dtype)[index]
+    inside = (shape >= lo - _SLACK * jnp.abs(lo)) & (shape <= hi + _SLACK * jnp.abs(hi))
+    return jnp.any(bad) | ~jnp.all(inside)

@@ -25,7 +25,15 @@ import numpy as np
 
 from .._grid import N_DENSE, WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WAVELENGTHS
 from ._integrated import WEIGHT_MODES, integrated_weights
-from ._kernels import check_filter_params, domain_violation, kernel
+from ._kernels import (
+    INDEXED,
+    check_filter_params,
+    domain_violation,
+    domain_violation_indexed,
+    kernel,
+    kernel_indexed,
+    named_params,
+)
 
 EDGE_MODES = ("zero", "renormalize")
 #: Largest radius (target spacings) the extended grid covers. The thesis's widest extent,
@@ -144,20 +152,41 @@ def resampling_matrix(
         x = (jnp.asarray(ext, dtype)[None, :] - lam[:, None]) / target_spacing(n)
         fallback = linear_sampling_at(lam, dtype)
     concrete = not any(isinstance(v, jax.core.Tracer) for v in (radius, *params.values()))
-    if concrete:
-        check_filter_params(kind, {"radius": radius, **params}, "filter", max_radius)
     radius = jnp.asarray(radius, dtype)
+    if kind == INDEXED:  # the kind is data (filters.indexed_params): one program for all
+        if weights != "sampled":
+            raise ValueError("the kind as data (filters.INDEXED) has sampled weights only")
+        index, shape = params["kind_index"], jnp.asarray(params["shape"], dtype)
+        if concrete:
+            named_kind, named = named_params(index, shape)
+            check_filter_params(named_kind, {"radius": radius, **named}, "filter", max_radius)
+
+        def kfun(u, r):
+            return kernel_indexed(index, u, r, shape)
+
+        def violation():
+            return domain_violation_indexed(index, radius, shape, float(max_radius))
+    else:
+        if concrete:
+            check_filter_params(kind, {"radius": radius, **params}, "filter", max_radius)
+
+        def kfun(u, r):
+            return kernel(kind, u, r, **params)
+
+        def violation():
+            return domain_violation(kind, radius, params, float(max_radius))
+
     if weights == "integrated":
         k = integrated_weights(kind, x, WAVELENGTH_STEP / target_spacing(n), radius, **params)
     else:
-        k = kernel(kind, x, radius, **params)
+        k = kfun(x, radius)
     # scaled by the kernel's peak |k| over its support first (exact: the weights are a
     # ratio; gradient-free scale): a tiny radius or α gives kernel sums ~1e-12, whose
     # 1/total² in the quotient rule overflows float32 gradients (inf − inf) although the
     # weights are O(1). Relative to that peak, nodes whose |k| sum to ≤ _EMPTY are an empty
     # support (rounding noise of a kernel that is zero there, e.g. Mitchell b = 3, c = 1).
     probe = jnp.linspace(-1.0, 1.0, 65, dtype=dtype) * radius
-    peak = jax.lax.stop_gradient(jnp.max(jnp.abs(kernel(kind, probe, radius, **params))))
+    peak = jax.lax.stop_gradient(jnp.max(jnp.abs(kfun(probe, radius))))
     k = k / jnp.where(peak > 0, peak, 1.0)
     k_in = k[:, inside]
     summed = k_in if edge == "renormalize" else k
@@ -167,9 +196,11 @@ def resampling_matrix(
     out = jnp.where(ok, k_in / jnp.where(ok, total, 1.0), 0.0)
     if concrete and not isinstance(ok, jax.core.Tracer):
         if not bool(jnp.all(ok)):
+            if kind == INDEXED:
+                kind, params = named_params(params["kind_index"], params["shape"])
             raise ValueError(_empty_message(kind, n, float(radius), ok, params))
         return out
-    bad = domain_violation(kind, radius, params, float(max_radius)) | ~jnp.all(ok)
+    bad = violation() | ~jnp.all(ok)
     if _COLLECTORS:  # a solver's objective: flag it, keep every value and gradient finite
         _COLLECTORS[-1].append(bad)
         return jnp.where(ok, out, fallback)

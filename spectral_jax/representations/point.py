@@ -39,7 +39,7 @@ from ..colorimetry import (
     sample_wavelengths,
 )
 from ..datasets import cmfs
-from ..filters import EDGE_MODES, MAX_RADIUS, filter_defaults, resampling_matrix
+from ..filters import EDGE_MODES, INDEXED, MAX_RADIUS, filter_defaults, resampling_matrix
 from ..filters._integrated import WEIGHT_MODES
 from ..filters._resample import linear_sampling_at, linear_sampling_matrix
 from ._base import Representation
@@ -57,7 +57,10 @@ def _reconstruction_xyz(n: int) -> np.ndarray:
 
 
 def _check_filter(kind, weights, where: str) -> None:
-    if kind is not None:
+    if kind == INDEXED:
+        if weights != "sampled":
+            raise ValueError(f"{where}: the kind as data (filters.INDEXED) has sampled weights")
+    elif kind is not None:
         filter_defaults(kind)  # validates the kind
     if weights not in WEIGHT_MODES:
         raise ValueError(f"{where}: unknown weights {weights!r}; valid: {', '.join(WEIGHT_MODES)}")
@@ -115,6 +118,16 @@ class PointSampling(Representation):
     def n(self) -> int:
         return self.samples
 
+    def with_kind_as_data(self) -> PointSampling:
+        """This representation with a shared, sampled-weights filter's kind made data
+        (:data:`~spectral_jax.filters.INDEXED`), so every kind runs one compiled program;
+        itself when there is no such filter."""
+        if self.separate is not None or self.filter in (None, INDEXED):
+            return self
+        if self.weights != "sampled":
+            return self
+        return dataclasses.replace(self, filter=INDEXED)
+
     def filter_of(self, role: str) -> tuple[str | None, str]:
         """(kind, weights) applied to ``role`` (``"illuminants"`` or ``"reflectances"``)."""
         if self.separate is None:
@@ -150,7 +163,8 @@ class PointSampling(Representation):
             if wavelengths is None:
                 return jnp.asarray(linear_sampling_matrix(self.samples), dtype)
             return linear_sampling_at(wavelengths, dtype)
-        p = {**filter_defaults(kind), **self.filter_params(params, role)}
+        defaults = {} if kind == INDEXED else filter_defaults(kind)
+        p = {**defaults, **self.filter_params(params, role)}
         radius = p.pop("radius")
         return resampling_matrix(
             kind,
