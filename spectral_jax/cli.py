@@ -4,8 +4,11 @@
 - ``spectral-jax choose --illuminants FL2,FL7 --reflectances SET_OR_CSV --budget 1.0``:
   the cheapest representation whose ΔE00 statistic stays within the budget for that scene.
 
-Runs in float64 (``jax_enable_x64``) so results match SPEC §5 to three decimals. Exit
-status: 0 done, 2 invalid config or output directory, 130 interrupted (rerun to resume).
+``run`` and ``choose`` compute in float64 (``jax_enable_x64``) by default, so results
+match SPEC §5 to three decimals; ``--no-x64`` computes in float32 (JAX's default, what the
+Python API uses unless x64 is enabled), and run.json and report.md record which. ``bench``
+measures float32 against float64 itself and always enables x64. Exit status: 0 done, 2
+invalid config or output directory, 130 interrupted (rerun to resume).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _add_cache_flag(run)
+    _add_x64_flag(run)
     run.add_argument(
         "--limit",
         action="append",
@@ -49,6 +53,7 @@ def _parser() -> argparse.ArgumentParser:
         help="comma-separated, e.g. PS8,PS16,RS16,CS7,LIN8 (default: a wide built-in list)",
     )
     _add_cache_flag(ch)
+    _add_x64_flag(ch)
     be = sub.add_parser(
         "bench", help="measure speed and accuracy (report.md, frontier.png, bench.json)"
     )
@@ -82,14 +87,25 @@ def _add_cache_flag(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_x64_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--x64",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="compute in float64 (default); --no-x64 computes in float32 (faster; the "
+        "measured gap is in README 'float32 accuracy'); run.json and report.md record which",
+    )
+
+
 def _setup_jax(args: argparse.Namespace) -> None:
     """Import JAX (only now: --help and config-key errors do not wait for it), run in
-    float64 and turn the persistent compilation cache on unless ``--no-cache``."""
+    float64 unless ``--no-x64`` (``bench`` always: it measures both) and turn the
+    persistent compilation cache on unless ``--no-cache``."""
     import jax
 
     from ._cache import disable_compilation_cache, enable_compilation_cache
 
-    jax.config.update("jax_enable_x64", True)
+    jax.config.update("jax_enable_x64", bool(getattr(args, "x64", True)))
     if getattr(args, "no_cache", False) or enable_compilation_cache() is None:
         disable_compilation_cache()
 

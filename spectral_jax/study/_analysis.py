@@ -92,6 +92,46 @@ def best_per_filter(rows: Iterable[Mapping]) -> dict[tuple, Mapping]:
     return best
 
 
+def sweep_ranges(rows: Iterable[Mapping]) -> dict[tuple, dict[str, tuple[float, float, int]]]:
+    """(label, samples, variant, kind) → {filter parameter: (first, last, count)}: the
+    smallest and largest value each parameter took over the filtered PS rows of that key (its
+    swept grid, radius included) and how many distinct values."""
+    seen: dict[tuple, dict[str, set]] = {}
+    for r in rows:
+        if r["method"] != "PS" or not r["filter"]:
+            continue
+        key = (r["label"], r["samples"], variant(r), r["filter"])
+        per = seen.setdefault(key, {})
+        for k, v in filter_params(r).items():
+            per.setdefault(k, set()).add(round(float(v), 12))
+    return {
+        key: {k: (min(vs), max(vs), len(vs)) for k, vs in per.items()} for key, per in seen.items()
+    }
+
+
+def grid_edges(
+    best: Mapping[tuple, Mapping], ranges: Mapping[tuple, Mapping]
+) -> dict[tuple, dict[str, str]]:
+    """For each best row of :func:`best_per_filter`, the swept parameters (more than one
+    value) whose best value is the first or last of its grid: ``{name: "first" | "last"}``.
+    Such a winner is on the grid's edge: the true optimum may lie beyond it."""
+    out: dict[tuple, dict[str, str]] = {}
+    for key, row in best.items():
+        flags = {}
+        for k, v in filter_params(row).items():
+            lo, hi, count = ranges.get(key, {}).get(k, (None, None, 1))
+            if count < 2:
+                continue
+            v = round(float(v), 12)
+            if v == lo:
+                flags[k] = "first"
+            elif v == hi:
+                flags[k] = "last"
+        if flags:
+            out[key] = flags
+    return out
+
+
 def improvements(rows: list[Mapping]) -> list[dict]:
     """Best filtered PS vs unfiltered PS at the same label, N and variant (edge ignored).
 

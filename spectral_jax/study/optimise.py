@@ -433,6 +433,18 @@ def _row(n: int, label: str, illums: list[str], kind: str, r: TuneResult) -> dic
     }
 
 
+def progress_jobs(jobs: list, enabled: bool, stream=None):
+    """``jobs`` wrapped in a tqdm bar on ``stream`` (stderr) when ``enabled`` and the stream
+    is a terminal; the list itself otherwise (no bar in logs or CI, as docs/config.md says)."""
+    stream = sys.stderr if stream is None else stream
+    isatty = getattr(stream, "isatty", None)
+    if not enabled or not (callable(isatty) and isatty()):
+        return jobs
+    from tqdm import tqdm
+
+    return tqdm(jobs, desc="optimise", leave=False, file=stream, dynamic_ncols=True)
+
+
 def run_optimise(
     section: dict,
     reflectances: tuple[list[str], np.ndarray],
@@ -458,10 +470,7 @@ def run_optimise(
     tests = {t: _subset(reflectances, t) for t in gen["test"]} if gen else {}
     targets = _targets(groups, cfg["per"])
     jobs = [(n, kind, t) for n in cfg["samples"] for kind in cfg["filters"] for t in targets]
-    if progress and sys.stderr.isatty():
-        from tqdm import tqdm
-
-        jobs = tqdm(jobs, desc="optimise", leave=False, file=sys.stderr)
+    jobs = progress_jobs(jobs, progress)
     rows, figures, heatmaps, done = [], [], [], {}
     gen_rows, skipped, unfiltered = [], [], {}
     for n, kind, (label, illums) in jobs:

@@ -23,12 +23,14 @@ from ._analysis import (
     best_per_filter,
     extent_text,
     filter_params,
+    grid_edges,
     headline_rows,
     improvements,
     is_thesis_variant,
     label_classes,
     labels,
     row_extent,
+    sweep_ranges,
     thesis_best,
     thesis_filter_value,
     thesis_method_value,
@@ -45,6 +47,8 @@ DATA_NOTE = (
 #: Header of every column that prints a thesis number.
 THESIS_COLUMN = "thesis (NCS)"
 RATIO_COLUMN = "ours/thesis"
+#: Marks a best setting on the edge of its swept grid (Tables A.1/A.2).
+EDGE_MARK = "†"
 #: Filters in the order of the thesis's Tables A.1/A.2.
 FILTER_ORDER = (
     "none",
@@ -95,6 +99,16 @@ def ratio_text(ours: float | None, thesis: float | None) -> str:
     return f"{float(ours) / float(thesis):.2f}"
 
 
+def change_text(unfiltered: float, filtered: float, digits: int = 1) -> str:
+    """The signed change of a mean against the unfiltered one: ``−85.3 %`` when the filter
+    reduces it, ``+29.0 % (worse)`` when it increases it (``—`` without an unfiltered mean)."""
+    if not unfiltered:
+        return "—"
+    pct = 100.0 * (float(filtered) / float(unfiltered) - 1.0)
+    text = f"{pct:+.{digits}f} %".replace("-", "−")
+    return f"{text} (worse)" if pct > 0 else text
+
+
 def our_cell_text(row: Mapping) -> str:
     """Our row in the thesis's cell format: ``mean (σ) e=… shape=…``."""
     cell = {"mean": row["mean"], "std": row["std"]}
@@ -110,6 +124,15 @@ def our_cell_text(row: Mapping) -> str:
     return text
 
 
+def _dtype_text(meta: Mapping) -> str:
+    """``float64 (x64 True)`` / ``float32 (x64 False)``: what the run computed in (run.json's
+    ``x64``; the CLI's ``--x64/--no-x64``)."""
+    x64 = meta.get("x64")
+    if x64 is None:
+        return "dtype not recorded"
+    return f"{'float64' if x64 else 'float32'} (x64 {bool(x64)})"
+
+
 def _header(config: Mapping, meta: Mapping) -> str:
     sets = ", ".join(f"`{r['name']}`" for r in config["reflectances"])
     groups = "; ".join(f"{k}: {', '.join(v)}" for k, v in config["illuminants"].items())
@@ -123,7 +146,7 @@ def _header(config: Mapping, meta: Mapping) -> str:
         f"{meta.get('rows')} (evaluated now {meta.get('evaluated_rows')}, resumed "
         f"{meta.get('resumed_rows')})",
         f"- spectral_jax {meta.get('spectral_jax')} (git {meta.get('git_commit') or 'n/a'}), "
-        f"jax {meta.get('jax')} on {meta.get('device')}, x64 {meta.get('x64')}, "
+        f"jax {meta.get('jax')} on {meta.get('device')}, {_dtype_text(meta)}, "
         f"python {meta.get('python')}",
         f"- started {meta.get('started')}, evaluated in {_f(meta.get('eval_wall_s'), 1)} s "
         f"(wall, this invocation); config hash `{str(meta.get('config_hash'))[:16]}`",
@@ -247,13 +270,46 @@ def thesis_methods_tables(rows: list[Mapping]) -> str:
     return "## The thesis's Tables 6.1/6.2 side by side\n" + "\n".join(out)
 
 
+def _edge_value(name: str, value: float, samples: int) -> str:
+    return f"e={extent_text(value, samples)}" if name == "radius" else f"{name}={value:g}"
+
+
+def edge_notes(edges: Mapping[tuple, Mapping], ranges: Mapping[tuple, Mapping], label: str):
+    """Footnote lines for the label's best settings on the edge of their grid."""
+    notes = []
+    for key, flags in edges.items():
+        if key[0] != label:
+            continue
+        _, n, var, kind = key
+        parts = []
+        for name, end in flags.items():
+            lo, hi, count = ranges[key][name]
+            value = lo if end == "first" else hi
+            parts.append(
+                f"{_edge_value(name, value, n)} is the {end} of its {count} swept values "
+                f"({_edge_value(name, lo, n)} … {_edge_value(name, hi, n)})"
+            )
+        what = f"PS{n} {kind}" + (f" [{var}]" if var else "")
+        notes.append(f"{EDGE_MARK} {what}: " + "; ".join(parts) + ".")
+    if notes:
+        notes.append(
+            f"{EDGE_MARK}: the best setting lies on the edge of the grid swept here, so the "
+            "optimum may lie beyond it; widen that parameter's grid to find out."
+        )
+    return notes
+
+
 def best_filter_tables(rows: list[Mapping]) -> str:
     """Per label: each filter kind's lowest-mean parameters per N (Tables A.1/A.2), the
-    unfiltered PS row as ``none``, the thesis's printed best beside them."""
+    unfiltered PS row as ``none``, the thesis's printed best beside them. A best setting on
+    the first or last value of a swept parameter is marked :data:`EDGE_MARK`, with a
+    footnote naming the parameter and its grid."""
     best = best_per_filter(rows)
     out = ["## Best parameters per filter (Tables A.1/A.2)"]
     if not best:
         return out[0] + "\n\nNo filtered PS scenarios in this config."
+    ranges = sweep_ranges(rows)
+    edges = grid_edges(best, ranges)
     classes = label_classes(rows)
     plain = {
         (r["label"], int(r["samples"])): r
@@ -287,11 +343,12 @@ def best_filter_tables(rows: list[Mapping]) -> str:
             header += [THESIS_COLUMN, RATIO_COLUMN]
         body = []
         for (_, n, var, kind), r in entries:
+            mark = f" {EDGE_MARK}" if (label, n, var, kind) in edges else ""
             cells = [
                 n,
                 kind or "none",
                 *([var or "—"] if show_var else []),
-                params_text(filter_params(r), n) if kind else "unfiltered",
+                params_text(filter_params(r), n) + mark if kind else "unfiltered",
                 *(_f(r[k]) for k in ("mean", "std", "median", "q97_5", "max")),
             ]
             if klass:
@@ -299,17 +356,22 @@ def best_filter_tables(rows: list[Mapping]) -> str:
                 cells += [_thesis.cell_text(t), ratio_text(r["mean"], t and t.get("mean"))]
             body.append(cells)
         out += [f"\n### {label}\n", table(header, body)]
-        layout = _filter_layout(label, klass, entries)
+        notes = edge_notes(edges, ranges, label)
+        if notes:
+            out += ["", "\n".join(f"{line}  " for line in notes).rstrip()]
+        layout = _filter_layout(label, klass, entries, edges)
         if layout:
             out += ["", layout]
     return "\n".join(out)
 
 
-def _filter_layout(label: str, klass: str | None, entries) -> str:
-    """Table A.1/A.2 in the thesis's layout: filters × N, our cell beside the thesis's."""
+def _filter_layout(label: str, klass: str | None, entries, edges: Mapping | None = None) -> str:
+    """Table A.1/A.2 in the thesis's layout: filters × N, our cell beside the thesis's; our
+    best settings on the edge of their grid (``edges``, :func:`grid_edges`) marked."""
     if klass is None:
         return ""
     cells = {(n, kind or "none"): r for (_, n, var, kind), r in entries if not var}
+    marked = {(n, kind) for (lab, n, var, kind) in edges or {} if lab == label and not var}
     ns = sorted(
         {n for n, _ in cells if any((n, k) in _thesis.filters_table(klass) for k in FILTER_ORDER)}
     )
@@ -326,14 +388,21 @@ def _filter_layout(label: str, klass: str | None, entries) -> str:
         row = [kind]
         for n in ns:
             r = cells.get((n, kind))
+            mark = f" {EDGE_MARK}" if (n, kind) in marked else ""
             row += [
-                our_cell_text(r) if r else "—",
+                our_cell_text(r) + mark if r else "—",
                 _thesis.cell_text(thesis_filter_value(klass, n, kind)),
             ]
         body.append(row)
+    note = (
+        f"\n\n{EDGE_MARK}: our best grid point is the first or last value of a parameter "
+        "swept in this run; the optimum may lie beyond the grid."
+        if any((n, kind) in marked for n in ns for kind in FILTER_ORDER)
+        else ""
+    )
     return (
         f"Table {number} layout, {_named_class(label, klass)}: mean (σ) and the best grid point "
-        "(extent e in dense 5 nm samples, r = 2.5·e/Δ_N):\n\n" + table(header, body)
+        "(extent e in dense 5 nm samples, r = 2.5·e/Δ_N):\n\n" + table(header, body) + note
     )
 
 
@@ -361,13 +430,13 @@ def improvement_table(rows: list[Mapping]) -> str:
         "best filter",
         "parameters",
         "mean",
-        "reduction",
+        "change vs unfiltered",
     ]
     if has_thesis:
         header += [
             f"{THESIS_COLUMN} unfiltered",
             f"{THESIS_COLUMN} best filter",
-            f"{THESIS_COLUMN} reduction",
+            f"{THESIS_COLUMN} change",
             RATIO_COLUMN,
         ]
     body = []
@@ -381,7 +450,7 @@ def improvement_table(rows: list[Mapping]) -> str:
             b["filter"],
             params_text(filter_params(b), d["samples"]),
             _f(b["mean"]),
-            f"{d['reduction']:.1f} %",
+            change_text(d["unfiltered"]["mean"], b["mean"]),
         ]
         if has_thesis:
             klass = classes.get(d["label"]) if not d["variant"] else None
@@ -389,17 +458,20 @@ def improvement_table(rows: list[Mapping]) -> str:
             tb = thesis_best(klass, d["samples"])
             t_none = none.get("mean") if none else None
             if tb and t_none:
-                red = 100 * (t_none - tb[1]["mean"]) / t_none
                 cells += [
                     _thesis.number_text(t_none),
                     f"{tb[0]} {_thesis.number_text(tb[1]['mean'])}",
-                    f"{red:.2f} %",
+                    change_text(t_none, tb[1]["mean"], 2),
                     ratio_text(b["mean"], tb[1]["mean"]),
                 ]
             else:
                 cells += [_thesis.number_text(t_none), "—", "—", "—"]
         body.append(cells)
-    text = f"{title}\n\nReduction of the mean ΔE00 by the best filter.\n\n{table(header, body)}"
+    text = (
+        f"{title}\n\nChange of the mean ΔE00 from unfiltered PS to the best filter at the same "
+        "N and label: negative is a reduction; positive, marked (worse), means even the best "
+        f"filter tried is worse than no filter.\n\n{table(header, body)}"
+    )
     if has_thesis:
         text += (
             "\n\nThesis columns: its unfiltered PS-N and its best legible filter at that N "
@@ -441,7 +513,7 @@ def _table_7_1(rows: list[Mapping]) -> str:
     ratio_cells = [ratio_text(base, t71["none"])]
     for kind, t in t71["filters"].items():
         r = ours.get(kind)
-        our_cells.append(f"{_f(r['mean'])} ({100 * (r['mean'] / base - 1):+.2f} %)" if r else "—")
+        our_cells.append(f"{_f(r['mean'])} ({change_text(base, r['mean'], 2)})" if r else "—")
         thesis_cells.append(
             f"{_thesis.number_text(t['mean'])} ({_thesis.number_text(t['change_pct'], 2)} %)"
         )
@@ -461,11 +533,12 @@ def thesis_filter_layouts(rows: list[Mapping]) -> str:
         for r in rows
         if r["method"] == "PS" and not r["filter"] and is_thesis_variant(r)
     }
+    edges = grid_edges(best, sweep_ranges(rows))
     parts = []
     for label in labels(rows):
         entries = [(k, r) for k, r in best.items() if k[0] == label]
         entries += [((label, n, "", None), r) for (lab, n), r in plain.items() if lab == label]
-        layout = _filter_layout(label, classes.get(label), entries)
+        layout = _filter_layout(label, classes.get(label), entries, edges)
         if layout:
             parts.append(layout)
     return "\n\n".join(parts)

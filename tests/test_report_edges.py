@@ -1,0 +1,188 @@
+"""Rough edges of the report and CLI (issue 12): winners on the edge of their grid are
+flagged, Table 7.1 says "worse" when a filter makes things worse, the heat-map panels are
+slices at each solver's own radius, progress bars stay off a non-terminal, and
+``--no-x64`` computes in float32 and records it. All cheap: synthetic rows, no tuning."""
+
+from __future__ import annotations
+
+import io
+import json
+from types import SimpleNamespace
+
+import jax
+import numpy as np
+import pytest
+
+from spectral_jax.filters import extent_to_radius
+from spectral_jax.study.report import (
+    EDGE_MARK,
+    best_filter_tables,
+    change_text,
+    improvement_table,
+    render_report,
+    thesis_filter_layouts,
+)
+
+F = "FL2+FL7+FL11"  # the thesis's F set: the thesis columns and layouts appear
+
+
+def _row(n, mean, kind=None, label="F", **params):
+    """A results row of the runner's shape; ``extent`` becomes the radius at PS-n."""
+    if "extent" in params:
+        params["radius"] = extent_to_radius(params.pop("extent"), n)
+    return {
+        "name": f"s/PS{n}" + (f"/{kind}/{sorted(params.items())}" if kind else ""),
+        "method": "PS",
+        "samples": n,
+        "label": label,
+        "illuminants": F,
+        "filter": kind or "",
+        "params": params,
+        "white": "reference",
+        "n": 10,
+        **dict.fromkeys(("std", "median", "q2_5", "q25", "q75", "q97_5"), 0.5),
+        "mean": mean,
+        "max": 9.0,
+    }
+
+
+def _sweep():
+    """PS16: Gaussian best at the last extent (e = 7 of 3, 5, 7) and an inner α; tent best at
+    the inner extent e = 5; plus the unfiltered row."""
+    rows = [_row(16, 2.0)]
+    for e in (3, 5, 7):
+        for alpha in (0.5, 1.0, 2.0):
+            rows.append(
+                _row(16, 1.0 + abs(alpha - 1) + (7 - e) * 0.1, "gaussian", extent=e, alpha=alpha)
+            )
+        rows.append(_row(16, 1.5 + abs(e - 5) * 0.1, "tent", extent=e))
+    return rows
+
+
+def _tables(text):
+    out, block = [], []
+    for line in [*text.splitlines(), ""]:
+        if line.startswith("|"):
+            block.append([c.strip() for c in line.strip().strip("|").split("|")])
+        elif block:
+            out.append((block[0], block[2:]))
+            block = []
+    return out
+
+
+def test_edge_of_grid_winner_is_flagged_in_tables_a1_a2():
+    text = best_filter_tables(_sweep())
+    (head, body), (lhead, lbody) = _tables(text)
+    cells = {r[1]: r[head.index("best parameters")] for r in body}
+    assert cells["gaussian"].endswith(f" {EDGE_MARK}") and "e=7" in cells["gaussian"]
+    assert EDGE_MARK not in cells["tent"] and EDGE_MARK not in cells["none"]
+    assert f"{EDGE_MARK} PS16 gaussian: e=7 is the last of its 3 swept values (e=3 … e=7)." in text
+    assert "alpha=1 is" not in text  # the inner α is not flagged
+    layout = {r[0]: r[lhead.index("PS16 ours")] for r in lbody}
+    assert layout["gaussian"].endswith(EDGE_MARK) and EDGE_MARK not in layout["tent"]
+    assert EDGE_MARK in thesis_filter_layouts(_sweep())
+    # a first-value winner is flagged too, and a parameter with one value never is
+    first = [_row(16, 1.0 + e, "tent", extent=e) for e in (3, 5)]
+    assert "e=3 is the first of its 2 swept values" in best_filter_tables(first)
+    assert EDGE_MARK not in best_filter_tables([_row(16, 1.0, "tent", extent=5)])
+
+
+def test_table_7_1_prints_an_increase_as_worse():
+    assert change_text(1.0, 1.29) == "+29.0 % (worse)"
+    assert change_text(2.0, 0.5) == "−75.0 %"
+    rows = [_row(16, 1.0), _row(16, 1.29, "mitchell", extent=5, b=0.3, c=0.3)]
+    rows += [_row(8, 2.0), _row(8, 1.0, "tent", extent=5)]
+    text = improvement_table(rows)
+    (head, body), (lhead, lbody) = _tables(text)
+    assert "reduction" not in " ".join(head) and "change vs unfiltered" in head
+    change = {int(r[1]): r[head.index("change vs unfiltered")] for r in body}
+    assert change == {8: "−50.0 %", 16: "+29.0 % (worse)"}
+    assert "−29" not in text
+    assert lbody[0][lhead.index("mitchell")] == "1.290 (+29.00 % (worse))"
+
+
+def test_report_header_states_dtype_and_no_project_brief(tmp_path):
+    config = {
+        "name": "t",
+        "reflectances": [{"name": "builtin"}],
+        "illuminants": {"F": ["FL2", "FL7", "FL11"]},
+        "white": "reference",
+    }
+    text = render_report(config, {"x64": False}, _sweep(), [], None, tmp_path)
+    assert "float32 (x64 False)" in text
+    assert "brief" not in text.lower()
+    assert "float64 (x64 True)" in render_report(config, {"x64": True}, _sweep(), [], None)
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_bars_only_on_a_terminal(monkeypatch):
+    from spectral_jax.study import runner
+    from spectral_jax.study.optimise import progress_jobs
+
+    jobs = [1, 2, 3]
+    assert progress_jobs(jobs, True, io.StringIO()) is jobs  # a log file or CI: no bar
+    assert progress_jobs(jobs, False, _Terminal()) is jobs  # --no-progress
+    term = _Terminal()
+    bar = progress_jobs(jobs, True, term)
+    assert list(bar) == jobs and "optimise" in term.getvalue()
+    monkeypatch.setattr("sys.stderr", io.StringIO())
+    assert progress_jobs(jobs, True) is jobs
+    with runner._progress_bar(3, 0, True) as b:
+        assert b.disable
+
+
+def test_heatmap_panels_are_slices_at_each_solvers_own_radius():
+    """Each panel's radius is its own solver's, so its optimum lies on it; a gradient path
+    (radius, b, c) becomes its (b, c) projection with the radius at both ends; only the grid
+    solver's slice carries the grid points."""
+    from spectral_jax.study.figures import heatmap_panels
+
+    free = ("radius", "b", "c")
+    bfgs = SimpleNamespace(
+        solver="optimistix-bfgs",
+        mean=0.7,
+        params={"radius": 3.3, "b": -1.9, "c": -0.7},
+        path=[[2.5, 0.33, 0.33], [3.0, -1.0, 0.0], [3.3, -1.9, -0.7]],
+    )
+    grid = SimpleNamespace(
+        solver="grid",
+        mean=0.8,
+        params={"radius": 1.97, "b": -0.4, "c": 1.2},
+        path=[[1.97, -0.4, 1.2]],
+    )
+    p_bfgs, p_grid = heatmap_panels([bfgs, grid], free)
+    assert (p_bfgs["radius"], p_grid["radius"]) == (3.3, 1.97)
+    assert p_bfgs["point"] == (-1.9, -0.7) and p_grid["point"] == (-0.4, 1.2)
+    assert p_bfgs["others"] == {"radius": 3.3} and p_grid["others"] == {"radius": 1.97}
+    np.testing.assert_array_equal(p_bfgs["path_bc"], [[0.33, 0.33], [-1.0, 0.0], [-1.9, -0.7]])
+    assert p_bfgs["radius_span"] == (2.5, 3.3) and p_grid["path_bc"] is None
+    assert p_grid["grid"] and not p_bfgs["grid"]
+
+
+@pytest.fixture
+def restore_x64():
+    yield
+    jax.config.update("jax_enable_x64", True)  # the CLI sets it for the process
+
+
+def test_no_x64_runs_in_float32_and_records_it(tmp_path, restore_x64):
+    from spectral_jax import cli
+
+    (tmp_path / "c.yaml").write_text(
+        "name: f32\nreflectances: ohta24\nilluminants: {F: [FL2]}\n"
+        "scenarios:\n  - {name: plain, method: PS, samples: 8}\n"
+    )
+    out = tmp_path / "o"
+    argv = ["run", str(tmp_path / "c.yaml"), "--out", str(out), "--no-progress", "--no-x64"]
+    assert cli.main(argv) == 0
+    assert json.loads((out / "run.json").read_text())["x64"] is False
+    assert "float32 (x64 False)" in (out / "report.md").read_text()
+    delta_e = np.load(out / "delta_e.npz")["F|plain/PS8"]  # the 24 pairs' ΔE00, kept as float64
+    # computed in float32: every value is a float32 number (a float64 result would be one
+    # with probability ~2⁻²⁹ each)
+    assert delta_e.shape == (24,)
+    np.testing.assert_array_equal(delta_e.astype(np.float32).astype(np.float64), delta_e)
