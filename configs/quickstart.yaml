@@ -1,4 +1,5 @@
-# What `make demo` runs (about two minutes on 2 CPU cores): the study's key result in small.
+# What `make demo` runs (measured wall time: README.md, the table of configs): the study's
+# key result in small.
 # Unfiltered point sampling is fine under smooth (NF) light and poor under fluorescent (F)
 # light; a good resampling filter (e.g. Mitchell, b = -1, c = 0.5, radius 2.5 at PS16) recovers
 # most of it, close to Riemann sums (RS), enhanced Riemann sums (RE) and Sun's composite
