@@ -132,7 +132,7 @@ def hat_functions(nodes, x):
     nodes = jnp.asarray(nodes)
     x = jnp.asarray(x, nodes.dtype)[:, None]
     left, right = nodes[None, :-1], nodes[None, 1:]
-    last = jnp.arange(nodes.shape[0] - 1) == nodes.shape[0] - 2
+    last = (jnp.arange(nodes.shape[0] - 1) == nodes.shape[0] - 2)[None, :]
     inside = (x >= left) & ((x < right) | (last & (x == right)))
     t = jnp.where(inside, _safe_ratio(x - left, right - left), 0.0)
     lo = jnp.where(inside, 1.0 - t, 0.0)

@@ -45,10 +45,11 @@ def _half_cell(kind, a, b, node, s, radius, params, gx, gw):
     ends = jnp.stack([a, *breaks, b], axis=-1)  # (..., 7), sorted
     lo, hi = ends[..., :-1], ends[..., 1:]
     mid, half = (lo + hi) / 2, (hi - lo) / 2
-    u = mid[..., None] + half[..., None] * gx  # (..., 6, G)
+    nodes_shape = (1,) * mid.ndim + (-1,)  # the G quadrature nodes on a last axis
+    u = mid[..., None] + half[..., None] * gx.reshape(nodes_shape)  # (..., 6, G)
     hat = 1.0 - jnp.abs(u - node[..., None, None]) / s
     f = kernel(kind, u, radius, **params) * hat
-    return jnp.sum(half * jnp.sum(gw * f, axis=-1), axis=-1)
+    return jnp.sum(half * jnp.sum(gw.reshape(nodes_shape) * f, axis=-1), axis=-1)
 
 
 def integrated_weights(kind: str, x, step, radius, **params):

@@ -211,7 +211,7 @@ class PointSampling(Representation):
             if isinstance(state, dict) and "tensor" in state:
                 return bilinear_xyz(a, b, state["tensor"])
             return bilinear_xyz(a, b, interpolant_tensor(self.samples))
-        return self.to_xyz(a * b, state)
+        return self.to_xyz(jnp.multiply(*jnp.broadcast_arrays(a, b)), state)
 
     @property
     def ops_to_xyz(self) -> int:
