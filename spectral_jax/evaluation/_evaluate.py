@@ -367,7 +367,7 @@ class Evaluator:
         compiled program."""
         dtype = jnp.result_type(self.reflectances.dtype, jnp.float32)
         params = dict(params)
-        if self.core_rep is not self.rep:
+        if self.core_rep is not self.rep and "kind_index" not in params:
             wavelengths = params.pop("wavelengths", None)
             if "radius" not in params:
                 raise ValueError(f"filter {self.rep.filter!r}: parameters need a 'radius'")
