@@ -12,12 +12,13 @@ import functools
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from ..filters import radius_to_extent
+from ..filters import SHAPE_PARAMETERS, radius_to_extent
 from ..representations import REPRESENTATION_METHODS
 from . import _thesis
-from .config import SHAPE_PARAMS
 
-FILTER_PARAMS = ("radius", *SHAPE_PARAMS)
+#: The filter parameters of a row's ``params`` (the radius and every kind's shape
+#: parameters, from the registry ``filters.FILTER_SPECS``).
+FILTER_PARAMS = ("radius", *SHAPE_PARAMETERS)
 
 
 @functools.cache

@@ -300,18 +300,14 @@ def mitchell_heatmap(
                 label="grid (b, c) points",
             )
         if p["path_bc"] is not None:
-            pb = p["path_bc"]
-            span = p["radius_span"]
-            what = f", r {span[0]:.3f} → {span[1]:.3f}" if span else ""
+            pb, span = p["path_bc"], p["radius_span"]
+            if len(objective.free) == 2:  # only b and c tuned: the path lies on the slice
+                label = "path (only b, c tuned: on this slice)"
+            else:
+                label = "path projected onto this slice"
+                label += f", r {span[0]:.3f} → {span[1]:.3f}" if span else ""
             ax.plot(
-                pb[:, 0],
-                pb[:, 1],
-                "--",
-                marker="o",
-                ms=2.5,
-                color="tab:red",
-                lw=1,
-                label=f"path projected onto this slice{what}",
+                pb[:, 0], pb[:, 1], "--", marker="o", ms=2.5, color="tab:red", lw=1, label=label
             )
         ax.plot(
             *p["point"],

@@ -60,9 +60,12 @@ from ..evaluation import Evaluator, resolve_illuminants
 from ..filters import (
     EDGE_MODES,
     FILTER_KERNELS,
+    FILTER_SPECS,
     MAX_RADIUS,
+    SHAPE_PARAMETERS,
     extent_to_radius,
     filter_parameter_names,
+    filter_spec,
 )
 from ..representations import PointSampling
 from ..representations.point import PRODUCT_MODES
@@ -85,14 +88,10 @@ COLUMNS = OPTIMISE_COLUMNS
 FIGURES_DIR = "figures"
 #: The thesis side-by-side table (:mod:`._optimise_tables`), under its earlier name.
 _side_by_side_table = side_by_side_table
-#: Default bounds of the shape parameters; the radius default depends on N
+#: Default bounds of the shape parameters: a view of the registry
+#: (``filters.FILTER_SPECS[kind].bounds``, their one home); the radius default depends on N
 #: (:func:`default_radius_bounds`).
-DEFAULT_BOUNDS = {
-    "b": (-3.0, 3.0),
-    "c": (-3.0, 3.0),
-    "tau": (0.05, 5.0),
-    "alpha": (1e-4, 5.0),
-}
+DEFAULT_BOUNDS = {p: b for spec in FILTER_SPECS.values() for p, b in spec.bounds.items()}
 SECTION_KEYS = (
     "samples",
     "product",
@@ -128,7 +127,7 @@ def default_radius_bounds(samples: int) -> tuple[float, float]:
 
 
 PER_VALUES = ("label", "illuminant")
-GRID_KEYS = ("extent", "radius", "b", "c", "tau", "alpha")
+GRID_KEYS = ("extent", "radius", *SHAPE_PARAMETERS)
 _NUMBER = (int, float)
 
 
@@ -197,7 +196,7 @@ def _validate_filter(kind: str, spec, where: str, samples: list[int]) -> dict:
     for name in tuned:
         if name == "radius" and name not in bounds:
             continue  # per N: default_radius_bounds
-        b = bounds.get(name, DEFAULT_BOUNDS.get(name))
+        b = bounds.get(name, filter_spec(kind).bounds.get(name))
         w = f"{where}.bounds.{name}"
         if b is None:
             raise ConfigError(f"{w}: no default bounds; give [lo, hi]")
