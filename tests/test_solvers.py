@@ -87,9 +87,45 @@ def test_on_bound_when_optimum_outside_box(objective):
     assert not inner.on_bound
     g = tune(boxed, "grid", grid={"radius": [0.6, 1.2, 0.3], "b": [-1, 1, 1], "c": [0, 1, 1]})
     assert g.params["radius"] == pytest.approx(1.2) and g.on_bound
+    # host-driven L-BFGS-B on the objective's shared program: true bounds, exact counts
+    before, traces = dict(boxed.counts), TRACE_COUNT["objective"]
+    r = tune(boxed, "scipy-lbfgsb", starts=2, max_steps=10)
+    assert r.on_bound and r.params["radius"] == pytest.approx(1.2)
+    assert r.evaluations == r.gradient_evaluations == boxed.counts["value"] - before["value"]
+    assert r.path[0] == pytest.approx(
+        r.starts[int(np.argmin([p["objective"] for p in r.per_start]))]
+    )
+    assert TRACE_COUNT["objective"] == traces  # no program of its own: the shared one
+
+
+@pytest.mark.slow
+def test_jaxopt_lbfgsb_on_bound(objective):
+    """jaxopt's compiled L-BFGS-B (≈ 40 s to compile on 2 cores: a slow test)."""
+    boxed = Objective(objective.evaluator, ("radius", "b", "c"), {**BOUNDS, "radius": (0.5, 1.2)})
     r = tune(boxed, "jaxopt-lbfgsb", starts=2, max_steps=10, record_path=False)
     assert r.on_bound and r.params["radius"] == pytest.approx(1.2)
     assert r.evaluations > 0 and r.gradient_evaluations > 0
+
+
+def test_every_solver_takes_only_its_own_options(objective):
+    from spectral_jax.solvers import SOLVERS, solver_options
+
+    assert set(SOLVERS) >= {"optimistix-bfgs", "optimistix-lbfgs", "scipy-lbfgsb", "grid"}
+    assert "gtol" in solver_options("scipy-lbfgsb") and "rtol" not in solver_options("scipy-lbfgsb")
+    assert "rtol" in solver_options("optimistix-lbfgs") and "gtol" not in solver_options(
+        "optimistix-bfgs"
+    )
+    with pytest.raises(TypeError):
+        SOLVERS["scipy-lbfgsb"](objective, make_starts(objective, 1), rtol=1e-3)
+    with pytest.raises(TypeError):
+        tune(objective, "scipy-lbfgsb", starts=1, max_stpes=3)
+
+
+def test_optimistix_lbfgs_reaches_the_scipy_optimum(objective):
+    ref = tune(objective, "scipy-lbfgsb", starts=1, max_steps=200, record_path=False)
+    r = tune(objective, "optimistix-lbfgs", starts=1, max_steps=80)
+    assert r.mean == pytest.approx(ref.mean, rel=1e-4)
+    assert r.path and r.path[0] == pytest.approx(r.starts[0], abs=1e-5)
 
 
 def test_grid_equals_brute_force(objective):

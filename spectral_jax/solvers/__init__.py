@@ -1,5 +1,7 @@
-"""Tuning filter parameters: gradient solvers (optimistix BFGS, jaxopt L-BFGS-B) against
-the thesis's grid search, all behind :func:`tune` returning a :class:`TuneResult`."""
+"""Tuning filter parameters: gradient solvers (optimistix BFGS and L-BFGS, L-BFGS-B from
+scipy and from jaxopt) against the thesis's grid search, all behind :func:`tune` returning a
+:class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream) stays behind
+:mod:`._jaxopt`."""
 
 from ._grid import THESIS_GRID, grid_axes, grid_points, grid_search
 from ._jaxopt import jaxopt_lbfgsb
@@ -12,9 +14,10 @@ from ._objective import (
     smooth_quantile,
     validate_tail,
 )
-from ._optimistix import optimistix_bfgs
+from ._optimistix import optimistix_bfgs, optimistix_lbfgs
 from ._result import ON_BOUND_FRACTION, TuneResult, halton, make_starts, on_bound
-from ._tune import SOLVERS, tune
+from ._scipy import scipy_lbfgsb
+from ._tune import SOLVERS, solver_options, tune
 
 __all__ = [
     "ON_BOUND_FRACTION",
@@ -33,6 +36,9 @@ __all__ = [
     "make_starts",
     "on_bound",
     "optimistix_bfgs",
+    "optimistix_lbfgs",
+    "scipy_lbfgsb",
+    "solver_options",
     "reduce_delta_e",
     "smooth_quantile",
     "tune",

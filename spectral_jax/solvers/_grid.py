@@ -160,7 +160,6 @@ def grid_search(
     block: int = 2048,
     sweep_dtype: str | None = "float32",
     refine: int = 16,
-    **_,
 ) -> TuneResult:
     """Evaluate the objective on the grid (``grid_axes`` spec) and return the best point.
 

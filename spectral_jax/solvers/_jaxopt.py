@@ -84,7 +84,6 @@ def jaxopt_lbfgsb(
     max_steps: int = 200,
     gtol: float = 1e-6,
     record_path: bool = True,
-    **_,
 ) -> TuneResult:
     """Multi-start L-BFGS-B from ``starts`` (S, d); see the module docstring."""
     key = (objective.static, int(max_steps), float(gtol))

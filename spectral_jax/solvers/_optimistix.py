@@ -1,4 +1,5 @@
-"""Multi-start BFGS (``optimistix.BFGS``) on the box through a smooth reparameterisation.
+"""Multi-start BFGS (``optimistix.BFGS``, and ``optimistix.LBFGS``) on the box through a
+smooth reparameterisation.
 
 Bounds: θ = lo + (hi − lo) · sigmoid(u); BFGS runs unconstrained in u, so every iterate is
 strictly inside the box (a bound is only approached as u → ±∞). Starts are mapped by the
@@ -55,10 +56,14 @@ def to_u(objective: Objective, theta) -> np.ndarray:
     return np.log(z) - np.log1p(-z)
 
 
+#: solver name → optimistix minimiser class (both quasi-Newton: one state layout).
+MINIMISERS = {"optimistix-bfgs": optx.BFGS, "optimistix-lbfgs": optx.LBFGS}
+
+
 @functools.cache
-def _programs(static, max_steps: int, rtol: float, atol: float):
-    """(solver, batched run, replay step, replay terminate) for one static key."""
-    solver = optx.BFGS(rtol=rtol, atol=atol)
+def _programs(static, max_steps: int, rtol: float, atol: float, name="optimistix-bfgs"):
+    """(batched run, replay init, replay step, replay terminate) for one static key."""
+    solver = MINIMISERS[name](rtol=rtol, atol=atol)
 
     def fn(u, data):
         return objective_value(static, to_theta(u, data), data)
@@ -118,9 +123,11 @@ def _programs(static, max_steps: int, rtol: float, atol: float):
     return run, init, step, term
 
 
-def replay_path(objective: Objective, u0, max_steps: int, rtol: float, atol: float):
+def replay_path(
+    objective: Objective, u0, max_steps: int, rtol: float, atol: float, name="optimistix-bfgs"
+):
     """θ iterates (accepted points, starting at the start) of one start, step by step."""
-    _, init, step, term = _programs(objective.static, max_steps, rtol, atol)
+    _, init, step, term = _programs(objective.static, max_steps, rtol, atol, name)
     data = objective.data
     u = jnp.asarray(u0, float)
     state = init(u, data)
@@ -136,6 +143,32 @@ def replay_path(objective: Objective, u0, max_steps: int, rtol: float, atol: flo
     return path
 
 
+def _minimise(
+    name: str,
+    objective: Objective,
+    starts: np.ndarray,
+    max_steps: int,
+    rtol: float,
+    atol: float,
+    record_path: bool,
+) -> TuneResult:
+    key = (objective.static, int(max_steps), float(rtol), float(atol), name)
+    run, *_ = _programs(*key)
+    u0 = jnp.asarray(np.stack([to_u(objective, s) for s in starts]))
+    exe, compile_s = compiled((name, key), run, u0, objective.data)
+    t0 = time.perf_counter()
+    out = jax.block_until_ready(exe(u0, objective.data))
+    wall_s = time.perf_counter() - t0
+    u, f, steps, accepted, ok, paths, n_path = (np.asarray(x) for x in out)
+    thetas = np.asarray(to_theta(jnp.asarray(u), objective.data))
+    result, best = finish_starts(
+        objective, name, starts, thetas, f, steps, accepted, ok, wall_s, compile_s
+    )
+    if record_path:
+        result.path = paths[best, : int(n_path[best])].tolist()
+    return result
+
+
 def optimistix_bfgs(
     objective: Objective,
     starts: np.ndarray,
@@ -143,21 +176,21 @@ def optimistix_bfgs(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     record_path: bool = True,
-    **_,
 ) -> TuneResult:
-    """Multi-start BFGS from ``starts`` (S, d); see the module docstring."""
-    key = (objective.static, int(max_steps), float(rtol), float(atol))
-    run, *_ = _programs(*key)
-    u0 = jnp.asarray(np.stack([to_u(objective, s) for s in starts]))
-    exe, compile_s = compiled(("optimistix-bfgs", key), run, u0, objective.data)
-    t0 = time.perf_counter()
-    out = jax.block_until_ready(exe(u0, objective.data))
-    wall_s = time.perf_counter() - t0
-    u, f, steps, accepted, ok, paths, n_path = (np.asarray(x) for x in out)
-    thetas = np.asarray(to_theta(jnp.asarray(u), objective.data))
-    result, best = finish_starts(
-        objective, "optimistix-bfgs", starts, thetas, f, steps, accepted, ok, wall_s, compile_s
-    )
-    if record_path:
-        result.path = paths[best, : int(n_path[best])].tolist()
-    return result
+    """Multi-start BFGS (``optimistix.BFGS``) from ``starts`` (S, d); see the module
+    docstring."""
+    return _minimise("optimistix-bfgs", objective, starts, max_steps, rtol, atol, record_path)
+
+
+def optimistix_lbfgs(
+    objective: Objective,
+    starts: np.ndarray,
+    max_steps: int = 200,
+    rtol: float = 1e-6,
+    atol: float = 1e-8,
+    record_path: bool = True,
+) -> TuneResult:
+    """Multi-start limited-memory BFGS (``optimistix.LBFGS``, history 10) from ``starts``:
+    the same reparameterisation, stop rule, counting and in-run path as
+    :func:`optimistix_bfgs`."""
+    return _minimise("optimistix-lbfgs", objective, starts, max_steps, rtol, atol, record_path)

@@ -16,29 +16,41 @@ in the radius, so there is no screening: the gradient solver moves the radius di
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..filters import filter_defaults, kernel, target_spacing
+from ..filters import filter_spec, target_spacing
 from ._grid import grid_search, timed_batch
 from ._jaxopt import jaxopt_lbfgsb
 from ._objective import Objective
-from ._optimistix import optimistix_bfgs
+from ._optimistix import optimistix_bfgs, optimistix_lbfgs
 from ._result import TuneResult, halton, make_starts
+from ._scipy import scipy_lbfgsb
 
-#: solver name → function(objective, starts (S, d), **options) -> TuneResult.
+#: solver name → function(objective, starts (S, d), <its options>) -> TuneResult.
+#: ``optimistix-bfgs``/``-lbfgs`` and ``jaxopt-lbfgsb`` compile their whole loop (jaxopt's
+#: takes ~40 s to compile on 2 cores); ``scipy-lbfgsb`` runs on the host on the objective's
+#: shared compiled value-and-gradient (no compilation of its own).
 SOLVERS: dict[str, Callable[..., TuneResult]] = {
     "optimistix-bfgs": optimistix_bfgs,
+    "optimistix-lbfgs": optimistix_lbfgs,
+    "scipy-lbfgsb": scipy_lbfgsb,
     "jaxopt-lbfgsb": jaxopt_lbfgsb,
     "grid": grid_search,
 }
 
 
 def edge_discontinuous(kind: str) -> bool:
-    """True if the kernel is not ~0 just inside its cutoff (default shape parameters)."""
-    r = 1.37
-    return bool(abs(float(kernel(kind, r * (1 - 1e-9), r, **filter_defaults(kind)))) > 1e-6)
+    """True if the kernel does not tend to 0 at its cut-off (``KernelSpec.continuous``)."""
+    return not filter_spec(kind).continuous
+
+
+def solver_options(solver: str) -> tuple[str, ...]:
+    """The options ``solver`` takes besides the objective and the starts."""
+    params = inspect.signature(SOLVERS[solver]).parameters
+    return tuple(params)[2:]
 
 
 def radius_levels(objective: Objective) -> np.ndarray:
@@ -109,8 +121,9 @@ def tune(
     ``start`` or the box centre, the rest Halton points fixed by ``seed``), or — for an
     integer ``starts``, a free radius and an edge-discontinuous kernel with
     ``radius_levels`` ``"auto"``/``True`` — from screened radius levels (module docstring).
-    Stop rules: ``rtol``/``atol`` (optimistix Cauchy test), ``gtol`` (jaxopt projected
-    gradient) and ``max_steps`` (both). ``grid`` is the grid spec for ``"grid"`` (default:
+    Stop rules: ``rtol``/``atol`` (optimistix Cauchy test), ``gtol`` (L-BFGS-B projected
+    gradient: jaxopt, scipy) and ``max_steps`` (all); each solver takes only its own
+    (:func:`solver_options`). ``grid`` is the grid spec for ``"grid"`` (default:
     the thesis's resolution, :data:`THESIS_GRID`).
     """
     if solver not in SOLVERS:
@@ -140,15 +153,15 @@ def tune(
         )
     else:
         points = make_starts(objective, starts, seed, start)
-    result = SOLVERS[solver](
-        objective,
-        points,
-        max_steps=max_steps,
-        rtol=rtol,
-        atol=atol,
-        gtol=gtol,
-        record_path=record_path,
-    )
+    given = {
+        "max_steps": max_steps,
+        "rtol": rtol,
+        "atol": atol,
+        "gtol": gtol,
+        "record_path": record_path,
+    }
+    takes = solver_options(solver)
+    result = SOLVERS[solver](objective, points, **{k: v for k, v in given.items() if k in takes})
     result.evaluations += screened
     result.screened = screened
     result.wall_s += s_wall

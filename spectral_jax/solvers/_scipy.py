@@ -1,0 +1,95 @@
+"""Multi-start L-BFGS-B (``scipy.optimize.minimize``, method ``"L-BFGS-B"``) driven from the
+host by the objective's own compiled value-and-gradient.
+
+Why host-driven: a whole L-BFGS-B loop compiled by XLA (:mod:`._jaxopt`) takes ~40 s to
+compile on 2 CPU cores for a 0.5 s solve; here the only compiled program is the objective's
+value-and-gradient, which every solver shares (it is also what :func:`._result.finish`
+re-evaluates the best point with), so this solver adds no compilation at all. The box is
+scipy's true bounds, on the unit box z = (θ − lo)/(hi − lo) (parameters of different ranges
+equally scaled). Starts run one after another (each evaluation is one call of the compiled
+program, ~1–2 ms for 3 illuminants × 342 reflectances on 2 cores).
+
+Stop rule (per start): scipy's — the projected gradient's max-norm in z ≤ ``gtol``, or the
+relative decrease of f ≤ ``ftol``, or ``max_steps`` iterations.
+
+Counting: ``evaluations = gradient_evaluations = Σ nfev`` over the starts (each evaluation
+computes value and gradient together). Path: the accepted iterates of the best start (scipy's
+per-iteration callback), starting at the start.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ._objective import Objective
+from ._result import TuneResult, finish_starts
+
+
+def scipy_lbfgsb(
+    objective: Objective,
+    starts: np.ndarray,
+    max_steps: int = 200,
+    gtol: float = 1e-6,
+    ftol: float = 1e-12,
+    record_path: bool = True,
+) -> TuneResult:
+    """Multi-start L-BFGS-B from ``starts`` (S, d); see the module docstring."""
+    lo, hi = objective.lower, objective.upper
+    span = hi - lo
+    starts = np.atleast_2d(np.asarray(starts, float))
+    # the first call compiles (or loads from the persistent cache) the shared program
+    t0 = time.perf_counter()
+    objective.value_and_grad(starts[0])
+    t1 = time.perf_counter()
+    objective.value_and_grad(starts[0])
+    compile_s = max(0.0, (t1 - t0) - (time.perf_counter() - t1))
+    objective.counts["value"] -= 2
+    objective.counts["gradient"] -= 2
+
+    def fun(z):
+        v, g = objective.value_and_grad(lo + span * z)
+        return v, g * span
+
+    thetas, values, nfev, converged, paths = [], [], [], [], []
+    t0 = time.perf_counter()
+    for s in starts:
+        z0 = np.clip((s - lo) / span, 0.0, 1.0)
+        path = [list(map(float, lo + span * z0))]
+
+        def record(xk, path=path):  # called with the new iterate after each iteration
+            path.append(list(map(float, lo + span * np.asarray(xk))))
+
+        res = minimize(
+            fun,
+            z0,
+            jac=True,
+            method="L-BFGS-B",
+            bounds=[(0.0, 1.0)] * len(z0),
+            callback=record if record_path else None,
+            options={"maxiter": int(max_steps), "gtol": float(gtol), "ftol": float(ftol)},
+        )
+        thetas.append(lo + span * res.x)
+        values.append(float(res.fun))
+        nfev.append(int(res.nfev))
+        converged.append(bool(res.success))
+        paths.append(path)
+    wall_s = time.perf_counter() - t0
+    nfev = np.asarray(nfev)
+    result, best = finish_starts(
+        objective,
+        "scipy-lbfgsb",
+        starts,
+        np.asarray(thetas),
+        np.asarray(values),
+        nfev,
+        nfev,
+        np.asarray(converged),
+        wall_s,
+        compile_s,
+    )
+    if record_path:
+        result.path = paths[best]
+    return result
