@@ -41,6 +41,10 @@ Schema (every key optional except ``filters``; defaults shown)::
 ``tail`` changes what is minimised; the reported ``mean`` is always the plain mean ΔE00.
 With ``generalise`` the tuning uses the ``train`` set (the spectra whose labels start with
 ``train:``, else the named dataset) and every result is also scored on each ``test`` set.
+
+This module holds the schema (:func:`validate_optimise`) and the tuning loop
+(:func:`run_optimise`); the section's tables and markdown are in :mod:`._optimise_tables`,
+its Mitchell heat map in :mod:`.figures` (:func:`~.figures.mitchell_heatmap`).
 """
 
 from __future__ import annotations
