@@ -42,6 +42,7 @@ import numpy as np
 
 from ..evaluation import Evaluator, delta_e_from
 from ..filters import (
+    FILTER_SPECS,
     INDEXED,
     SHAPE_SLOTS,
     collect_filter_violations,
@@ -51,8 +52,11 @@ from ..filters import (
 )
 
 TAIL_KINDS = ("lse", "q97.5")
-#: Shape parameters whose domain is (0, ∞): bounds must stay above 0.
-POSITIVE_PARAMETERS = ("radius", "tau", "alpha")
+#: Parameters whose domain lies above 0 (registry domains): bounds must stay above 0.
+POSITIVE_PARAMETERS = (
+    "radius",
+    *(n for s in FILTER_SPECS.values() for n, (lo, _) in s.domain.items() if lo > 0),
+)
 #: Incremented each time an objective's value function is traced (tests count retraces).
 TRACE_COUNT = {"objective": 0}
 

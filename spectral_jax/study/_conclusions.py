@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterable, Mapping, Sequence
 
+from ..filters import SHAPE_PARAMETERS
 from . import _thesis
 from ._analysis import is_thesis_variant, row_extent, thesis_class
 
@@ -290,7 +291,7 @@ def _setting(r: Mapping) -> str:
     return ", ".join(parts)
 
 
-_SHAPE = ("alpha", "tau", "b", "c")
+_SHAPE = SHAPE_PARAMETERS
 
 
 def conclusion_5(rows: Sequence[Mapping], optimise_rows: Sequence[Mapping] = ()) -> Conclusion:

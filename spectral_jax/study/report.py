@@ -18,6 +18,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..filters import SHAPE_PARAMETERS
 from . import _thesis
 from ._analysis import (
     best_per_filter,
@@ -115,7 +116,7 @@ def our_cell_text(row: Mapping) -> str:
     if row["filter"]:
         e = row_extent(row)
         cell["extent"] = e if not float(e).is_integer() else int(e)
-        cell.update({k: v for k, v in row["params"].items() if k in ("alpha", "tau", "b", "c")})
+        cell.update({k: v for k, v in row["params"].items() if k in SHAPE_PARAMETERS})
     text = _thesis.cell_text(cell)
     if row["filter"] and not float(cell["extent"]).is_integer():
         text = text.replace(
