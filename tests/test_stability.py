@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import functools
 import itertools
-import os
 
 import hypothesis.extra.numpy as hnp
 import jax
@@ -188,12 +187,9 @@ def _nonfinite_report(dtype_name, ns=NS):
     return bad, de.shape[0]
 
 
-#: N of the unit-suite matrix (one compile per dtype); the slow variant (SPECTRAL_JAX_SLOW=1)
-#: runs every N of the issue (2, 3, 8, 16, 81).
+#: N of the unit-suite matrix (one compile per dtype); the slow variant (``pytest -m slow``,
+#: deselected by default) runs every N of the issue (2, 3, 8, 16, 81).
 UNIT_NS = (16,)
-slow = pytest.mark.skipif(
-    not os.environ.get("SPECTRAL_JAX_SLOW"), reason="slow: set SPECTRAL_JAX_SLOW=1"
-)
 
 
 def _check(bad, cases, dtype_name):
@@ -209,7 +205,7 @@ def test_matrix_values_and_gradients_finite(dtype_name):
     _check(bad, cases, dtype_name)
 
 
-@slow
+@pytest.mark.slow
 @pytest.mark.parametrize("dtype_name", ["float64", "float32"])
 def test_full_matrix_values_and_gradients_finite(dtype_name):
     bad, cases = _nonfinite_report(dtype_name, NS)
