@@ -42,9 +42,11 @@ scenarios:
         extent: {grid: [3, 11, 2]}
         b: {grid: [-2, 1, 0.25]}
         c: {grid: [0, 1, 0.25]}
-# Gradient tuning (optimistix BFGS, jaxopt L-BFGS-B) against the thesis-resolution grid
-# search, PS16 Mitchell and Lanczos, per illuminant class: the solver beats the best grid
-# point with a few percent of its evaluations.
+# Gradient tuning (optimistix BFGS; L-BFGS-B from scipy, driven on the objective's compiled
+# value-and-gradient) against the thesis-resolution grid search, PS16 Mitchell and Lanczos,
+# per illuminant class: the solver beats the best grid point with a few percent of its
+# evaluations. (jaxopt-lbfgsb is the same algorithm compiled whole: ~40 s of compilation
+# per filter on 2 cores, so the quick look leaves it to optimise_per_illuminant.yaml.)
 optimise:
   samples: 16
   filters:
@@ -54,5 +56,5 @@ optimise:
     lanczos:
       tune: [radius, tau]
   per: [label]
-  solvers: [optimistix-bfgs, jaxopt-lbfgsb, grid]
+  solvers: [optimistix-bfgs, scipy-lbfgsb, grid]
   starts: 6
