@@ -2,7 +2,7 @@
 
 Reference: G. Sharma, W. Wu and E. N. Dalal (2005), "The CIEDE2000 color-difference formula:
 Implementation notes, supplementary test data, and mathematical observations", Color Research
-and Application 30(1):21–30. The result equals colour-science's
+& Application 30(1), 21–30, doi:10.1002/col.20070. The result equals colour-science's
 ``colour.delta_E(lab1, lab2, method="CIE 2000")`` except exactly at |h1' − h2'| = 180°, see
 :func:`ciede2000`.
 
@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 # cos/sin of the phase constants of T (degrees): T = 1 − 0.17 cos(h − 30) + 0.24 cos 2h
 # + 0.32 cos(3h + 6) − 0.20 cos(4h − 63).
@@ -160,24 +162,36 @@ def _angle_addition_T(c1, s1):
     )
 
 
-def ciede2000(lab1, lab2, k_L=1.0, k_C=1.0, k_H=1.0):
+def ciede2000(
+    lab1: ArrayLike,
+    lab2: ArrayLike,
+    k_L: ArrayLike = 1.0,
+    k_C: ArrayLike = 1.0,
+    k_H: ArrayLike = 1.0,
+) -> jax.Array:
     """CIEDE2000 colour difference ΔE00 between CIE L*a*b* colours.
 
-    Implements Sharma, Wu & Dalal (2005), "The CIEDE2000 color-difference formula:
-    Implementation notes, supplementary test data, and mathematical observations", Color Res.
-    Appl. 30(1):21–30, including their conventions: h' = 0 where a' = b = 0;
-    Δh' = 0 and h̄' = h1' + h2' where C1' C2' = 0; Δh' and h̄' wrap by 360° only when
-    |h1' − h2'| > 180° (strictly), and h̄' subtracts 360° when h1' + h2' >= 360°.
+    Implements the formula as Sharma, Wu & Dalal (2005) state it, including their
+    conventions: h' = 0 where a' = b = 0; Δh' = 0 and h̄' = h1' + h2' where C1' C2' = 0;
+    Δh' and h̄' wrap by 360° only when |h1' − h2'| > 180° (strictly), and h̄' subtracts 360°
+    when h1' + h2' >= 360°.
 
-    Args:
-        lab1, lab2: (..., 3) L*a*b* arrays (L* in [0, 100]), broadcast against each other.
-        k_L, k_C, k_H: parametric weighting factors (1 under reference conditions; textiles
-            use k_L = 2).
+    Parameters
+    ----------
+    lab1, lab2 : array_like
+        (..., 3) L*a*b* arrays (L* in [0, 100]), broadcast against each other over the
+        leading axes.
+    k_L, k_C, k_H : array_like
+        Parametric weighting factors (1 under reference conditions; textiles use k_L = 2).
 
-    Returns:
+    Returns
+    -------
+    jax.Array
         ΔE00 with the broadcast leading shape (...). The dtype follows the inputs (float32
         stays float32; integer input gives the default float dtype).
 
+    Notes
+    -----
     Vector form (same values as the textbook steps, to rounding): with z_i = (a_i', b_i),
     C_i' = |z_i| and unit vectors u_i = z_i / C_i' (0 for a neutral colour),
 
@@ -206,6 +220,19 @@ def ciede2000(lab1, lab2, k_L=1.0, k_C=1.0, k_H=1.0):
     else −180°. Plain floating-point h2' − h1' can land an ulp above 180° there and wrongly
     wrap (as colour-science does for pair 14 on some platforms: 4.7461 instead of 4.8045),
     which changes ΔE by O(1).
+
+    References
+    ----------
+    G. Sharma, W. Wu and E. N. Dalal (2005), "The CIEDE2000 color-difference formula:
+    Implementation notes, supplementary test data, and mathematical observations", Color
+    Research & Application 30(1), 21–30. doi:10.1002/col.20070
+
+    Examples
+    --------
+    Pair 1 of Sharma et al.'s Table 1 (ΔE00 = 2.0425):
+
+    >>> round(float(ciede2000([50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485])), 4)
+    2.0425
     """
     lab1 = jnp.asarray(lab1)
     lab2 = jnp.asarray(lab2)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 # CIE 1976 constants: δ = 6/29; f(t) = cbrt(t) for t > δ³, else t / (3 δ²) + 4/29.
 _DELTA = 6.0 / 29.0
@@ -39,7 +41,7 @@ def _f(t):
     return jnp.where(above, _cbrt_positive(t_safe), t * _LINEAR_SLOPE + _LINEAR_OFFSET)
 
 
-def xyz_to_lab(xyz, white):
+def xyz_to_lab(xyz: ArrayLike, white: ArrayLike) -> jax.Array:
     """CIE 1976 L*a*b* of XYZ (..., 3) relative to a reference white (..., 3).
 
     ``xyz`` and ``white`` are on the same scale (conventionally Y_white = 100) and broadcast

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import functools
 
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from .._grid import WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTHS
 from ..datasets import cmfs
@@ -22,13 +24,15 @@ def _safe_div(num, den):
     return jnp.where(ok, num / jnp.where(ok, den, 1.0), 0.0)
 
 
-def normalising_factor(illuminant):
+def normalising_factor(illuminant: ArrayLike) -> jax.Array:
     """``k = 100 / Σ S ȳ`` for illuminants (..., 81) → (...)."""
     ybar = jnp.asarray(cmfs()[:, 1], dtype=jnp.result_type(illuminant, jnp.float32))
     return _safe_div(100.0, jnp.einsum("...i,i->...", illuminant, ybar))
 
 
-def spectra_to_xyz(reflectances, illuminant, k=None):
+def spectra_to_xyz(
+    reflectances: ArrayLike, illuminant: ArrayLike, k: ArrayLike | None = None
+) -> jax.Array:
     """XYZ of reflectances (..., 81) under an illuminant (..., 81), broadcasting → (..., 3).
 
     ``k`` defaults to the illuminant's own :func:`normalising_factor` (Y of a perfect white
@@ -46,7 +50,7 @@ def spectra_to_xyz(reflectances, illuminant, k=None):
     return k[..., None] * xyz
 
 
-def white_xyz(illuminant):
+def white_xyz(illuminant: ArrayLike) -> jax.Array:
     """Reference white ``XYZ_n = k Σ S [x̄ ȳ z̄]`` (Y_n = 100) of illuminants (..., 81)."""
     return spectra_to_xyz(jnp.ones_like(jnp.asarray(illuminant)), illuminant)
 
@@ -92,13 +96,15 @@ def interpolant_tensor(n: int) -> np.ndarray:
     return t
 
 
-def bilinear_xyz(a, b, tensor):
+def bilinear_xyz(a: ArrayLike, b: ArrayLike, tensor: ArrayLike) -> jax.Array:
     """``Σ_ij a_i b_j T_ij`` for coefficient vectors (..., n), (..., n) → (..., 3)."""
     tensor = jnp.asarray(tensor, dtype=jnp.result_type(a, b, jnp.float32))
     return jnp.einsum("...i,...j,ijk->...k", a, b, tensor)
 
 
-def reference_xyz(reflectances, illuminant, product: str = "samples"):
+def reference_xyz(
+    reflectances: ArrayLike, illuminant: ArrayLike, product: str = "samples"
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     """Reference XYZ (..., 3), white (..., 3) and k (...) in a product convention (SPEC §1, §3).
 
     Broadcasting: reflectances (..., 81) against illuminant (..., 81).
@@ -122,7 +128,7 @@ def _safe_ratio(num, den):
     return jnp.where(ok, num / jnp.where(ok, den, 1.0), 0.0)
 
 
-def hat_functions(nodes, x):
+def hat_functions(nodes: ArrayLike, x: ArrayLike) -> jax.Array:
     """Hat functions of increasing ``nodes`` (N,) at points ``x`` (Q,) → (Q, N), in JAX.
 
     Traceable in ``nodes`` (learned wavelengths): linear between consecutive nodes, zero
@@ -140,7 +146,7 @@ def hat_functions(nodes, x):
     return jnp.concatenate([lo, zero], axis=1) + jnp.concatenate([zero, t], axis=1)
 
 
-def interpolant_tensor_at(nodes):
+def interpolant_tensor_at(nodes: ArrayLike) -> jax.Array:
     """:func:`interpolant_tensor` for arbitrary increasing PS nodes (N,) in 380–780 nm,
     computed in JAX (traceable and differentiable in ``nodes``), (N, N, 3).
 
@@ -161,7 +167,7 @@ def interpolant_tensor_at(nodes):
     return jnp.einsum("q,qi,qj,qk->ijk", w, phi, phi, cmf)
 
 
-def reconstruction_xyz_at(nodes):
+def reconstruction_xyz_at(nodes: ArrayLike) -> jax.Array:
     """(N, 3) ``Σ_λ lin_nodes(λ)·cmf(λ)`` on the 5 nm grid for arbitrary increasing nodes
     (zero outside [nodes[0], nodes[-1]]), in JAX: the ``samples``-product to-XYZ matrix of
     non-uniform PS."""
