@@ -7,6 +7,7 @@ entry in ``REPRESENTATION_METHODS``.
 from __future__ import annotations
 
 import difflib
+from typing import Any
 
 from ._base import Representation
 from ._segmentation import segment_spikes, spike_mask, split_spikes
@@ -25,7 +26,7 @@ REPRESENTATION_METHODS: dict[str, type[Representation]] = {
 }
 
 
-def representation(method: str, samples: int, **options) -> Representation:
+def representation(method: str, samples: int, **options: Any) -> Representation:
     """Build a representation by method name: ``representation("PS", 16, filter="mitchell")``."""
     key = str(method).upper()
     if key not in REPRESENTATION_METHODS:

@@ -16,8 +16,13 @@ from typing import Any, ClassVar
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from ..datasets import cmfs
+
+#: Stored coefficients of spectra: an array (..., n), or a pytree of arrays for a method that
+#: keeps several parts (CS, RE: ``(smooth, spikes)``).
+Coefficients = Any
 
 
 @dataclasses.dataclass(frozen=True)
@@ -36,19 +41,25 @@ class Representation:
         return f"{self.method}{self.n}"
 
     # -- data preparation --------------------------------------------------------------
-    def prepare(self, illuminants, reflectances) -> Any:
+    def prepare(self, illuminants: ArrayLike, reflectances: ArrayLike) -> Any:
         """Data-dependent state (not differentiated); ``None`` for most methods."""
         return None
 
     # -- the three operations ----------------------------------------------------------
-    def encode(self, spectra, params: dict | None = None, state: Any = None):
+    def encode(
+        self, spectra: ArrayLike, params: dict | None = None, state: Any = None
+    ) -> Coefficients:
         raise NotImplementedError
 
-    def encode_illuminants(self, spectra, params: dict | None = None, state: Any = None):
+    def encode_illuminants(
+        self, spectra: ArrayLike, params: dict | None = None, state: Any = None
+    ) -> Coefficients:
         """Encode lights (a representation may treat them differently; default: encode)."""
         return self.encode(spectra, params, state)
 
-    def encode_reflectances(self, spectra, params: dict | None = None, state: Any = None):
+    def encode_reflectances(
+        self, spectra: ArrayLike, params: dict | None = None, state: Any = None
+    ) -> Coefficients:
         """Encode materials (default: encode)."""
         return self.encode(spectra, params, state)
 
@@ -57,13 +68,13 @@ class Representation:
         encoding: e.g. the to-XYZ matrix of learned PS wavelengths. Default: ``state``."""
         return state
 
-    def multiply(self, a, b, state: Any = None):
+    def multiply(self, a: Coefficients, b: Coefficients, state: Any = None) -> Coefficients:
         return jax.tree.map(jnp.multiply, a, b)
 
-    def to_xyz(self, coeffs, state: Any = None):
+    def to_xyz(self, coeffs: Coefficients, state: Any = None) -> jax.Array:
         raise NotImplementedError
 
-    def product_xyz(self, a, b, state: Any = None):
+    def product_xyz(self, a: Coefficients, b: Coefficients, state: Any = None) -> jax.Array:
         return self.to_xyz(self.multiply(a, b, state), state)
 
     # -- cost ----------------------------------------------------------------------------
@@ -77,16 +88,16 @@ class Representation:
         """Multiply-adds to turn one stored spectrum into XYZ."""
         return 3 * self.n
 
-    def stored_size(self, spectra) -> Any:
+    def stored_size(self, spectra: ArrayLike) -> jax.Array:
         """Stored values for each spectrum (..., ) — ``n`` unless the method keeps spikes."""
         return jnp.full(jnp.shape(spectra)[:-1], self.n)
 
 
-def cmfs_like(x):
+def cmfs_like(x: ArrayLike) -> jax.Array:
     """The CMFs (81, 3) in the dtype of ``x`` (at least float32)."""
     return jnp.asarray(cmfs(), dtype=jnp.result_type(x, jnp.float32))
 
 
-def dense_to_xyz(dense):
+def dense_to_xyz(dense: ArrayLike) -> jax.Array:
     """Σ over the dense grid of spectrum (..., 81) × CMFs → (..., 3)."""
     return dense @ cmfs_like(dense)

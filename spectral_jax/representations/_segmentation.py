@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 MAX_SPIKE_WIDTH = 3
 MIN_HEIGHT = 0.05
@@ -31,14 +32,42 @@ MIN_ABS = 0.01
 
 
 def spike_mask(
-    spectra,
+    spectra: ArrayLike,
     threshold: float,
     max_width: int = MAX_SPIKE_WIDTH,
     min_height: float = MIN_HEIGHT,
     min_energy: float = MIN_ENERGY,
     min_abs: float = MIN_ABS,
-):
-    """Boolean mask (..., 81) of the nodes that belong to a spike (see module docstring)."""
+) -> jax.Array:
+    """Boolean mask (..., 81) of the nodes that belong to a spike.
+
+    Relative-gradient segmentation after Deville et al. (1994), with the guards of the
+    module docstring (rules 3–4) against dark, noisy spectra.
+
+    Parameters
+    ----------
+    spectra : array_like
+        (..., 81) spectra on the dense 380–780 nm / 5 nm grid.
+    threshold : float
+        Relative rise (entering) and fall (leaving) a spike needs (CS: 0.3, RE: 0.2).
+    max_width : int
+        Longest run of nodes that can be one spike.
+    min_height, min_energy, min_abs : float
+        The guards: largest excess over the baseline relative to the spectrum's peak, excess
+        energy relative to its sum, and the absolute floor of the excess (data units).
+
+    Returns
+    -------
+    jax.Array
+        Boolean (..., 81); computed under ``stop_gradient``.
+
+    References
+    ----------
+    P. M. Deville, S. Merzouk, D. Cazier and J. C. Paul (1994), "Spectral data modeling for a
+    lighting application", Computer Graphics Forum 13(3) (Proc. Eurographics '94).
+    Y. Sun (2000), "A spectrally based framework for realistic image synthesis", PhD
+    thesis, Simon Fraser University.
+    """
     s = jax.lax.stop_gradient(jnp.asarray(spectra))
     n = s.shape[-1]
     peak = jnp.max(s, axis=-1, keepdims=True)
@@ -66,7 +95,7 @@ def spike_mask(
     return mask
 
 
-def split_spikes(spectra, mask):
+def split_spikes(spectra: ArrayLike, mask: ArrayLike) -> tuple[jax.Array, jax.Array]:
     """(smooth, spikes) with spiky nodes bridged linearly; ``smooth + spikes == spectra``
     (to one rounding on the spiky nodes)."""
     s = jnp.asarray(spectra)
@@ -86,6 +115,8 @@ def split_spikes(spectra, mask):
     return smooth, s - smooth
 
 
-def segment_spikes(spectra, threshold: float, **guards):
+def segment_spikes(
+    spectra: ArrayLike, threshold: float, **guards: float
+) -> tuple[jax.Array, jax.Array]:
     """Convenience: ``split_spikes(spectra, spike_mask(spectra, threshold, **guards))``."""
     return split_spikes(spectra, spike_mask(spectra, threshold, **guards))

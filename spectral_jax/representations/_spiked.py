@@ -9,9 +9,12 @@ spike×smooth by the smooth value at the spike wavelength, spike×spike where th
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ._base import Representation, dense_to_xyz
 from ._segmentation import (
@@ -37,7 +40,7 @@ class SpikedRepresentation(Representation):
         """(81, 81) matrix: dense → smooth reconstruction on the dense grid."""
         raise NotImplementedError
 
-    def mask(self, spectra):
+    def mask(self, spectra: ArrayLike) -> jax.Array:
         s = jnp.asarray(spectra)
         if not self.spikes:
             return jnp.zeros(s.shape, dtype=bool)
@@ -45,21 +48,28 @@ class SpikedRepresentation(Representation):
             s, self.threshold, self.max_width, self.min_height, self.min_energy, self.min_abs
         )
 
-    def encode(self, spectra, params=None, state=None):
+    def encode(
+        self, spectra: ArrayLike, params: dict | None = None, state: Any = None
+    ) -> tuple[jax.Array, jax.Array]:
         spectra = jnp.asarray(spectra)
         smooth, spk = split_spikes(spectra, self.mask(spectra))
         proj = jnp.asarray(self.smooth_projector(), jnp.result_type(spectra, jnp.float32))
         return smooth @ proj.T, spk
 
-    def multiply(self, a, b, state=None):
+    def multiply(
+        self,
+        a: tuple[jax.Array, jax.Array],
+        b: tuple[jax.Array, jax.Array],
+        state: Any = None,
+    ) -> tuple[jax.Array, jax.Array]:
         (sa, pa), (sb, pb) = a, b
         return sa * sb, pa * sb + sa * pb + pa * pb
 
-    def to_xyz(self, coeffs, state=None):
+    def to_xyz(self, coeffs: tuple[jax.Array, jax.Array], state: Any = None) -> jax.Array:
         smooth, spk = coeffs
         return dense_to_xyz(smooth + spk)
 
-    def stored_size(self, spectra):
+    def stored_size(self, spectra: ArrayLike) -> jax.Array:
         return self.n + 2 * jnp.sum(self.mask(spectra), axis=-1)
 
     @property

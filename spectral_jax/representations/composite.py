@@ -54,7 +54,34 @@ def _projector(m: int, basis: str) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class Composite(SpikedRepresentation):
-    """CS-m: series smooth part + exact spikes."""
+    """CS-m, Sun's composite model: a series smooth part plus exact spikes.
+
+    The smooth part is the least-squares fit of m series coefficients on the dense grid
+    (:func:`series_basis`), the spikes are kept exactly (wavelength and height; two stored
+    values each), found by relative-gradient segmentation (Deville et al. 1994;
+    :func:`spectral_jax.representations.spike_mask`).
+
+    Parameters
+    ----------
+    samples : int
+        m, the number of series coefficients (1…81).
+    basis : {"cosine", "fourier"}
+        ``"cosine"`` (default): the cosine series of the mirrored signal, which does not
+        ring at the ends of 380–780 nm; ``"fourier"``: Sun's periodic series (period 400 nm).
+    threshold : float
+        Relative-gradient threshold of the segmentation (Sun's 30 %).
+
+    References
+    ----------
+    Y. Sun (2000), "A spectrally based framework for realistic image synthesis", PhD
+    thesis, Simon Fraser University.
+
+    Y. Sun, F. D. Fracchia, M. S. Drew and T. W. Calvert (2001), "A spectrally based
+    framework for realistic image synthesis", The Visual Computer 17(7), 429–444.
+
+    P. M. Deville, S. Merzouk, D. Cazier and J. C. Paul (1994), "Spectral data modeling for a
+    lighting application", Computer Graphics Forum 13(3) (Proc. Eurographics '94).
+    """
 
     samples: int = 7
     basis: str = "cosine"

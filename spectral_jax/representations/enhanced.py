@@ -26,7 +26,25 @@ def _projector(n: int) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class EnhancedRiemann(SpikedRepresentation):
-    """RE-N: RS-N smooth part + exact spikes."""
+    """RE-N, enhanced Riemann summations (the thesis's own method): RS-N + exact spikes.
+
+    The smooth part is RS-N (bin means, piecewise-constant reconstruction); spikes are kept
+    exactly, found by the relative-gradient segmentation of Deville et al. (1994) that Sun's
+    composite model uses (:func:`spectral_jax.representations.spike_mask`), at 20 %. With
+    no spike in either factor a product is exactly RS-N's.
+
+    Parameters
+    ----------
+    samples : int
+        N, the number of bins.
+    threshold : float
+        Relative-gradient threshold of the segmentation (the thesis's 20 %).
+
+    References
+    ----------
+    P. M. Deville, S. Merzouk, D. Cazier and J. C. Paul (1994), "Spectral data modeling for a
+    lighting application", Computer Graphics Forum 13(3) (Proc. Eurographics '94).
+    """
 
     samples: int = 16
     threshold: float = 0.2

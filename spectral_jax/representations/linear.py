@@ -12,9 +12,11 @@ basis): reconstruct, multiply on the dense grid, project back.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from ..colorimetry import bilinear_xyz
 from ._base import Representation, cmfs_like
@@ -24,6 +26,21 @@ FITS = ("scene", "reflectances")
 
 @dataclasses.dataclass(frozen=True)
 class LinearBasis(Representation):
+    """LIN-n: the scene's own SVD basis (see the module docstring).
+
+    Parameters
+    ----------
+    samples : int
+        n, the number of basis functions (1…81).
+    fit : {"scene", "reflectances"}
+        Fit to the illuminants and reflectances of the scene, or to the reflectances only.
+
+    References
+    ----------
+    M. S. Peercy (1993), "Linear color representations for full spectral rendering",
+    Proceedings of SIGGRAPH 93, 191–198.
+    """
+
     samples: int = 8
     fit: str = "scene"
     method = "LIN"
@@ -38,7 +55,7 @@ class LinearBasis(Representation):
     def n(self) -> int:
         return self.samples
 
-    def prepare(self, illuminants, reflectances):
+    def prepare(self, illuminants: ArrayLike, reflectances: ArrayLike) -> dict[str, jax.Array]:
         spectra = jnp.asarray(reflectances).reshape(-1, 81)
         if self.fit == "scene":
             spectra = jnp.concatenate([jnp.asarray(illuminants).reshape(-1, 81), spectra])
@@ -54,19 +71,21 @@ class LinearBasis(Representation):
         v = vt[: self.samples].T  # (81, n)
         return {"basis": v, "tensor": jnp.einsum("li,lj,lk->ijk", v, v, cmfs_like(v))}
 
-    def encode(self, spectra, params=None, state=None):
+    def encode(
+        self, spectra: ArrayLike, params: dict | None = None, state: Any = None
+    ) -> jax.Array:
         return jnp.asarray(spectra) @ state["basis"]
 
-    def decode(self, coeffs, state):
+    def decode(self, coeffs: jax.Array, state: Any) -> jax.Array:
         return coeffs @ state["basis"].T
 
-    def multiply(self, a, b, state=None):
+    def multiply(self, a: jax.Array, b: jax.Array, state: Any = None) -> jax.Array:
         return (self.decode(a, state) * self.decode(b, state)) @ state["basis"]
 
-    def to_xyz(self, coeffs, state=None):
+    def to_xyz(self, coeffs: jax.Array, state: Any = None) -> jax.Array:
         return coeffs @ (state["basis"].T @ cmfs_like(coeffs))
 
-    def product_xyz(self, a, b, state=None):
+    def product_xyz(self, a: jax.Array, b: jax.Array, state: Any = None) -> jax.Array:
         return bilinear_xyz(a, b, state["tensor"])
 
     @property

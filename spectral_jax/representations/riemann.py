@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from typing import Any
 
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from .._grid import WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WAVELENGTHS
 from ..datasets import cmfs
@@ -52,15 +55,17 @@ class RiemannSum(Representation):
     def n(self) -> int:
         return self.samples
 
-    def encode(self, spectra, params=None, state=None):
+    def encode(
+        self, spectra: ArrayLike, params: dict | None = None, state: Any = None
+    ) -> jax.Array:
         spectra = jnp.asarray(spectra)
         enc = jnp.asarray(riemann_matrices(self.samples)[0], jnp.result_type(spectra, jnp.float32))
         return spectra @ enc.T
 
-    def decode(self, coeffs):
+    def decode(self, coeffs: jax.Array) -> jax.Array:
         """Piecewise-constant reconstruction on the dense grid (..., 81)."""
         return coeffs @ jnp.asarray(riemann_matrices(self.samples)[1], coeffs.dtype).T
 
-    def to_xyz(self, coeffs, state=None):
+    def to_xyz(self, coeffs: jax.Array, state: Any = None) -> jax.Array:
         w = riemann_matrices(self.samples)[1].T @ cmfs()
         return coeffs @ jnp.asarray(w, coeffs.dtype)
