@@ -89,7 +89,7 @@ def _read_csv_cached(path: str, key: tuple) -> tuple[tuple[str, ...], np.ndarray
     return tuple(labels), _readonly(arr)
 
 
-def is_csv_path(name) -> bool:
+def is_csv_path(name: object) -> bool:
     """True for a ``.csv`` or ``.csv.gz`` file name (any letter case)."""
     return isinstance(name, str) and name.lower().endswith((".csv", ".csv.gz"))
 

@@ -7,6 +7,7 @@ import gzip
 import io
 import os
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -253,7 +254,7 @@ def _warn_extension(short: list[tuple[str, tuple[float, float]]], total: int) ->
     )
 
 
-def spectra_from_colour(obj) -> tuple[list[str], np.ndarray]:
+def spectra_from_colour(obj: Any) -> tuple[list[str], np.ndarray]:
     """Spectra from colour-science objects, aligned to the dense 380–780 nm, 5 nm grid.
 
     Accepts a ``colour.SpectralDistribution`` (one spectrum; label = its ``name``), a
