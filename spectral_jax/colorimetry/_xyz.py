@@ -158,7 +158,7 @@ def interpolant_tensor_at(nodes: ArrayLike) -> jax.Array:
     dtype = jnp.result_type(nodes, jnp.float32)
     grid = jnp.asarray(WAVELENGTHS, dtype)
     breaks = jnp.sort(jnp.concatenate([grid, nodes.astype(dtype)]))
-    gx, gw = (jnp.asarray(v, dtype) for v in np.polynomial.legendre.leggauss(3))
+    gx, gw = (jnp.asarray(v, dtype)[None, :] for v in np.polynomial.legendre.leggauss(3))
     a, b = breaks[:-1, None], breaks[1:, None]
     x = ((a + b) / 2 + (b - a) / 2 * gx).ravel()
     w = ((b - a) / 2 * gw).ravel()
