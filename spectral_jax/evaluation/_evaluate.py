@@ -400,66 +400,79 @@ class Evaluator:
     ):
         """ΔE for P parameter sets (dict of (P,) arrays): (P,) means or (P, I, K).
 
-        P is padded (repeating the last set) to a power of two and to a multiple of
-        ``devices × chunk``, so batches of nearby sizes share one compiled program, and every
-        set is computed by the same per-chunk program whatever the batch (equal values). The
-        parameter axis is sharded over ``devices`` local devices (default
-        :attr:`devices`, else all local devices: ``jax.local_device_count()``) with a
-        ``Mesh`` and ``NamedSharding``; the values equal a one-device run exactly. For
-        several hosts call ``jax.distributed.initialize()`` first and give each process
-        its share of the parameter sets (:func:`spectral_jax.solvers.grid_search` does).
+        Concrete parameters are evaluated in blocks of :data:`BLOCK` sets, one call of one
+        compiled program per block (the last block padded by repeating its last set): a
+        batch of any size — a sweep group, a grid, a heat map — reuses the one program of
+        this representation and these data shapes, and a set's ΔE does not depend on the
+        batch it came in. Within a block, ``lax.map`` runs over chunks of ``chunk`` sets,
+        ``vmap`` within a chunk (bounded memory).
+
+        The parameter axis is split over ``devices`` local devices (default
+        :attr:`devices`, else ``jax.local_device_count()``): P is padded to a multiple of
+        ``devices × chunk``, each device runs the same single-device program on its shard
+        (dispatched asynchronously, so the devices work concurrently), and the shards are
+        assembled into one global array with a ``NamedSharding`` over a 1-D ``Mesh`` (axis
+        ``"p"``). Running the identical program makes the values equal a one-device run bit
+        for bit. For several hosts call ``jax.distributed.initialize()`` first and give each
+        process its share of the sets (:func:`spectral_jax.solvers.grid_search` does).
+        Traced parameters (under ``jit``/``grad``) run as one traced program instead.
         """
         params = self._canonical(params)
         size = int(jax.tree.leaves(params)[0].shape[0])
-        n_dev = int(devices or self.devices or jax.local_device_count())
-        bucket = bucket_size(size)
-        # the chunk never shrinks with the batch: every batch size runs the same per-chunk
-        # program, so a parameter set's ΔE does not depend on the batch it came in
         chunk = int(max(1, chunk))
+        if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params)):
+            return self._traced_batch(params, size, chunk, reduce)
+        n_dev = int(devices or self.devices or jax.local_device_count())
         step = n_dev * chunk
-        padded = -(-bucket // step) * step
-        traced = any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params))
-        if padded != size:
-            # concrete parameters are padded and the result sliced on the host: eager jnp
-            # ops would compile small programs for every distinct batch size
-            xp = jnp if traced else np
-            params = jax.tree.map(
-                lambda x: jnp.asarray(
-                    xp.concatenate([x, xp.repeat(xp.asarray(x)[-1:], padded - size, 0)])
-                ),
-                params if traced else jax.tree.map(np.asarray, params),
-            )
-        if n_dev > 1 and not traced:
-            out = self._sharded_batch(params, chunk, reduce, n_dev)
-        else:
-            out = _delta_e_batch(self.core_rep, self.white, params, *self._args(), chunk, reduce)
-        if padded == size:
-            return out
-        return out[:size] if traced else jnp.asarray(np.asarray(out)[:size])
-
-    def _sharded_batch(self, params: dict, chunk: int, reduce, n_dev: int):
-        """:meth:`batch` with the parameter axis split over ``n_dev`` local devices.
-
-        The parameters are placed with a ``NamedSharding`` over a 1-D ``Mesh`` (axis
-        ``"p"``); each device then runs the *same* single-device program on its shard
-        (dispatched asynchronously, so the devices work concurrently), and the shards are
-        assembled into one global array with that sharding. Running the identical program
-        makes the values equal a one-device run bit for bit (an SPMD-partitioned
-        ``shard_map`` program fuses differently and differs by rounding, ~1e-13).
-        """
-        from jax.sharding import NamedSharding, PartitionSpec
-
-        mesh = parameter_mesh(n_dev)
-        sharding = NamedSharding(mesh, PartitionSpec("p"))
-        leaves, tree = jax.tree.flatten(jax.device_put(params, sharding))
-        by_device = [{s.device: s.data for s in leaf.addressable_shards} for leaf in leaves]
+        padded = -(-size // step) * step
+        host = jax.tree.map(lambda x: _pad_rows(np.asarray(x), padded), params)
+        block = max(chunk, BLOCK - BLOCK % chunk)
+        share = padded // n_dev
         outs = []
-        for d in mesh.devices.flat:
-            shard = jax.tree.unflatten(tree, [m[d] for m in by_device])
-            args = jax.device_put(self._args(), d)
-            outs.append(_delta_e_batch(self.core_rep, self.white, shard, *args, chunk, reduce))
-        shape = (sum(o.shape[0] for o in outs), *outs[0].shape[1:])
-        return jax.make_array_from_single_device_arrays(shape, sharding, outs)
+        for i, device in enumerate(self._devices(n_dev)):
+            shard = jax.tree.map(lambda x, i=i: x[i * share : (i + 1) * share], host)
+            args = self._args() if n_dev == 1 else jax.device_put(self._args(), device)
+            parts = []
+            for start in range(0, share, block):
+                part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + block], block), shard)
+                part = jax.device_put(part, device)
+                out = _delta_e_batch(self.core_rep, self.white, part, *args, chunk, reduce)
+                parts.append(out[: min(block, share - start)])
+            outs.append(parts[0] if len(parts) == 1 else jnp.concatenate(parts))
+        if n_dev == 1:
+            out = outs[0]
+        else:
+            from jax.sharding import NamedSharding, PartitionSpec
+
+            sharding = NamedSharding(parameter_mesh(n_dev), PartitionSpec("p"))
+            shape = (padded, *outs[0].shape[1:])
+            out = jax.make_array_from_single_device_arrays(shape, sharding, outs)
+        return out if padded == size else jnp.asarray(np.asarray(out)[:size])
+
+    @staticmethod
+    def _devices(n_dev: int):
+        return [None] if n_dev == 1 else list(parameter_mesh(n_dev).devices.flat)
+
+    def _traced_batch(self, params: dict, size: int, chunk: int, reduce):
+        """:meth:`batch` of traced parameters: one program, P padded to a power of two."""
+        padded = -(-bucket_size(size) // chunk) * chunk
+        if padded != size:
+            params = jax.tree.map(
+                lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], padded - size, 0)]), params
+            )
+        out = _delta_e_batch(self.core_rep, self.white, params, *self._args(), chunk, reduce)
+        return out[:size]
+
+
+#: Parameter sets per call of the batched program (:meth:`Evaluator.batch`).
+BLOCK = 256
+
+
+def _pad_rows(x: np.ndarray, rows: int) -> np.ndarray:
+    """``x`` padded to ``rows`` rows by repeating its last row (NumPy, host side)."""
+    if x.shape[0] == rows:
+        return x
+    return np.concatenate([x, np.repeat(x[-1:], rows - x.shape[0], 0)])
 
 
 def evaluate(

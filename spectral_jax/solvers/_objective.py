@@ -234,7 +234,7 @@ def objective_delta_e(static, theta, data):
 
 #: Objective value where the filter is undefined (parameters outside the kernel's domain,
 #: or a support with no dense node): far above any mean ΔE00, with zero gradient, so a line
-#: search backs off; never reported as a mean (:func:`objective_mean` gives NaN there).
+#: search backs off; never reported as a mean (:func:`objective_value_and_mean`: NaN there).
 DEGENERATE_PENALTY = 1.0e4
 
 
@@ -251,19 +251,27 @@ def objective_value(static, theta, data):
     return jnp.where(_flagged(flags), jnp.asarray(DEGENERATE_PENALTY, v.dtype), v)
 
 
-def objective_mean(static, theta, data):
-    """Plain mean ΔE00 at theta; NaN where the filter is undefined (see above)."""
+def objective_value_and_mean(static, theta, data):
+    """(objective, plain mean ΔE00) at theta: the mean is NaN where the filter is undefined
+    (see above). One program gives both (and, differentiated, the gradient)."""
+    TRACE_COUNT["objective"] += 1
+    tail = static[4]
     with collect_filter_violations() as flags:
-        v = jnp.mean(objective_delta_e(static, theta, data))
-    return jnp.where(_flagged(flags), jnp.nan, v)
+        d = objective_delta_e(static, theta, data)
+        v = reduce_delta_e(d, tail and dict(tail))
+    bad = _flagged(flags)
+    return jnp.where(bad, jnp.asarray(DEGENERATE_PENALTY, v.dtype), v), jnp.where(
+        bad, jnp.nan, jnp.mean(d)
+    )
 
 
 @functools.cache
 def _programs(static):
-    """Compiled value, value-and-gradient and mean for one static key (shared)."""
+    """Compiled value and value-and-gradient (with the plain mean as auxiliary output) for
+    one static key, shared by every solver, the final re-evaluation and the reports."""
     value = functools.partial(objective_value, static)
-    mean = jax.jit(functools.partial(objective_mean, static))
-    return jax.jit(value), jax.jit(jax.value_and_grad(value)), mean
+    both = functools.partial(objective_value_and_mean, static)
+    return jax.jit(value), jax.jit(jax.value_and_grad(both, has_aux=True))
 
 
 @dataclasses.dataclass(eq=False)
@@ -370,7 +378,7 @@ class Objective:
             w = np.asarray(check_wavelengths(self.wavelengths, rep.samples), float)
             self.wavelengths = tuple(float(x) for x in w)
             self.data["wavelengths"] = jnp.asarray(w)
-        self._value_jit, self._vg_jit, self._mean_jit = _programs(self.static)
+        self._value_jit, self._vg_jit = _programs(self.static)
 
     @property
     def dim(self) -> int:
@@ -398,12 +406,14 @@ class Objective:
         """Objective and its gradient at theta (counted as one of each)."""
         self.counts["value"] += 1
         self.counts["gradient"] += 1
-        v, g = self._vg_jit(jnp.asarray(theta, float), self.data)
+        (v, _), g = self._vg_jit(jnp.asarray(theta, float), self.data)
         return float(v), np.asarray(g)
 
     def mean(self, theta) -> float:
-        """The plain mean ΔE00 at theta, whatever the tail (not counted: a report value)."""
-        return float(self._mean_jit(jnp.asarray(theta, float), self.data))
+        """The plain mean ΔE00 at theta, whatever the tail (not counted: a report value;
+        computed by the shared value-and-gradient program)."""
+        (_, m), _ = self._vg_jit(jnp.asarray(theta, float), self.data)
+        return float(m)
 
     def params(self, theta) -> dict[str, Any]:
         """theta → all parameters as plain floats (free and fixed; dotted names for separate
