@@ -406,13 +406,22 @@ class Objective:
         """Objective and its gradient at theta (counted as one of each)."""
         self.counts["value"] += 1
         self.counts["gradient"] += 1
-        (v, _), g = self._vg_jit(jnp.asarray(theta, float), self.data)
+        (v, _), g = self._vg(theta)
         return float(v), np.asarray(g)
+
+    def _vg(self, theta):
+        """The shared value-and-gradient executable (compiled once per static key and
+        shapes, with the solvers' XLA options) at theta."""
+        from ._result import compiled
+
+        theta = jnp.asarray(theta, float)
+        exe, _ = compiled(("value_and_grad", self.static), self._vg_jit, theta, self.data)
+        return exe(theta, self.data)
 
     def mean(self, theta) -> float:
         """The plain mean ΔE00 at theta, whatever the tail (not counted: a report value;
         computed by the shared value-and-gradient program)."""
-        (_, m), _ = self._vg_jit(jnp.asarray(theta, float), self.data)
+        (_, m), _ = self._vg(theta)
         return float(m)
 
     def params(self, theta) -> dict[str, Any]:

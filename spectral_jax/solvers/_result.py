@@ -203,19 +203,28 @@ def finish_starts(
 
 _EXECUTABLES: dict = {}
 
+#: XLA options of the programs that compile far longer than they run — a solver's whole
+#: multi-start loop and the objective's value-and-gradient (a tune runs 0.1–1 s; compiling
+#: took 5–18 s): LLVM optimisation level 0 halves their compile time on CPU for 2–5× their
+#: run time (``python /tmp`` measurement in the closing note of issue 13; the batched
+#: evaluator, which sweeps, keeps the default level).
+SOLVER_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
+
 
 def _signature(args) -> tuple:
     leaves, tree = jax.tree.flatten(args)
     return tree, tuple((np.shape(x), np.dtype(getattr(x, "dtype", type(x))).str) for x in leaves)
 
 
-def compiled(key, jitted, *args):
-    """AOT-compile ``jitted`` for ``args`` once per (key, shapes); return it and the compile
-    time of this call (0.0 when an executable for the same key and shapes already exists)."""
+def compiled(key, jitted, *args, options: Mapping | None = None):
+    """AOT-compile ``jitted`` for ``args`` once per (key, shapes) with XLA ``options``
+    (default :data:`SOLVER_COMPILER_OPTIONS`); return it and the compile time of this call
+    (0.0 when an executable for the same key and shapes already exists)."""
     full = (key, _signature(args))
     if full in _EXECUTABLES:
         return _EXECUTABLES[full], 0.0
     t0 = time.perf_counter()
-    exe = jitted.lower(*args).compile()
+    opts = SOLVER_COMPILER_OPTIONS if options is None else options
+    exe = jitted.lower(*args).compile(dict(opts))
     _EXECUTABLES[full] = exe
     return exe, time.perf_counter() - t0
