@@ -8,8 +8,10 @@ import subprocess
 import sys
 import textwrap
 
-import pytest
-
+#: One subprocess with 4 forced host devices checks 2- and 4-way sharding (``ev.devices``)
+#: against a one-device run: each device runs the same single-device program, so one
+#: process (one import, one compile) covers both device counts.
+DEVICE_COUNTS = (2, 4)
 SCRIPT = textwrap.dedent(
     """
     import json, os, sys
@@ -25,47 +27,51 @@ SCRIPT = textwrap.dedent(
     _, refl = sj.datasets.reflectances("ohta24")
     _, ill = sj.evaluation.resolve_illuminants(["FL2", "FL11"])
     rep = sj.representation("PS", 8, filter="mitchell")
-    one, many = sj.Evaluator(rep, ill, refl), sj.Evaluator(rep, ill, refl)
-    one.devices = 1
-    p = 37  # ragged: padded to 64 = a multiple of n * chunk
+    p = 37  # ragged: padded to a multiple of devices * chunk
     params = {"radius": np.linspace(1.2, 3.5, p), "b": np.linspace(-2, 2, p),
               "c": np.linspace(1, -1, p)}
-    m1, mn = one.batch(params, chunk=4), many.batch(params, chunk=4)
-    d1 = one.batch(params, chunk=4, reduce=None)
-    dn = many.batch(params, chunk=4, reduce=None)
     grids = {"b": (-2, 2, 0.5), "c": (-2, 2, 0.5)}
-    results = []
-    for ev in (one, many):
+
+    def run(devices):
+        ev = sj.Evaluator(rep, ill, refl)
+        ev.devices = devices
         obj = Objective(ev, free=("b", "c"), bounds={"b": (-2, 2), "c": (-2, 2)},
                         fixed={"radius": 2.5})
         r = grid_search(obj, grid=grids, chunk=4, block=32)
-        results.append([r.mean, r.objective, r.params["b"], r.params["c"]])
-    print(json.dumps({
-        "means_equal": bool(np.array_equal(np.asarray(m1), np.asarray(mn))),
-        "pairs_equal": bool(np.array_equal(np.asarray(d1), np.asarray(dn))),
-        "devices_used": len(many.batch({k: v[:32] for k, v in params.items()},
-                                        chunk=4).sharding.device_set),
-        "shape": list(np.shape(dn)),
-        "grid": results,
-    }))
+        used = ev.batch({k: v[:32] for k, v in params.items()}, chunk=4).sharding.device_set
+        return (np.asarray(ev.batch(params, chunk=4)),
+                np.asarray(ev.batch(params, chunk=4, reduce=None)),
+                [r.mean, r.objective, r.params["b"], r.params["c"]], len(used))
+
+    m1, d1, g1, _ = run(1)
+    out = {}
+    for devices in map(int, sys.argv[2:]):
+        mn, dn, gn, used = run(devices)
+        out[devices] = {"means_equal": bool(np.array_equal(m1, mn)),
+                        "pairs_equal": bool(np.array_equal(d1, dn)),
+                        "devices_used": used, "shape": list(np.shape(dn)),
+                        "grid": [g1, gn]}
+    print(json.dumps(out))
     """
 )
 
 
-@pytest.mark.parametrize("n", [2, 4])
-def test_sharded_batch_and_grid_search_equal_single_device(n):
+def test_sharded_batch_and_grid_search_equal_single_device():
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    n = max(DEVICE_COUNTS)
     p = subprocess.run(
-        [sys.executable, "-c", SCRIPT, str(n)],
+        [sys.executable, "-c", SCRIPT, str(n), *map(str, DEVICE_COUNTS)],
         capture_output=True,
         text=True,
         env=env,
         timeout=1200,  # generous: the shared 2-core machine can be heavily loaded
     )
     assert p.returncode == 0, p.stderr[-3000:]
-    out = json.loads(p.stdout.strip().splitlines()[-1])
-    assert out["devices_used"] == n
-    assert out["shape"] == [37, 2, 24]
-    assert out["means_equal"] and out["pairs_equal"]
-    single, sharded = out["grid"]
-    assert single == sharded  # exactly: same best point, same mean ΔE
+    results = json.loads(p.stdout.strip().splitlines()[-1])
+    assert sorted(map(int, results)) == sorted(DEVICE_COUNTS)
+    for devices, out in results.items():
+        assert out["devices_used"] == int(devices), devices
+        assert out["shape"] == [37, 2, 24]
+        assert out["means_equal"] and out["pairs_equal"], devices
+        single, sharded = out["grid"]
+        assert single == sharded, devices  # exactly: same best point, same mean ΔE
