@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 
+import _doctests
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -294,3 +295,27 @@ def test_more_invalid_input():
         sj.evaluate("PS", 16, bad, "ohta24")
     with pytest.raises(ValueError, match="reflectances must be"):
         sj.evaluate("PS", 16, ["A"], np.ones((0, 81)))
+
+
+# -- documentation examples ---------------------------------------------------------------------
+# The package's docstring examples and the README's Python examples (tests/_doctests.py) run
+# here, after the tests above, so they reuse this module's compiled programs.
+
+
+@pytest.mark.parametrize("name", _doctests.MODULES)
+def test_docstring_examples(name):
+    results, report = _doctests.module_examples(name)
+    assert results.attempted > 0, f"{name}: '>>>' in the source but no example found"
+    assert results.failed == 0, report
+
+
+def test_readme_block_parser():
+    text = "a\n```python\n>>> 1 + 1\n2\n```\n```sh\nmake\n```\n```pycon\n>>> x = 1\n```\n"
+    assert _doctests.python_blocks(text) == [(3, ">>> 1 + 1\n2\n"), (10, ">>> x = 1\n")]
+
+
+def test_readme_python_examples():
+    results, report, not_doctest = _doctests.readme_examples()
+    assert results.attempted > 0, "README.md has no Python example"
+    assert not not_doctest, f"README.md blocks at lines {not_doctest} are not in doctest form"
+    assert results.failed == 0, report

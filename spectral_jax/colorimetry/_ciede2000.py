@@ -229,9 +229,11 @@ def ciede2000(
 
     Examples
     --------
-    Pair 1 of Sharma et al.'s Table 1 (ΔE00 = 2.0425):
+    Pair 1 of Sharma et al.'s Table 1 (ΔE00 = 2.0425); jit it once and reuse it (an eager
+    call dispatches operation by operation):
 
-    >>> round(float(ciede2000([50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485])), 4)
+    >>> delta_e = jax.jit(ciede2000)
+    >>> round(float(delta_e([50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485])), 4)
     2.0425
     """
     lab1 = jnp.asarray(lab1)

@@ -1,4 +1,8 @@
-"""Every docstring example in the package, and the README's Python examples, run as doctests.
+"""Run the package's docstring examples and the README's Python examples as doctests.
+
+The tests live at the end of ``tests/test_evaluate.py``, after the evaluation tests, so
+that under ``pytest-xdist --dist loadfile`` they run in the same process and reuse the
+programs those tests compiled (the SPEC §5 Mitchell figure, the colour-science inputs).
 
 The README's ```pycon / ```python blocks are run verbatim, in order, in one namespace (a
 later block may use names an earlier one defined); every such block must be in doctest form
@@ -13,8 +17,6 @@ import doctest
 import importlib
 import re
 from pathlib import Path
-
-import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "spectral_jax"
@@ -40,16 +42,13 @@ def _run(tests: list[doctest.DocTest]) -> tuple[doctest.TestResults, str]:
     return runner.summarize(verbose=False), "".join(out)
 
 
-@pytest.mark.parametrize("name", MODULES)
-def test_module_docstring_examples(name):
+def module_examples(name: str) -> tuple[doctest.TestResults, str]:
+    """(results, failure report) of every docstring example of module ``name``."""
     module = importlib.import_module(name)
-    tests = [t for t in doctest.DocTestFinder().find(module) if t.examples]
-    results, report = _run(tests)
-    assert results.attempted > 0, f"{name}: '>>>' in the source but no example found"
-    assert results.failed == 0, report
+    return _run([t for t in doctest.DocTestFinder().find(module) if t.examples])
 
 
-def readme_python_blocks(text: str) -> list[tuple[int, str]]:
+def python_blocks(text: str) -> list[tuple[int, str]]:
     """(first line number, text) of every ```python / ```pycon block of a Markdown text."""
     blocks, lang, start, lines = [], None, 0, []
     for number, line in enumerate(text.splitlines(), start=1):
@@ -65,23 +64,17 @@ def readme_python_blocks(text: str) -> list[tuple[int, str]]:
     return blocks
 
 
-def test_readme_block_parser():
-    text = "a\n```python\n>>> 1 + 1\n2\n```\n```sh\nmake\n```\n```pycon\n>>> x = 1\n```\n"
-    assert readme_python_blocks(text) == [(3, ">>> 1 + 1\n2\n"), (10, ">>> x = 1\n")]
-
-
-def test_readme_python_examples():
-    blocks = readme_python_blocks(README.read_text(encoding="utf-8"))
-    assert blocks, "README.md has no Python example"
+def readme_examples(path: Path = README) -> tuple[doctest.TestResults, str, list[int]]:
+    """(results, failure report, first lines of blocks not in doctest form) of a README."""
+    blocks = python_blocks(path.read_text(encoding="utf-8"))
     not_doctest = [start for start, block in blocks if not block.lstrip().startswith(">>>")]
-    assert not not_doctest, f"README.md blocks at lines {not_doctest} are not in doctest form"
-    # one doctest over the README with every line outside the blocks blanked: one namespace,
-    # and the reported line numbers are the README's
-    lines = [""] * (max(start + block.count("\n") for start, block in blocks) + 1)
+    # one doctest over the file with every line outside the blocks blanked: one namespace,
+    # and the reported line numbers are the file's
+    lines = [""] * (max((start + block.count("\n") for start, block in blocks), default=0) + 1)
     for start, block in blocks:
         lines[start - 1 : start - 1 + block.count("\n")] = block.splitlines()
     test = doctest.DocTestParser().get_doctest(
-        "\n".join(lines), {"__name__": "README"}, "README.md", str(README), 0
+        "\n".join(lines), {"__name__": "README"}, path.name, str(path), 0
     )
     results, report = _run([test])
-    assert results.failed == 0, report
+    return results, report, not_doctest
