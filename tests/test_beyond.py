@@ -17,7 +17,7 @@ from spectral_jax.colorimetry import (
     interpolant_tensor_at,
 )
 from spectral_jax.datasets import cmfs
-from spectral_jax.evaluation import TRACE_COUNT
+from spectral_jax.evaluation import delta_e_traces
 from spectral_jax.filters import FILTER_KERNELS, kernel, resampling_matrix, target_spacing
 from spectral_jax.filters._resample import extended_grid
 from spectral_jax.representations import PointSampling
@@ -273,10 +273,10 @@ def test_no_knob_retraces_when_its_values_change(scene):
     for name, (rep, p) in reps.items():
         ev = sj.Evaluator(rep, illum, refl)
         ev.delta_e(p)
-        before = TRACE_COUNT["delta_e"]
+        before = delta_e_traces()
         for scale in (0.9, 1.1, 1.3):
             q = jax.tree.map(lambda v, a=scale: np.asarray(v) * a, p)
             if "wavelengths" in q:
                 q["wavelengths"] = np.linspace(380, 780, 8) + np.r_[0, np.full(6, 3.0 * scale), 0]
             ev.delta_e(q)
-        assert TRACE_COUNT["delta_e"] == before, name
+        assert delta_e_traces() == before, name

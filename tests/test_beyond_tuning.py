@@ -12,7 +12,7 @@ import spectral_jax as sj
 from spectral_jax.colorimetry._quadrature import gauss_wavelengths
 from spectral_jax.datasets import cmfs
 from spectral_jax.representations import PointSampling
-from spectral_jax.solvers import TRACE_COUNT, Objective, TuneResult, tune
+from spectral_jax.solvers import Objective, TuneResult, objective_traces, tune
 from spectral_jax.solvers._objective import logits_from_wavelengths, wavelengths_from_logits
 from spectral_jax.study._errors import ConfigError
 from spectral_jax.study.optimise import _baseline, validate_optimise
@@ -84,10 +84,10 @@ def test_objective_over_separate_filters_and_wavelengths(scene):
     np.testing.assert_allclose(spec["wavelengths"], w)
     # new values of every knob reuse the compiled program
     ob.value_and_grad(theta)
-    before = TRACE_COUNT["objective"]
+    before = objective_traces()
     for k in range(3):
         ob.value_and_grad(theta + 0.1 * (k + 1))
-    assert TRACE_COUNT["objective"] == before
+    assert objective_traces() == before
     with pytest.raises(ValueError, match="must be > 0"):
         Objective(ev, ["illuminants.radius"], {"illuminants.radius": (0.0, 2.0)})
     with pytest.raises(ValueError, match="grid solver"):

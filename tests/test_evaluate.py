@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import spectral_jax as sj
-from spectral_jax.evaluation import TRACE_COUNT
+from spectral_jax.evaluation import delta_e_traces
 from spectral_jax.filters import FILTER_KERNELS
 from spectral_jax.representations import PointSampling
 
@@ -156,11 +156,11 @@ def test_grad_through_evaluate(builtin, evaluators):
 def test_no_retrace_on_new_parameter_values(evaluators):
     ev = evaluators("mitchell")
     ev.delta_e(_p(("radius", "b", "c"), (2.5, -1.0, 0.5)))  # maybe the first trace
-    before = TRACE_COUNT["delta_e"]
+    before = delta_e_traces()
     for v in ((2.0, 0.0, 0.3), (3.3, 0.7, -0.2), (5.1, -2.0, 1.5)):
         ev.delta_e(_p(("radius", "b", "c"), v))
-    assert TRACE_COUNT["delta_e"] - before <= 1
-    assert TRACE_COUNT["delta_e"] == before  # in fact none
+    assert delta_e_traces() - before <= 1
+    assert delta_e_traces() == before  # in fact none
 
 
 def test_every_kind_shares_one_program(evaluators):
@@ -168,10 +168,10 @@ def test_every_kind_shares_one_program(evaluators):
     compiled program, and each still gives its own kernel's value."""
     from spectral_jax.evaluation._evaluate import _delta_e_batch
 
-    values, before = [], TRACE_COUNT["delta_e"]
+    values, before = [], delta_e_traces()
     for kind in FILTER_KERNELS:
         values.append(float(evaluators(kind).mean({"radius": 1.5})))
-    assert TRACE_COUNT["delta_e"] - before <= 1
+    assert delta_e_traces() - before <= 1
     assert len(set(values)) == len(values)  # eight different kernels, eight different means
     ev = evaluators("lanczos")
     before_batch = _delta_e_batch._cache_size()
@@ -269,10 +269,10 @@ def test_parameter_types_share_one_program():
         sj.representation("PS", 8, filter="tent"), sj.datasets.illuminant("A")[None], r
     )
     ev.delta_e({"radius": 2.0})
-    before = TRACE_COUNT["delta_e"]
+    before = delta_e_traces()
     for v in (3, np.float64(2.5), jnp.asarray(1.5, jnp.float32), jnp.asarray([2.0])[0]):
         ev.delta_e({"radius": v})
-    assert TRACE_COUNT["delta_e"] == before
+    assert delta_e_traces() == before
 
 
 def test_float32_inputs_stay_float32_for_every_method():

@@ -208,12 +208,11 @@ def test_unknown_method_and_options():
 def test_representation_is_a_static_jit_argument():
     traces = []
 
-    @jax.jit
-    def enc(x, rep):
+    def encode(x, rep):
         traces.append(rep)
         return rep.encode(x)
 
-    enc = jax.jit(enc.__wrapped__, static_argnums=1)
+    enc = jax.jit(encode, static_argnums=1)
     x = jnp.linspace(0.1, 0.9, 81)
     a = enc(x, PointSampling(16))
     b = enc(x, PointSampling(samples=16))  # equal value → cache hit

@@ -6,15 +6,14 @@ import numpy as np
 import pytest
 
 import spectral_jax as sj
-from spectral_jax.evaluation import TRACE_COUNT as EVAL_TRACES
-from spectral_jax.evaluation import Evaluator, resolve_illuminants
+from spectral_jax.evaluation import Evaluator, delta_e_traces, resolve_illuminants
 from spectral_jax.representations import PointSampling
 from spectral_jax.solvers import (
-    TRACE_COUNT,
     Objective,
     grid_points,
     lse_tail,
     make_starts,
+    objective_traces,
     reduce_delta_e,
     smooth_quantile,
     tune,
@@ -60,21 +59,21 @@ def test_bfgs_deterministic_and_inside_bounds(objective):
 
 def test_value_never_recompiles(objective):
     objective.value([2.5, -1.0, 0.5])
-    traces, eval_traces = TRACE_COUNT["objective"], EVAL_TRACES["delta_e"]
+    traces, eval_traces = objective_traces(), delta_e_traces()
     for theta in ([2.0, 0.3, 0.3], [3.1, -1.2, 0.1], [7.0, 2.0, -2.0]):
         objective.value(theta)
         objective.value_and_grad(theta)
-    assert TRACE_COUNT["objective"] <= traces + 1  # value_and_grad traced at most once
-    assert EVAL_TRACES["delta_e"] <= eval_traces + 1
-    before = TRACE_COUNT["objective"]
+    assert objective_traces() <= traces + 1  # value_and_grad traced at most once
+    assert delta_e_traces() <= eval_traces + 1
+    before = objective_traces()
     for theta in ([2.2, 0.0, 0.0], [4.0, 1.0, 1.0]):
         objective.value(theta)
         objective.value_and_grad(theta)
-    assert TRACE_COUNT["objective"] == before
+    assert objective_traces() == before
     # another objective of the same kind and shapes (other bounds) shares the program
     other = Objective(objective.evaluator, ("radius", "b", "c"), {**BOUNDS, "b": (-1, 1)})
     other.value([2.5, 0.0, 0.0])
-    assert TRACE_COUNT["objective"] == before
+    assert objective_traces() == before
 
 
 def test_on_bound_when_optimum_outside_box(objective):
@@ -88,14 +87,14 @@ def test_on_bound_when_optimum_outside_box(objective):
     g = tune(boxed, "grid", grid={"radius": [0.6, 1.2, 0.3], "b": [-1, 1, 1], "c": [0, 1, 1]})
     assert g.params["radius"] == pytest.approx(1.2) and g.on_bound
     # host-driven L-BFGS-B on the objective's shared program: true bounds, exact counts
-    before, traces = dict(boxed.counts), TRACE_COUNT["objective"]
+    before, traces = dict(boxed.counts), objective_traces()
     r = tune(boxed, "scipy-lbfgsb", starts=2, max_steps=10)
     assert r.on_bound and r.params["radius"] == pytest.approx(1.2)
     assert r.evaluations == r.gradient_evaluations == boxed.counts["value"] - before["value"]
     assert r.path[0] == pytest.approx(
         r.starts[int(np.argmin([p["objective"] for p in r.per_start]))]
     )
-    assert TRACE_COUNT["objective"] == traces  # no program of its own: the shared one
+    assert objective_traces() == traces  # no program of its own: the shared one
 
 
 @pytest.mark.slow

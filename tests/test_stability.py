@@ -31,7 +31,7 @@ import spectral_jax as sj
 from spectral_jax._limits import DEFAULT_LIMITS
 from spectral_jax.colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from spectral_jax.datasets import illuminant
-from spectral_jax.evaluation import delta_e_from
+from spectral_jax.evaluation import Prepared, delta_e_from
 from spectral_jax.evaluation._evaluate import _scaled_product_xyz
 from spectral_jax.filters import FILTER_KERNELS
 from spectral_jax.representations import representation
@@ -313,14 +313,14 @@ def _spectra_fns():
     def de(refl):
         xyz, white, k = reference_xyz(refl[None], illum[:, None], "samples")
         w = white[:, 0]
-        arrays = {
-            "illuminants": illum,
-            "reflectances": refl,
-            "lab_ref": xyz_to_lab(xyz, w[:, None]),
-            "white_ref": w,
-            "k": k[:, 0],
-            "state": rep.prepare(illum, refl),
-        }
+        arrays = Prepared(
+            illuminants=illum,
+            reflectances=refl,
+            lab_ref=xyz_to_lab(xyz, w[:, None]),
+            white_ref=w,
+            k=k[:, 0],
+            state=rep.prepare(illum, refl),
+        )
         return delta_e_from(rep, "reference", params, arrays)
 
     return jax.jit(de), jax.jit(jax.grad(lambda r: de(r).sum()))

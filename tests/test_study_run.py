@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from spectral_jax import cli
-from spectral_jax.evaluation import TRACE_COUNT, evaluate
+from spectral_jax.evaluation import delta_e_traces, evaluate
 from spectral_jax.study import RESULT_COLUMNS, RunDirError, run_study
 from spectral_jax.study import runner as runner_mod
 
@@ -144,9 +144,9 @@ def test_group_compiles_once(tmp_path):
             }
         ],
     }
-    before = TRACE_COUNT["delta_e"]
+    before = delta_e_traces()
     run_study(cfg, tmp_path, progress=False)  # 3 batches of 2 (padded), one trace
-    assert TRACE_COUNT["delta_e"] - before == 1
+    assert delta_e_traces() - before == 1
 
 
 def test_resume_after_interruption(tmp_path, monkeypatch, reference_run):

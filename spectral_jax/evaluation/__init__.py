@@ -2,12 +2,13 @@
 
 from ._choose import Candidate, cheapest_representation, rank_representations
 from ._evaluate import (
-    ARRAY_NAMES,
-    TRACE_COUNT,
     WHITE_MODES,
     Evaluator,
+    Prepared,
     check_wavelengths,
     delta_e_from,
+    delta_e_program,
+    delta_e_traces,
     evaluate,
     resolve_filter,
     resolve_illuminants,
@@ -17,13 +18,14 @@ from ._evaluate import (
 from ._stats import STAT_NAMES, summary_statistics
 
 __all__ = [
-    "ARRAY_NAMES",
+    "Prepared",
     "delta_e_from",
+    "delta_e_program",
+    "delta_e_traces",
     "Candidate",
     "cheapest_representation",
     "rank_representations",
     "STAT_NAMES",
-    "TRACE_COUNT",
     "WHITE_MODES",
     "Evaluator",
     "evaluate",

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -27,9 +28,6 @@ from ..representations import Representation, representation
 
 WHITE_MODES = ("reference", "represented")
 _INT = jnp.int32
-
-#: Incremented each time the core is traced (tests count retraces with it).
-TRACE_COUNT = {"delta_e": 0}
 
 
 #: Methods whose colour is a bilinear form of two coefficient arrays (illuminant, reflectance).
@@ -66,40 +64,43 @@ def _test_lab(rep: Representation, white: str, params, illum, refl, white_ref, k
     return xyz_to_lab(xyz, w[:, None, :])
 
 
-#: Names of the prepared (parameter-free) arrays, in the order the core takes them.
-ARRAY_NAMES = ("illuminants", "reflectances", "lab_ref", "white_ref", "k", "state")
+class Prepared(NamedTuple):
+    """The parameter-free arrays of a scenario (a pytree: may be traced or device-put)."""
+
+    illuminants: Any  # (I, 81)
+    reflectances: Any  # (K, 81)
+    lab_ref: Any  # (I, K, 3) reference Lab
+    white_ref: Any  # (I, 3) reference white XYZ
+    k: Any  # (I,) normalising factors
+    state: Any  # the representation's prepared state (e.g. a fitted basis), or None
 
 
-def delta_e_from(rep: Representation, white: str, params, arrays: Mapping):
-    """ΔE00 (I, K) from prepared ``arrays`` (:data:`ARRAY_NAMES`; may be traced). Pure."""
-    illum, refl, lab_ref, white_ref, k, state = (arrays[n] for n in ARRAY_NAMES)
+def delta_e_from(rep: Representation, white: str, params, arrays: Prepared):
+    """ΔE00 (I, K) of ``rep`` at ``params`` from :class:`Prepared` ``arrays`` (may be
+    traced). Pure: the one body behind every compiled evaluation."""
+    illum, refl, lab_ref, white_ref, k, state = arrays
     return ciede2000(lab_ref, _test_lab(rep, white, params, illum, refl, white_ref, k, state))
 
 
-@functools.partial(jax.jit, static_argnames=("rep", "white"))
-def _delta_e(rep, white, params, illum, refl, lab_ref, white_ref, k, state):
-    TRACE_COUNT["delta_e"] += 1
-    return ciede2000(lab_ref, _test_lab(rep, white, params, illum, refl, white_ref, k, state))
+#: :func:`delta_e_from` as the compiled evaluations trace it (single set and batched):
+#: ``equinox.debug.get_num_traces(delta_e_program)`` counts the traces (tests check that
+#: new parameter values never retrace).
+delta_e_program = eqx.debug.assert_max_traces(delta_e_from, max_traces=None)
+_delta_e = jax.jit(delta_e_program, static_argnums=(0, 1))
+
+
+def delta_e_traces() -> int:
+    """How often the evaluations (single and batched) have been traced (``equinox.debug``)."""
+    return eqx.debug.get_num_traces(delta_e_program)
 
 
 @functools.partial(jax.jit, static_argnames=("rep", "white", "chunk", "reduce"))
-def _delta_e_batch(rep, white, params, illum, refl, lab_ref, white_ref, k, state, chunk, reduce):
+def _delta_e_batch(rep, white, params, arrays: Prepared, chunk: int, reduce):
     """ΔE of P parameter sets, P a multiple of ``chunk``: ``lax.map`` over chunks of
     ``chunk`` sets, ``vmap`` within a chunk (bounded memory)."""
-    one = functools.partial(
-        _delta_e.__wrapped__,
-        rep,
-        white,
-        illum=illum,
-        refl=refl,
-        lab_ref=lab_ref,
-        white_ref=white_ref,
-        k=k,
-        state=state,
-    )
 
     def f(p):
-        d = one(p)
+        d = delta_e_program(rep, white, p, arrays)
         return jnp.mean(d) if reduce == "mean" else d
 
     size = jax.tree.leaves(params)[0].shape[0]
@@ -340,26 +341,41 @@ class Evaluator:
         self.rep, self.white = rep, white
         self.illuminant_labels, illuminants = resolve_illuminants(illuminants)
         self.reflectance_labels, reflectances = resolve_reflectances(reflectances)
-        self.illuminants = jnp.asarray(illuminants)
-        self.reflectances = jnp.asarray(reflectances)
+        illuminants, reflectances = jnp.asarray(illuminants), jnp.asarray(reflectances)
+        check_luminance(illuminants)
         product = getattr(rep, "product", "samples")
-        check_luminance(self.illuminants)
-        self.lab_ref, self.white_ref, self.k = _reference(
-            self.illuminants, self.reflectances, product
-        )
-        self.state = rep.prepare(self.illuminants, self.reflectances)
+        lab_ref, white_ref, k = _reference(illuminants, reflectances, product)
+        state = rep.prepare(illuminants, reflectances)
+        #: The prepared arrays (:class:`Prepared`), what every compiled evaluation takes.
+        self.arrays = Prepared(illuminants, reflectances, lab_ref, white_ref, k, state)
         # a shared, sampled filter runs with its kind as data: one compiled program for
         # every kind (filters.INDEXED); ``rep`` stays what the caller gave
         to_data = getattr(rep, "with_kind_as_data", None)
         self.core_rep = to_data() if to_data is not None else rep
 
     @property
-    def arrays(self) -> dict:
-        """The prepared arrays by name (:data:`ARRAY_NAMES`), for :func:`delta_e_from`."""
-        return {n: getattr(self, n) for n in ARRAY_NAMES}
+    def illuminants(self):
+        return self.arrays.illuminants
 
-    def _args(self):
-        return tuple(getattr(self, n) for n in ARRAY_NAMES)
+    @property
+    def reflectances(self):
+        return self.arrays.reflectances
+
+    @property
+    def lab_ref(self):
+        return self.arrays.lab_ref
+
+    @property
+    def white_ref(self):
+        return self.arrays.white_ref
+
+    @property
+    def k(self):
+        return self.arrays.k
+
+    @property
+    def state(self):
+        return self.arrays.state
 
     def _canonical(self, params: Mapping) -> dict:
         """Parameters as arrays of the evaluator's float dtype (not weakly typed), so a
@@ -383,7 +399,7 @@ class Evaluator:
     def delta_e(self, params: Mapping | None = None):
         """ΔE00 (I, K) for one parameter set (dict of scalars; ``{}`` for none)."""
         params = self._canonical(params or {})
-        return _delta_e(self.core_rep, self.white, params, *self._args())
+        return _delta_e(self.core_rep, self.white, params, self.arrays)
 
     def mean(self, params: Mapping | None = None):
         return jnp.mean(self.delta_e(params))
@@ -431,12 +447,12 @@ class Evaluator:
         outs = []
         for i, device in enumerate(self._devices(n_dev)):
             shard = jax.tree.map(lambda x, i=i: x[i * share : (i + 1) * share], host)
-            args = self._args() if n_dev == 1 else jax.device_put(self._args(), device)
+            args = self.arrays if n_dev == 1 else jax.device_put(self.arrays, device)
             parts = []
             for start in range(0, share, block):
                 part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + block], block), shard)
                 part = jax.device_put(part, device)
-                out = _delta_e_batch(self.core_rep, self.white, part, *args, chunk, reduce)
+                out = _delta_e_batch(self.core_rep, self.white, part, args, chunk, reduce)
                 parts.append(out[: min(block, share - start)])
             outs.append(parts[0] if len(parts) == 1 else jnp.concatenate(parts))
         if n_dev == 1:
@@ -460,7 +476,7 @@ class Evaluator:
             params = jax.tree.map(
                 lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], padded - size, 0)]), params
             )
-        out = _delta_e_batch(self.core_rep, self.white, params, *self._args(), chunk, reduce)
+        out = _delta_e_batch(self.core_rep, self.white, params, self.arrays, chunk, reduce)
         return out[:size]
 
 

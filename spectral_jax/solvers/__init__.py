@@ -7,9 +7,9 @@ from ._grid import THESIS_GRID, grid_axes, grid_points, grid_search
 from ._jaxopt import jaxopt_lbfgsb
 from ._objective import (
     TAIL_KINDS,
-    TRACE_COUNT,
     Objective,
     lse_tail,
+    objective_traces,
     reduce_delta_e,
     smooth_quantile,
     validate_tail,
@@ -24,7 +24,6 @@ __all__ = [
     "SOLVERS",
     "TAIL_KINDS",
     "THESIS_GRID",
-    "TRACE_COUNT",
     "Objective",
     "TuneResult",
     "grid_axes",
@@ -34,6 +33,7 @@ __all__ = [
     "jaxopt_lbfgsb",
     "lse_tail",
     "make_starts",
+    "objective_traces",
     "on_bound",
     "optimistix_bfgs",
     "optimistix_lbfgs",

@@ -36,6 +36,7 @@ import functools
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -57,8 +58,11 @@ POSITIVE_PARAMETERS = (
     "radius",
     *(n for s in FILTER_SPECS.values() for n, (lo, _) in s.domain.items() if lo > 0),
 )
-#: Incremented each time an objective's value function is traced (tests count retraces).
-TRACE_COUNT = {"objective": 0}
+
+
+def objective_traces() -> int:
+    """How often the objective functions have been traced (``equinox.debug`` counters)."""
+    return sum(eqx.debug.get_num_traces(f) for f in (objective_value, objective_value_and_mean))
 
 
 def lse_tail(d, temperature: float):
@@ -242,19 +246,19 @@ def _flagged(flags):
     return jnp.any(jnp.stack([jnp.asarray(f) for f in flags])) if flags else False
 
 
+@eqx.debug.assert_max_traces(max_traces=None)  # tests count traces (get_num_traces)
 def objective_value(static, theta, data):
     """The objective at theta (pure, traceable; what every solver compiles)."""
-    TRACE_COUNT["objective"] += 1
     tail = static[4]
     with collect_filter_violations() as flags:
         v = reduce_delta_e(objective_delta_e(static, theta, data), tail and dict(tail))
     return jnp.where(_flagged(flags), jnp.asarray(DEGENERATE_PENALTY, v.dtype), v)
 
 
+@eqx.debug.assert_max_traces(max_traces=None)
 def objective_value_and_mean(static, theta, data):
     """(objective, plain mean ΔE00) at theta: the mean is NaN where the filter is undefined
     (see above). One program gives both (and, differentiated, the gradient)."""
-    TRACE_COUNT["objective"] += 1
     tail = static[4]
     with collect_filter_violations() as flags:
         d = objective_delta_e(static, theta, data)
