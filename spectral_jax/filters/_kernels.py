@@ -297,6 +297,15 @@ def check_filter_params(
             )
 
 
+def check_tuning_domain(kind: str, bounds: Mapping, fixed: Mapping, where: str) -> None:
+    """A tuning box (``name → (lo, hi)``) and fixed values of ``kind`` inside the kernel's
+    domain, else a ValueError naming ``<where>.bounds.<name>`` or ``<where>.fixed``."""
+    for name, (lo, hi) in bounds.items():
+        check_filter_params(kind, {name: lo}, f"{where}.bounds.{name}")
+        check_filter_params(kind, {name: hi}, f"{where}.bounds.{name}")
+    check_filter_params(kind, dict(fixed), f"{where}.fixed")
+
+
 def domain_violation(kind: str, radius, params: dict, max_radius: float):
     """Traced boolean: some parameter is NaN or outside its domain (for ``eqx.error_if``)."""
     radius = jnp.asarray(radius)

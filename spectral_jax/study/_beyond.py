@@ -66,13 +66,10 @@ def _side(kind, spec: dict, where: str, samples, validate_filter) -> dict:
         )
     core = {k: v for k, v in spec.items() if k in FILTER_KEYS}
     out = validate_filter(kind, core, where, samples)
-    from ..filters._kernels import check_filter_params
+    from ..filters._kernels import check_tuning_domain
 
     try:
-        for name, (lo, hi) in out["bounds"].items():
-            check_filter_params(kind, {name: lo}, f"{where}.bounds.{name}")
-            check_filter_params(kind, {name: hi}, f"{where}.bounds.{name}")
-        check_filter_params(kind, out["fixed"], f"{where}.fixed")
+        check_tuning_domain(kind, out["bounds"], out["fixed"], where)
     except ValueError as e:
         raise ConfigError(str(e)) from None
     return {"kind": kind, "weights": weights, **out}

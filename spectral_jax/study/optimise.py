@@ -357,7 +357,7 @@ def _check_budgets_and_domains(out: dict, where: str) -> None:
     """Sizes against :mod:`spectral_jax._limits` and parameters against the kernels' domains
     (``filters.FILTER_DOMAINS``; PS-N's smallest usable radius), before anything runs."""
     from .._limits import check_limit
-    from ..filters._kernels import check_filter_params
+    from ..filters._kernels import check_tuning_domain
     from ..filters._resample import min_radius
 
     check_limit("samples", max(out["samples"]), f"{where}.samples", ConfigError)
@@ -368,10 +368,7 @@ def _check_budgets_and_domains(out: dict, where: str) -> None:
     for kind, f in out["filters"].items():
         at = f"{where}.filters.{kind}"
         try:
-            for name, (lo, hi) in f["bounds"].items():
-                check_filter_params(kind, {name: lo}, f"{at}.bounds.{name}")
-                check_filter_params(kind, {name: hi}, f"{at}.bounds.{name}")
-            check_filter_params(kind, f["fixed"], f"{at}.fixed")
+            check_tuning_domain(kind, f["bounds"], f["fixed"], at)
         except ValueError as e:
             raise ConfigError(str(e)) from None
         lo_r = f["bounds"]["radius"][0] if "radius" in f["bounds"] else f["fixed"].get("radius")
