@@ -95,12 +95,14 @@ def delta_e_traces() -> int:
 
 
 @functools.partial(jax.jit, static_argnames=("rep", "white", "chunk", "reduce"))
-def _delta_e_batch(rep, white, params, arrays: Prepared, chunk: int, reduce):
+def _delta_e_batch(rep, white, params, shared, arrays: Prepared, chunk: int, reduce):
     """ΔE of P parameter sets, P a multiple of ``chunk``: ``lax.map`` over chunks of
-    ``chunk`` sets, ``vmap`` within a chunk (bounded memory)."""
+    ``chunk`` sets, ``vmap`` within a chunk (bounded memory). ``shared`` holds parameters
+    common to every set (the kind index: unbatched, ``lax.switch`` stays a branch instead of
+    computing every kernel and selecting)."""
 
     def f(p):
-        d = delta_e_program(rep, white, p, arrays)
+        d = delta_e_program(rep, white, {**p, **shared}, arrays)
         return jnp.mean(d) if reduce == "mean" else d
 
     size = jax.tree.leaves(params)[0].shape[0]
@@ -436,8 +438,11 @@ class Evaluator:
         params = self._canonical(params)
         size = int(jax.tree.leaves(params)[0].shape[0])
         chunk = int(max(1, chunk))
+        shared = {}
+        if "kind_index" in params:  # one kind per batch (an Evaluator has one kind)
+            shared["kind_index"] = params.pop("kind_index")[0]
         if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params)):
-            return self._traced_batch(params, size, chunk, reduce)
+            return self._traced_batch(params, shared, size, chunk, reduce)
         n_dev = int(devices or self.devices or jax.local_device_count())
         step = n_dev * chunk
         padded = -(-size // step) * step
@@ -452,7 +457,7 @@ class Evaluator:
             for start in range(0, share, block):
                 part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + block], block), shard)
                 part = jax.device_put(part, device)
-                out = _delta_e_batch(self.core_rep, self.white, part, args, chunk, reduce)
+                out = _delta_e_batch(self.core_rep, self.white, part, shared, args, chunk, reduce)
                 parts.append(out[: min(block, share - start)])
             outs.append(parts[0] if len(parts) == 1 else jnp.concatenate(parts))
         if n_dev == 1:
@@ -469,14 +474,14 @@ class Evaluator:
     def _devices(n_dev: int):
         return [None] if n_dev == 1 else list(parameter_mesh(n_dev).devices.flat)
 
-    def _traced_batch(self, params: dict, size: int, chunk: int, reduce):
+    def _traced_batch(self, params: dict, shared: dict, size: int, chunk: int, reduce):
         """:meth:`batch` of traced parameters: one program, P padded to a power of two."""
         padded = -(-bucket_size(size) // chunk) * chunk
         if padded != size:
             params = jax.tree.map(
                 lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], padded - size, 0)]), params
             )
-        out = _delta_e_batch(self.core_rep, self.white, params, self.arrays, chunk, reduce)
+        out = _delta_e_batch(self.core_rep, self.white, params, shared, self.arrays, chunk, reduce)
         return out[:size]
 
 
