@@ -227,6 +227,25 @@ def test_float32_agrees_with_float64(builtin, f_illum):
     # measured: max |ΔE32 − ΔE64| = 8.4e-5 over the 3 × 342 pairs (mean ΔE 0.80912 in both)
     np.testing.assert_allclose(np.asarray(d32, np.float64), np.asarray(d64), rtol=0, atol=5e-4)
     assert abs(float(jnp.mean(d32)) - 0.809) < 5e-4
+    # the same by name, the precision chosen per call (dtype=)
+    by_kwarg = sj.evaluate("PS", 16, F, filter=MITCHELL, dtype="float32")
+    assert by_kwarg.dtype == jnp.float32
+    np.testing.assert_allclose(np.asarray(by_kwarg), np.asarray(d32), rtol=1e-6)
+    with pytest.raises(ValueError, match="dtype must be"):
+        sj.evaluate("PS", 16, F, filter=MITCHELL, dtype="float16")
+
+
+def test_float64_request_without_x64_is_an_error():
+    from spectral_jax.evaluation import compute_dtype
+
+    jax.config.update("jax_enable_x64", False)
+    try:
+        with pytest.raises(ValueError, match="needs 64-bit JAX"):
+            compute_dtype("float64")
+        assert compute_dtype(None) == jnp.float32
+    finally:
+        jax.config.update("jax_enable_x64", True)
+    assert compute_dtype(None) == jnp.float64
 
 
 def test_colour_science_objects_as_input():

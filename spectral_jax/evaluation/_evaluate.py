@@ -334,16 +334,27 @@ class Evaluator:
     :func:`resolve_illuminants` / :func:`resolve_reflectances`): names (``["FL2", "FL7"]``,
     ``"builtin"``), a CSV path, colour-science spectra (one, a list, a dict) or arrays
     (I, 81) / (K, 81) on the 380–780/5 nm grid. ``product`` follows the representation
-    (``interpolants`` for PS changes the reference integral too).
+    (``interpolants`` for PS changes the reference integral too). ``dtype``
+    (``"float32"``/``"float64"``, :func:`compute_dtype`) casts the spectra; ``None`` keeps
+    the arrays' own dtype (JAX's default float for names and lists).
     """
 
-    def __init__(self, rep: Representation, illuminants, reflectances, white="reference"):
+    def __init__(
+        self,
+        rep: Representation,
+        illuminants,
+        reflectances,
+        white: str = "reference",
+        dtype: str | None = None,
+    ):
         if white not in WHITE_MODES:
             raise ValueError(f"unknown white {white!r}; valid: {', '.join(WHITE_MODES)}")
+        dtype = None if dtype is None else compute_dtype(dtype)  # None: keep the inputs'
         self.rep, self.white = rep, white
         self.illuminant_labels, illuminants = resolve_illuminants(illuminants)
         self.reflectance_labels, reflectances = resolve_reflectances(reflectances)
-        illuminants, reflectances = jnp.asarray(illuminants), jnp.asarray(reflectances)
+        illuminants = jnp.asarray(illuminants, dtype)
+        reflectances = jnp.asarray(reflectances, dtype)
         check_luminance(illuminants)
         product = getattr(rep, "product", "samples")
         lab_ref, white_ref, k = _reference(illuminants, reflectances, product)
@@ -496,6 +507,23 @@ def _pad_rows(x: np.ndarray, rows: int) -> np.ndarray:
     return np.concatenate([x, np.repeat(x[-1:], rows - x.shape[0], 0)])
 
 
+def compute_dtype(dtype: str | None):
+    """The float dtype an evaluation computes in: ``None`` → JAX's default float (float32,
+    or float64 after ``jax.config.update("jax_enable_x64", True)``; the CLI enables it
+    unless ``--no-x64``), ``"float32"`` or ``"float64"`` (which needs x64 enabled: JAX
+    would silently compute in float32 otherwise, so that is a ValueError)."""
+    if dtype is None:
+        return jnp.float64 if jax.config.jax_enable_x64 else jnp.float32
+    if str(dtype) not in ("float32", "float64"):
+        raise ValueError(f"dtype must be None, 'float32' or 'float64', got {dtype!r}")
+    if str(dtype) == "float64" and not jax.config.jax_enable_x64:
+        raise ValueError(
+            "dtype='float64' needs 64-bit JAX: call jax.config.update('jax_enable_x64', "
+            "True) at start-up (float32 is JAX's default; accuracy in float32: README)"
+        )
+    return jnp.dtype(str(dtype))
+
+
 def evaluate(
     method: str,
     samples: int,
@@ -505,6 +533,7 @@ def evaluate(
     white: str = "reference",
     product: str = "samples",
     wavelengths=None,
+    dtype: str | None = None,
     **options,
 ):
     """ΔE00 (len(illuminants), K) of ``method``-``samples`` against the dense reference.
@@ -519,6 +548,11 @@ def evaluate(
     ``filter`` may carry ``"weights": "integrated"`` or be ``{"illuminants": F1,
     "reflectances": F2}`` (separate filters, SPEC §4); ``wavelengths`` (N,) places the PS
     samples (strictly increasing in [380, 780] nm; traced values allowed).
+
+    Precision: the Python API computes in JAX's default float — float32 unless the program
+    enabled x64 (``jax.config.update("jax_enable_x64", True)``), while the CLI runs in
+    float64 (``--no-x64`` for float32). ``dtype="float32"``/``"float64"`` chooses per call
+    (:func:`compute_dtype`). float32 agrees with float64 to ~5e-4 ΔE00 (README).
     """
     filter_options, params = resolve_filter(filter, samples)
     kind = filter_options.get("filter") or filter_options.get("separate")
@@ -536,6 +570,7 @@ def evaluate(
     rep = representation(method, samples, **options)
     _, illum = resolve_illuminants(illuminants)
     _, refl = resolve_reflectances(reflectances)
+    dt = compute_dtype(dtype)
     if kind is not None and all(_is_concrete(v) for v in params.values()):
-        rep.sampling_matrix(params, jnp.float64 if jax.config.jax_enable_x64 else jnp.float32)
-    return Evaluator(rep, illum, refl, white).delta_e(params)
+        rep.sampling_matrix(params, dt)
+    return Evaluator(rep, illum, refl, white, dtype=dtype).delta_e(params)
