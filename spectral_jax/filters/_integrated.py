@@ -28,10 +28,11 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from ._kernels import kernel
+from ._kernels import FILTER_SPECS, kernel
 
-#: Kernels that are polynomials of degree ≤ 3 between their breakpoints.
-POLYNOMIAL_KINDS = frozenset({"box", "tent", "welch", "mitchell"})
+#: Kernels that are polynomials of degree ≤ 3 between their breakpoints (the registry's
+#: ``KernelSpec.polynomial``).
+POLYNOMIAL_KINDS = frozenset(k for k, s in FILTER_SPECS.items() if s.polynomial)
 WEIGHT_MODES = ("sampled", "integrated")
 
 

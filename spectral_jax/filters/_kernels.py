@@ -144,6 +144,8 @@ class KernelSpec:
     continuous : the kernel tends to 0 at its cut-off (a radius change moves the weights
         continuously); False for box, Lanczos and Hamming, whose objective is piecewise
         constant in the radius with sampled weights (:mod:`spectral_jax.solvers._tune`).
+    polynomial : a polynomial of degree ≤ 3 between its breakpoints (3-point Gauss–Legendre
+        is then exact for the integrated weights, :mod:`._integrated`).
     """
 
     fn: Callable[..., Any]
@@ -152,6 +154,7 @@ class KernelSpec:
     bounds: Mapping[str, tuple[float, float]]
     thesis_grid: Mapping[str, tuple[float, float, float]]
     continuous: bool
+    polynomial: bool = False
 
 
 _BC_DOMAIN = (-SHAPE_CAP, SHAPE_CAP)
@@ -160,9 +163,9 @@ _POSITIVE_DOMAIN = (1e-6, SHAPE_CAP)
 #: kind → :class:`KernelSpec`. Order is the thesis's. A new filter: one function above and
 #: one entry here (plus its test).
 FILTER_SPECS: dict[str, KernelSpec] = {
-    "box": KernelSpec(kernel_box, {}, {}, {}, {}, continuous=False),
-    "tent": KernelSpec(kernel_tent, {}, {}, {}, {}, continuous=True),
-    "welch": KernelSpec(kernel_welch, {}, {}, {}, {}, continuous=True),
+    "box": KernelSpec(kernel_box, {}, {}, {}, {}, continuous=False, polynomial=True),
+    "tent": KernelSpec(kernel_tent, {}, {}, {}, {}, continuous=True, polynomial=True),
+    "welch": KernelSpec(kernel_welch, {}, {}, {}, {}, continuous=True, polynomial=True),
     "gaussian": KernelSpec(
         kernel_gaussian,
         {"alpha": 1.0},
@@ -178,6 +181,7 @@ FILTER_SPECS: dict[str, KernelSpec] = {
         {"b": (-3.0, 3.0), "c": (-3.0, 3.0)},
         {"b": (-3, 3, 0.2), "c": (-3, 3, 0.2)},
         continuous=True,
+        polynomial=True,
     ),
     "lanczos": KernelSpec(
         kernel_lanczos,
