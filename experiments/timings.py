@@ -1,0 +1,151 @@
+"""Measure the wall times the README quotes, in one run, with the machine they ran on.
+
+    python experiments/timings.py [--write] [--skip-thesis]
+
+Each figure is a fresh process (what a user waits for):
+
+- ``quickstart cold``: ``spectral-jax run configs/quickstart.yaml --no-cache`` (every program
+  compiled);
+- ``quickstart warm``: the same with a persistent compilation cache that an identical run
+  filled just before (``SPECTRAL_JAX_CACHE_DIR``);
+- ``thesis_filters cold``: ``configs/thesis_filters.yaml --no-cache``;
+- ``first tune``: ``import spectral_jax`` → one BFGS ``tune`` (6 starts, PS16 Mitchell, F,
+  342 reflectances, float64), compile included, no persistent cache;
+- ``--help`` and a config with a misspelt key (exit 2).
+
+``--write`` stores the table in ``docs/timings.md`` (the README points there). The load
+average before and after each run is printed: figures from a shared machine are inflated.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CLI = [sys.executable, "-m", "spectral_jax.cli"]
+
+FIRST_TUNE = """
+import time
+t0 = time.perf_counter()
+import jax
+jax.config.update("jax_enable_x64", True)
+from spectral_jax.evaluation import Evaluator
+from spectral_jax.representations import representation
+from spectral_jax.solvers import Objective, tune
+ev = Evaluator(representation("PS", 16, filter="mitchell"), ["FL2", "FL7", "FL11"], "builtin")
+ob = Objective(ev, ("radius", "b", "c"), {"radius": (0.2, 3.0), "b": (-3, 3), "c": (-3, 3)})
+t1 = time.perf_counter()
+r = tune(ob, "optimistix-bfgs", starts=6)
+t2 = time.perf_counter()
+print(f"{t2 - t1:.2f} {r.compile_s:.2f} {r.wall_s:.2f} {r.mean:.4f} {t1 - t0:.2f}")
+"""
+
+
+def _load() -> str:
+    return "/".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def _timed(cmd: list[str], env: dict | None = None, expect: int = 0) -> tuple[float, str]:
+    before = _load()
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    if p.returncode != expect:
+        raise SystemExit(f"{' '.join(cmd)}: exit {p.returncode}\n{p.stderr[-2000:]}")
+    return wall, f"{before} → {_load()}", p.stdout
+
+
+def _run(config: str, out: Path, *extra: str, env=None):
+    wall, load, _ = _timed([*CLI, "run", config, "--out", str(out), "--no-progress", *extra], env)
+    return wall, load
+
+
+def measure(skip_thesis: bool) -> list[tuple[str, str, str]]:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        w, load = _run("configs/quickstart.yaml", tmp / "q-cold", "--no-cache")
+        rows.append(("quickstart cold (`--no-cache`)", f"{w:.1f} s", load))
+        env = {**os.environ, "SPECTRAL_JAX_CACHE_DIR": str(tmp / "cache")}
+        _run("configs/quickstart.yaml", tmp / "q-fill", env=env)
+        w, load = _run("configs/quickstart.yaml", tmp / "q-warm", env=env)
+        rows.append(("quickstart warm (cache filled by an identical run)", f"{w:.1f} s", load))
+        if not skip_thesis:
+            w, load = _run("configs/thesis_filters.yaml", tmp / "t-cold", "--no-cache")
+            rows.append(("thesis_filters cold (`--no-cache`)", f"{w:.1f} s", load))
+        wall, load, out = _timed([sys.executable, "-c", FIRST_TUNE])
+        tune_s, compile_s, solve_s, mean, setup_s = out.split()
+        rows.append(
+            (
+                "first BFGS `tune` (6 starts, PS16 Mitchell, F), fresh process",
+                f"{tune_s} s (compile {compile_s} s, solve {solve_s} s; mean ΔE00 {mean}; "
+                f"imports + Evaluator {setup_s} s)",
+                load,
+            )
+        )
+        wall, load, _ = _timed([*CLI, "--help"])
+        rows.append(("`spectral-jax --help`", f"{wall:.2f} s", load))
+        bad = tmp / "bad.yaml"
+        bad.write_text("name: x\nreflectances: builtin\nilluminants: [A]\nscenarioz: []\n")
+        wall, load, _ = _timed([*CLI, "run", str(bad), "--out", str(tmp / "b")], expect=2)
+        rows.append(("bad top-level key (exit 2)", f"{wall:.2f} s", load))
+        bad.write_text(
+            "name: x\nreflectances: builtin\nilluminants: [A]\n"
+            "scenarios:\n  - {name: a, method: PS, samples: 8, filtr: null}\n"
+        )
+        wall, load, _ = _timed([*CLI, "run", str(bad), "--out", str(tmp / "b")], expect=2)
+        rows.append(("bad key inside a scenario (exit 2)", f"{wall:.2f} s", load))
+    return rows
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} CPU cores ({cpu}), Python {platform.python_version()}"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help="write docs/timings.md")
+    ap.add_argument("--skip-thesis", action="store_true", help="leave out thesis_filters")
+    args = ap.parse_args()
+    rows = measure(args.skip_thesis)
+    stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    lines = [
+        "# Measured wall times",
+        "",
+        f"`python experiments/timings.py --write` on {machine()}, {stamp}; float64. Load",
+        "average (1/5/15 min) before → after each run: above ~1 the machine was shared and",
+        "the figure is inflated.",
+        "",
+        "| what | wall time | load average |",
+        "| --- | --- | --- |",
+        *[f"| {a} | {b} | {c} |" for a, b, c in rows],
+        "",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    if args.write:
+        path = ROOT / "docs" / "timings.md"
+        tmp = path.with_suffix(".md.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+        print(f"→ {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
