@@ -404,10 +404,13 @@ class Evaluator:
             if wavelengths is not None:
                 params["wavelengths"] = wavelengths
 
-        return {
-            k: jax.tree.map(lambda v, k=k: jnp.asarray(v, _INT if k == "kind_index" else dtype), v)
-            for k, v in params.items()
-        }
+        def cast(v, k):
+            want = _INT if k == "kind_index" else dtype
+            if isinstance(v, jax.core.Tracer):
+                return jnp.asarray(v, want)
+            return jnp.asarray(np.asarray(v, want))  # cast on the host: no eager program
+
+        return {k: jax.tree.map(lambda v, k=k: cast(v, k), v) for k, v in params.items()}
 
     def delta_e(self, params: Mapping | None = None):
         """ΔE00 (I, K) for one parameter set (dict of scalars; ``{}`` for none)."""
@@ -450,9 +453,11 @@ class Evaluator:
         size = int(jax.tree.leaves(params)[0].shape[0])
         chunk = int(max(1, chunk))
         shared = {}
+        traced = any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params))
         if "kind_index" in params:  # one kind per batch (an Evaluator has one kind)
-            shared["kind_index"] = params.pop("kind_index")[0]
-        if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params)):
+            index = params.pop("kind_index")
+            shared["kind_index"] = index[0] if traced else np.asarray(index)[0]
+        if traced:
             return self._traced_batch(params, shared, size, chunk, reduce)
         n_dev = int(devices or self.devices or jax.local_device_count())
         step = n_dev * chunk
@@ -469,10 +474,14 @@ class Evaluator:
                 part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + block], block), shard)
                 part = jax.device_put(part, device)
                 out = _delta_e_batch(self.core_rep, self.white, part, shared, args, chunk, reduce)
-                parts.append(out[: min(block, share - start)])
-            outs.append(parts[0] if len(parts) == 1 else jnp.concatenate(parts))
+                parts.append((out, min(block, share - start)))
+            if n_dev == 1:  # on the host: eager slices and concatenations compile programs
+                outs.append(np.concatenate([np.asarray(o)[:m] for o, m in parts]))
+            else:
+                outs.append(jnp.concatenate([o[:m] for o, m in parts]))
         if n_dev == 1:
             out = outs[0]
+            return jnp.asarray(out if padded == size else out[:size])
         else:
             from jax.sharding import NamedSharding, PartitionSpec
 

@@ -21,6 +21,8 @@ Measured on ``builtin`` (342 reflectances) at thresholds 0.3 and 0.2: 0 spectra 
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
@@ -31,6 +33,7 @@ MIN_ENERGY = 0.01
 MIN_ABS = 0.01
 
 
+@functools.partial(jax.jit, static_argnames=("max_width",))
 def spike_mask(
     spectra: ArrayLike,
     threshold: float,
@@ -42,7 +45,8 @@ def spike_mask(
     """Boolean mask (..., 81) of the nodes that belong to a spike.
 
     Relative-gradient segmentation after Deville et al. (1994), with the guards of the
-    module docstring (rules 3–4) against dark, noisy spectra.
+    module docstring (rules 3–4) against dark, noisy spectra. Jitted (``max_width``
+    static): called eagerly, its ~40 small operations would each compile a program.
 
     Parameters
     ----------

@@ -498,7 +498,7 @@ class Objective:
         points (the last padded, so one compiled shape); counts P evaluations."""
         thetas = np.atleast_2d(np.asarray(thetas, float))
         size = thetas.shape[0]
-        block = int(min(block, size))
+        block = int(min(block, 1 << max(0, size - 1).bit_length()))  # power of two: few shapes
         out = []
         for start in range(0, size, block):
             part = thetas[start : start + block]

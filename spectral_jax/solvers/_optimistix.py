@@ -160,7 +160,8 @@ def _minimise(
     out = jax.block_until_ready(exe(u0, objective.data))
     wall_s = time.perf_counter() - t0
     u, f, steps, accepted, ok, paths, n_path = (np.asarray(x) for x in out)
-    thetas = np.asarray(to_theta(jnp.asarray(u), objective.data))
+    lo, hi = objective.lower, objective.upper
+    thetas = lo + (hi - lo) / (1.0 + np.exp(-u))  # to_theta on the host (no eager program)
     result, best = finish_starts(
         objective, name, starts, thetas, f, steps, accepted, ok, wall_s, compile_s
     )
