@@ -252,9 +252,6 @@ def test_yaml_file_and_csv_path_relative_to_it(tmp_path):
 
 
 def test_optimise_section_delegates(monkeypatch):
-    monkeypatch.setitem(sys.modules, "spectral_jax.study.optimise", None)
-    assert "no spectral_jax.study.optimise" in error(cfg(optimise={"solver": "lbfgs"}))
-
     def validate_optimise(section, where="optimise"):
         if "solver" not in section:
             raise ConfigError(f"{where}: missing 'solver'")

@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import hashlib
-import importlib
 import json
 import math
 from collections.abc import Mapping
@@ -315,12 +314,6 @@ def _positive_int(spec: Any, where: str) -> int:
     return int(spec)
 
 
-def optimise_module():
-    """:mod:`spectral_jax.study.optimise`, imported lazily through ``sys.modules`` (so it
-    may be absent, or replaced in tests)."""
-    return importlib.import_module(f"{__package__}.optimise")
-
-
 def _optimise(spec: Any, base_dir: Path) -> dict:
     """Delegate to :mod:`spectral_jax.study.optimise` (imported only when a config asks).
 
@@ -336,15 +329,9 @@ def _optimise(spec: Any, base_dir: Path) -> dict:
             k: ([_abs(x) for x in v] if isinstance(v, list) else _abs(v)) for k, v in gen.items()
         }
         spec = {**spec, "generalise": fixed}
-    try:
-        opt = optimise_module()
-    except ModuleNotFoundError as e:
-        if "optimise" not in str(e):
-            raise
-        raise ConfigError(
-            "optimise: this installation has no spectral_jax.study.optimise; remove the section"
-        ) from None
-    return opt.validate_optimise(dict(spec), where="optimise")
+    from .optimise import validate_optimise  # imported only when a config has the section
+
+    return validate_optimise(dict(spec), where="optimise")
 
 
 def validate_config(

@@ -47,7 +47,7 @@ from ._io import (
     repair_jsonl,
 )
 from ._outdir import Manifest, RunDirError, RunLock, check_out_path, remove_stale_temps
-from .config import config_hash, load_config, optimise_module, validate_config
+from .config import config_hash, load_config, validate_config
 from .scenarios import Group, Scenario, expand_scenarios, plan_groups, row_label
 
 PARTIAL = "results.partial.jsonl"
@@ -392,7 +392,7 @@ def _run_optimise(ctx: dict, progress: bool) -> dict | None:
                 return saved
         except ValueError:
             pass
-    run_optimise = optimise_module().run_optimise
+    from .optimise import run_optimise  # imported only when a config has the section
 
     rows, markdown, figures = [], [], []
     sets = cfg["reflectances"]
