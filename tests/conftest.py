@@ -1,5 +1,7 @@
 """Test-wide JAX settings.
 
+- XLA backend optimisation level 0 (see below): compile time, not run time, is what the
+  suite spends.
 - float64: reference comparisons run in float64 (SPEC: numerics); the library itself must
   work in float32 too (tests that check float32 ask for it explicitly).
 - ``jax_numpy_rank_promotion="raise"``: an operation between arrays of different ranks is
@@ -7,7 +9,17 @@
   (``x[:, None]``, ``jnp.expand_dims``) and a shape bug cannot hide behind promotion.
 """
 
-import jax
+import os
+
+# Tests compile far more than they compute: XLA's LLVM backend at optimisation level 0
+# halves compile time (measured on the 2-core CPU: the suite 349 s → 279 s, CPU 11.4 →
+# 8.4 min). Semantics and HLO fusion are unchanged; only code generation is less
+# optimised. The library's own defaults are untouched (set before JAX starts its backend).
+os.environ["XLA_FLAGS"] = (
+    os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
+).strip()
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_rank_promotion", "raise")
