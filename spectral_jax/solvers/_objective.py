@@ -416,11 +416,20 @@ class Objective:
     def _vg(self, theta):
         """The shared value-and-gradient executable (compiled once per static key and
         shapes, with the solvers' XLA options) at theta."""
+        theta = jnp.asarray(theta, float)
+        exe, _ = self._vg_executable(theta)
+        return exe(theta, self.data)
+
+    def _vg_executable(self, theta):
+        """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
         from ._result import compiled
 
-        theta = jnp.asarray(theta, float)
-        exe, _ = compiled(("value_and_grad", self.static), self._vg_jit, theta, self.data)
-        return exe(theta, self.data)
+        return compiled(("value_and_grad", self.static), self._vg_jit, theta, self.data)
+
+    def compile_value_and_grad(self) -> float:
+        """Compile the shared value-and-gradient program now; the seconds it took (0.0 when
+        it was compiled already). Nothing is evaluated or counted."""
+        return self._vg_executable(jnp.asarray(self.lower, float))[1]
 
     def mean(self, theta) -> float:
         """The plain mean ΔE00 at theta, whatever the tail (not counted: a report value;

@@ -40,14 +40,8 @@ def scipy_lbfgsb(
     lo, hi = objective.lower, objective.upper
     span = hi - lo
     starts = np.atleast_2d(np.asarray(starts, float))
-    # the first call compiles (or loads from the persistent cache) the shared program
-    t0 = time.perf_counter()
-    objective.value_and_grad(starts[0])
-    t1 = time.perf_counter()
-    objective.value_and_grad(starts[0])
-    compile_s = max(0.0, (t1 - t0) - (time.perf_counter() - t1))
-    objective.counts["value"] -= 2
-    objective.counts["gradient"] -= 2
+    # compiles (or loads from the persistent cache) the shared program, if not done yet
+    compile_s = objective.compile_value_and_grad()
 
     def fun(z):
         v, g = objective.value_and_grad(lo + span * z)
