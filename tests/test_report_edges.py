@@ -12,6 +12,7 @@ from types import SimpleNamespace
 import jax
 import numpy as np
 import pytest
+from _markdown import markdown_tables
 
 from spectral_jax.filters import extent_to_radius
 from spectral_jax.study.report import (
@@ -59,15 +60,7 @@ def _sweep():
     return rows
 
 
-def _tables(text):
-    out, block = [], []
-    for line in [*text.splitlines(), ""]:
-        if line.startswith("|"):
-            block.append([c.strip() for c in line.strip().strip("|").split("|")])
-        elif block:
-            out.append((block[0], block[2:]))
-            block = []
-    return out
+_tables = markdown_tables
 
 
 def test_edge_of_grid_winner_is_flagged_in_tables_a1_a2():

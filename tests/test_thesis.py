@@ -53,6 +53,8 @@ def test_evaluate_accepts_extent():
 import re  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from _markdown import markdown_tables  # noqa: E402
+
 from spectral_jax.study import _thesis  # noqa: E402
 from spectral_jax.study._conclusions import check_conclusions, conclusions_markdown  # noqa: E402
 from spectral_jax.study.report import (  # noqa: E402
@@ -167,16 +169,7 @@ def thesis_rows(klass, scale=1.0):
     return rows
 
 
-def _tables(text):
-    """Every markdown table of ``text`` as (header, rows of cells)."""
-    out, block = [], []
-    for line in [*text.splitlines(), ""]:
-        if line.startswith("|"):
-            block.append([c.strip() for c in line.strip().strip("|").split("|")])
-        elif block:
-            out.append((block[0], [b for b in block[2:]]))
-            block = []
-    return out
+_tables = markdown_tables
 
 
 @pytest.mark.parametrize("klass", ["NF", "F"])
