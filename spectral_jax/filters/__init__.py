@@ -1,89 +1,86 @@
 """Resampling filters (SPEC §4): kernels, their registry, and the dense → PS-N operator.
 
-A new filter goes in :mod:`._kernels` as one function plus a ``FILTER_SPECS`` entry
-(:class:`KernelSpec`: defaults, domain, tuning bounds, thesis grid, continuity).
+A new filter goes in :mod:`._kernels` as one function plus a ``FILTER_SPECS`` entry in
+:mod:`._spec` (:class:`KernelSpec`: defaults, domain, tuning bounds, thesis grid,
+continuity). The registry and the grid facts (:mod:`._spec`) import NumPy only; the
+kernels and the resampling operator import JAX. Names are imported on first use (PEP
+562), so reading the registry (e.g. validating a config) does not import JAX.
 """
 
-from ._integrated import WEIGHT_MODES, integrated_weights
-from ._kernels import (
-    FILTER_DOMAINS,
-    FILTER_KERNELS,
-    FILTER_SPECS,
-    INDEXED,
-    KINDS,
-    SHAPE_PARAMETERS,
-    SHAPE_SLOTS,
-    THESIS_EXTENTS,
-    KernelSpec,
-    filter_defaults,
-    filter_parameter_names,
-    filter_spec,
-    indexed_params,
-    kernel,
-    kernel_box,
-    kernel_gaussian,
-    kernel_hamming,
-    kernel_hann,
-    kernel_indexed,
-    kernel_lanczos,
-    kernel_mitchell,
-    kernel_tent,
-    kernel_welch,
-    kind_index,
-    named_params,
-)
-from ._resample import (
-    EDGE_MODES,
-    MAX_RADIUS,
-    collect_filter_violations,
-    extent_to_radius,
-    linear_sampling_matrix,
-    radius_to_extent,
-    resample,
-    resampling_matrix,
-    target_spacing,
-)
-from ._src import ideal_src, ideal_src_matrix, src_factors, src_fir
+from __future__ import annotations
 
-__all__ = [
-    "FILTER_DOMAINS",
-    "FILTER_SPECS",
-    "INDEXED",
-    "KINDS",
-    "KernelSpec",
-    "SHAPE_PARAMETERS",
-    "SHAPE_SLOTS",
-    "THESIS_EXTENTS",
-    "filter_spec",
-    "indexed_params",
-    "kernel_indexed",
-    "kind_index",
-    "named_params",
-    "collect_filter_violations",
-    "EDGE_MODES",
-    "FILTER_KERNELS",
-    "MAX_RADIUS",
-    "WEIGHT_MODES",
-    "extent_to_radius",
-    "filter_defaults",
-    "filter_parameter_names",
-    "ideal_src",
-    "integrated_weights",
-    "ideal_src_matrix",
-    "kernel",
-    "kernel_box",
-    "kernel_gaussian",
-    "kernel_hamming",
-    "kernel_hann",
-    "kernel_lanczos",
-    "kernel_mitchell",
-    "kernel_tent",
-    "kernel_welch",
-    "linear_sampling_matrix",
-    "radius_to_extent",
-    "resample",
-    "resampling_matrix",
-    "src_factors",
-    "src_fir",
-    "target_spacing",
-]
+import importlib
+from typing import Any
+
+#: public name → the submodule that defines it
+_NAMES = {
+    **dict.fromkeys(
+        (
+            "EDGE_MODES",
+            "FILTER_DOMAINS",
+            "FILTER_SPECS",
+            "INDEXED",
+            "KINDS",
+            "MAX_RADIUS",
+            "SHAPE_PARAMETERS",
+            "SHAPE_SLOTS",
+            "THESIS_EXTENTS",
+            "THESIS_GRID",
+            "WEIGHT_MODES",
+            "KernelSpec",
+            "check_filter_params",
+            "extent_to_radius",
+            "filter_defaults",
+            "filter_parameter_names",
+            "filter_spec",
+            "kind_index",
+            "min_radius",
+            "radius_to_extent",
+            "target_spacing",
+        ),
+        "_spec",
+    ),
+    **dict.fromkeys(
+        (
+            "FILTER_KERNELS",
+            "indexed_params",
+            "kernel",
+            "kernel_box",
+            "kernel_gaussian",
+            "kernel_hamming",
+            "kernel_hann",
+            "kernel_indexed",
+            "kernel_lanczos",
+            "kernel_mitchell",
+            "kernel_tent",
+            "kernel_welch",
+            "named_params",
+        ),
+        "_kernels",
+    ),
+    "integrated_weights": "_integrated",
+    **dict.fromkeys(
+        (
+            "collect_filter_violations",
+            "linear_sampling_matrix",
+            "resample",
+            "resampling_matrix",
+        ),
+        "_resample",
+    ),
+    **dict.fromkeys(("ideal_src", "ideal_src_matrix", "src_factors", "src_fir"), "_src"),
+}
+
+__all__ = sorted(_NAMES)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

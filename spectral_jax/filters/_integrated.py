@@ -28,12 +28,12 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from ._kernels import FILTER_SPECS, kernel
+from ._kernels import kernel
+from ._spec import FILTER_SPECS, WEIGHT_MODES  # noqa: F401 - WEIGHT_MODES re-exported
 
 #: Kernels that are polynomials of degree ≤ 3 between their breakpoints (the registry's
 #: ``KernelSpec.polynomial``).
 POLYNOMIAL_KINDS = frozenset(k for k, s in FILTER_SPECS.items() if s.polynomial)
-WEIGHT_MODES = ("sampled", "integrated")
 
 
 def _gauss_legendre(kind: str) -> tuple[np.ndarray, np.ndarray]:

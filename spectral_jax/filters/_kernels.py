@@ -7,13 +7,33 @@ and its shape parameter (double-``where`` on every division by ``r``).
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable, Mapping
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+from ._spec import (  # noqa: F401 - the registry's home (jax-free), re-exported here
+    FILTER_DOMAINS,
+    FILTER_SPECS,
+    INDEXED,
+    KINDS,
+    SHAPE_CAP,
+    SHAPE_PARAMETERS,
+    SHAPE_SLOTS,
+    SLACK,
+    THESIS_EXTENTS,
+    KernelSpec,
+    check_filter_params,
+    check_tuning_domain,
+    filter_defaults,
+    filter_parameter_names,
+    filter_spec,
+    is_tracer,
+    kind_index,
+    parameter_domain,
+)
 
 
 def _safe_r(r):
@@ -118,116 +138,13 @@ def kernel_hamming(x, r):
     return jnp.where(ok & (jnp.abs(x) < r), 0.54 + 0.46 * jnp.cos(jnp.pi * x / rs), 0.0)
 
 
-# -- the registry: every fact about a filter kind, in one place ------------------------------
+# -- the registry ------------------------------------------------------------------------
+# Every fact about a filter kind lives in :mod:`._spec` (jax-free); re-exported here.
 
-#: Largest |shape parameter| accepted (b, c, τ, α): beyond it the normalised weights lose
-#: every digit to cancellation (Mitchell) or the kernel is a delta/box to machine precision.
-SHAPE_CAP = 1e3
-#: The thesis's extents e (dense 5 nm samples; radius 2.5·e/Δ_N, SPEC §4): (start, stop,
-#: step), stop included — the same for every kind.
-THESIS_EXTENTS = (3, 21, 2)
-
-
-@dataclasses.dataclass(frozen=True)
-class KernelSpec:
-    """What the library knows about one filter kind (SPEC §4), declared once.
-
-    Attributes
-    ----------
-    fn : the kernel ``fn(x, r, **shape)``, ``x`` and ``r`` in target spacings.
-    defaults : shape parameters in order, with their defaults (their order is the kind's
-        slot order in :func:`kernel_indexed`).
-    domain : closed interval [lo, hi] of each shape parameter; the radius domain is common
-        to all kinds, ``0 < r ≤ max_radius`` (:func:`parameter_domain`).
-    bounds : default tuning box of each shape parameter (the radius box depends on N).
-    thesis_grid : the thesis's grid of each shape parameter, (start, stop, step).
-    continuous : the kernel tends to 0 at its cut-off (a radius change moves the weights
-        continuously); False for box, Lanczos and Hamming, whose objective is piecewise
-        constant in the radius with sampled weights (:mod:`spectral_jax.solvers._tune`).
-    polynomial : a polynomial of degree ≤ 3 between its breakpoints (3-point Gauss–Legendre
-        is then exact for the integrated weights, :mod:`._integrated`).
-    """
-
-    fn: Callable[..., Any]
-    defaults: Mapping[str, float]
-    domain: Mapping[str, tuple[float, float]]
-    bounds: Mapping[str, tuple[float, float]]
-    thesis_grid: Mapping[str, tuple[float, float, float]]
-    continuous: bool
-    polynomial: bool = False
-
-
-_BC_DOMAIN = (-SHAPE_CAP, SHAPE_CAP)
-_POSITIVE_DOMAIN = (1e-6, SHAPE_CAP)
-
-#: kind → :class:`KernelSpec`. Order is the thesis's. A new filter: one function above and
-#: one entry here (plus its test).
-FILTER_SPECS: dict[str, KernelSpec] = {
-    "box": KernelSpec(kernel_box, {}, {}, {}, {}, continuous=False, polynomial=True),
-    "tent": KernelSpec(kernel_tent, {}, {}, {}, {}, continuous=True, polynomial=True),
-    "welch": KernelSpec(kernel_welch, {}, {}, {}, {}, continuous=True, polynomial=True),
-    "gaussian": KernelSpec(
-        kernel_gaussian,
-        {"alpha": 1.0},
-        {"alpha": _POSITIVE_DOMAIN},
-        {"alpha": (1e-4, 5.0)},
-        {"alpha": (0.05, 5, 0.05)},
-        continuous=True,
-    ),
-    "mitchell": KernelSpec(
-        kernel_mitchell,
-        {"b": 1.0 / 3.0, "c": 1.0 / 3.0},
-        {"b": _BC_DOMAIN, "c": _BC_DOMAIN},
-        {"b": (-3.0, 3.0), "c": (-3.0, 3.0)},
-        {"b": (-3, 3, 0.2), "c": (-3, 3, 0.2)},
-        continuous=True,
-        polynomial=True,
-    ),
-    "lanczos": KernelSpec(
-        kernel_lanczos,
-        {"tau": 2.0},
-        {"tau": _POSITIVE_DOMAIN},
-        {"tau": (0.05, 5.0)},
-        {"tau": (0.05, 5, 0.05)},
-        continuous=False,
-    ),
-    "hann": KernelSpec(kernel_hann, {}, {}, {}, {}, continuous=True),
-    "hamming": KernelSpec(kernel_hamming, {}, {}, {}, {}, continuous=False),
-}
-
-# Views of the registry under the names earlier code and tests use.
-#: kind → (kernel, default shape parameters).
+#: kind → (kernel, default shape parameters): a view of the registry.
 FILTER_KERNELS: dict[str, tuple[Callable[..., Any], dict[str, float]]] = {
     k: (s.fn, dict(s.defaults)) for k, s in FILTER_SPECS.items()
 }
-#: kind → {shape parameter: (lo, hi)}.
-FILTER_DOMAINS: dict[str, dict[str, tuple[float, float]]] = {
-    k: dict(s.domain) for k, s in FILTER_SPECS.items()
-}
-#: Every shape parameter name, in registry order (b, c, τ, α …).
-SHAPE_PARAMETERS: tuple[str, ...] = tuple(
-    dict.fromkeys(p for s in FILTER_SPECS.values() for p in s.defaults)
-)
-
-
-def filter_spec(kind: str) -> KernelSpec:
-    """The :class:`KernelSpec` of ``kind`` (ValueError naming the valid kinds)."""
-    try:
-        return FILTER_SPECS[kind]
-    except (KeyError, TypeError):
-        raise ValueError(
-            f"unknown filter kind {kind!r}; valid kinds: {', '.join(FILTER_SPECS)}"
-        ) from None
-
-
-def filter_parameter_names(kind: str) -> tuple[str, ...]:
-    """Continuous parameters of a filter kind: ``("radius", *shape parameters)``."""
-    return ("radius", *filter_spec(kind).defaults)
-
-
-def filter_defaults(kind: str) -> dict[str, float]:
-    """Default shape parameters of a filter kind."""
-    return dict(filter_spec(kind).defaults)
 
 
 def _entry(kind: str):
@@ -252,89 +169,25 @@ def kernel(kind: str, x, radius, **params):
     return fn(x, jnp.asarray(radius), **{**defaults, **params})
 
 
-# -- parameter domains ----------------------------------------------------------------------
-
-#: Relative tolerance at the closed ends of a domain (a bound rounded to float32 is inside).
-_SLACK = 1e-6
-
-
-def parameter_domain(kind: str, name: str, max_radius: float | None = None) -> tuple:
-    """``(lo, hi, lo_open)`` of parameter ``name`` of filter ``kind``."""
-    _entry(kind)
-    if name == "radius":
-        from ._resample import MAX_RADIUS
-
-        return 0.0, float(MAX_RADIUS if max_radius is None else max_radius), True
-    try:
-        lo, hi = FILTER_DOMAINS[kind][name]
-    except KeyError:
-        raise ValueError(f"filter {kind!r} has no parameter {name!r}") from None
-    return lo, hi, False
-
-
-def _domain_text(lo: float, hi: float, lo_open: bool) -> str:
-    return f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-
-
-def check_filter_params(
-    kind: str, params: dict, where: str = "filter", max_radius: float | None = None
-) -> None:
-    """Raise ValueError naming the parameter, its value and its domain when a concrete value
-    lies outside it (traced values are skipped: :func:`domain_violation` checks those)."""
-    for name, value in params.items():
-        if name == "kind" or _is_tracer(value):
-            continue
-        lo, hi, lo_open = parameter_domain(kind, name, max_radius)
-        v = np.asarray(value, dtype=float)
-        lo_t, hi_t = lo - _SLACK * abs(lo), hi + _SLACK * abs(hi)  # float32 rounding of a bound
-        ok = np.isfinite(v) & (v <= hi_t) & ((v > lo) if lo_open else (v >= lo_t))
-        if not np.all(ok):
-            bad = v[~ok].ravel()[0] if v.ndim else float(v)
-            raise ValueError(
-                f"{where}: {kind} {name}={float(bad):g} is outside its domain "
-                f"{_domain_text(lo, hi, lo_open)}"
-                + (
-                    " (filters.MAX_RADIUS / max_radius: the extended grid's reach)"
-                    if name == "radius"
-                    else f" (filters.FILTER_DOMAINS[{kind!r}])"
-                )
-            )
-
-
-def check_tuning_domain(kind: str, bounds: Mapping, fixed: Mapping, where: str) -> None:
-    """A tuning box (``name → (lo, hi)``) and fixed values of ``kind`` inside the kernel's
-    domain, else a ValueError naming ``<where>.bounds.<name>`` or ``<where>.fixed``."""
-    for name, (lo, hi) in bounds.items():
-        check_filter_params(kind, {name: lo}, f"{where}.bounds.{name}")
-        check_filter_params(kind, {name: hi}, f"{where}.bounds.{name}")
-    check_filter_params(kind, dict(fixed), f"{where}.fixed")
+# -- parameter domains (checked on the host in :mod:`._spec`) ----------------------------
 
 
 def domain_violation(kind: str, radius, params: dict, max_radius: float):
     """Traced boolean: some parameter is NaN or outside its domain (for ``eqx.error_if``)."""
     radius = jnp.asarray(radius)
-    bad = ~((radius > 0) & (radius <= max_radius * (1 + _SLACK)))
+    bad = ~((radius > 0) & (radius <= max_radius * (1 + SLACK)))
     for name, (lo, hi) in FILTER_DOMAINS[kind].items():
         if name in params:
             v = jnp.asarray(params[name])
-            bad = bad | ~((v >= lo - _SLACK * abs(lo)) & (v <= hi + _SLACK * abs(hi)))
+            bad = bad | ~((v >= lo - SLACK * abs(lo)) & (v <= hi + SLACK * abs(hi)))
     return jnp.any(bad)
 
 
-def _is_tracer(x) -> bool:
-    return isinstance(x, jax.core.Tracer)
-
-
 # -- the kind as data --------------------------------------------------------------------------
-
-#: Pseudo-kind of a filter whose kind is data, so one compiled program serves every kind:
-#: ``params["kind_index"]`` (int, the kind's position in :data:`FILTER_SPECS`) and
-#: ``params["shape"]`` (:data:`SHAPE_SLOTS` values in the kind's ``defaults`` order, unused
-#: slots 0). :func:`indexed_params` converts named parameters.
-INDEXED = "indexed"
-KINDS: tuple[str, ...] = tuple(FILTER_SPECS)
-#: Shape-parameter slots of the kind-as-data form (the most any kind has).
-SHAPE_SLOTS = max(len(s.defaults) for s in FILTER_SPECS.values())
+# A filter whose kind is data (pseudo-kind :data:`INDEXED`), so one compiled program serves
+# every kind: ``params["kind_index"]`` (int, the kind's position in :data:`FILTER_SPECS`)
+# and ``params["shape"]`` (:data:`SHAPE_SLOTS` values in the kind's ``defaults`` order,
+# unused slots 0). :func:`indexed_params` converts named parameters.
 
 
 def _slot_array(field: str, fill: float) -> np.ndarray:
@@ -349,12 +202,6 @@ def _slot_array(field: str, fill: float) -> np.ndarray:
 _SLOT_LO, _SLOT_HI = _slot_array("lo", -np.inf), _slot_array("hi", np.inf)
 
 
-def kind_index(kind: str) -> int:
-    """Position of ``kind`` in :data:`FILTER_SPECS` (its ``kind_index``)."""
-    filter_spec(kind)
-    return KINDS.index(kind)
-
-
 def indexed_params(kind: str, params: Mapping) -> dict:
     """Named parameters of ``kind`` (``{"radius": r, "b": …}``; missing shape parameters take
     their defaults) → the kind-as-data form ``{"radius", "kind_index", "shape"}``.
@@ -366,7 +213,7 @@ def indexed_params(kind: str, params: Mapping) -> dict:
     unknown = set(params) - {"radius", *spec.defaults}
     if unknown:
         raise ValueError(f"filter {kind!r}: unknown parameter(s) {sorted(unknown)}")
-    xp = jnp if any(_is_tracer(v) for v in params.values()) else np
+    xp = jnp if any(is_tracer(v) for v in params.values()) else np
     radius = xp.asarray(params["radius"])
     slots = [params.get(n, d) for n, d in spec.defaults.items()]
     slots += [0.0] * (SHAPE_SLOTS - len(slots))
@@ -413,8 +260,8 @@ def kernel_indexed(index, x, radius, shape):
 def domain_violation_indexed(index, radius, shape, max_radius: float):
     """Traced boolean: the kind-as-data parameters are NaN or outside the kind's domain."""
     radius, shape = jnp.asarray(radius), jnp.asarray(shape)
-    bad = ~((radius > 0) & (radius <= max_radius * (1 + _SLACK)))
+    bad = ~((radius > 0) & (radius <= max_radius * (1 + SLACK)))
     lo = jnp.asarray(_SLOT_LO, shape.dtype)[index]
     hi = jnp.asarray(_SLOT_HI, shape.dtype)[index]
-    inside = (shape >= lo - _SLACK * jnp.abs(lo)) & (shape <= hi + _SLACK * jnp.abs(hi))
+    inside = (shape >= lo - SLACK * jnp.abs(lo)) & (shape <= hi + SLACK * jnp.abs(hi))
     return jnp.any(bad) | ~jnp.all(inside)

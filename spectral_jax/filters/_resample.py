@@ -34,41 +34,20 @@ from ._kernels import (
     kernel_indexed,
     named_params,
 )
+from ._spec import (  # noqa: F401 - the grid facts' home, re-exported here
+    EDGE_MODES,
+    MAX_RADIUS,
+    extent_to_radius,
+    min_radius,
+    radius_to_extent,
+    target_spacing,
+)
 
-EDGE_MODES = ("zero", "renormalize")
-#: Largest radius (target spacings) the extended grid covers. The thesis's widest extent,
-#: e = 21, is r = 2.5·21/Δ_N: 0.39 (PS4), 0.92 (PS8), 1.97 (PS16), 4.07 (PS32), far inside.
-MAX_RADIUS = 12.0
 #: A kernel sum at most this fraction of Σ|kernel| counts as empty (no dense node in the
 #: support, or weights cancelling to rounding noise): an error, never a silent fallback.
 _TINY = 1e-6
 #: Σ|k| over a support at most this fraction of the kernel's peak: no node inside it.
 _EMPTY = 1e-9
-
-
-def target_spacing(n: int) -> float:
-    """Δ_N = 400 / (N − 1) nm."""
-    return (WAVELENGTH_MAX - WAVELENGTH_MIN) / (n - 1)
-
-
-def extent_to_radius(extent, n: int):
-    """The thesis's extent e (dense 5 nm samples the window covers) → radius in target
-    spacings of PS-``n``: ``r = 2.5 · e / Δ_N`` (SPEC §4; PS16: e = 3 → 0.28, e = 21 → 1.97).
-
-    The window's half-width is 2.5·e nm; dividing by Δ_N expresses it in target spacings.
-    Works on scalars and arrays (traceable); ``n`` is static.
-    """
-    if int(n) < 2:
-        raise ValueError(f"extent_to_radius: PS-N needs N ≥ 2, got {n}")
-    return extent * (WAVELENGTH_STEP / 2) * (int(n) - 1) / (WAVELENGTH_MAX - WAVELENGTH_MIN)
-
-
-def radius_to_extent(radius, n: int):
-    """Inverse of :func:`extent_to_radius`: ``e = r · Δ_N / 2.5`` (continuous; the thesis's
-    grid has the odd integers 3…21)."""
-    if int(n) < 2:
-        raise ValueError(f"radius_to_extent: PS-N needs N ≥ 2, got {n}")
-    return radius * (WAVELENGTH_MAX - WAVELENGTH_MIN) / ((int(n) - 1) * (WAVELENGTH_STEP / 2))
 
 
 @functools.cache
@@ -247,15 +226,6 @@ def _empty_message(kind: str, n: int, radius: float, ok, params) -> str:
         f" or shape parameters that sum the kernel to zero; PS{n} needs radius > "
         f"{min_radius(n):.4g} (or use no filter: linear interpolation)"
     )
-
-
-@functools.cache
-def min_radius(n: int) -> float:
-    """Smallest radius (target spacings) whose open support reaches a dense node from every
-    target sample of PS-``n``: max over samples of the distance to the nearest node / Δ_N."""
-    lam = np.linspace(WAVELENGTH_MIN, WAVELENGTH_MAX, int(n))
-    d = np.abs(lam[:, None] - WAVELENGTHS[None, :]).min(axis=1)
-    return float(d.max() / target_spacing(int(n)))
 
 
 def resample(
