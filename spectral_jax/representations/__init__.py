@@ -1,61 +1,45 @@
 """Spectral representations (SPEC §3): one module each, a registry and a dispatcher.
 
-A new representation is one module with a frozen ``Representation`` subclass plus an
-entry in ``REPRESENTATION_METHODS``.
+A new representation is one module with a frozen ``Representation`` subclass that takes
+its options from a dataclass in :mod:`._options` (the jax-free home of the method names and
+their options), plus an entry in ``REPRESENTATION_METHODS`` (:mod:`._registry`). Names are
+imported on first use (PEP 562), so reading the options does not import JAX.
 """
 
 from __future__ import annotations
 
-import difflib
+import importlib
 from typing import Any
 
-from ._base import Representation
-from ._segmentation import segment_spikes, spike_mask, split_spikes
-from .composite import Composite, series_basis
-from .enhanced import EnhancedRiemann
-from .linear import LinearBasis
-from .point import PointSampling
-from .riemann import RiemannSum, riemann_matrices
-
-REPRESENTATION_METHODS: dict[str, type[Representation]] = {
-    "PS": PointSampling,
-    "RS": RiemannSum,
-    "CS": Composite,
-    "RE": EnhancedRiemann,
-    "LIN": LinearBasis,
+#: public name → the submodule that defines it
+_NAMES = {
+    "METHOD_OPTIONS": "_options",
+    "check_options": "_options",
+    "REPRESENTATION_METHODS": "_registry",
+    "representation": "_registry",
+    "Representation": "_base",
+    "segment_spikes": "_segmentation",
+    "spike_mask": "_segmentation",
+    "split_spikes": "_segmentation",
+    "Composite": "composite",
+    "series_basis": "composite",
+    "EnhancedRiemann": "enhanced",
+    "LinearBasis": "linear",
+    "PointSampling": "point",
+    "RiemannSum": "riemann",
+    "riemann_matrices": "riemann",
 }
 
-
-def representation(method: str, samples: int, **options: Any) -> Representation:
-    """Build a representation by method name: ``representation("PS", 16, filter="mitchell")``."""
-    key = str(method).upper()
-    if key not in REPRESENTATION_METHODS:
-        close = difflib.get_close_matches(key, REPRESENTATION_METHODS, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ValueError(
-            f"unknown method {method!r}{hint}; valid: {', '.join(REPRESENTATION_METHODS)}"
-        )
-    cls = REPRESENTATION_METHODS[key]
-    if isinstance(samples, bool) or int(samples) != samples:
-        raise ValueError(f"method {key}: samples must be an integer, got {samples!r}")
-    try:
-        return cls(samples=int(samples), **options)
-    except TypeError as e:
-        raise ValueError(f"method {key}: {e}") from None
+__all__ = sorted(_NAMES)
 
 
-__all__ = [
-    "REPRESENTATION_METHODS",
-    "Composite",
-    "EnhancedRiemann",
-    "LinearBasis",
-    "PointSampling",
-    "Representation",
-    "RiemannSum",
-    "representation",
-    "riemann_matrices",
-    "segment_spikes",
-    "series_basis",
-    "spike_mask",
-    "split_spikes",
-]
+def __getattr__(name: str) -> Any:
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

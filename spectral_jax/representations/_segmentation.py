@@ -27,10 +27,7 @@ import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
-MAX_SPIKE_WIDTH = 3
-MIN_HEIGHT = 0.05
-MIN_ENERGY = 0.01
-MIN_ABS = 0.01
+from ._options import MAX_SPIKE_WIDTH, MIN_ABS, MIN_ENERGY, MIN_HEIGHT  # noqa: F401
 
 
 @functools.partial(jax.jit, static_argnames=("max_width",))

@@ -17,24 +17,13 @@ import numpy as np
 from jax.typing import ArrayLike
 
 from ._base import Representation, dense_to_xyz
-from ._segmentation import (
-    MAX_SPIKE_WIDTH,
-    MIN_ABS,
-    MIN_ENERGY,
-    MIN_HEIGHT,
-    spike_mask,
-    split_spikes,
-)
+from ._options import SpikeOptions
+from ._segmentation import spike_mask, split_spikes
 
 
 @dataclasses.dataclass(frozen=True)
-class SpikedRepresentation(Representation):
-    threshold: float = 0.3
-    spikes: bool = True
-    max_width: int = MAX_SPIKE_WIDTH
-    min_height: float = MIN_HEIGHT
-    min_energy: float = MIN_ENERGY
-    min_abs: float = MIN_ABS
+class SpikedRepresentation(SpikeOptions, Representation):
+    """Base of CS and RE: the segmentation options (:class:`~._options.SpikeOptions`)."""
 
     def smooth_projector(self) -> np.ndarray:
         """(81, 81) matrix: dense → smooth reconstruction on the dense grid."""

@@ -16,18 +16,14 @@ import functools
 import numpy as np
 
 from .._grid import WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTHS
+from ._options import BASES, CompositeOptions, check_series  # noqa: F401 - BASES re-exported
 from ._spiked import SpikedRepresentation
-
-BASES = ("cosine", "fourier")
 
 
 @functools.cache
 def series_basis(m: int, basis: str = "cosine") -> np.ndarray:
     """(81, m) basis functions on the dense grid."""
-    if basis not in BASES:
-        raise ValueError(f"unknown basis {basis!r}; valid: {', '.join(BASES)}")
-    if not 1 <= m <= WAVELENGTHS.size:
-        raise ValueError(f"CS needs 1…{WAVELENGTHS.size} coefficients, got {m}")
+    check_series(m, basis)
     u = (WAVELENGTHS - WAVELENGTH_MIN) / (WAVELENGTH_MAX - WAVELENGTH_MIN)
     if basis == "cosine":
         b = np.cos(np.pi * np.arange(m)[None, :] * u[:, None])
@@ -53,7 +49,7 @@ def _projector(m: int, basis: str) -> np.ndarray:
 
 
 @dataclasses.dataclass(frozen=True)
-class Composite(SpikedRepresentation):
+class Composite(CompositeOptions, SpikedRepresentation):
     """CS-m, Sun's composite model: a series smooth part plus exact spikes.
 
     The smooth part is the least-squares fit of m series coefficients on the dense grid
@@ -82,14 +78,6 @@ class Composite(SpikedRepresentation):
     P. M. Deville, S. Merzouk, D. Cazier and J. C. Paul (1994), "Spectral data modeling for a
     lighting application", Computer Graphics Forum 13(3) (Proc. Eurographics '94).
     """
-
-    samples: int = 7
-    basis: str = "cosine"
-    threshold: float = 0.3
-    method = "CS"
-
-    def __post_init__(self):
-        series_basis(self.samples, self.basis)
 
     @property
     def n(self) -> int:

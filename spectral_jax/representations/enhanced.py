@@ -12,6 +12,7 @@ import functools
 
 import numpy as np
 
+from ._options import EnhancedRiemannOptions
 from ._spiked import SpikedRepresentation
 from .riemann import riemann_matrices
 
@@ -25,7 +26,7 @@ def _projector(n: int) -> np.ndarray:
 
 
 @dataclasses.dataclass(frozen=True)
-class EnhancedRiemann(SpikedRepresentation):
+class EnhancedRiemann(EnhancedRiemannOptions, SpikedRepresentation):
     """RE-N, enhanced Riemann summations (the thesis's own method): RS-N + exact spikes.
 
     The smooth part is RS-N (bin means, piecewise-constant reconstruction); spikes are kept
@@ -45,13 +46,6 @@ class EnhancedRiemann(SpikedRepresentation):
     P. M. Deville, S. Merzouk, D. Cazier and J. C. Paul (1994), "Spectral data modeling for a
     lighting application", Computer Graphics Forum 13(3) (Proc. Eurographics '94).
     """
-
-    samples: int = 16
-    threshold: float = 0.2
-    method = "RE"
-
-    def __post_init__(self):
-        riemann_matrices(self.samples)
 
     @property
     def n(self) -> int:

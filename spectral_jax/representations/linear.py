@@ -20,12 +20,11 @@ from jax.typing import ArrayLike
 
 from ..colorimetry import bilinear_xyz
 from ._base import Representation, cmfs_like
-
-FITS = ("scene", "reflectances")
+from ._options import FITS, LinearBasisOptions  # noqa: F401 - FITS re-exported
 
 
 @dataclasses.dataclass(frozen=True)
-class LinearBasis(Representation):
+class LinearBasis(LinearBasisOptions, Representation):
     """LIN-n: the scene's own SVD basis (see the module docstring).
 
     Parameters
@@ -40,16 +39,6 @@ class LinearBasis(Representation):
     M. S. Peercy (1993), "Linear color representations for full spectral rendering",
     Proceedings of SIGGRAPH 93, 191–198.
     """
-
-    samples: int = 8
-    fit: str = "scene"
-    method = "LIN"
-
-    def __post_init__(self):
-        if self.fit not in FITS:
-            raise ValueError(f"unknown fit {self.fit!r}; valid: {', '.join(FITS)}")
-        if not 1 <= self.samples <= 81:
-            raise ValueError(f"LIN needs 1…81 components, got {self.samples}")
 
     @property
     def n(self) -> int:

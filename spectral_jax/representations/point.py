@@ -39,13 +39,10 @@ from ..colorimetry import (
     sample_wavelengths,
 )
 from ..datasets import cmfs
-from ..filters import EDGE_MODES, INDEXED, MAX_RADIUS, filter_defaults, resampling_matrix
-from ..filters._integrated import WEIGHT_MODES
+from ..filters import INDEXED, filter_defaults, resampling_matrix
 from ..filters._resample import linear_sampling_at, linear_sampling_matrix
 from ._base import Representation
-
-PRODUCT_MODES = ("samples", "interpolants")
-ROLES = ("illuminants", "reflectances")
+from ._options import PRODUCT_MODES, ROLES, PointSamplingOptions  # noqa: F401 - re-exported
 
 
 @functools.cache
@@ -56,18 +53,8 @@ def _reconstruction_xyz(n: int) -> np.ndarray:
     return m
 
 
-def _check_filter(kind, weights, where: str) -> None:
-    if kind == INDEXED:
-        if weights != "sampled":
-            raise ValueError(f"{where}: the kind as data (filters.INDEXED) has sampled weights")
-    elif kind is not None:
-        filter_defaults(kind)  # validates the kind
-    if weights not in WEIGHT_MODES:
-        raise ValueError(f"{where}: unknown weights {weights!r}; valid: {', '.join(WEIGHT_MODES)}")
-
-
 @dataclasses.dataclass(frozen=True)
-class PointSampling(Representation):
+class PointSampling(PointSamplingOptions, Representation):
     """PS-N. ``filter=None`` is plain linear interpolation (not a small-radius filter).
 
     ``weights``: ``"sampled"`` (thesis) or ``"integrated"`` (SPEC §4) for the shared filter.
@@ -75,35 +62,6 @@ class PointSampling(Representation):
     ``((kind, weights), (kind, weights))`` for (illuminants, reflectances); then ``filter``
     must be None. Build it with :meth:`with_filters`.
     """
-
-    samples: int = 16
-    filter: str | None = None
-    edge: str = "zero"
-    product: str = "samples"
-    max_radius: float = MAX_RADIUS
-    weights: str = "sampled"
-    separate: tuple | None = None
-    method = "PS"
-
-    def __post_init__(self):
-        sample_wavelengths(self.samples)  # validates N ≥ 2
-        _check_filter(self.filter, self.weights, "PS")
-        if self.separate is not None:
-            if self.filter is not None:
-                raise ValueError("PS: give either filter or separate filters, not both")
-            if len(self.separate) != 2 or any(len(f) != 2 for f in self.separate):
-                raise ValueError(
-                    "PS: separate must be ((kind, weights), (kind, weights)) for "
-                    f"(illuminants, reflectances), got {self.separate!r}"
-                )
-            for role, (kind, weights) in zip(ROLES, self.separate, strict=True):
-                _check_filter(kind, weights, f"PS separate {role}")
-        if not 0 < float(self.max_radius) < float("inf"):
-            raise ValueError(f"max_radius must be a positive finite number, got {self.max_radius}")
-        if self.edge not in EDGE_MODES:
-            raise ValueError(f"unknown edge mode {self.edge!r}; valid: {', '.join(EDGE_MODES)}")
-        if self.product not in PRODUCT_MODES:
-            raise ValueError(f"unknown product {self.product!r}; valid: {', '.join(PRODUCT_MODES)}")
 
     @classmethod
     def with_filters(cls, samples: int, illuminants=None, reflectances=None, **options):

@@ -21,13 +21,13 @@ from jax.typing import ArrayLike
 from .._grid import WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WAVELENGTHS
 from ..datasets import cmfs
 from ._base import Representation
+from ._options import RiemannSumOptions, check_riemann_bins
 
 
 @functools.cache
 def riemann_matrices(n: int) -> tuple[np.ndarray, np.ndarray]:
     """(encode (N, 81), reconstruct (81, N)) matrices of RS-N."""
-    if n < 1:
-        raise ValueError(f"Riemann summation needs at least 1 bin, got {n}")
+    check_riemann_bins(n)
     edges = np.linspace(WAVELENGTH_MIN, WAVELENGTH_MAX, n + 1)
     half = WAVELENGTH_STEP / 2
     lo = np.clip(WAVELENGTHS - half, WAVELENGTH_MIN, WAVELENGTH_MAX)
@@ -42,14 +42,8 @@ def riemann_matrices(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclasses.dataclass(frozen=True)
-class RiemannSum(Representation):
+class RiemannSum(RiemannSumOptions, Representation):
     """RS-N: bin means, piecewise-constant reconstruction."""
-
-    samples: int = 16
-    method = "RS"
-
-    def __post_init__(self):
-        riemann_matrices(self.samples)
 
     @property
     def n(self) -> int:

@@ -1,0 +1,192 @@
+"""The representations' method names and options (SPEC §3), declared once, without JAX.
+
+Each method's options are the fields of one frozen dataclass here (its defaults, its
+choices, its checks in ``__post_init__``); the representation itself (:mod:`.point`,
+:mod:`.riemann`, …) inherits them and adds the computation. So a config can be checked
+against the options of every method (:func:`check_options`) without importing JAX, and the
+representation accepts exactly what the check accepted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from typing import Any, ClassVar
+
+from .._grid import WAVELENGTHS
+from ..filters._spec import EDGE_MODES, INDEXED, MAX_RADIUS, WEIGHT_MODES, filter_defaults
+
+#: PS colour of a product: the samples' product reconstructed, or the interpolants' exact
+#: integral (SPEC §3).
+PRODUCT_MODES = ("samples", "interpolants")
+#: CS smooth series (SPEC §3, :mod:`.composite`).
+BASES = ("cosine", "fourier")
+#: LIN basis fitted to the scene (illuminants and reflectances) or the reflectances alone.
+FITS = ("scene", "reflectances")
+#: Separate PS filters: (illuminants, reflectances).
+ROLES = ("illuminants", "reflectances")
+#: Spike segmentation defaults (Deville et al. 1994; :mod:`._segmentation`).
+MAX_SPIKE_WIDTH = 3
+MIN_HEIGHT = 0.05
+MIN_ENERGY = 0.01
+MIN_ABS = 0.01
+
+
+def check_riemann_bins(n: int) -> None:
+    """RS-N and RE-N need N ≥ 1 bins."""
+    if n < 1:
+        raise ValueError(f"Riemann summation needs at least 1 bin, got {n}")
+
+
+def check_series(m: int, basis: str) -> None:
+    """CS-m: a known basis and 1 ≤ m ≤ 81 coefficients."""
+    if basis not in BASES:
+        raise ValueError(f"unknown basis {basis!r}; valid: {', '.join(BASES)}")
+    if not 1 <= m <= WAVELENGTHS.size:
+        raise ValueError(f"CS needs 1…{WAVELENGTHS.size} coefficients, got {m}")
+
+
+def check_filter(kind, weights, where: str) -> None:
+    """A PS filter kind (or None, or :data:`~spectral_jax.filters.INDEXED`) and its weights."""
+    if kind == INDEXED:
+        if weights != "sampled":
+            raise ValueError(f"{where}: the kind as data (filters.INDEXED) has sampled weights")
+    elif kind is not None:
+        filter_defaults(kind)  # validates the kind
+    if weights not in WEIGHT_MODES:
+        raise ValueError(f"{where}: unknown weights {weights!r}; valid: {', '.join(WEIGHT_MODES)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class PointSamplingOptions:
+    """PS-N options: ``filter`` (None: linear interpolation), ``edge``, ``product``,
+    ``max_radius``, ``weights`` and ``separate`` (see :class:`~.point.PointSampling`)."""
+
+    samples: int = 16
+    filter: str | None = None
+    edge: str = "zero"
+    product: str = "samples"
+    max_radius: float = MAX_RADIUS
+    weights: str = "sampled"
+    separate: tuple | None = None
+    method: ClassVar[str] = "PS"
+
+    def __post_init__(self):
+        if self.samples < 2:
+            raise ValueError(f"point sampling needs at least 2 samples, got {self.samples}")
+        check_filter(self.filter, self.weights, "PS")
+        if self.separate is not None:
+            if self.filter is not None:
+                raise ValueError("PS: give either filter or separate filters, not both")
+            if len(self.separate) != 2 or any(len(f) != 2 for f in self.separate):
+                raise ValueError(
+                    "PS: separate must be ((kind, weights), (kind, weights)) for "
+                    f"(illuminants, reflectances), got {self.separate!r}"
+                )
+            for role, (kind, weights) in zip(ROLES, self.separate, strict=True):
+                check_filter(kind, weights, f"PS separate {role}")
+        if not 0 < float(self.max_radius) < float("inf"):
+            raise ValueError(f"max_radius must be a positive finite number, got {self.max_radius}")
+        if self.edge not in EDGE_MODES:
+            raise ValueError(f"unknown edge mode {self.edge!r}; valid: {', '.join(EDGE_MODES)}")
+        if self.product not in PRODUCT_MODES:
+            raise ValueError(f"unknown product {self.product!r}; valid: {', '.join(PRODUCT_MODES)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class RiemannSumOptions:
+    """RS-N options: the number of bins."""
+
+    samples: int = 16
+    method: ClassVar[str] = "RS"
+
+    def __post_init__(self):
+        check_riemann_bins(self.samples)
+
+
+@dataclasses.dataclass(frozen=True)
+class SpikeOptions:
+    """The spike segmentation of CS and RE (:func:`~._segmentation.spike_mask`)."""
+
+    threshold: float = 0.3
+    spikes: bool = True
+    max_width: int = MAX_SPIKE_WIDTH
+    min_height: float = MIN_HEIGHT
+    min_energy: float = MIN_ENERGY
+    min_abs: float = MIN_ABS
+
+
+@dataclasses.dataclass(frozen=True)
+class CompositeOptions(SpikeOptions):
+    """CS-m options: m, the series ``basis`` and Sun's 30 % segmentation threshold."""
+
+    samples: int = 7
+    basis: str = "cosine"
+    threshold: float = 0.3
+    method: ClassVar[str] = "CS"
+
+    def __post_init__(self):
+        check_series(self.samples, self.basis)
+
+
+@dataclasses.dataclass(frozen=True)
+class EnhancedRiemannOptions(SpikeOptions):
+    """RE-N options: N bins and the thesis's 20 % segmentation threshold."""
+
+    samples: int = 16
+    threshold: float = 0.2
+    method: ClassVar[str] = "RE"
+
+    def __post_init__(self):
+        check_riemann_bins(self.samples)
+
+
+@dataclasses.dataclass(frozen=True)
+class LinearBasisOptions:
+    """LIN-n options: n basis functions and what they are fitted to."""
+
+    samples: int = 8
+    fit: str = "scene"
+    method: ClassVar[str] = "LIN"
+
+    def __post_init__(self):
+        if self.fit not in FITS:
+            raise ValueError(f"unknown fit {self.fit!r}; valid: {', '.join(FITS)}")
+        if not 1 <= self.samples <= 81:
+            raise ValueError(f"LIN needs 1…81 components, got {self.samples}")
+
+
+#: method name → its options (the order of ``REPRESENTATION_METHODS``).
+METHOD_OPTIONS: dict[str, type] = {
+    c.method: c
+    for c in (
+        PointSamplingOptions,
+        RiemannSumOptions,
+        CompositeOptions,
+        EnhancedRiemannOptions,
+        LinearBasisOptions,
+    )
+}
+
+
+def method_key(method: str, samples: Any) -> str:
+    """The method name of ``method`` (case-insensitive) after checking it and ``samples``
+    (ValueError with a did-you-mean)."""
+    key = str(method).upper()
+    if key not in METHOD_OPTIONS:
+        close = difflib.get_close_matches(key, METHOD_OPTIONS, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"unknown method {method!r}{hint}; valid: {', '.join(METHOD_OPTIONS)}")
+    if isinstance(samples, bool) or int(samples) != samples:
+        raise ValueError(f"method {key}: samples must be an integer, got {samples!r}")
+    return key
+
+
+def check_options(method: str, samples: int, **options: Any) -> Any:
+    """The options object of ``method`` (ValueError as :func:`~.representation` raises it):
+    checks a representation's arguments without building it (and without JAX)."""
+    key = method_key(method, samples)
+    try:
+        return METHOD_OPTIONS[key](samples=int(samples), **options)
+    except TypeError as e:
+        raise ValueError(f"method {key}: {e}") from None
