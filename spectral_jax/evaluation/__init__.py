@@ -1,40 +1,50 @@
-"""Evaluation: ΔE00 of a representation against the dense reference, and statistics."""
+"""Evaluation: ΔE00 of a representation against the dense reference, and statistics.
 
-from ._choose import Candidate, cheapest_representation, rank_representations
-from ._evaluate import (
-    WHITE_MODES,
-    Evaluator,
-    Prepared,
-    check_wavelengths,
-    compute_dtype,
-    delta_e_from,
-    delta_e_program,
-    delta_e_traces,
-    evaluate,
-    resolve_filter,
-    resolve_illuminants,
-    resolve_reflectances,
-    split_filter,
-)
-from ._stats import STAT_NAMES, summary_statistics
+Names are imported on first use (PEP 562): ``WHITE_MODES`` (:mod:`._modes`) without JAX.
+"""
 
-__all__ = [
-    "Prepared",
-    "delta_e_from",
-    "delta_e_program",
-    "delta_e_traces",
-    "Candidate",
-    "cheapest_representation",
-    "rank_representations",
-    "STAT_NAMES",
-    "WHITE_MODES",
-    "Evaluator",
-    "evaluate",
-    "resolve_illuminants",
-    "resolve_reflectances",
-    "check_wavelengths",
-    "compute_dtype",
-    "resolve_filter",
-    "split_filter",
-    "summary_statistics",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: public name → the submodule that defines it
+_NAMES = {
+    "WHITE_MODES": "_modes",
+    "Candidate": "_choose",
+    "cheapest_representation": "_choose",
+    "rank_representations": "_choose",
+    "STAT_NAMES": "_stats",
+    "summary_statistics": "_stats",
+    **dict.fromkeys(
+        (
+            "Evaluator",
+            "Prepared",
+            "check_wavelengths",
+            "compute_dtype",
+            "delta_e_from",
+            "delta_e_program",
+            "delta_e_traces",
+            "evaluate",
+            "resolve_filter",
+            "resolve_illuminants",
+            "resolve_reflectances",
+            "split_filter",
+        ),
+        "_evaluate",
+    ),
+}
+
+__all__ = sorted(_NAMES)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -25,8 +25,8 @@ from ..datasets import spectra_from_colour
 from ..filters import MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
 from ..filters._kernels import check_filter_params
 from ..representations import Representation, representation
+from ._modes import WHITE_MODES
 
-WHITE_MODES = ("reference", "represented")
 _INT = jnp.int32
 
 
