@@ -1,5 +1,5 @@
-"""The BFGS path is recorded inside the batched run and equals a step-by-step replay; the
-written-out loop gives optimistix.minimise's answer and counts."""
+"""The BFGS path is recorded inside the run; the written-out loop — objective on the host
+(default) or compiled in (``inline``) — gives optimistix.minimise's answer and counts."""
 
 import jax
 import jax.numpy as jnp
@@ -11,7 +11,7 @@ from spectral_jax.evaluation import Evaluator, resolve_illuminants
 from spectral_jax.representations import PointSampling
 from spectral_jax.solvers import Objective, tune
 from spectral_jax.solvers._objective import objective_value
-from spectral_jax.solvers._optimistix import replay_path, to_theta, to_u
+from spectral_jax.solvers._optimistix import to_theta, to_u
 
 STEPS = 15  # as in test_solvers, so the compiled program is shared
 
@@ -24,10 +24,15 @@ def test_recorded_path_equals_replay_and_minimise():
     res = tune(obj, "optimistix-bfgs", starts=3, max_steps=STEPS, radius_levels=False)
     best = int(np.argmin([p["objective"] for p in res.per_start]))
     u0 = jnp.asarray(to_u(obj, res.starts[best]))
-    replay = replay_path(obj, u0, STEPS, 1e-6, 1e-8)
-    assert len(res.path) == len(replay) >= 2
-    np.testing.assert_allclose(res.path, replay, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(res.path[0], res.starts[best], rtol=0, atol=1e-9)
     np.testing.assert_allclose(res.path[-1], res.per_start[best]["theta"], rtol=0, atol=1e-12)
+    # the objective compiled into a vmapped loop: the same iterates and counts, to rounding
+    inline = tune(
+        obj, "optimistix-bfgs", starts=3, max_steps=STEPS, radius_levels=False, inline=True
+    )
+    assert len(inline.path) == len(res.path) >= 2
+    np.testing.assert_allclose(inline.path, res.path, rtol=0, atol=1e-9)
+    assert [p["evaluations"] for p in inline.per_start] == [p["evaluations"] for p in res.per_start]
 
     def fn(u, data):
         return objective_value(obj.static, to_theta(u, data), data)

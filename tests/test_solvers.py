@@ -248,3 +248,19 @@ def test_undefined_filter_is_a_penalty_for_solvers_and_an_error_elsewhere(refl):
     assert 0 < obj.value(good) < 50 and obj.mean(good) == pytest.approx(obj.value(good))
     with pytest.raises(Exception, match="no unfiltered fallback"):  # equinox.error_if
         ev.delta_e({"radius": bad[0], "b": 3.0, "c": 1.0}).block_until_ready()
+    # the batched flags agree with the eager check, set by set (kinds as data included)
+    r3 = sj.filters.extent_to_radius(3, 16)
+    sets = {
+        "radius": np.array([r3, r3, 2.5, r3]),
+        "b": np.array([3.0, 0.0, 3.0, 3.0]),
+        "c": np.array([1.0, 0.5, 1.0, 1.0 + 1e-3]),
+    }
+    flags = ev.filter_violations(sets)
+    eager = []
+    for i in range(4):
+        try:
+            ev.rep.sampling_matrix({k: float(v[i]) for k, v in sets.items()}, np.float64)
+            eager.append(False)
+        except ValueError:
+            eager.append(True)
+    assert flags.tolist() == eager and eager[0] and not eager[1]

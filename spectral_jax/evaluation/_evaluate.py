@@ -24,6 +24,7 @@ from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
 from ..filters import MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
 from ..filters._kernels import check_filter_params
+from ..filters._resample import collect_filter_violations
 from ..representations import Representation, representation
 from ._modes import WHITE_MODES
 
@@ -110,6 +111,25 @@ def _delta_e_batch(rep, white, params, shared, arrays: Prepared, chunk: int, red
     chunks = jax.tree.map(lambda x: x.reshape(n_chunks, chunk, *x.shape[1:]), params)
     out = jax.lax.map(jax.vmap(f), chunks)
     return out.reshape(n_chunks * chunk, *out.shape[2:])
+
+
+@functools.partial(jax.jit, static_argnames=("rep",))
+def _violations_batch(rep, params, shared):
+    """(P,) flags: True where a set's filter weights are undefined (a parameter outside its
+    kernel's domain, or a target sample whose support is empty or cancels), one program per
+    representation and block shape (the checks of :func:`~spectral_jax.filters.
+    resampling_matrix`, collected as flags instead of raised)."""
+
+    def one(p):
+        p = {**p, **shared}
+        dtype = jnp.result_type(*jax.tree.leaves(p), jnp.float32)
+        with collect_filter_violations() as flags:
+            for role in ("illuminants", "reflectances"):
+                if rep.filter_of(role)[0] is not None:
+                    rep.sampling_matrix(p, dtype, role)
+        return jnp.any(jnp.stack(flags)) if flags else jnp.zeros((), bool)
+
+    return jax.vmap(one)(params)
 
 
 @functools.partial(jax.jit, static_argnames=("product",))
@@ -489,6 +509,28 @@ class Evaluator:
             shape = (padded, *outs[0].shape[1:])
             out = jax.make_array_from_single_device_arrays(shape, sharding, outs)
         return out if padded == size else jnp.asarray(np.asarray(out)[:size])
+
+    def filter_violations(self, params: Mapping) -> np.ndarray:
+        """(P,) bool for P parameter sets (dict of (P,) arrays): True where the filter
+        weights are undefined, i.e. where :meth:`batch` would raise (a parameter outside its
+        kernel's domain, or a kernel that sums to zero over some sample's support). One
+        compiled program per representation, in blocks of :data:`BLOCK` sets, so a sweep
+        can find its few degenerate sets without a Python call per set."""
+        if not hasattr(self.core_rep, "filter_of"):
+            size = int(np.shape(next(iter(params.values())))[0]) if params else 0
+            return np.zeros(size, bool)
+        params = self._canonical(params)
+        size = int(jax.tree.leaves(params)[0].shape[0])
+        shared = {}
+        if "kind_index" in params:
+            shared["kind_index"] = np.asarray(params.pop("kind_index"))[0]
+        host = jax.tree.map(np.asarray, params)
+        out = []
+        for start in range(0, size, BLOCK):
+            part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + BLOCK], BLOCK), host)
+            flags = np.asarray(_violations_batch(self.core_rep, part, shared))
+            out.append(flags[: min(BLOCK, size - start)])
+        return np.concatenate(out) if out else np.zeros(0, bool)
 
     @staticmethod
     def _devices(n_dev: int):

@@ -44,12 +44,8 @@ import numpy as np
 from ..evaluation import Evaluator, delta_e_from
 from ..filters import (
     FILTER_SPECS,
-    INDEXED,
-    SHAPE_SLOTS,
     collect_filter_violations,
     filter_defaults,
-    kind_index,
-    named_params,
 )
 
 TAIL_KINDS = ("lse", "q97.5")
@@ -192,20 +188,9 @@ def rep_parameters(rep) -> dict[str, float]:
     return out
 
 
-#: Names of the shape-parameter slots of an objective whose filter kind is data.
-SLOT_NAMES = tuple(f"shape{j}" for j in range(SHAPE_SLOTS))
-
-
-def _slot_names(kind: str) -> dict[str, str]:
-    """A kind's parameter names → the kind-as-data names (``radius`` and ``shape<j>``)."""
-    return {"radius": "radius", **dict(zip(filter_defaults(kind), SLOT_NAMES, strict=False))}
-
-
 def objective_params(static, theta, data) -> dict[str, Any]:
     """theta (d,) and the fixed values in ``data`` → the full (nested) parameter dict
-    (traceable): learned wavelength logits become ``"wavelengths"`` positions. With the kind
-    as data (``static[0].filter`` is ``filters.INDEXED``) the dict is the kind-as-data form
-    ``{"radius", "kind_index", "shape"}``, the kind from ``data["kind_index"]``."""
+    (traceable): learned wavelength logits become ``"wavelengths"`` positions."""
     rep, _, free, fixed_names, _ = static
     out = {k: data["fixed"][i] for i, k in enumerate(fixed_names)}
     i = 0
@@ -221,10 +206,6 @@ def objective_params(static, theta, data) -> dict[str, Any]:
             i += 1
     if "wavelengths" in data:
         out["wavelengths"] = data["wavelengths"]
-    if getattr(rep, "filter", None) == INDEXED:
-        r = out.pop("radius")
-        slots = [jnp.asarray(out.pop(n, 0.0), jnp.result_type(r)) for n in SLOT_NAMES]
-        out = {**out, "radius": r, "kind_index": data["kind_index"], "shape": jnp.stack(slots)}
     return nest_params(out)
 
 
@@ -354,26 +335,19 @@ class Objective:
         self.lower, self.upper = np.asarray(lo), np.asarray(hi)
         self.tail = validate_tail(self.tail)
         ev = self.evaluator
-        # a shared sampled filter runs with its kind as data (Evaluator.core_rep): names go
-        # to kind-independent slots, so objectives of kinds with the same number of free and
-        # fixed parameters (e.g. Lanczos τ and Gaussian α) share every compiled program
-        names = _slot_names(self.kind) if ev.core_rep is not ev.rep else {}
-        self._slots = names
-        self.static = (
-            ev.core_rep,
-            ev.white,
-            tuple(names.get(n, n) for n in self.free),
-            tuple(names.get(n, n) for n in self.fixed),
-            _tail_key(self.tail),
-        )
+        # The value and value-and-gradient programs specialise on the kind (ev.rep, not the
+        # kind-as-data ev.core_rep): with every kernel as a lax.switch branch, forward and
+        # backward, the value-and-gradient program compiled in 3.8 s instead of 2.5 s
+        # (PS16 Mitchell, 2-core CPU) — what a first tune waits for. Objectives of one kind
+        # and shapes share them; batches (grid, screening) still run through the
+        # evaluator's kind-as-data program (value_batch).
+        self.static = (ev.rep, ev.white, self.free, tuple(self.fixed), _tail_key(self.tail))
         self.data = {
             "arrays": ev.arrays,
             "fixed": jnp.asarray([self.fixed[k] for k in self.fixed], float),
             "lower": jnp.asarray(self.lower),
             "upper": jnp.asarray(self.upper),
         }
-        if names:
-            self.data["kind_index"] = jnp.asarray(kind_index(self.kind), jnp.int32)
         if self.wavelengths is not None:
             if set(self.free) & set(WAVELENGTH_NAMES):
                 raise ValueError("Objective: wavelengths are either learned or fixed, not both")
@@ -424,7 +398,9 @@ class Objective:
         """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
         from ._result import compiled
 
-        return compiled(("value_and_grad", self.static), self._vg_jit, theta, self.data)
+        # full XLA optimisation: solvers call it hundreds of times (1.5 against 4.1 ms a
+        # call at level 0, for 0.5 s more compilation; PS16 Mitchell, 2-core CPU)
+        return compiled(("value_and_grad", self.static), self._vg_jit, theta, self.data, options={})
 
     def compile_value_and_grad(self) -> float:
         """Compile the shared value-and-gradient program now; the seconds it took (0.0 when
@@ -442,7 +418,7 @@ class Objective:
         filters) and, when learned, ``"wavelengths"``: the N positions (nm) as a list."""
         theta = np.asarray(theta, float)
         out = dict(self.fixed)
-        flat = self._named(objective_params(self.static, jnp.asarray(theta), self.data))
+        flat = objective_params(self.static, jnp.asarray(theta), self.data)
         if self.wavelengths is not None:
             out["wavelengths"] = list(self.wavelengths)
         for name in self.free:
@@ -458,15 +434,7 @@ class Objective:
     def evaluator_params(self, theta) -> dict[str, Any]:
         """theta → the nested parameter dict an :class:`Evaluator` takes."""
         flat = objective_params(self.static, jnp.asarray(theta, float), self.data)
-        return jax.tree.map(np.asarray, self._named(flat))
-
-    def _named(self, flat: dict) -> dict:
-        """A kind-as-data parameter dict (one set) → the kind's own names."""
-        if "kind_index" not in flat:
-            return flat
-        flat = dict(flat)
-        _, named = named_params(flat.pop("kind_index"), flat.pop("shape"))
-        return {**flat, **named}
+        return jax.tree.map(np.asarray, flat)
 
     def spec_params(self, theta) -> dict[str, Any]:
         """What was evaluated, in SPEC §6 form (optimise.csv ``params``): the filter's

@@ -5,9 +5,16 @@ Bounds: θ = lo + (hi − lo) · sigmoid(u); BFGS runs unconstrained in u, so ev
 strictly inside the box (a bound is only approached as u → ±∞). Starts are mapped by the
 inverse (logit), clipped to 1e-6 of the range inside the box.
 
-Multi-start: ``jax.vmap`` over ``optimistix.minimise`` (works with optimistix 0.1.0); all
-starts run in one compiled program and a finished start is frozen while others continue.
-The program is compiled once per (objective static key, stop rule, shapes) and reused.
+Objective on the host (default): the compiled loop holds optimistix's own algebra (a
+few (d, d) matrices) and calls the objective through a host callback to the objective's
+compiled value-and-gradient program — the program ``scipy-lbfgsb`` and the final
+re-evaluation run anyway — so a first tune compiles that one program plus a small loop
+(PS16 Mitchell, 2-core CPU: the loop with the objective compiled in took 4.5 s to compile
+and 3.1 s to trace, on top of the value-and-gradient's 2.5 s). Starts run one after
+another through the same compiled loop, each to its own stop. ``inline=True`` compiles the
+objective into the loop instead and runs all starts in one program (``jax.vmap`` over
+starts; a finished start is frozen while others continue): no host round trip per step,
+for accelerators. The iterates are the same to rounding (tests/test_bfgs_path.py).
 
 Stop rule (per start): optimistix's Cauchy test on accepted steps — stop when both
 |Δu| ≤ atol + rtol·|u| (max norm) and |Δf| ≤ atol + rtol·|f| — or after ``max_steps`` steps.
@@ -15,14 +22,14 @@ Stop rule (per start): optimistix's Cauchy test on accepted steps — stop when 
 Counting: each optimistix BFGS step evaluates the objective once (``jax.linearize`` at the
 trial point) and, if the Armijo line search accepts the point, its gradient (the transpose
 of that linearisation). So ``evaluations = Σ num_steps`` and
-``gradient_evaluations = Σ num_accepted_steps`` over the starts. (Under ``vmap`` the
-accept/reject branch becomes a select, so the hardware computes the gradient on every step;
-the counts are the algorithm's, not the hardware's.)
+``gradient_evaluations = Σ num_accepted_steps`` over the starts. (The host objective
+returns the gradient with every value, and under ``vmap`` the accept/reject branch becomes a
+select: the hardware computes the gradient on every step; the counts are the algorithm's.)
 
 Path: the iteration is optimistix's own (``init``, then ``step`` while not ``terminate`` and
 below ``max_steps``), written out as a ``lax.while_loop`` so that each start's accepted
-iterates are recorded in a (max_steps + 1, d) buffer of the same batched run: the path costs
-no extra program (:func:`replay_path` replays one start step by step, for checks).
+iterates are recorded in a (max_steps + 1, d) buffer of the same run: the path costs no
+extra program.
 """
 
 from __future__ import annotations
@@ -60,13 +67,51 @@ def to_u(objective: Objective, theta) -> np.ndarray:
 MINIMISERS = {"optimistix-bfgs": optx.BFGS, "optimistix-lbfgs": optx.LBFGS}
 
 
+#: Objectives whose value-and-gradient a compiled solver loop is running now (the host
+#: callback looks its objective up by the id passed into the loop).
+_ACTIVE: dict[int, Objective] = {}
+
+
+def _host_value_and_grad(theta: np.ndarray, oid: np.ndarray):
+    """Host callback: the objective and its θ-gradient from the objective's own compiled
+    value-and-gradient program (the one scipy-lbfgsb and the final re-evaluation run)."""
+    (v, _), g = _ACTIVE[int(oid)]._vg(theta)
+    return np.asarray(v, theta.dtype), np.asarray(g, theta.dtype)
+
+
+def _host_vg(theta, oid):
+    shapes = (
+        jax.ShapeDtypeStruct((), theta.dtype),
+        jax.ShapeDtypeStruct(theta.shape, theta.dtype),
+    )
+    return jax.pure_callback(_host_value_and_grad, shapes, theta, oid, vmap_method="sequential")
+
+
+@jax.custom_jvp
+def _host_objective(theta, oid):
+    """The objective at θ, evaluated on the host by the shared program; differentiable
+    (its JVP is the gradient that program returns), so optimistix's linearise works."""
+    return _host_vg(theta, oid)[0]
+
+
+@_host_objective.defjvp
+def _host_objective_jvp(primals, tangents):
+    theta, oid = primals
+    v, g = _host_vg(theta, oid)
+    return v, jnp.dot(g, tangents[0])
+
+
 @functools.cache
-def _programs(static, max_steps: int, rtol: float, atol: float, name="optimistix-bfgs"):
-    """(batched run, replay init, replay step, replay terminate) for one static key."""
+def _programs(static, max_steps: int, rtol: float, atol: float, name: str, inline: bool):
+    """The compiled run of one start (``inline``: of all starts, vmapped, with the
+    objective compiled in) for one static key and stop rule."""
     solver = MINIMISERS[name](rtol=rtol, atol=atol)
 
     def fn(u, data):
-        return objective_value(static, to_theta(u, data), data)
+        theta = to_theta(u, data)
+        if inline:
+            return objective_value(static, theta, data)
+        return _host_objective(theta, data["oid"])
 
     def fn_aux(u, data):
         return fn(u, data), None
@@ -74,7 +119,7 @@ def _programs(static, max_steps: int, rtol: float, atol: float, name="optimistix
     def one(u0, data):
         # optimistix's own iteration (init, then step while not terminate and below
         # max_steps), written out so that the accepted iterates are recorded in the same
-        # compiled, batched run: no replay program for the path.
+        # compiled run: no replay program for the path.
         f_struct = jax.ShapeDtypeStruct((), u0.dtype)
         state0 = solver.init(fn_aux, u0, data, {}, f_struct, None, _TAGS)
         dyn0, static_state = eqx.partition(state0, eqx.is_array)
@@ -91,9 +136,13 @@ def _programs(static, max_steps: int, rtol: float, atol: float, name="optimistix
 
         def body(carry):
             y, dyn, k, n_path, path = carry
-            y, state, _ = solver.step(fn_aux, y, data, {}, eqx.combine(dyn, static_state), _TAGS)
+            before = eqx.combine(dyn, static_state)
+            y, state, _ = solver.step(fn_aux, y, data, {}, before, _TAGS)
+            # a new path point per accepted step that moved (optimistix accepts its start
+            # first; under vmap a rejected step can move y by rounding)
             theta = to_theta(y, data)
-            new = jnp.any(theta != path[n_path - 1])
+            moved = jnp.any(theta != path[n_path - 1])
+            new = moved & (state.num_accepted_steps > before.num_accepted_steps)
             path = jnp.where(new, path.at[n_path].set(theta), path)
             dyn = eqx.partition(state, eqx.is_array)[0]
             return y, dyn, k + 1, n_path + new.astype(n_path.dtype), path
@@ -112,35 +161,7 @@ def _programs(static, max_steps: int, rtol: float, atol: float, name="optimistix
             n_path,
         )
 
-    run = jax.jit(jax.vmap(one, in_axes=(0, None)))
-    step = eqx.filter_jit(lambda y, s, data: solver.step(fn_aux, y, data, {}, s, _TAGS))
-    term = eqx.filter_jit(lambda y, s, data: solver.terminate(fn_aux, y, data, {}, s, _TAGS))
-
-    def init(u, data):
-        f_struct = jax.ShapeDtypeStruct((), u.dtype)
-        return solver.init(fn_aux, u, data, {}, f_struct, None, _TAGS)
-
-    return run, init, step, term
-
-
-def replay_path(
-    objective: Objective, u0, max_steps: int, rtol: float, atol: float, name="optimistix-bfgs"
-):
-    """θ iterates (accepted points, starting at the start) of one start, step by step."""
-    _, init, step, term = _programs(objective.static, max_steps, rtol, atol, name)
-    data = objective.data
-    u = jnp.asarray(u0, float)
-    state = init(u, data)
-    path = [np.asarray(to_theta(u, data)).tolist()]
-    for _ in range(max_steps):
-        u, state, _ = step(u, state, data)
-        theta = np.asarray(to_theta(u, data)).tolist()
-        if theta != path[-1]:
-            path.append(theta)
-        done, result = term(u, state, data)
-        if bool(done) or result != optx.RESULTS.successful:
-            break
-    return path
+    return jax.jit(jax.vmap(one, in_axes=(0, None)) if inline else one)
 
 
 def _minimise(
@@ -151,15 +172,34 @@ def _minimise(
     rtol: float,
     atol: float,
     record_path: bool,
+    inline: bool,
 ) -> TuneResult:
-    key = (objective.static, int(max_steps), float(rtol), float(atol), name)
-    run, *_ = _programs(*key)
-    u0 = jnp.asarray(np.stack([to_u(objective, s) for s in starts]))
-    exe, compile_s = compiled((name, key), run, u0, objective.data)
+    key = (objective.static, int(max_steps), float(rtol), float(atol), name, bool(inline))
+    run = _programs(*key)
+    u0 = np.stack([to_u(objective, s) for s in starts])
+    if inline:
+        data, compile_s = objective.data, 0.0
+    else:
+        # the loop holds optimistix's algebra only; each step calls the objective's shared
+        # value-and-gradient program, compiled here first (counted as this run's compile)
+        oid = id(objective)
+        data = {k: objective.data[k] for k in ("lower", "upper")}
+        data["oid"] = np.asarray(oid % 2**31, np.int32)
+        compile_s = objective.compile_value_and_grad()
+    exe, c = compiled((name, key), run, jnp.asarray(u0 if inline else u0[0]), data)
+    compile_s += c
     t0 = time.perf_counter()
-    out = jax.block_until_ready(exe(u0, objective.data))
+    if inline:
+        out = [np.asarray(x) for x in jax.block_until_ready(exe(jnp.asarray(u0), data))]
+    else:
+        _ACTIVE[int(data["oid"])] = objective
+        try:
+            runs = [[np.asarray(x) for x in exe(jnp.asarray(u), data)] for u in u0]
+        finally:
+            _ACTIVE.pop(int(data["oid"]), None)
+        out = [np.stack(xs) for xs in zip(*runs, strict=True)]
     wall_s = time.perf_counter() - t0
-    u, f, steps, accepted, ok, paths, n_path = (np.asarray(x) for x in out)
+    u, f, steps, accepted, ok, paths, n_path = out
     lo, hi = objective.lower, objective.upper
     thetas = lo + (hi - lo) / (1.0 + np.exp(-u))  # to_theta on the host (no eager program)
     result, best = finish_starts(
@@ -177,10 +217,13 @@ def optimistix_bfgs(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     record_path: bool = True,
+    inline: bool = False,
 ) -> TuneResult:
     """Multi-start BFGS (``optimistix.BFGS``) from ``starts`` (S, d); see the module
     docstring."""
-    return _minimise("optimistix-bfgs", objective, starts, max_steps, rtol, atol, record_path)
+    return _minimise(
+        "optimistix-bfgs", objective, starts, max_steps, rtol, atol, record_path, inline
+    )
 
 
 def optimistix_lbfgs(
@@ -190,8 +233,11 @@ def optimistix_lbfgs(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     record_path: bool = True,
+    inline: bool = False,
 ) -> TuneResult:
     """Multi-start limited-memory BFGS (``optimistix.LBFGS``, history 10) from ``starts``:
     the same reparameterisation, stop rule, counting and in-run path as
     :func:`optimistix_bfgs`."""
-    return _minimise("optimistix-lbfgs", objective, starts, max_steps, rtol, atol, record_path)
+    return _minimise(
+        "optimistix-lbfgs", objective, starts, max_steps, rtol, atol, record_path, inline
+    )

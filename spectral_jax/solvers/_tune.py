@@ -114,6 +114,7 @@ def tune(
     chunk: int = 64,
     radius_levels: bool | str = "auto",
     screen: int = 4,
+    inline: bool = False,
 ) -> TuneResult:
     """Minimise ``objective`` with ``solver`` (a :data:`SOLVERS` key).
 
@@ -124,7 +125,9 @@ def tune(
     Stop rules: ``rtol``/``atol`` (optimistix Cauchy test), ``gtol`` (L-BFGS-B projected
     gradient: jaxopt, scipy) and ``max_steps`` (all); each solver takes only its own
     (:func:`solver_options`). ``grid`` is the grid spec for ``"grid"`` (default:
-    the thesis's resolution, :data:`THESIS_GRID`).
+    the thesis's resolution, :data:`THESIS_GRID`). ``inline`` (optimistix solvers): compile
+    the objective into the solver loop instead of calling its shared value-and-gradient
+    program from the loop (slower to compile, no host round trip per step).
     """
     if solver not in SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; valid: {', '.join(SOLVERS)}")
@@ -159,6 +162,7 @@ def tune(
         "atol": atol,
         "gtol": gtol,
         "record_path": record_path,
+        "inline": inline,
     }
     takes = solver_options(solver)
     result = SOLVERS[solver](objective, points, **{k: v for k, v in given.items() if k in takes})

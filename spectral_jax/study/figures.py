@@ -19,6 +19,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -94,9 +95,19 @@ def _panels(samples: list[int]):
     return fig, dict(zip(samples, axes[0], strict=True))
 
 
+@functools.cache
+def _kernel_curve():
+    import jax
+
+    from ..filters import kernel_indexed
+
+    return jax.jit(kernel_indexed)
+
+
 def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) -> Path | None:
-    """Each filter kind at its best parameters (per N), kernel against x."""
-    from ..filters import kernel
+    """Each filter kind at its best parameters (per N), kernel against x (every kind through
+    one compiled program: the kind is data, :func:`~spectral_jax.filters.kernel_indexed`)."""
+    from ..filters import indexed_params
 
     best = {k: r for k, r in best_rows.items() if k[0] == label}
     if not best:
@@ -107,7 +118,8 @@ def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) ->
         p = filter_params(r)
         radius = float(p.pop("radius"))
         x = np.linspace(-radius * 1.05, radius * 1.05, 801)
-        y = np.asarray(kernel(kind, x, radius, **p))
+        q = indexed_params(kind, {"radius": radius, **p})
+        y = np.asarray(_kernel_curve()(q["kind_index"], x, q["radius"], q["shape"]))
         tag = f" [{var}]" if var else ""
         e = extent_text(radius, n)
         axes[n].plot(x, y, label=f"{kind} e={e} r={radius:.3g}{tag} ({r['mean']:.3f})")

@@ -203,7 +203,8 @@ def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, p
             raise
     rep = g.scenarios[0].representation()
     bad: dict[tuple, str] = {}
-    for p in batch:
+    flagged = ev.filter_violations(_columns(batch))  # one batched program, not a call per set
+    for p in (p for p, f in zip(batch, flagged, strict=True) if f):
         try:
             rep.sampling_matrix(dict(p), np.float64)
         except ValueError as e:
@@ -233,12 +234,17 @@ def _row(s: Scenario, label: str, illuminants: list[str], stats: dict, wall: flo
     }
 
 
+def _columns(param_sets: list[tuple]) -> dict[str, np.ndarray]:
+    """Parameter sets (tuples of (name, value)) as one (P,) column per name."""
+    names = [k for k, _ in param_sets[0]]
+    return {n: np.array([dict(p)[n] for p in param_sets], dtype=float) for n in names}
+
+
 def _evaluate_batch(ev: Evaluator, param_sets: list[tuple], chunk: int, pad_to: int):
     """ΔE (P, I, K) for P parameter sets in one ``Evaluator.batch`` call (padded to pad_to)."""
     if not param_sets[0]:
         return np.asarray(ev.delta_e({}))[None]
-    names = [k for k, _ in param_sets[0]]
-    cols = {n: np.array([dict(p)[n] for p in param_sets], dtype=float) for n in names}
+    cols = _columns(param_sets)
     pad = max(0, pad_to - len(param_sets))
     if pad:
         cols = {n: np.concatenate([v, np.repeat(v[-1:], pad)]) for n, v in cols.items()}
