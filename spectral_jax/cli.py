@@ -213,24 +213,24 @@ def _choose_text(ranked, best, skipped, n_ill: int, n_refl: int, args) -> str:
 
 def _run(args: argparse.Namespace) -> int:
     from .study import ConfigError
-    from .study._precheck import precheck_top_level
+    from .study.config import load_config
 
-    try:
-        precheck_top_level(args.config)
-    except ConfigError as e:
+    try:  # validation imports no JAX: a bad key anywhere is answered at once
+        limits = _parse_limits(args.limit)
+        config = load_config(args.config, limits)
+    except (ConfigError, ValueError, OSError) as e:
         return _error(e)
     _setup_jax(args)
     from .study import run_study
 
     previous = _signals_raise_interrupt()
     try:
-        limits = _parse_limits(args.limit)
         result = run_study(
-            args.config,
+            config,
             args.out,
             force=args.force,
             progress=not args.no_progress,
-            limits=limits,
+            config_path=args.config,
         )
     except (ConfigError, ValueError, OSError) as e:  # one line naming the culprit
         return _error(e)

@@ -6,24 +6,48 @@ white render; :mod:`._study` is the ``render:`` section of a study config (rende
 the rendered ColorChecker figures). Install Mitsuba with ``pip install -e '.[render]'``.
 """
 
-from ._render import (
-    VARIANT,
-    mitsuba,
-    render_colours,
-    render_raw,
-    render_raw_patches,
-    render_spectra,
-    represented_spectra,
-)
-from ._scene import (
-    DEFAULT_SEEDS,
-    DEFAULT_SPP,
-    MITSUBA_MAX,
-    MITSUBA_MIN,
-    patch_scene,
-    spectrum_dict,
-    spectrum_pairs,
-)
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: public name → the submodule that defines it (imported on first use, PEP 562: the
+#: ``render:`` section's keys are checked without importing JAX)
+_NAMES = {
+    **dict.fromkeys(
+        (
+            "VARIANT",
+            "mitsuba",
+            "render_colours",
+            "render_raw",
+            "render_raw_patches",
+            "render_spectra",
+            "represented_spectra",
+        ),
+        "_render",
+    ),
+    **dict.fromkeys(
+        (
+            "DEFAULT_SEEDS",
+            "DEFAULT_SPP",
+            "MITSUBA_MAX",
+            "MITSUBA_MIN",
+            "patch_scene",
+            "spectrum_dict",
+            "spectrum_pairs",
+        ),
+        "_scene",
+    ),
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "DEFAULT_SEEDS",

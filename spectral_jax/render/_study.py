@@ -154,6 +154,33 @@ def _representation(spec: Any, where: str) -> dict:
     return {"name": name, **entry}
 
 
+def check_render_keys(spec: Any, where: str = "render") -> None:
+    """The section's keys and each representation entry's keys (its method's options,
+    :data:`spectral_jax.representations.METHOD_OPTIONS`), checked without JAX or
+    colour-science: a misspelt key is answered at once (ConfigError with a did-you-mean)."""
+    import dataclasses
+
+    from ..representations._options import METHOD_OPTIONS
+    from ..study._errors import check_keys
+
+    if not isinstance(spec, Mapping):
+        raise _error(f"{where}: expected a mapping (see docs/config.md)")
+    check_keys(spec, RENDER_KEYS, where)
+    reps = spec.get("representations")
+    for i, entry in enumerate(reps if isinstance(reps, list) else []):
+        if not isinstance(entry, Mapping):
+            continue  # the full validation names a malformed entry
+        cls = METHOD_OPTIONS.get(str(entry.get("method")).upper())
+        if cls is None:
+            continue  # the full validation names a missing entry or method
+        options = [f.name for f in dataclasses.fields(cls) if f.name not in _NOT_OPTIONS]
+        check_keys(entry, (*REPRESENTATION_KEYS, *options), f"{where}.representations[{i}]")
+
+
+#: Representation fields an entry does not set as options (``filter`` resolves them).
+_NOT_OPTIONS = ("samples", "filter", "weights", "separate")
+
+
 def _power_of_two(spec: Any, where: str) -> int:
     if isinstance(spec, bool) or not isinstance(spec, int) or spec < 1 or spec & (spec - 1):
         raise _error(f"{where}: expected a power of two (ldsampler), got {spec!r}")
@@ -164,12 +191,9 @@ def validate_render(spec: Any, groups: Mapping[str, list[str]], base_dir: Path) 
     """Resolve a ``render:`` section. ``groups`` are the config's illuminant groups (the
     default illuminants: all of them, in order); CSV paths are relative to ``base_dir``."""
     from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
-    from ..study._errors import check_keys
 
     where = "render"
-    if not isinstance(spec, Mapping):
-        raise _error(f"{where}: expected a mapping (see docs/config.md)")
-    check_keys(spec, RENDER_KEYS, where)
+    check_render_keys(spec, where)
     refl = spec.get("reflectances", DEFAULT_REFLECTANCES)
     if not isinstance(refl, str):
         raise _error(f"{where}.reflectances: expected a set name or a CSV path")

@@ -23,19 +23,35 @@ from __future__ import annotations
 
 import pathlib
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
-from ..colorimetry._quadrature import QUADRATURE_WEIGHTS, gauss_wavelengths
-from ..filters import FILTER_KERNELS, filter_parameter_names
-from ..filters._integrated import WEIGHT_MODES
-from ..representations import PointSampling
+from ..filters._spec import FILTER_SPECS, WEIGHT_MODES, check_tuning_domain, filter_parameter_names
 from ._errors import ConfigError, check_keys
 from ._io import save_png
+from ._schema import BeyondEntry
 
 ROLES = ("illuminants", "reflectances")
-WAVELENGTH_MODES = ("uniform", "learned", *(f"meyer-{w}" for w in QUADRATURE_WEIGHTS))
+#: Wavelength modes that need no quadrature (:func:`wavelength_modes` adds Meyer's).
+_PLAIN_MODES = ("uniform", "learned")
 ENDPOINT_MODES = ("fixed", "free")
+
+
+def wavelength_modes() -> tuple[str, ...]:
+    """``uniform``, ``learned`` and ``meyer-<weight>`` for each quadrature weight of
+    :mod:`spectral_jax.colorimetry._quadrature` (imported here: the package imports JAX)."""
+    from ..colorimetry._quadrature import QUADRATURE_WEIGHTS
+
+    return (*_PLAIN_MODES, *(f"meyer-{w}" for w in QUADRATURE_WEIGHTS))
+
+
+def __getattr__(name: str) -> Any:  # WAVELENGTH_MODES on first use (PEP 562)
+    if name == "WAVELENGTH_MODES":
+        return wavelength_modes()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 #: Default box of the wavelength gap logits: gaps may differ by a factor e⁸ ≈ 3000.
 WAVELENGTH_BOUNDS = (-4.0, 4.0)
 FILTER_KEYS = ("tune", "bounds", "start", "fixed")
@@ -56,8 +72,8 @@ def _none(v) -> bool:
 
 def _side(kind, spec: dict, where: str, samples, validate_filter) -> dict:
     """One filter (shared or one side): the thesis validator plus ``weights``."""
-    if kind not in FILTER_KERNELS:
-        valid = ", ".join(FILTER_KERNELS)
+    if kind not in FILTER_SPECS:
+        valid = ", ".join(FILTER_SPECS)
         raise ConfigError(f"{where}.kind: unknown filter {kind!r} (valid: {valid}, none)")
     weights = spec.get("weights", "sampled")
     if weights not in WEIGHT_MODES:
@@ -66,8 +82,6 @@ def _side(kind, spec: dict, where: str, samples, validate_filter) -> dict:
         )
     core = {k: v for k, v in spec.items() if k in FILTER_KEYS}
     out = validate_filter(kind, core, where, samples)
-    from ..filters._kernels import check_tuning_domain
-
     try:
         check_tuning_domain(kind, out["bounds"], out["fixed"], where)
     except ValueError as e:
@@ -82,9 +96,9 @@ def validate_entry(name: str, spec, where: str, samples, validate_filter) -> dic
     spec = {} if spec is None else dict(spec)
     check_keys(spec, ENTRY_KEYS, where)
     mode = spec.get("wavelengths", "uniform")
-    if mode not in WAVELENGTH_MODES:
+    if mode not in _PLAIN_MODES and mode not in (modes := wavelength_modes()):
         raise ConfigError(
-            f"{where}.wavelengths: unknown value {mode!r} (valid: {', '.join(WAVELENGTH_MODES)})"
+            f"{where}.wavelengths: unknown value {mode!r} (valid: {', '.join(modes)})"
         )
     endpoints = spec.get("endpoints", "fixed")
     if endpoints not in ENDPOINT_MODES:
@@ -140,8 +154,8 @@ def validate_entry(name: str, spec, where: str, samples, validate_filter) -> dic
         if all(k is None for k, _ in sides) and mode != "learned":
             raise ConfigError(f"{where}: both sides unfiltered and nothing learned")
     else:
-        kind = spec.get("kind", name if name in FILTER_KERNELS else None)
-        if "kind" not in spec and name not in FILTER_KERNELS:
+        kind = spec.get("kind", name if name in FILTER_SPECS else None)
+        if "kind" not in spec and name not in FILTER_SPECS:
             raise ConfigError(f"{where}: give 'kind' (a filter kind or none)")
         if _none(kind):
             if mode != "learned":
@@ -161,18 +175,21 @@ def validate_entry(name: str, spec, where: str, samples, validate_filter) -> dic
     return out
 
 
-def representation_for(entry: dict, n: int, edge: str, product: str) -> PointSampling:
+def representation_for(entry: BeyondEntry, n: int, edge: str, product: str):
     """The PS-n representation of a beyond entry."""
-    if entry["separate"] is not None:
-        return PointSampling(n, edge=edge, product=product, separate=entry["separate"])
-    return PointSampling(n, entry["kind"], edge, product, weights=entry["weights"])
+    from ..representations import PointSampling
+
+    if entry.separate is not None:
+        return PointSampling(n, edge=edge, product=product, separate=entry.separate)
+    return PointSampling(n, entry.kind, edge, product, weights=entry.weights)
 
 
-def fixed_wavelengths(entry: dict, n: int) -> tuple[float, ...] | None:
+def fixed_wavelengths(entry: BeyondEntry, n: int) -> tuple[float, ...] | None:
     """Meyer's quadrature nodes for ``meyer-*`` entries, else None."""
-    mode = entry["wavelengths"]
-    if mode.startswith("meyer-"):
-        return gauss_wavelengths(n, mode.split("-", 1)[1])
+    if entry.wavelengths.startswith("meyer-"):
+        from ..colorimetry._quadrature import gauss_wavelengths
+
+        return gauss_wavelengths(n, entry.wavelengths.split("-", 1)[1])
     return None
 
 
@@ -182,34 +199,34 @@ def fixed_wavelengths(entry: dict, n: int) -> tuple[float, ...] | None:
 BEYOND_RADIUS_MIN = 0.5
 
 
-def full_bounds(entry: dict, n: int, default_radius) -> dict:
+def full_bounds(entry: BeyondEntry, n: int, default_radius) -> dict:
     """The entry's bounds with the default radius bounds filled in: the per-N defaults
     raised to :data:`BEYOND_RADIUS_MIN`."""
-    out = dict(entry["bounds"])
-    for name in entry["tune"]:
+    out = dict(entry.bounds)
+    for name in entry.tune:
         if name.rsplit(".", 1)[-1] == "radius" and name not in out:
             lo, hi = default_radius(n)
             out[name] = (max(lo, BEYOND_RADIUS_MIN), hi)
     return out
 
 
-def describe(entry: dict) -> str:
+def describe(entry: BeyondEntry) -> str:
     """One line naming what an entry tunes (report headings)."""
     parts = []
-    if entry["separate"] is not None:
+    if entry.separate is not None:
         s = [
             f"{role}: {k or 'none'}{'' if w == 'sampled' else ' (' + w + ')'}"
-            for role, (k, w) in zip(ROLES, entry["separate"], strict=True)
+            for role, (k, w) in zip(ROLES, entry.separate, strict=True)
         ]
         parts.append("separate filters — " + "; ".join(s))
-    elif entry["kind"] is not None:
-        parts.append(f"{entry['kind']}, weights {entry['weights']}")
+    elif entry.kind is not None:
+        parts.append(f"{entry.kind}, weights {entry.weights}")
     else:
         parts.append("no filter")
-    if entry["wavelengths"] == "learned":
-        parts.append(f"learned wavelengths ({entry['endpoints']} ends)")
-    elif entry["wavelengths"] != "uniform":
-        parts.append(f"{entry['wavelengths']} wavelengths (Meyer 1988 Gauss nodes)")
+    if entry.wavelengths == "learned":
+        parts.append(f"learned wavelengths ({entry.endpoints} ends)")
+    elif entry.wavelengths != "uniform":
+        parts.append(f"{entry.wavelengths} wavelengths (Meyer 1988 Gauss nodes)")
     return ", ".join(parts)
 
 
@@ -266,7 +283,7 @@ def radius_sweep_figure(
 
 __all__ = [
     "ENDPOINT_MODES",
-    "WAVELENGTH_MODES",
+    "wavelength_modes",
     "describe",
     "filter_parameter_names",
     "fixed_wavelengths",

@@ -19,6 +19,7 @@ from pathlib import Path
 from ..filters import extent_to_radius, radius_to_extent
 from ..solvers import THESIS_GRID
 from . import _beyond
+from ._schema import OptimiseSection
 
 
 def _fmt_value(v) -> str:
@@ -68,27 +69,26 @@ def _extent_text(radius: float, n: int) -> str:
     return f"{round(e)}" if abs(e - round(e)) < 1e-6 else f"{e:.1f}"
 
 
-def _thesis_cell(cfg, kind: str, n: int, illums: list[str]) -> dict | None:
+def _thesis_cell(cfg: OptimiseSection, kind: str, n: int, illums: list[str]) -> dict | None:
     """The thesis's printed best setting (Table A.1/A.2) for this target, or None when the
     target has no counterpart (not the thesis's NF/F illuminant set, another product)."""
     from ._thesis import filters_table, illuminant_class
 
     klass = illuminant_class(illums)
-    if klass is None or cfg["product"] != "samples":
+    if klass is None or cfg.product != "samples":
         return None
     return filters_table(klass).get((n, kind))
 
 
-def side_by_side_table(cfg, kind: str, n: int, items) -> str:
+def side_by_side_table(cfg: OptimiseSection, kind: str, n: int, items) -> str:
     """Per target three rows: the thesis's printed best (NCS), the thesis grid evaluated on
     our data, and the best gradient optimum, each with the thesis's mean and our/thesis."""
     from ._thesis import DATA, EXTENTS, number_text
     from .optimise import default_radius_bounds  # the schema's defaults (imports this module)
 
-    thesis_grid = {**THESIS_GRID, **cfg["grid"]} == THESIS_GRID
+    thesis_grid = {**THESIS_GRID, **cfg.grid_spec()} == THESIS_GRID
     grid_name = "thesis grid, our data" if thesis_grid else "configured grid, our data"
-    given = cfg["filters"].get(kind)
-    bounds = given.get("bounds") if isinstance(given, Mapping) else None
+    bounds = getattr(cfg.filters.get(kind), "bounds", None)
     lo, hi = (bounds or {}).get("radius", default_radius_bounds(n))
     if thesis_grid and (lo > extent_to_radius(3, n) + 1e-12 or hi < extent_to_radius(21, n)):
         grid_name = f"thesis grid inside radius bounds [{lo:g}, {hi:g}], our data"
@@ -168,7 +168,7 @@ def meyer_targets(done: Mapping) -> dict[tuple[int, str], list[str]]:
 
 
 def beyond_markdown(
-    cfg: Mapping,
+    cfg: OptimiseSection,
     done: Mapping,
     unfiltered: Mapping,
     skipped: list[str],
@@ -193,7 +193,7 @@ def beyond_markdown(
     meyer_rows = {}
     flags = []
     for (kind, n), items in done.items():
-        entry = cfg["_beyond"].get(kind)
+        entry = cfg.beyond.get(kind)
         what = _beyond.describe(entry) if entry else f"{kind} (thesis schema)"
         for target, results, _ in items:
             if not results:
@@ -252,7 +252,7 @@ def beyond_markdown(
 
 
 def optimise_markdown(
-    cfg: Mapping,
+    cfg: OptimiseSection,
     done: Mapping,
     gen_rows: list[tuple],
     figures: list[Path],
@@ -262,18 +262,18 @@ def optimise_markdown(
     """The section's markdown; ``figures`` and ``heatmaps`` (the Mitchell (b, c) slices, a
     subset of ``figures``) are linked relative to ``out_dir``."""
     parts = ["## Filter tuning: gradient solvers vs the thesis's grid search", ""]
-    tail = cfg["tail"]
+    tail = cfg.tail_dict()
     parts.append(
         f"Objective: {'mean ΔE00' if tail is None else 'mean ΔE00 + tail ' + json.dumps(tail)}"
         f"; reported means are always the plain mean ΔE00. Solvers: "
-        f"{', '.join(cfg['solvers'])}; {cfg['starts']} starts (seed {cfg['seed']}), at most "
-        f"{cfg['max_steps']} steps. Grid: the thesis's resolution unless configured. "
+        f"{', '.join(cfg.solvers)}; {cfg.starts} starts (seed {cfg.seed}), at most "
+        f"{cfg.max_steps} steps. Grid: the thesis's resolution unless configured. "
         "Evaluations count objective evaluations (grid: grid points); wall time excludes "
         "compilation (0 when an already compiled program was reused)."
     )
     for (kind, n), items in done.items():
-        beyond = kind in cfg.get("_beyond", {})
-        title = f"{kind} — {_beyond.describe(cfg['_beyond'][kind])}" if beyond else kind
+        beyond = kind in cfg.beyond
+        title = f"{kind} — {_beyond.describe(cfg.beyond[kind])}" if beyond else kind
         parts += ["", f"### PS{n}, {title}", "", comparison_table(items)]
         parts += (
             []
@@ -309,10 +309,10 @@ def optimise_markdown(
         parts += ["", "### Figures", ""]
         parts += [f"![{f.stem}]({f.relative_to(out_dir).as_posix()})" for f in others]
     if gen_rows:
-        g = cfg["generalise"]
+        g = cfg.generalise
         parts += [
             "",
-            f"### Generalisation: tuned on {g['train']}",
+            f"### Generalisation: tuned on {g.train}",
             "",
             "| filter | N | illuminants | solver | train mean | test set | test mean |",
             "|" + " --- |" * 7,

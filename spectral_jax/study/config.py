@@ -1,11 +1,16 @@
-"""Read and strictly validate a study config (YAML) into a resolved, canonical dict.
+"""Read and strictly validate a study config (YAML) into the typed, frozen config.
 
-The resolved config is what runs: every parameter is an explicit list (grids expanded;
-a filter's ``extent`` list is kept, and turned into ``radius = 2.5 · e / Δ_N`` per N when the
-scenarios are expanded, SPEC §4), defaults are filled in, CSV paths are
-absolute and carry the file's sha256. Its hash (sha256 of canonical JSON, see
-:func:`config_hash`) identifies a run directory's results, so a rerun can resume.
-Every error is a one-line :class:`ConfigError` naming the key path.
+The YAML is parsed once, here, into a :class:`~._schema.StudyConfig`: every parameter is
+an explicit tuple (grids expanded; a filter's ``extent`` list is kept, and turned into
+``radius = 2.5 · e / Δ_N`` per N when the scenarios are expanded, SPEC §4), defaults are
+filled in, CSV paths are absolute and carry the file's sha256, the optimise section is
+validated (:mod:`._optimise_schema`). Its hash (sha256 of the canonical JSON of
+``to_dict()``, see :func:`config_hash`) identifies a run directory's results, so a rerun can
+resume. Every error is a one-line :class:`ConfigError` naming the key path.
+
+Validation imports no JAX (the facts it checks against live in jax-free modules:
+:mod:`spectral_jax.filters._spec`, :mod:`spectral_jax.representations._options`,
+:mod:`spectral_jax.evaluation._modes`), so a misspelt key anywhere is answered at once.
 """
 
 from __future__ import annotations
@@ -23,18 +28,36 @@ import yaml
 
 from .._limits import check_limit, current_limits, limit, override_limits, validate_limits
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
-from ..evaluation import WHITE_MODES
-from ..filters import EDGE_MODES, FILTER_KERNELS, MAX_RADIUS, extent_to_radius, radius_to_extent
-from ..filters._kernels import check_filter_params
-from ..filters._resample import min_radius
-from ..representations import REPRESENTATION_METHODS
-from ..representations.composite import BASES
-from ..representations.linear import FITS
-from ..representations.point import PRODUCT_MODES
+from ..evaluation._modes import WHITE_MODES
+from ..filters._spec import (
+    EDGE_MODES,
+    FILTER_SPECS,
+    MAX_RADIUS,
+    SHAPE_TAKERS,
+    check_filter_params,
+    extent_to_radius,
+    min_radius,
+    radius_to_extent,
+)
+from ..representations._options import BASES, FITS, METHOD_OPTIONS, PRODUCT_MODES
 from ._errors import ConfigError, check_keys, expect_type
-from ._precheck import TOP_KEYS
+from ._schema import FilterEntry, FrozenDict, ReflectanceSource, ScenarioEntry, StudyConfig, freeze
 from ._values import is_number, unique, value_list
 
+#: The top-level keys of a config.
+TOP_KEYS = (
+    "name",
+    "description",
+    "reflectances",
+    "illuminants",
+    "white",
+    "scenarios",
+    "optimise",
+    "render",
+    "chunk",
+    "batch_size",
+    "limits",
+)
 #: Keys that steer how a run is executed but not its numbers: left out of the hash.
 EXECUTION_KEYS = ("chunk", "batch_size", "limits")
 DEFAULT_CHUNK = 64
@@ -50,9 +73,10 @@ FILTER_KEYS_FIXED = ("kind", "extent", "radius")
 
 
 def _option_table() -> dict[str, tuple[type, tuple[str, ...]]]:
-    """Representation option → (value type, methods taking it), from the dataclass fields."""
+    """Representation option → (value type, methods taking it), from the options' fields
+    (:data:`spectral_jax.representations.METHOD_OPTIONS`)."""
     table: dict[str, tuple[type, list[str]]] = {}
-    for method, cls in REPRESENTATION_METHODS.items():
+    for method, cls in METHOD_OPTIONS.items():
         for f in dataclasses.fields(cls):
             # separate filters (PS) are an optimise entry, not a scenario option
             if f.name in ("samples", "filter", "separate") or f.default is dataclasses.MISSING:
@@ -64,11 +88,8 @@ def _option_table() -> dict[str, tuple[type, tuple[str, ...]]]:
 
 OPTIONS = _option_table()
 SCENARIO_KEYS = ("name", "method", "samples", "white", "filter", *OPTIONS)
-SHAPE_PARAMS: dict[str, tuple[str, ...]] = {}
-for _kind, (_fn, _defaults) in FILTER_KERNELS.items():
-    for _p in _defaults:
-        SHAPE_PARAMS.setdefault(_p, ())
-        SHAPE_PARAMS[_p] += (_kind,)
+#: shape parameter → the kinds that take it (a view of the registry).
+SHAPE_PARAMS: dict[str, tuple[str, ...]] = SHAPE_TAKERS
 FILTER_KEYS = (*FILTER_KEYS_FIXED, *SHAPE_PARAMS)
 
 
@@ -96,11 +117,11 @@ def _sha256_file(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _reflectance_source(spec: Any, where: str, base_dir: Path) -> dict:
+def _reflectance_source(spec: Any, where: str, base_dir: Path) -> ReflectanceSource:
     """One reflectance entry: a built-in set name or a CSV path (relative to the config)."""
     expect_type(spec, str, where, "a reflectance set name or a CSV path")
     if spec in REFLECTANCE_SETS:
-        return {"name": spec, "source": spec}
+        return ReflectanceSource(spec, spec)
     if not is_csv_path(spec):
         close = difflib.get_close_matches(spec, REFLECTANCE_SETS, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
@@ -118,10 +139,10 @@ def _reflectance_source(spec: Any, where: str, base_dir: Path) -> dict:
     except ValueError as e:
         raise ConfigError(f"{where}: {e}") from None
     stem = path.name.removesuffix(".gz").removesuffix(".csv").removesuffix(".CSV")
-    return {"name": stem, "source": str(path), "sha256": _sha256_file(path)}
+    return ReflectanceSource(stem, str(path), _sha256_file(path))
 
 
-def _reflectances(spec: Any, base_dir: Path) -> list[dict]:
+def _reflectances(spec: Any, base_dir: Path) -> tuple[ReflectanceSource, ...]:
     where = "reflectances"
     items = spec if isinstance(spec, list) else [spec]
     if not items:
@@ -130,20 +151,20 @@ def _reflectances(spec: Any, base_dir: Path) -> list[dict]:
         _reflectance_source(s, f"{where}[{i}]" if isinstance(spec, list) else where, base_dir)
         for i, s in enumerate(items)
     ]
-    names = [o["name"] for o in out]
+    names = [o.name for o in out]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise ConfigError(f"{where}: two entries share the set name {dup[0]!r}; rename a file")
-    return out
+    return tuple(out)
 
 
-def _illuminants(spec: Any) -> dict[str, list[str]]:
+def _illuminants(spec: Any) -> FrozenDict:
     where = "illuminants"
     expect_type(spec, Mapping, where, "a mapping label → list of illuminant names")
     if not spec:
         raise ConfigError(f"{where}: needs at least one labelled group, e.g. NF: [A, B, C]")
     valid = illuminant_names()
-    out: dict[str, list[str]] = {}
+    out: dict[str, tuple[str, ...]] = {}
     for label, names in spec.items():
         at = f"{where}.{label}"
         if not isinstance(label, str) or not label or "/" in label:
@@ -151,8 +172,8 @@ def _illuminants(spec: Any) -> dict[str, list[str]]:
         names = value_list(names, at, lambda x: isinstance(x, str), "an illuminant name")
         for i, n in enumerate(names):
             _choice(n, valid, f"{at}[{i}]", "illuminant")
-        out[label] = unique(names)
-    return out
+        out[label] = tuple(unique(names))
+    return FrozenDict(out)
 
 
 def _option(name: str, spec: Any, where: str) -> list:
@@ -173,17 +194,18 @@ def _option(name: str, spec: Any, where: str) -> list:
     return unique(values)
 
 
-def _filter(spec: Any, where: str) -> dict:
-    """One filter mapping → {"kind": [...], "params": {"radius" or "extent": [...], shape: [...]}}.
+def _filter(spec: Any, where: str) -> FilterEntry:
+    """One filter mapping → a :class:`FilterEntry` (kinds; ``radius`` or ``extent`` and the
+    shape parameters given, each a tuple of values).
 
     ``extent`` (the thesis's e, dense 5 nm samples) stays an extent here: its radius
     ``2.5 · e / Δ_N`` depends on N, so :mod:`.scenarios` converts it per scenario."""
     expect_type(spec, Mapping, where, "a mapping with 'kind' and 'extent' or 'radius'")
     check_keys(spec, FILTER_KEYS, where)
     if "kind" not in spec:
-        raise ConfigError(f"{where}: missing 'kind' (valid: {', '.join(FILTER_KERNELS)})")
+        raise ConfigError(f"{where}: missing 'kind' (valid: {', '.join(FILTER_SPECS)})")
     kinds = value_list(spec["kind"], f"{where}.kind", lambda x: isinstance(x, str), "a name")
-    kinds = unique([_choice(k, FILTER_KERNELS, f"{where}.kind", "filter") for k in kinds])
+    kinds = unique([_choice(k, FILTER_SPECS, f"{where}.kind", "filter") for k in kinds])
     if ("extent" in spec) == ("radius" in spec):
         raise ConfigError(
             f"{where}: give exactly one of 'extent' (thesis extent e in dense 5 nm samples, "
@@ -209,17 +231,15 @@ def _filter(spec: Any, where: str) -> dict:
                 check_filter_params(kind, {name: params[name]}, f"{where}.{name}")
             except ValueError as e:
                 raise ConfigError(str(e)) from None
-    return {"kind": kinds, "params": params}
+    return FilterEntry(tuple(kinds), FrozenDict((k, tuple(v)) for k, v in params.items()))
 
 
 def _methods(spec: Any, where: str) -> list[str]:
     values = value_list(spec, where, lambda x: isinstance(x, str), "a method name")
-    return unique(
-        [_choice(str(m).upper(), REPRESENTATION_METHODS, where, "method") for m in values]
-    )
+    return unique([_choice(str(m).upper(), METHOD_OPTIONS, where, "method") for m in values])
 
 
-def _scenario(spec: Any, where: str, default_white: str) -> dict:
+def _scenario(spec: Any, where: str, default_white: str) -> ScenarioEntry:
     expect_type(spec, Mapping, where, "a mapping")
     check_keys(spec, SCENARIO_KEYS, where)
     for key in ("name", "method", "samples"):
@@ -255,7 +275,7 @@ def _scenario(spec: Any, where: str, default_white: str) -> dict:
             raise ConfigError(f"{where}.max_radius: must be > 0, got {options[key]}")
         if key == "max_radius":
             check_limit("max_radius", max(options[key]), f"{where}.max_radius", ConfigError)
-    filters: list[dict] = []
+    filters: list[FilterEntry] = []
     if spec.get("filter") is not None:
         if methods != ["PS"]:
             raise ConfigError(
@@ -272,7 +292,7 @@ def _scenario(spec: Any, where: str, default_white: str) -> dict:
         ]
         reach = min(options.get("max_radius", [MAX_RADIUS]))
         for f in filters:
-            p = f["params"]
+            p = f.params
             widest = (
                 max(extent_to_radius(max(p["extent"]), n) for n in samples if n >= 2)
                 if "extent" in p and any(n >= 2 for n in samples)
@@ -298,14 +318,14 @@ def _scenario(spec: Any, where: str, default_white: str) -> dict:
                         f"{min_radius(n):.4g} (extent > {e_min:.3g});"
                         " for no filter leave 'filter' out (linear interpolation)"
                     )
-    return {
-        "name": name,
-        "method": methods,
-        "samples": unique([int(s) for s in samples]),
-        "white": white,
-        "options": options,
-        "filters": filters,
-    }
+    return ScenarioEntry(
+        name=name,
+        methods=tuple(methods),
+        samples=tuple(unique([int(s) for s in samples])),
+        white=tuple(white),
+        options=FrozenDict((k, tuple(v)) for k, v in options.items()),
+        filters=tuple(filters),
+    )
 
 
 def _positive_int(spec: Any, where: str) -> int:
@@ -314,10 +334,9 @@ def _positive_int(spec: Any, where: str) -> int:
     return int(spec)
 
 
-def _optimise(spec: Any, base_dir: Path) -> dict:
-    """Delegate to :mod:`spectral_jax.study.optimise` (imported only when a config asks).
-
-    CSV paths in ``generalise`` are made absolute, relative to the config file."""
+def _optimise(spec: Any, base_dir: Path):
+    """The typed optimise section (:func:`._optimise_schema.validate_optimise`); CSV paths in
+    ``generalise`` are made absolute, relative to the config file."""
     expect_type(spec, Mapping, "optimise", "a mapping")
     gen = spec.get("generalise")
     if isinstance(gen, Mapping):
@@ -329,15 +348,15 @@ def _optimise(spec: Any, base_dir: Path) -> dict:
             k: ([_abs(x) for x in v] if isinstance(v, list) else _abs(v)) for k, v in gen.items()
         }
         spec = {**spec, "generalise": fixed}
-    from .optimise import validate_optimise  # imported only when a config has the section
+    from ._optimise_schema import validate_optimise
 
     return validate_optimise(dict(spec), where="optimise")
 
 
 def validate_config(
     raw: Any, base_dir: str | Path = ".", limits: Mapping[str, float] | None = None
-) -> dict:
-    """Check a parsed config strictly and return the resolved config (see module doc).
+) -> StudyConfig:
+    """Check a parsed config strictly and return the typed config (see module doc).
 
     Sizes are checked against the caps of :mod:`spectral_jax._limits` before anything is
     built: the defaults, raised or lowered by the config's ``limits:`` section and then by
@@ -351,11 +370,10 @@ def validate_config(
         raise ConfigError(str(e)) from None
     with override_limits({**own, **(limits or {})}):
         config = _validate_config(raw, base_dir)
-        config["limits"] = current_limits()
-    return config
+        return dataclasses.replace(config, limits=FrozenDict(current_limits()))
 
 
-def _validate_config(raw: Any, base_dir: str | Path) -> dict:
+def _validate_config(raw: Any, base_dir: str | Path) -> StudyConfig:
     for key in ("name", "illuminants"):
         if key not in raw:
             raise ConfigError(f"config: missing required key {key!r}")
@@ -371,33 +389,47 @@ def _validate_config(raw: Any, base_dir: str | Path) -> dict:
             "scenarios: needs at least one scenario (or an 'optimise' or 'render' section)"
         )
     check_limit("scenarios", len(scenarios), "scenarios", ConfigError)
-    resolved = [_scenario(s, f"scenarios[{i}]", white) for i, s in enumerate(scenarios)]
+    resolved = tuple(_scenario(s, f"scenarios[{i}]", white) for i, s in enumerate(scenarios))
     from .scenarios import count_scenarios
 
-    check_limit("scenarios", count_scenarios({"scenarios": resolved}), "scenarios", ConfigError)
-    names = [s["name"] for s in resolved]
+    check_limit("scenarios", count_scenarios(resolved), "scenarios", ConfigError)
+    names = [s.name for s in resolved]
     for i, n in enumerate(names):
         if n in names[:i]:
             raise ConfigError(f"scenarios[{i}].name: {n!r} is used by an earlier scenario")
     description = expect_type(raw.get("description", ""), str, "description", "text")
     check_limit("description_chars", len(description), "description", ConfigError)
-    config = {
-        "name": name,
-        "description": description,
-        "reflectances": _reflectances(raw.get("reflectances", "builtin"), Path(base_dir)),
-        "illuminants": _illuminants(raw["illuminants"]),
-        "white": white,
-        "scenarios": resolved,
-        "optimise": (
-            _optimise(raw["optimise"], Path(base_dir)) if raw.get("optimise") is not None else None
-        ),
-        "chunk": _positive_int(raw.get("chunk", DEFAULT_CHUNK), "chunk"),
-        "batch_size": _positive_int(raw.get("batch_size", DEFAULT_BATCH_SIZE), "batch_size"),
-    }
+    # the sections' own structure before the data checks that read colour-science's lists
+    # (illuminant names, CSV files): a misspelt key anywhere is answered without them
+    optimise = (
+        _optimise(raw["optimise"], Path(base_dir)) if raw.get("optimise") is not None else None
+    )
+    if raw.get("render") is not None:
+        from ..render._study import check_render_keys
+
+        check_render_keys(raw["render"])
+    chunk = _positive_int(raw.get("chunk", DEFAULT_CHUNK), "chunk")
+    batch_size = _positive_int(raw.get("batch_size", DEFAULT_BATCH_SIZE), "batch_size")
+    reflectances = _reflectances(raw.get("reflectances", "builtin"), Path(base_dir))
+    illuminants = _illuminants(raw["illuminants"])
+    render = None
     if raw.get("render") is not None:  # only when present: other configs keep their hash
         from ..render._study import validate_render
 
-        config["render"] = validate_render(raw["render"], config["illuminants"], Path(base_dir))
+        groups = {k: list(v) for k, v in illuminants.items()}
+        render = freeze(validate_render(raw["render"], groups, Path(base_dir)))
+    config = StudyConfig(
+        name=name,
+        description=description,
+        reflectances=reflectances,
+        illuminants=illuminants,
+        white=white,
+        scenarios=resolved,
+        optimise=optimise,
+        chunk=chunk,
+        batch_size=batch_size,
+        render=render,
+    )
     from .scenarios import check_representations, check_unique_names
 
     check_representations(config)
@@ -430,7 +462,7 @@ _StrictLoader.add_constructor(
 )
 
 
-def load_config(path: str | Path, limits: Mapping[str, float] | None = None) -> dict:
+def load_config(path: str | Path, limits: Mapping[str, float] | None = None) -> StudyConfig:
     """Parse a YAML file and validate it (CSV paths are relative to the file).
 
     Errors name the file: ``cfg.yaml: scenarios[0].filter.kind: unknown filter …``. A file
@@ -477,7 +509,10 @@ def canonical_json(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False, default=str)
 
 
-def config_hash(config: Mapping) -> str:
-    """sha256 of the canonical JSON of the resolved config, execution keys left out."""
+def config_hash(config: StudyConfig | Mapping) -> str:
+    """sha256 of the canonical JSON of the resolved config (``to_dict()`` of the typed
+    config), execution keys left out."""
+    if isinstance(config, StudyConfig):
+        config = config.to_dict()
     core = {k: v for k, v in config.items() if k not in EXECUTION_KEYS}
     return hashlib.sha256(canonical_json(core).encode("utf-8")).hexdigest()

@@ -37,6 +37,7 @@ from ._analysis import (
     thesis_method_value,
 )
 from ._conclusions import check_conclusions, conclusions_markdown
+from ._schema import StudyConfig
 from ._values import format_number
 
 MAX_TABLE_ROWS = 200
@@ -134,16 +135,16 @@ def _dtype_text(meta: Mapping) -> str:
     return f"{'float64' if x64 else 'float32'} (x64 {bool(x64)})"
 
 
-def _header(config: Mapping, meta: Mapping) -> str:
-    sets = ", ".join(f"`{r['name']}`" for r in config["reflectances"])
-    groups = "; ".join(f"{k}: {', '.join(v)}" for k, v in config["illuminants"].items())
+def _header(config: StudyConfig, meta: Mapping) -> str:
+    sets = ", ".join(f"`{name}`" for name in config.set_names)
+    groups = "; ".join(f"{k}: {', '.join(v)}" for k, v in config.illuminants.items())
     lines = [
-        f"# {config['name']}",
+        f"# {config.name}",
         "",
-        config.get("description") or "",
+        config.description or "",
         "",
         f"- reflectances: {sets}; illuminant groups (all pairs of a group pooled): {groups}",
-        f"- white: {config['white']}; scenarios: {meta.get('scenarios')}, rows: "
+        f"- white: {config.white}; scenarios: {meta.get('scenarios')}, rows: "
         f"{meta.get('rows')} (evaluated now {meta.get('evaluated_rows')}, resumed "
         f"{meta.get('resumed_rows')})",
         f"- spectral_jax {meta.get('spectral_jax')} (git {meta.get('git_commit') or 'n/a'}), "
@@ -573,7 +574,7 @@ def segmentation_table(counts: list[Mapping]) -> str:
 
 
 def render_report(
-    config: Mapping,
+    config: StudyConfig,
     meta: Mapping,
     rows: list[Mapping],
     figures: list[tuple[str, Path]],

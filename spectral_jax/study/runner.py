@@ -47,6 +47,7 @@ from ._io import (
     repair_jsonl,
 )
 from ._outdir import Manifest, RunDirError, RunLock, check_out_path, remove_stale_temps
+from ._schema import StudyConfig, thaw
 from .config import config_hash, load_config, validate_config
 from .scenarios import Group, Scenario, expand_scenarios, plan_groups, row_label
 
@@ -76,7 +77,7 @@ class RunResult:
     """What a run produced: rows in config order and how many were evaluated now."""
 
     out_dir: Path
-    config: dict
+    config: StudyConfig
     config_hash: str
     rows: list[dict]
     evaluated: int
@@ -123,8 +124,12 @@ def environment() -> dict[str, Any]:
 
 
 def _load(
-    config: str | Path | Mapping, base_dir: str | Path, limits: Mapping | None = None
-) -> tuple[dict, str | None]:
+    config: str | Path | Mapping | StudyConfig,
+    base_dir: str | Path,
+    limits: Mapping | None = None,
+) -> tuple[StudyConfig, str | None]:
+    if isinstance(config, StudyConfig):
+        return config, None
     if isinstance(config, Mapping):
         return validate_config(config, base_dir, limits), None
     return load_config(config, limits), str(Path(config).resolve())
@@ -255,16 +260,16 @@ def _evaluate_batch(ev: Evaluator, param_sets: list[tuple], chunk: int, pad_to: 
 class _Data:
     """Spectra loaded on first use, once per run (a resumed, finished run loads nothing)."""
 
-    def __init__(self, config: Mapping):
+    def __init__(self, config: StudyConfig):
         self.config = config
 
     @functools.cached_property
     def reflectances(self) -> dict[str, tuple[list[str], Any]]:
-        return {r["name"]: resolve_reflectances(r["source"]) for r in self.config["reflectances"]}
+        return {r.name: resolve_reflectances(r.source) for r in self.config.reflectances}
 
     @functools.cached_property
     def illuminants(self) -> dict[str, Any]:
-        return {k: resolve_illuminants(v)[1] for k, v in self.config["illuminants"].items()}
+        return {k: resolve_illuminants(list(v))[1] for k, v in self.config.illuminants.items()}
 
 
 def _progress_bar(total: int, initial: int, enabled: bool):
@@ -287,8 +292,8 @@ def _run_group(g: Group, ctx: dict, done: dict, bar) -> int:
     todo = [p for p, ss in uniq.items() if any((s.name, g.row_label) not in done for s in ss)]
     if not todo:
         return 0
-    cfg, data, size = ctx["config"], ctx["data"], ctx["config"]["batch_size"]
-    names = cfg["illuminants"][g.label]
+    cfg, data, size = ctx["config"], ctx["data"], ctx["config"].batch_size
+    names = list(cfg.illuminants[g.label])
     try:
         ev = Evaluator(
             g.scenarios[0].representation(),
@@ -306,7 +311,7 @@ def _run_group(g: Group, ctx: dict, done: dict, bar) -> int:
     for start in range(0, len(todo), size):
         batch = todo[start : start + size]
         t0 = time.perf_counter()
-        de, bad = _evaluate_checked(g, ev, batch, cfg["chunk"], pad_to)
+        de, bad = _evaluate_checked(g, ev, batch, cfg.chunk, pad_to)
         records = [
             {"config_hash": ctx["hash"], "name": s.name, "label": g.row_label, "skipped": why}
             for p, why in bad.items()
@@ -339,13 +344,13 @@ def _run_group(g: Group, ctx: dict, done: dict, bar) -> int:
     return written
 
 
-def _ordered_rows(scenarios: list[Scenario], config: Mapping, done: dict) -> list[dict]:
+def _ordered_rows(scenarios: list[Scenario], config: StudyConfig, done: dict) -> list[dict]:
     """Final rows in config order: scenario, then reflectance set, then illuminant label."""
-    sets = [r["name"] for r in config["reflectances"]]
+    sets = config.set_names
     rows = []
     for s in scenarios:
         for set_name in sets:
-            for label in config["illuminants"]:
+            for label in config.illuminants:
                 rec = done[(s.name, row_label(set_name, label, len(sets)))]
                 if "skipped" not in rec:
                     rows.append({c: rec[c] for c in RESULT_COLUMNS})
@@ -386,7 +391,7 @@ def _pairs(scenarios: list[Scenario], done: dict) -> dict[tuple[str, str], np.nd
 def _run_optimise(ctx: dict, progress: bool) -> dict | None:
     """Run the optimise section (cached in optimise.partial.json for a resumed run)."""
     cfg, out = ctx["config"], ctx["out"]
-    if cfg.get("optimise") is None:
+    if cfg.optimise is None:
         return None
     import json
 
@@ -401,21 +406,19 @@ def _run_optimise(ctx: dict, progress: bool) -> dict | None:
     from .optimise import run_optimise  # imported only when a config has the section
 
     rows, markdown, figures = [], [], []
-    sets = cfg["reflectances"]
-    for r in sets:
+    sets = cfg.set_names
+    for name in sets:
         res = run_optimise(
-            cfg["optimise"],
-            reflectances=ctx["data"].reflectances[r["name"]],
-            groups=cfg["illuminants"],
-            white=cfg["white"],
+            cfg.optimise,
+            reflectances=ctx["data"].reflectances[name],
+            groups=cfg.illuminant_groups(),
+            white=cfg.white,
             out_dir=out,
             progress=progress,
-            **({"tag": r["name"]} if len(sets) > 1 else {}),
+            **({"tag": name} if len(sets) > 1 else {}),
         )
         for row in res.get("rows", []):
-            rows.append(
-                {**row, "label": row_label(r["name"], str(row.get("label", "")), len(sets))}
-            )
+            rows.append({**row, "label": row_label(name, str(row.get("label", "")), len(sets))})
         markdown.append(str(res.get("markdown", "")))
         figures += [str(f) for f in res.get("figures", [])]
     result = {
@@ -462,15 +465,17 @@ def _write_outputs(
 
 
 def run_study(
-    config: str | Path | Mapping,
+    config: str | Path | Mapping | StudyConfig,
     out_dir: str | Path,
     *,
     force: bool = False,
     progress: bool = True,
     base_dir: str | Path = ".",
     limits: Mapping[str, float] | None = None,
+    config_path: str | Path | None = None,
 ) -> RunResult:
-    """Run a config (a YAML path, or a parsed mapping with CSV paths relative to base_dir).
+    """Run a config: a YAML path, a parsed mapping (CSV paths relative to ``base_dir``) or
+    a typed :class:`~._schema.StudyConfig` as :func:`~.config.validate_config` returns it.
 
     Order: validate the config (nothing is written before it passes) → check ``out_dir``
     → take its exclusive lock (a second run into it is refused at once) → delete temp files
@@ -478,20 +483,23 @@ def run_study(
     config's rows. Raises :class:`RunDirError` when ``out_dir`` is unusable, busy, holds
     another config's results (and not ``force``) or a foreign file at an output name.
     ``run.json``'s ``state`` is ``running``, then ``finished``, ``interrupted`` or
-    ``failed``. ``limits`` raise the caps of :mod:`spectral_jax._limits`.
+    ``failed``. ``limits`` raise the caps of :mod:`spectral_jax._limits`; ``config_path``
+    is the YAML file a typed config was read from (recorded in run.json).
     """
     t_start = time.perf_counter()
     cfg, path = _load(config, base_dir, limits)
+    if config_path is not None:
+        path = str(Path(config_path).resolve())
     digest = config_hash(cfg)
     out = check_out_path(out_dir)
-    with RunLock(out), override_limits(cfg.get("limits")):
+    with RunLock(out), override_limits(dict(cfg.limits)):
         remove_stale_temps(out)
         manifest = Manifest(out)
         done = _prepare_out_dir(out, digest, force, manifest)
         token = WRITE_GUARD.set(manifest.claim)
         before = _existing_files(out)
         meta = {
-            "name": cfg["name"],
+            "name": cfg.name,
             "config_path": path,
             "config_hash": digest,
             **environment(),
@@ -507,7 +515,7 @@ def run_study(
             state = "interrupted" if isinstance(e, KeyboardInterrupt | SystemExit) else "failed"
             meta |= {"state": state, "stopped": _now(), "error": str(e)[:500] or type(e).__name__}
             with contextlib.suppress(Exception):
-                atomic_write_json(out / "run.json", {**meta, "config": cfg})
+                atomic_write_json(out / "run.json", {**meta, "config": cfg.to_dict()})
             raise
         finally:
             WRITE_GUARD.reset(token)
@@ -540,7 +548,7 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
     groups = plan_groups(scenarios, cfg)
     total = sum(len(g.scenarios) for g in groups)
     meta |= {"scenarios": len(scenarios), "rows": total, "groups": len(groups)}
-    atomic_write_json(out / "run.json", {**meta, "config": cfg})
+    atomic_write_json(out / "run.json", {**meta, "config": cfg.to_dict()})
     ctx = {"config": cfg, "hash": digest, "out": out, "data": _Data(cfg)}
     skipped_before = len(_skipped(done))
     resumed -= skipped_before  # resumed result rows (skipped records are not rows)
@@ -549,10 +557,10 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
         for g in groups:
             evaluated += _run_group(g, ctx, done, bar)
     opt = _run_optimise(ctx, progress)
-    if cfg.get("render") is not None:
+    if cfg.render is not None:
         from ..render._study import run_render
 
-        ctx["render"] = run_render(cfg["render"], out, progress)
+        ctx["render"] = run_render(thaw(cfg.render), out, progress)
     rows = _ordered_rows(scenarios, cfg, done)
     ctx["skipped"] = _skipped(done)
     meta |= {
@@ -564,6 +572,6 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
     }
     _write_outputs(ctx, scenarios, rows, _pairs(scenarios, done), opt, meta)
     meta |= {"state": "finished", "finished": _now(), "wall_s": time.perf_counter() - t_start}
-    atomic_write_json(out / "run.json", {**meta, "config": cfg})
+    atomic_write_json(out / "run.json", {**meta, "config": cfg.to_dict()})
     evaluated = meta["evaluated_rows"]
     return RunResult(out, cfg, digest, rows, evaluated, resumed, opt)

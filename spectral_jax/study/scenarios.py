@@ -1,4 +1,4 @@
-"""Expand a resolved config into scenarios, and plan them into batched evaluation groups.
+"""Expand a typed config into scenarios, and plan them into batched evaluation groups.
 
 Expansion is a cartesian product over method × samples × the options that method takes ×
 white × filter kind × the parameters that kind takes. Options and filter parameters that a
@@ -17,13 +17,17 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from collections.abc import Iterator, Mapping
-from typing import Any
+from collections.abc import Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
-from ..filters import extent_to_radius, filter_defaults
-from ..representations import REPRESENTATION_METHODS, Representation, representation
+from ..filters._spec import filter_defaults
+from ..representations._options import METHOD_OPTIONS, check_options
 from ._errors import ConfigError
+from ._schema import FilterEntry, ScenarioEntry, StudyConfig
 from ._values import format_number
+
+if TYPE_CHECKING:
+    from ..representations import Representation
 
 #: Short names of filter parameters in scenario names.
 PARAM_ABBREV = {"radius": "r"}
@@ -59,12 +63,14 @@ def build_representation(
     method: str, samples: int, options: Mapping[str, Any], kind: str | None
 ) -> Representation:
     """The representation of a scenario (``filter`` only for PS)."""
+    from ..representations import representation
+
     extra = {"filter": kind} if method == "PS" else {}
     return representation(method, samples, **options, **extra)
 
 
 def _takes(method: str) -> set[str]:
-    return {f.name for f in dataclasses.fields(REPRESENTATION_METHODS[method])}
+    return {f.name for f in dataclasses.fields(METHOD_OPTIONS[method])}
 
 
 def _product(names: list[str], lists: list[list]) -> Iterator[dict[str, Any]]:
@@ -77,50 +83,42 @@ def _name_part(values: Mapping[str, Any], abbrev: Mapping[str, str] | None = Non
     return ",".join(f"{abbrev.get(k, k)}={format_number(v)}" for k, v in values.items())
 
 
-def filter_radii(params: Mapping[str, list], samples: int) -> list[float]:
-    """The radii of a resolved filter at PS-``samples``: ``radius`` as given, or the
-    thesis's ``extent`` list mapped by ``r = 2.5 · e / Δ_N`` (SPEC §4)."""
-    if "extent" in params:
-        return [float(extent_to_radius(e, samples)) for e in params["extent"]]
-    return list(params["radius"])
-
-
 def _filter_variants(
-    filters: list[dict], samples: int
+    filters: Sequence[FilterEntry], samples: int
 ) -> Iterator[tuple[str | None, dict[str, float]]]:
     """(kind, params) for every filter kind × the parameters that kind takes, at N."""
     if not filters:
         yield None, {}
         return
     for f in filters:
-        for kind in f["kind"]:
+        for kind in f.kinds:
             defaults = filter_defaults(kind)
             names = ["radius", *defaults]
-            given = {**f["params"], "radius": filter_radii(f["params"], samples)}
+            given = {**f.params, "radius": f.radii(samples)}
             lists = [given.get(n, [defaults.get(n)]) for n in names]
             for params in _product(names, lists):
                 yield kind, params
 
 
-def expand_entry(entry: Mapping[str, Any]) -> list[Scenario]:
-    """All scenarios of one resolved config scenario, in expansion order."""
+def expand_entry(entry: ScenarioEntry) -> list[Scenario]:
+    """All scenarios of one config scenario, in expansion order."""
     out = []
-    varying = {k for k, v in entry["options"].items() if len(v) > 1}
-    white_varies = len(entry["white"]) > 1
-    for method in entry["method"]:
+    varying = {k for k, v in entry.options.items() if len(v) > 1}
+    white_varies = len(entry.white) > 1
+    for method in entry.methods:
         takes = _takes(method)
-        opt_names = [k for k in entry["options"] if k in takes]
-        opt_lists = [entry["options"][k] for k in opt_names]
-        for samples in entry["samples"]:
+        opt_names = [k for k in entry.options if k in takes]
+        opt_lists = [entry.options[k] for k in opt_names]
+        for samples in entry.samples:
             for opts in _product(opt_names, opt_lists):
-                for white in entry["white"]:
+                for white in entry.white:
                     shown = {k: v for k, v in opts.items() if k in varying}
                     if white_varies:
                         shown["white"] = white
-                    base = f"{entry['name']}/{method}{samples}"
+                    base = f"{entry.name}/{method}{samples}"
                     if shown:
                         base += "/" + _name_part(shown)
-                    for kind, params in _filter_variants(entry["filters"], samples):
+                    for kind, params in _filter_variants(entry.filters, samples):
                         name = (
                             base
                             if kind is None
@@ -129,7 +127,7 @@ def expand_entry(entry: Mapping[str, Any]) -> list[Scenario]:
                         out.append(
                             Scenario(
                                 name=name,
-                                entry=entry["name"],
+                                entry=entry.name,
                                 method=method,
                                 samples=samples,
                                 options=tuple(opts.items()),
@@ -141,51 +139,59 @@ def expand_entry(entry: Mapping[str, Any]) -> list[Scenario]:
     return out
 
 
-def expand_scenarios(config: Mapping[str, Any]) -> list[Scenario]:
-    """Every scenario of a resolved config, in config order."""
-    return [s for entry in config["scenarios"] for s in expand_entry(entry)]
+def expand_scenarios(config: StudyConfig) -> list[Scenario]:
+    """Every scenario of a typed config, in config order."""
+    return [s for entry in config.scenarios for s in expand_entry(entry)]
 
 
-def count_scenarios(config: Mapping[str, Any]) -> int:
-    """Number of expanded scenarios (without building them)."""
+def _entries(config: StudyConfig | Sequence[ScenarioEntry]) -> Sequence[ScenarioEntry]:
+    return config.scenarios if isinstance(config, StudyConfig) else config
+
+
+def count_scenarios(config: StudyConfig | Sequence[ScenarioEntry]) -> int:
+    """Number of expanded scenarios of a config (or of its scenario entries) without
+    building them."""
     total = 0
-    for entry in config["scenarios"]:
+    for entry in _entries(config):
         per_filter = 0
-        for f in entry["filters"] or [None]:
+        for f in entry.filters or [None]:
             if f is None:
                 per_filter = 1
                 break
-            for kind in f["kind"]:
-                n = len(f["params"].get("radius", f["params"].get("extent", [])))
+            for kind in f.kinds:
+                n = len(f.params.get("radius", f.params.get("extent", ())))
                 for p in filter_defaults(kind):
-                    n *= len(f["params"].get(p, [0]))
+                    n *= len(f.params.get(p, (0,)))
                 per_filter += n
-        for method in entry["method"]:
+        for method in entry.methods:
             takes = _takes(method)
-            n = len(entry["samples"]) * len(entry["white"]) * per_filter
-            for k, v in entry["options"].items():
+            n = len(entry.samples) * len(entry.white) * per_filter
+            for k, v in entry.options.items():
                 n *= len(v) if k in takes else 1
             total += n
     return total
 
 
-def check_representations(config: Mapping[str, Any]) -> None:
-    """Build each distinct representation once so bad combinations fail at validation."""
-    for i, entry in enumerate(config["scenarios"]):
-        kinds = [k for f in entry["filters"] for k in f["kind"]] or [None]
-        for method in entry["method"]:
+def check_representations(config: StudyConfig | Sequence[ScenarioEntry]) -> None:
+    """Check each distinct representation's arguments once (its options' own checks,
+    :func:`spectral_jax.representations.check_options`, without building it or importing
+    JAX), so bad combinations fail at validation."""
+    for i, entry in enumerate(_entries(config)):
+        kinds = [k for f in entry.filters for k in f.kinds] or [None]
+        for method in entry.methods:
             takes = _takes(method)
-            names = [k for k in entry["options"] if k in takes]
-            for samples in entry["samples"]:
-                for opts in _product(names, [entry["options"][k] for k in names]):
+            names = [k for k in entry.options if k in takes]
+            for samples in entry.samples:
+                for opts in _product(names, [entry.options[k] for k in names]):
                     for kind in kinds:
+                        extra = {"filter": kind} if method == "PS" else {}
                         try:
-                            build_representation(method, samples, opts, kind)
+                            check_options(method, samples, **opts, **extra)
                         except ValueError as e:
                             raise ConfigError(f"scenarios[{i}] ({method}{samples}): {e}") from None
 
 
-def check_unique_names(config: Mapping[str, Any]) -> None:
+def check_unique_names(config: StudyConfig) -> None:
     """Two expanded scenarios with one name (e.g. a filter listed twice) are an error:
     their rows could not be told apart, nor resumed."""
     seen: set[str] = set()
@@ -218,12 +224,12 @@ def row_label(set_name: str, label: str, n_sets: int) -> str:
     return label if n_sets == 1 else f"{set_name}/{label}"
 
 
-def plan_groups(scenarios: list[Scenario], config: Mapping[str, Any]) -> list[Group]:
+def plan_groups(scenarios: list[Scenario], config: StudyConfig) -> list[Group]:
     """Groups in first-appearance order: per reflectance set, label and representation."""
-    sets = [r["name"] for r in config["reflectances"]]
+    sets = config.set_names
     groups: dict[tuple, Group] = {}
     for set_name in sets:
-        for label in config["illuminants"]:
+        for label in config.illuminants:
             for s in scenarios:
                 key = (set_name, label, s.rep_key)
                 if key not in groups:
