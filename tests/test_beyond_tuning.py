@@ -131,12 +131,12 @@ def test_optimise_config_beyond_entries_and_errors():
             },
         }
     )
-    b = cfg["_beyond"]
-    assert b["li"]["weights"] == "integrated" and b["li"]["tune"] == ["radius", "tau"]
-    assert b["sep"]["separate"] == (("mitchell", "sampled"), (None, "sampled"))
-    assert b["sep"]["tune"] == ["illuminants.radius", "illuminants.b", "illuminants.c"]
-    assert b["lw"]["tune"][-1] == "wavelengths+ends"
-    assert validate_optimise(cfg)["_beyond"] == b  # the output validates again
+    b = cfg.beyond
+    assert b["li"].weights == "integrated" and b["li"].tune == ("radius", "tau")
+    assert b["sep"].separate == (("mitchell", "sampled"), (None, "sampled"))
+    assert b["sep"].tune == ("illuminants.radius", "illuminants.b", "illuminants.c")
+    assert b["lw"].tune[-1] == "wavelengths+ends"
+    assert validate_optimise(cfg.to_dict()) == cfg  # the output validates again
     bad = [
         ({"x": {"kind": "mitchel", "weights": "integrated"}}, "unknown filter 'mitchel'"),
         ({"x": {"kind": "box", "weights": "exact"}}, "weights: unknown value"),

@@ -1,5 +1,6 @@
-"""Command line start-up: no JAX import for --help and top-level key errors; the persistent
-compilation cache (directory from the environment, ``--no-cache`` forces a cold compile)."""
+"""Command line start-up: no JAX import for --help, config validation and config errors; the
+persistent compilation cache (directory from the environment, ``--no-cache`` forces a cold
+compile)."""
 
 import json
 import os
@@ -10,23 +11,6 @@ import textwrap
 import pytest
 
 from spectral_jax import _cache
-from spectral_jax.study import _precheck
-
-
-def test_precheck_rejects_what_the_validator_rejects(tmp_path):
-    """Same message for an unknown top-level key; silent on what only the validator sees."""
-    from spectral_jax.study import config
-
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("name: x\nscenaros: []\n")
-    with pytest.raises(config.ConfigError) as quick:
-        _precheck.precheck_top_level(bad)
-    with pytest.raises(config.ConfigError) as full:
-        config.load_config(bad)
-    assert "scenaros" in str(quick.value) and str(quick.value) == str(full.value)
-    good_keys = tmp_path / "deep.yaml"
-    good_keys.write_text("name: x\nscenarios: [{method: XX}]\n")
-    _precheck.precheck_top_level(good_keys)  # a deep error is the full validator's
 
 
 def test_cache_dir_precedence(monkeypatch, tmp_path):
@@ -52,19 +36,44 @@ def _python(code: str, env: dict) -> subprocess.CompletedProcess:
     )
 
 
-def test_bad_top_level_key_is_reported_before_jax_is_imported(tmp_path):
-    cfg = tmp_path / "bad.yaml"
-    cfg.write_text("name: x\nscenarioz: []\n")
+CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "configs")
+
+
+def test_config_validation_and_bad_keys_do_not_import_jax(tmp_path):
+    """Validating configs/quickstart.yaml (scenarios, filters, optimise) imports no JAX, and
+    a misspelt key at the top, in a scenario's filter or in the optimise section is one line
+    (exit 2, the key path, a did-you-mean) before JAX is imported and anything is written."""
+    bad = {
+        "top": ("name: x\nscenarioz: []\n", "config: unknown key 'scenarioz'; did you mean"),
+        "filter": (
+            "name: x\nilluminants: {F: [FL2]}\nscenarios:\n  - {name: a, method: PS, "
+            "samples: 8, filter: {kind: tent, extnt: 3}}\n",
+            "scenarios[0].filter: unknown key 'extnt'; did you mean 'extent'?",
+        ),
+        "optimise": (
+            "name: x\nilluminants: {F: [FL2]}\noptimise:\n  filters: {mitchell: {tnue: [b]}}\n",
+            "optimise.filters.mitchell: unknown key 'tnue'; did you mean 'tune'?",
+        ),
+    }
+    for key, (text, _) in bad.items():
+        (tmp_path / f"{key}.yaml").write_text(text)
     code = f"""
         import sys
+        from spectral_jax.study.config import load_config
         import spectral_jax.cli as cli
-        rc = cli.main(["run", {str(cfg)!r}, "--out", {str(tmp_path / "out")!r}])
-        print(rc, "jax" in sys.modules)
+        c = load_config({os.path.join(CONFIGS, "quickstart.yaml")!r})
+        print(len(c.scenarios), c.optimise is not None, "jax" in sys.modules)
+        for key in {sorted(bad)!r}:
+            rc = cli.main(["run", {str(tmp_path)!r} + f"/{{key}}.yaml", "--out",
+                           {str(tmp_path / "out")!r}])
+            print(rc, "jax" in sys.modules)
     """
     p = _python(code, {})
-    assert p.stdout.split() == ["2", "False"], p.stdout + p.stderr
-    assert "unknown key 'scenarioz'; did you mean 'scenarios'?" in p.stderr
-    assert len(p.stderr.strip().splitlines()) == 1
+    assert p.stdout.split() == ["4", "True", "False"] + ["2", "False"] * len(bad), p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == len(bad)
+    for line, key in zip(lines, sorted(bad), strict=True):
+        assert bad[key][1] in line and line.startswith("spectral-jax: error: ")
     assert not (tmp_path / "out").exists()
     p = subprocess.run(
         [sys.executable, "-c", "import sys, spectral_jax.cli; print('jax' in sys.modules)"],

@@ -45,9 +45,9 @@ def test_validate_names_the_key(section, words):
 
 def test_validate_defaults():
     cfg = validate_optimise({"filters": {"lanczos": None}})
-    assert cfg["filters"]["lanczos"]["tune"] == ["radius", "tau"]
-    assert cfg["filters"]["lanczos"]["bounds"]["tau"] == (0.05, 5.0)
-    assert cfg["samples"] == [16] and cfg["per"] == ["label"]
+    assert cfg.filters["lanczos"].tune == ("radius", "tau")
+    assert cfg.filters["lanczos"].bounds["tau"] == (0.05, 5.0)
+    assert cfg.samples == (16,) and cfg.per == ("label",)
 
 
 def test_run_optimise_tiny(tmp_path):

@@ -111,9 +111,10 @@ def test_render_section_errors(render, msg):
 
 def test_render_section_defaults():
     cfg = validate_config(_cfg({"representations": [{"method": "PS", "samples": 16}]}))
-    r = cfg["render"]
-    assert r["illuminants"] == ["FL11"] and r["reflectances"] == "ohta24"
-    assert r["products"] == ["interpolants", "samples"] and r["figure"] == ["PS16"]
+    r = cfg.render  # the resolved section, frozen (tuples) in the typed config
+    assert r["illuminants"] == ("FL11",) and r["reflectances"] == "ohta24"
+    assert r["products"] == ("interpolants", "samples") and r["figure"] == ("PS16",)
+    assert cfg.to_dict()["render"]["figure"] == ["PS16"]
 
 
 # -- renders ---------------------------------------------------------------------------------

@@ -15,6 +15,7 @@ import pytest
 from _markdown import markdown_tables
 
 from spectral_jax.filters import extent_to_radius
+from spectral_jax.study import validate_config
 from spectral_jax.study.report import (
     EDGE_MARK,
     best_filter_tables,
@@ -95,12 +96,13 @@ def test_table_7_1_prints_an_increase_as_worse():
 
 
 def test_report_header_states_dtype_and_no_project_brief(tmp_path):
-    config = {
-        "name": "t",
-        "reflectances": [{"name": "builtin"}],
-        "illuminants": {"F": ["FL2", "FL7", "FL11"]},
-        "white": "reference",
-    }
+    config = validate_config(
+        {
+            "name": "t",
+            "illuminants": {"F": ["FL2", "FL7", "FL11"]},
+            "scenarios": [{"name": "p", "method": "PS", "samples": 8}],
+        }
+    )
     text = render_report(config, {"x64": False}, _sweep(), [], None, tmp_path)
     assert "float32 (x64 False)" in text
     assert "brief" not in text.lower()

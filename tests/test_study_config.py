@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import copy
-import sys
-import types
+import dataclasses
+import json
+from pathlib import Path
 
 import pytest
 
 from spectral_jax.study import ConfigError, config_hash, expand_scenarios, validate_config
+from spectral_jax.study._schema import FrozenDict, OptimiseSection, ReflectanceSource
 from spectral_jax.study._values import grid_values
 from spectral_jax.study.config import load_config
 from spectral_jax.study.scenarios import count_scenarios, plan_groups
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 BASE = {
     "name": "t",
@@ -41,9 +45,10 @@ def error(raw, tmp_path=None) -> str:
 
 def test_minimal_config_resolves_defaults():
     c = validate_config(BASE)
-    assert c["white"] == "reference" and c["chunk"] == 64 and c["batch_size"] == 256
-    assert c["reflectances"] == [{"name": "ohta24", "source": "ohta24"}]
-    assert c["scenarios"][0]["method"] == ["PS"] and c["scenarios"][0]["samples"] == [8]
+    assert c.white == "reference" and c.chunk == 64 and c.batch_size == 256
+    assert c.reflectances == (ReflectanceSource("ohta24", "ohta24"),)
+    assert c.scenarios[0].methods == ("PS",) and c.scenarios[0].samples == (8,)
+    assert c.to_dict()["reflectances"] == [{"name": "ohta24", "source": "ohta24"}]
 
 
 def test_unknown_keys_name_the_closest_valid_key():
@@ -242,26 +247,28 @@ def test_yaml_file_and_csv_path_relative_to_it(tmp_path):
         "scenarios:\n  - {name: a, method: PS, samples: 8}\n"
     )
     c = load_config(tmp_path / "c.yaml")
-    assert [r["name"] for r in c["reflectances"]] == ["mine", "ohta24"]
-    assert c["reflectances"][0]["source"] == str((tmp_path / "data" / "mine.csv").resolve())
-    assert len(c["reflectances"][0]["sha256"]) == 64
+    assert c.set_names == ["mine", "ohta24"]
+    assert c.reflectances[0].source == str((tmp_path / "data" / "mine.csv").resolve())
+    assert len(c.reflectances[0].sha256) == 64
     assert "CSV file not found" in error(cfg(reflectances="nope.csv"), tmp_path)
     (tmp_path / "bad.yaml").write_text("name: [unclosed\n")
     with pytest.raises(ConfigError, match="invalid YAML"):
         load_config(tmp_path / "bad.yaml")
 
 
-def test_optimise_section_delegates(monkeypatch):
-    def validate_optimise(section, where="optimise"):
-        if "solver" not in section:
-            raise ConfigError(f"{where}: missing 'solver'")
-        return {**section, "validated": True}
+def test_optimise_section_is_validated_once_into_the_typed_config():
+    """The section arrives typed (its errors named under ``optimise``); the runner and
+    run_optimise take it as it is, and its to_dict() validates again to an equal section."""
+    from spectral_jax.study._optimise_schema import validate_optimise
 
-    fake = types.ModuleType("spectral_jax.study.optimise")
-    fake.validate_optimise = validate_optimise
-    monkeypatch.setitem(sys.modules, "spectral_jax.study.optimise", fake)
-    assert validate_config(cfg(optimise={"solver": "x"}))["optimise"]["validated"]
-    assert "optimise: missing 'solver'" in error(cfg(optimise={"s": 1}))
+    c = validate_config(cfg(optimise={"samples": 8, "filters": {"lanczos": None}}))
+    assert isinstance(c.optimise, OptimiseSection)
+    lanczos = c.optimise.filters["lanczos"]
+    assert lanczos.tune == ("radius", "tau") and lanczos.bounds["tau"] == (0.05, 5.0)
+    assert validate_optimise(c.optimise.to_dict()) == c.optimise
+    assert "optimise: unknown key 'solver'; did you mean 'solvers'" in error(
+        cfg(optimise={"filters": {"tent": None}, "solver": "x"})
+    )
 
 
 def test_review_holes_are_closed(tmp_path):
@@ -297,3 +304,150 @@ def test_review_holes_are_closed(tmp_path):
     )
     with pytest.raises(ConfigError, match=r"dup.yaml: illuminants.F\[0\]: unknown illuminant"):
         load_config(path)
+
+
+#: config hashes computed by the dict-based validator (commit 2fc6687), before the config
+#: became typed: run directories resume by them, so the typed config must reproduce them.
+#: (The generalise configs are left out: their hash holds the CSV's absolute path.)
+SHIPPED_HASHES = {
+    "quickstart.yaml": "2bdd7c7769d47de043a70f806f73915e721cf5f4459063f2c40e3cb116f30f8b",
+    "thesis_methods.yaml": "26021af8d5ea53c80a6d75e14536f1023a5723d2bd71b66155eb0a5edd0f8130",
+    "thesis_filters.yaml": "74a358ffe3db9e01496703f15164d0a0969089ddbbcf2a108f005fa7a5f533cc",
+    "optimise_per_illuminant.yaml": (
+        "22fd29949bcadf81435be55850e3cb4e8def66f3f6ae183f54e6ca1483a95bc2"
+    ),
+    "optimise_beyond.yaml": "46962cb28103322d115c9fc6f76f4299ce90fd4c422cada505ba37432783ac3d",
+}
+RICH = {
+    "name": "rich",
+    "description": "every branch of the resolved form",
+    "reflectances": ["ohta24", "builtin"],
+    "illuminants": {"F": ["FL2", "FL11"], "NF": "A"},
+    "white": "represented",
+    "chunk": 8,
+    "limits": {"scenarios": 1000},
+    "scenarios": [
+        {
+            "name": "p",
+            "method": ["PS", "RE"],
+            "samples": {"grid": [8, 16, 8]},
+            "threshold": [0.2, 0.3],
+            "white": ["reference", "represented"],
+        },
+        {"name": "c", "method": "cs", "samples": 7, "basis": ["fourier"], "spikes": False},
+        {
+            "name": "f",
+            "method": "PS",
+            "samples": [4, 16],
+            "edge": "renormalize",
+            "product": "interpolants",
+            "max_radius": 6,
+            "filter": [
+                {"kind": ["mitchell", "tent"], "extent": [3, 5], "b": {"grid": [-1, 1, 0.5]}},
+                {"kind": "lanczos", "radius": [1.5, 2], "tau": 3},
+            ],
+        },
+        {"name": "l", "method": "LIN", "samples": 6, "fit": "reflectances"},
+    ],
+    "optimise": {
+        "samples": [8, 16],
+        "product": "interpolants",
+        "edge": "renormalize",
+        "filters": {
+            "mitchell": {
+                "tune": ["radius", "b"],
+                "bounds": {"b": [-2, 2]},
+                "start": {"b": 0.5},
+                "fixed": {"c": 0.25},
+            },
+            "gaussian": None,
+            "sep": {"illuminants": {"kind": "mitchell"}, "reflectances": "none"},
+            "lw": {
+                "kind": "tent",
+                "wavelengths": "learned",
+                "endpoints": "free",
+                "bounds": {"wavelengths": [-2, 2]},
+            },
+        },
+        "per": ["label", "illuminant"],
+        "solvers": ["scipy-lbfgsb", "grid"],
+        "starts": 3,
+        "seed": 2,
+        "max_steps": 50,
+        "rtol": 1e-5,
+        "atol": 1e-7,
+        "gtol": 1e-5,
+        "screen": 2,
+        "tail": {"kind": "lse", "weight": 0.5},
+        "grid": {"extent": [3, 9, 2], "b": {"values": [-1, 0, 1]}, "alpha": [0.5, 1.0]},
+        "heatmap": True,
+        "generalise": {"train": "ohta24", "test": "cie2017"},
+    },
+}
+
+RICH_HASH = "61be0a6007e05b255b4602061ca16882fcdd54872e3518f3879e660e3c0ff1fe"
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED_HASHES))
+def test_typed_config_hashes_as_the_dict_config_did(name):
+    c = load_config(CONFIGS / name)
+    assert config_hash(c) == SHIPPED_HASHES[name]
+    assert config_hash(c) == config_hash(c.to_dict())  # the hash is of the canonical form
+
+
+def test_every_branch_of_the_resolved_form_hashes_as_before():
+    """Options, white lists, several filters (extent and radius), every optimise knob
+    (a beyond entry with separate filters, learned free ends, tail, the three grid forms,
+    heatmap: true, generalise), limits: the same hash as the dict-based validator gave."""
+    c = validate_config(RICH)
+    assert config_hash(c) == RICH_HASH
+    assert dict(c.limits)["scenarios"] == 1000  # an execution key: in to_dict, not hashed
+    assert json.loads(json.dumps(c.to_dict()))["limits"]["scenarios"] == 1000
+
+
+def test_typed_config_is_frozen_and_hashable():
+    c = validate_config(RICH)
+    scen, filt = c.scenarios[2], c.scenarios[2].filters[0]
+    tuned = c.optimise.filters["mitchell"]
+    for obj, field in [
+        (c, "white"),
+        (scen, "samples"),
+        (filt, "kinds"),
+        (c.optimise, "starts"),
+        (tuned, "bounds"),
+        (c.optimise.filters["sep"], "separate"),
+        (c.reflectances[0], "source"),
+    ]:
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, field, None)
+    with pytest.raises(TypeError):
+        c.illuminants["F"] = ("FL2",)  # a FrozenDict: no item assignment
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.illuminants._map = {}
+    assert isinstance(c.illuminants, FrozenDict) and c.illuminants["NF"] == ("A",)
+    assert all(isinstance(v, tuple) for v in (scen.methods, scen.samples, filt.kinds, tuned.tune))
+    assert hash(scen) == hash(validate_config(RICH).scenarios[2])  # equal configs, equal hash
+    # the extents stay extents; the radius per N comes from the entry (SPEC §4)
+    assert filt.params["extent"] == (3.0, 5.0) and filt.radii(16) == (0.28125, 0.46875)
+
+
+def test_every_layer_takes_the_typed_config():
+    """Expansion, counting, grouping and the optimise tables read the typed objects as they
+    are; nothing re-validates or re-merges defaults."""
+    from spectral_jax.study._optimise_tables import side_by_side_table
+
+    c = validate_config(RICH)
+    scenarios = expand_scenarios(c)
+    assert count_scenarios(c) == count_scenarios(c.scenarios) == len(scenarios)
+    groups = plan_groups(scenarios, c)
+    assert {g.set_name for g in groups} == {"ohta24", "builtin"}
+    names = [s.name for s in scenarios]
+    assert "f/PS16/lanczos/r=1.5,tau=3" in names and "f/PS4/tent/r=0.05625" in names
+    assert "p/RE16/threshold=0.3,white=represented" in names
+    text = side_by_side_table(c.optimise, "mitchell", 16, [])
+    assert text.startswith("| target |")  # the typed section straight into the tables
+    assert c.optimise.grid_spec() == {
+        "extent": (3.0, 9.0, 2.0),
+        "b": {"values": [-1.0, 0.0, 1.0]},
+        "alpha": [0.5, 1.0],
+    }

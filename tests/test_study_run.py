@@ -5,8 +5,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import sys
-import types
 from pathlib import Path
 
 import numpy as np
@@ -202,10 +200,13 @@ def test_csv_reflectances_and_several_sets(tmp_path):
     assert result.rows[0]["mean"] == pytest.approx(expected, rel=1e-12)
 
 
-def test_optimise_section_with_fake_module(tmp_path, monkeypatch):
-    fake = types.ModuleType("spectral_jax.study.optimise")
+def test_optimise_section_with_fake_run(tmp_path, monkeypatch):
+    """The runner hands run_optimise the typed section as validated (no second validation),
+    writes optimise.csv and the report section, and reuses the result on a rerun."""
+    from spectral_jax.study import optimise
+    from spectral_jax.study._optimise_schema import validate_optimise
+
     calls = []
-    fake.validate_optimise = lambda section, where="optimise": dict(section)
 
     def run_optimise(section, reflectances, groups, white, out_dir, progress):
         calls.append((section, len(reflectances[0]), groups, white))
@@ -225,11 +226,11 @@ def test_optimise_section_with_fake_module(tmp_path, monkeypatch):
         }
         return {"rows": [row], "markdown": "FAKE OPTIMISE SUMMARY", "figures": []}
 
-    fake.run_optimise = run_optimise
-    monkeypatch.setitem(sys.modules, "spectral_jax.study.optimise", fake)
-    cfg = {**TINY, "scenarios": TINY["scenarios"][:1], "optimise": {"solver": "fake"}}
+    monkeypatch.setattr(optimise, "run_optimise", run_optimise)
+    section = {"samples": 8, "filters": {"tent": None}, "solvers": ["grid"]}
+    cfg = {**TINY, "scenarios": TINY["scenarios"][:1], "optimise": section}
     run_study(cfg, tmp_path, progress=False)
-    assert calls == [({"solver": "fake"}, 24, {"F": ["FL2", "FL11"]}, "reference")]
+    assert calls == [(validate_optimise(section), 24, {"F": ["FL2", "FL11"]}, "reference")]
     with open(tmp_path / "optimise.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == [

@@ -272,9 +272,13 @@ def test_optimise_side_by_side_three_rows(md):
     e = 21 is flagged."""
     from types import SimpleNamespace
 
-    from spectral_jax.study.optimise import _side_by_side_table, default_radius_bounds
+    from spectral_jax.study.optimise import (
+        _side_by_side_table,
+        default_radius_bounds,
+        validate_optimise,
+    )
 
-    cfg = {"product": "samples", "grid": {}, "filters": {"mitchell": {"bounds": {}}}}
+    cfg = validate_optimise({"filters": {"mitchell": None}})  # thesis grid, default bounds
     grid = SimpleNamespace(
         solver="grid", mean=0.787, params={"radius": extent_to_radius(21, 16), "b": -0.4, "c": 1.2}
     )
