@@ -1,7 +1,8 @@
 """Studies: YAML configs of scenarios, batched runs that resume, and thesis-shaped reports.
 
 ``spectral-jax run CONFIG.yaml --out DIR`` is :func:`run_study`; the schema is in
-docs/config.md. Modules: :mod:`.config` (validation → resolved config and its hash),
+docs/config.md. Modules: :mod:`.config` (validation, jax-free → the frozen typed config of
+:mod:`._schema`, and its hash; the optimise section's schema in :mod:`._optimise_schema`),
 :mod:`.scenarios` (expansion and grouping), :mod:`.runner` (evaluation, durability),
 :mod:`.report` and :mod:`.figures` (what a person reads).
 """
@@ -17,6 +18,10 @@ _NAMES = {
     "config_hash": "config",
     "load_config": "config",
     "validate_config": "config",
+    "OptimiseSection": "_schema",
+    "ScenarioEntry": "_schema",
+    "FilterEntry": "_schema",
+    "StudyConfig": "_schema",
     "OPTIMISE_COLUMNS": "runner",
     "RESULT_COLUMNS": "runner",
     "RunDirError": "runner",
@@ -40,6 +45,10 @@ __all__ = [
     "OPTIMISE_COLUMNS",
     "RESULT_COLUMNS",
     "ConfigError",
+    "FilterEntry",
+    "OptimiseSection",
+    "ScenarioEntry",
+    "StudyConfig",
     "RunDirError",
     "RunResult",
     "Scenario",

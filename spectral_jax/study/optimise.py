@@ -42,9 +42,11 @@ Schema (every key optional except ``filters``; defaults shown)::
 With ``generalise`` the tuning uses the ``train`` set (the spectra whose labels start with
 ``train:``, else the named dataset) and every result is also scored on each ``test`` set.
 
-This module holds the schema (:func:`validate_optimise`) and the tuning loop
-(:func:`run_optimise`); the section's tables and markdown are in :mod:`._optimise_tables`,
-its Mitchell heat map in :mod:`.figures` (:func:`~.figures.mitchell_heatmap`).
+This module holds the tuning loop (:func:`run_optimise`, which takes the typed
+:class:`~._schema.OptimiseSection` as validated); the schema is :mod:`._optimise_schema`
+(:func:`validate_optimise`, jax-free, re-exported here), the section's tables and markdown
+are in :mod:`._optimise_tables`, its Mitchell heat map in :mod:`.figures`
+(:func:`~.figures.mitchell_heatmap`).
 """
 
 from __future__ import annotations
