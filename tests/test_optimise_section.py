@@ -127,3 +127,14 @@ def test_tuning_for_the_renderer_product(tmp_path):
     de = sj.evaluate("PS", 16, ["FL2"], "ohta24", filter=f, product="interpolants")
     assert row["mean"] == pytest.approx(float(np.mean(de)), rel=1e-10)
     assert row["evaluations"] == 3
+
+
+def test_schema_names_agree_with_the_solvers():
+    """The jax-free schema's solver names and thesis grid are the solvers' own."""
+    from spectral_jax.filters import THESIS_GRID
+    from spectral_jax.solvers import SOLVERS
+    from spectral_jax.solvers import THESIS_GRID as SOLVER_GRID
+    from spectral_jax.study._optimise_schema import SOLVER_NAMES
+
+    assert SOLVER_NAMES == tuple(SOLVERS)
+    assert THESIS_GRID == SOLVER_GRID

@@ -220,3 +220,36 @@ def test_representation_is_a_static_jit_argument():
     np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
     enc(x, PointSampling(8))
     assert len(traces) == 2
+
+
+def test_options_are_the_representations_fields_and_checks():
+    """Each representation takes its fields (names, defaults, order) from the jax-free
+    options of its method, and the options check what the representation checks."""
+    import dataclasses
+
+    from spectral_jax.representations import METHOD_OPTIONS, REPRESENTATION_METHODS, check_options
+
+    assert list(METHOD_OPTIONS) == list(REPRESENTATION_METHODS) == ["PS", "RS", "CS", "RE", "LIN"]
+    for method, cls in REPRESENTATION_METHODS.items():
+        opts = METHOD_OPTIONS[method]
+        assert cls.method == opts.method == method and issubclass(cls, opts)
+        assert [(f.name, f.default) for f in dataclasses.fields(cls)] == [
+            (f.name, f.default) for f in dataclasses.fields(opts)
+        ]
+    assert (
+        sj.representation("RE", 8).threshold == 0.2 and sj.representation("CS", 5).threshold == 0.3
+    )
+    for args, kwargs in [
+        (("PS", 1), {}),
+        (("CS", 5), {"basis": "sine"}),
+        (("LIN", 90), {}),
+        (("RS", 0), {}),
+        (("PS", 8), {"filter": "mitchel"}),
+        (("PS", 8), {"edge": "wrap"}),
+        (("XX", 8), {}),
+    ]:
+        with pytest.raises(ValueError) as built:
+            sj.representation(*args, **kwargs)
+        with pytest.raises(ValueError) as checked:
+            check_options(*args, **kwargs)
+        assert str(checked.value) == str(built.value)
