@@ -113,6 +113,12 @@ def _delta_e_batch(rep, white, params, shared, arrays: Prepared, chunk: int, red
     return out.reshape(n_chunks * chunk, *out.shape[2:])
 
 
+@jax.jit
+def _mean_pairs(d):
+    """(P, I, K) → (P,) means (on the block's device; one small program per shape)."""
+    return jnp.mean(d, axis=tuple(range(1, d.ndim)))
+
+
 @functools.partial(jax.jit, static_argnames=("rep",))
 def _violations_batch(rep, params, shared):
     """(P,) flags: True where a set's filter weights are undefined (a parameter outside its
@@ -493,7 +499,11 @@ class Evaluator:
             for start in range(0, share, block):
                 part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + block], block), shard)
                 part = jax.device_put(part, device)
-                out = _delta_e_batch(self.core_rep, self.white, part, shared, args, chunk, reduce)
+                # one program whatever ``reduce``: the pairs, averaged on the host (a sweep
+                # that keeps pairs and a grid that keeps means share the compilation)
+                out = _delta_e_batch(self.core_rep, self.white, part, shared, args, chunk, None)
+                if reduce == "mean":
+                    out = _mean_pairs(out)
                 parts.append((out, min(block, share - start)))
             if n_dev == 1:  # on the host: eager slices and concatenations compile programs
                 outs.append(np.concatenate([np.asarray(o)[:m] for o, m in parts]))

@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+import threading
 from collections.abc import Iterator
 
 import equinox as eqx
@@ -180,8 +181,9 @@ def resampling_matrix(
             raise ValueError(_empty_message(kind, n, float(radius), ok, params))
         return out
     bad = violation() | ~jnp.all(ok)
-    if _COLLECTORS:  # a solver's objective: flag it, keep every value and gradient finite
-        _COLLECTORS[-1].append(bad)
+    collectors = _collectors()
+    if collectors:  # a solver's objective: flag it, keep every value and gradient finite
+        collectors[-1].append(bad)
         return jnp.where(ok, out, fallback)
     return eqx.error_if(
         out,
@@ -193,7 +195,15 @@ def resampling_matrix(
 
 
 #: Active collectors of :func:`collect_filter_violations` (innermost last; trace time only).
-_COLLECTORS: list[list] = []
+_LOCAL = threading.local()
+
+
+def _collectors() -> list[list]:
+    """This thread's active collectors (programs may be traced in several threads at once,
+    e.g. compiled ahead by a study runner)."""
+    if not hasattr(_LOCAL, "stack"):
+        _LOCAL.stack = []
+    return _LOCAL.stack
 
 
 @contextlib.contextmanager
@@ -209,11 +219,11 @@ def collect_filter_violations() -> Iterator[list]:
     probe such points inside the bounds (e.g. Mitchell b = 3 at the narrowest radius).
     """
     flags: list = []
-    _COLLECTORS.append(flags)
+    _collectors().append(flags)
     try:
         yield flags
     finally:
-        _COLLECTORS.pop()
+        _collectors().pop()
 
 
 def _empty_message(kind: str, n: int, radius: float, ok, params) -> str:

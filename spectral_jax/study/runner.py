@@ -12,6 +12,7 @@ results.json, delta_e.npz, figures and report.md, each written atomically.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import dataclasses
 import datetime
 import functools
@@ -286,16 +287,17 @@ def _progress_bar(total: int, initial: int, enabled: bool):
     )
 
 
-def _run_group(g: Group, ctx: dict, done: dict, bar) -> int:
-    """Evaluate the not-yet-done parameter sets of one group; return rows written."""
-    uniq = g.unique_params
-    todo = [p for p, ss in uniq.items() if any((s.name, g.row_label) not in done for s in ss)]
-    if not todo:
-        return 0
-    cfg, data, size = ctx["config"], ctx["data"], ctx["config"].batch_size
-    names = list(cfg.illuminants[g.label])
+def _todo(g: Group, done: dict) -> list[tuple]:
+    """The group's distinct parameter sets that some scenario still needs."""
+    return [
+        p for p, ss in g.unique_params.items() if any((s.name, g.row_label) not in done for s in ss)
+    ]
+
+
+def _group_evaluator(g: Group, ctx: dict) -> Evaluator:
+    data = ctx["data"]
     try:
-        ev = Evaluator(
+        return Evaluator(
             g.scenarios[0].representation(),
             data.illuminants[g.label],
             data.reflectances[g.set_name][1],
@@ -303,6 +305,64 @@ def _run_group(g: Group, ctx: dict, done: dict, bar) -> int:
         )
     except ValueError as e:  # data-dependent preparation, e.g. LIN-n with < n spectra
         raise ConfigError(f"{g.scenarios[0].name} ({g.row_label}): {e}") from None
+
+
+def _warm_group(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Evaluator:
+    """The group's evaluator, with its program compiled by evaluating its first parameter
+    set when ``compile_program`` (any batch size runs the same program: Evaluator.batch)."""
+    ev = _group_evaluator(g, ctx)
+    if compile_program:
+        # an error here (e.g. a degenerate first set) is the group's own run's to report
+        with contextlib.suppress(Exception):
+            _evaluate_batch(ev, [first], ctx["config"].chunk, 1)
+    return ev
+
+
+def _program_key(g: Group, ctx: dict, first: tuple) -> tuple:
+    """What decides a group's compiled program: representation (a sampled filter's kind is
+    data), white, data shapes, and whether it has parameters."""
+    rep = g.scenarios[0].representation()
+    core = rep.with_kind_as_data() if hasattr(rep, "with_kind_as_data") else rep
+    n_ill = len(ctx["config"].illuminants[g.label])
+    return (core, g.scenarios[0].white, n_ill, g.set_name, bool(first))
+
+
+@contextlib.contextmanager
+def _evaluators_ahead(groups: list[Group], ctx: dict, done: dict):
+    """Futures of each group's evaluator (None: nothing to do), prepared and compiled ahead
+    in worker threads, one compilation per distinct program. XLA compiles without holding
+    the GIL, so on 2 cores two programs compile at once and the main thread evaluates one
+    group while the next ones compile (quickstart: the compiler kept one core busy)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    pool = ThreadPoolExecutor(max(1, min(4, os.cpu_count() or 1)), "spectral-jax-compile")
+    seen: set = set()
+    futures = []
+    try:
+        for g in groups:
+            todo = _todo(g, done)
+            if not todo:
+                futures.append(None)
+                continue
+            key = _program_key(g, ctx, todo[0])
+            run = contextvars.copy_context().run  # the caller's settings in the worker
+            futures.append(pool.submit(run, _warm_group, g, ctx, todo[0], key not in seen))
+            seen.add(key)
+        yield futures
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None) -> int:
+    """Evaluate the not-yet-done parameter sets of one group (with ``ev``, its evaluator,
+    when prepared ahead); return rows written."""
+    uniq = g.unique_params
+    todo = _todo(g, done)
+    if not todo:
+        return 0
+    cfg, size = ctx["config"], ctx["config"].batch_size
+    names = list(cfg.illuminants[g.label])
+    ev = ev if ev is not None else _group_evaluator(g, ctx)
     keep_pairs = len(uniq) <= PAIRS_LIMIT
     # every batch of a group has one shape whatever was resumed (min(size, distinct sets)),
     # so a resumed run evaluates with the same compiled program: equal to the last bit
@@ -553,9 +613,12 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
     skipped_before = len(_skipped(done))
     resumed -= skipped_before  # resumed result rows (skipped records are not rows)
     evaluated = 0
-    with _progress_bar(total, min(len(done), total), progress) as bar:
-        for g in groups:
-            evaluated += _run_group(g, ctx, done, bar)
+    with (
+        _progress_bar(total, min(len(done), total), progress) as bar,
+        _evaluators_ahead(groups, ctx, done) as ahead,
+    ):
+        for g, ev in zip(groups, ahead, strict=True):
+            evaluated += _run_group(g, ctx, done, bar, None if ev is None else ev.result())
     opt = _run_optimise(ctx, progress)
     if cfg.render is not None:
         from ..render._study import run_render
