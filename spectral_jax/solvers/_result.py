@@ -4,6 +4,7 @@ start points, the on-bound test and the final re-evaluation."""
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -217,15 +218,36 @@ def _signature(args) -> tuple:
     return tree, tuple((np.shape(x), np.dtype(getattr(x, "dtype", type(x))).str) for x in leaves)
 
 
+_LOCK = threading.Lock()
+_IN_FLIGHT: dict = {}
+
+
 def compiled(key, jitted, *args, options: Mapping | None = None):
     """AOT-compile ``jitted`` for ``args`` once per (key, shapes) with XLA ``options``
-    (default :data:`SOLVER_COMPILER_OPTIONS`); return it and the compile time of this call
-    (0.0 when an executable for the same key and shapes already exists)."""
+    (default :data:`SOLVER_COMPILER_OPTIONS`); return it and the seconds this call spent
+    compiling or waiting for another thread's compilation of it (0.0 when it existed).
+
+    Thread-safe: a program compiled ahead in a worker thread (a study's runner does) is
+    compiled once; a caller that needs it meanwhile waits for it.
+    """
     full = (key, _signature(args))
-    if full in _EXECUTABLES:
-        return _EXECUTABLES[full], 0.0
-    t0 = time.perf_counter()
-    opts = SOLVER_COMPILER_OPTIONS if options is None else options
-    exe = jitted.lower(*args).compile(dict(opts))
-    _EXECUTABLES[full] = exe
+    t0, waited = time.perf_counter(), False
+    while True:
+        with _LOCK:
+            if full in _EXECUTABLES:
+                return _EXECUTABLES[full], (time.perf_counter() - t0 if waited else 0.0)
+            pending = _IN_FLIGHT.get(full)
+            if pending is None:
+                _IN_FLIGHT[full] = threading.Event()
+                break
+        waited = True
+        pending.wait()  # the owner finished (or failed: then compile here)
+    try:
+        opts = SOLVER_COMPILER_OPTIONS if options is None else options
+        exe = jitted.lower(*args).compile(dict(opts))
+        with _LOCK:
+            _EXECUTABLES[full] = exe
+    finally:
+        with _LOCK:
+            _IN_FLIGHT.pop(full).set()
     return exe, time.perf_counter() - t0

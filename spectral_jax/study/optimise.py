@@ -157,6 +157,63 @@ def progress_jobs(jobs: list, enabled: bool, stream=None):
     return tqdm(jobs, desc="optimise", leave=False, file=stream, dynamic_ncols=True)
 
 
+def _objective_for(cfg: OptimiseSection, n: int, kind: str, illums, train, white: str):
+    """(objective, illuminant spectra, representation) of one job of the section."""
+    spec = cfg.filters[kind]
+    _, s = resolve_illuminants(list(illums))
+    fixed_w = None
+    if isinstance(spec, BeyondEntry):
+        rep = _beyond.representation_for(spec, n, cfg.edge, cfg.product)
+        bounds = _beyond.full_bounds(spec, n, default_radius_bounds)
+        fixed_w = _beyond.fixed_wavelengths(spec, n)
+    else:
+        rep = PointSampling(n, kind, cfg.edge, cfg.product)
+        bounds = dict(spec.bounds)
+        if "radius" in spec.tune and "radius" not in bounds:
+            bounds["radius"] = default_radius_bounds(n)
+    objective = Objective(
+        Evaluator(rep, s, train, white),
+        list(spec.tune),
+        bounds,
+        dict(spec.fixed),
+        cfg.tail_dict(),
+        wavelengths=fixed_w,
+    )
+    return objective, s, rep
+
+
+def compile_ahead(
+    section: OptimiseSection | Mapping,
+    reflectances: tuple[list[str], np.ndarray],
+    groups: dict[str, list[str]],
+    white: str,
+) -> list:
+    """Callables that compile the section's value-and-gradient programs (one per distinct
+    objective key), for a runner to run in worker threads while it sweeps; the tunes then
+    find them compiled (``solvers._result.compiled`` is thread-safe)."""
+    cfg = as_section(section)
+    if all(s == "grid" for s in cfg.solvers):
+        return []
+    gen = cfg.generalise
+    train = _subset(reflectances, gen.train) if gen else np.asarray(reflectances[1])
+    jobs, seen = [], set()
+    for n in cfg.samples:
+        for kind in cfg.filters:
+            for _, illums in _targets(groups, cfg.per):
+                if (n, kind, len(illums)) not in seen:  # the key decides the program
+                    seen.add((n, kind, len(illums)))
+                    jobs.append((n, kind, illums))
+
+    def job(n, kind, illums):
+        def compile_one() -> float:
+            objective = _objective_for(cfg, n, kind, illums, train, white)[0]
+            return objective.compile_value_and_grad()
+
+        return compile_one
+
+    return [job(*j) for j in jobs]
+
+
 def run_optimise(
     section: OptimiseSection | Mapping,
     reflectances: tuple[list[str], np.ndarray],
@@ -188,25 +245,7 @@ def run_optimise(
     for n, kind, (label, illums) in jobs:
         spec = cfg.filters[kind]
         beyond = isinstance(spec, BeyondEntry)
-        _, s = resolve_illuminants(illums)
-        fixed_w = None
-        if beyond:
-            rep = _beyond.representation_for(spec, n, cfg.edge, cfg.product)
-            bounds = _beyond.full_bounds(spec, n, default_radius_bounds)
-            fixed_w = _beyond.fixed_wavelengths(spec, n)
-        else:
-            rep = PointSampling(n, kind, cfg.edge, cfg.product)
-            bounds = dict(spec.bounds)
-            if "radius" in spec.tune and "radius" not in bounds:
-                bounds["radius"] = default_radius_bounds(n)
-        objective = Objective(
-            Evaluator(rep, s, train, white),
-            list(spec.tune),
-            bounds,
-            dict(spec.fixed),
-            cfg.tail_dict(),
-            wavelengths=fixed_w,
-        )
+        objective, s, rep = _objective_for(cfg, n, kind, illums, train, white)
         key = (n, tuple(illums))
         if key not in unfiltered:  # the honest baseline: PS-N, uniform, no filter
             plain = PointSampling(n, None, cfg.edge, cfg.product)

@@ -314,7 +314,10 @@ def _warm_group(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Eva
     if compile_program:
         # an error here (e.g. a degenerate first set) is the group's own run's to report
         with contextlib.suppress(Exception):
-            _evaluate_batch(ev, [first], ctx["config"].chunk, 1)
+            if first:  # the batched program (one whatever the batch size), else the single
+                ev.batch(_columns([first]), chunk=ctx["config"].chunk, reduce=None)
+            else:
+                ev.delta_e({})
     return ev
 
 
@@ -325,6 +328,27 @@ def _program_key(g: Group, ctx: dict, first: tuple) -> tuple:
     core = rep.with_kind_as_data() if hasattr(rep, "with_kind_as_data") else rep
     n_ill = len(ctx["config"].illuminants[g.label])
     return (core, g.scenarios[0].white, n_ill, g.set_name, bool(first))
+
+
+def _quietly(task) -> None:
+    """Run a compile-ahead task; a failure is left to the stage that needs the program."""
+    with contextlib.suppress(Exception):
+        task()
+
+
+def _optimise_compiles(ctx: dict) -> list:
+    """The optimise section's compile-ahead tasks (none when it is absent or resumed)."""
+    cfg = ctx["config"]
+    if cfg.optimise is None or (ctx["out"] / OPTIMISE_PARTIAL).exists():
+        return []
+    from .optimise import compile_ahead
+
+    groups = cfg.illuminant_groups()
+    return [
+        task
+        for name in cfg.set_names
+        for task in compile_ahead(cfg.optimise, ctx["data"].reflectances[name], groups, cfg.white)
+    ]
 
 
 @contextlib.contextmanager
@@ -348,6 +372,8 @@ def _evaluators_ahead(groups: list[Group], ctx: dict, done: dict):
             run = contextvars.copy_context().run  # the caller's settings in the worker
             futures.append(pool.submit(run, _warm_group, g, ctx, todo[0], key not in seen))
             seen.add(key)
+        for task in _optimise_compiles(ctx):  # after the sweeps': they are needed first
+            pool.submit(contextvars.copy_context().run, _quietly, task)
         yield futures
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
@@ -619,7 +645,8 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
     ):
         for g, ev in zip(groups, ahead, strict=True):
             evaluated += _run_group(g, ctx, done, bar, None if ev is None else ev.result())
-    opt = _run_optimise(ctx, progress)
+        bar.close()
+        opt = _run_optimise(ctx, progress)  # its programs compiled ahead by the same pool
     if cfg.render is not None:
         from ..render._study import run_render
 
