@@ -30,7 +30,7 @@ import numpy as np
 from ..filters._spec import FILTER_SPECS, WEIGHT_MODES, check_tuning_domain, filter_parameter_names
 from ._errors import ConfigError, check_keys
 from ._io import save_png
-from ._schema import BeyondEntry
+from ._schema import TUNED_FILTER_KEYS, BeyondEntry
 
 ROLES = ("illuminants", "reflectances")
 #: Wavelength modes that need no quadrature (:func:`wavelength_modes` adds Meyer's).
@@ -54,7 +54,7 @@ def __getattr__(name: str) -> Any:  # WAVELENGTH_MODES on first use (PEP 562)
 
 #: Default box of the wavelength gap logits: gaps may differ by a factor e⁸ ≈ 3000.
 WAVELENGTH_BOUNDS = (-4.0, 4.0)
-FILTER_KEYS = ("tune", "bounds", "start", "fixed")
+FILTER_KEYS = TUNED_FILTER_KEYS
 ENTRY_KEYS = ("kind", "weights", "wavelengths", "endpoints", *FILTER_KEYS, *ROLES)
 SIDE_KEYS = ("kind", "weights", *FILTER_KEYS)
 

@@ -29,6 +29,7 @@ from ..representations._options import PRODUCT_MODES
 from . import _beyond
 from ._errors import ConfigError, check_keys, expect_type
 from ._schema import (
+    TUNED_FILTER_KEYS,
     BeyondEntry,
     FrozenDict,
     Generalise,
@@ -65,7 +66,7 @@ SECTION_KEYS = (
     "heatmap",
     "generalise",
 )
-FILTER_KEYS = ("tune", "bounds", "start", "fixed")
+FILTER_KEYS = TUNED_FILTER_KEYS
 #: Upper end of the default radius bounds (target spacings).
 DEFAULT_RADIUS_MAX = 10.5
 

@@ -16,8 +16,7 @@ import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..filters import extent_to_radius, radius_to_extent
-from ..solvers import THESIS_GRID
+from ..filters import THESIS_GRID, extent_to_radius, radius_to_extent
 from . import _beyond
 from ._schema import OptimiseSection
 

@@ -17,6 +17,10 @@ import dataclasses
 from collections.abc import Iterator, Mapping
 from typing import Any
 
+#: The keys of an ``optimise.filters`` entry in the thesis schema (:class:`TunedFilter`);
+#: entries beyond it (:mod:`._beyond`) add theirs.
+TUNED_FILTER_KEYS = ("tune", "bounds", "start", "fixed")
+
 
 class FrozenDict(Mapping):
     """An immutable, hashable mapping (insertion order kept) for the typed config."""
