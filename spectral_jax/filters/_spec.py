@@ -65,7 +65,7 @@ class KernelSpec:
     continuous: bool
     polynomial: bool = False
 
-    @property
+    @functools.cached_property
     def fn(self) -> Callable[..., Any]:
         """The kernel function (imports :mod:`._kernels`, and so JAX, on first use)."""
         import importlib

@@ -41,8 +41,8 @@ class FrozenDict(Mapping):
     def __len__(self) -> int:
         return len(self._map)
 
-    def __hash__(self) -> int:
-        return hash(self._items)
+    def __hash__(self) -> int:  # equal mappings (in any order) hash equal
+        return hash(frozenset(self._map.items()))
 
     def __eq__(self, other) -> bool:
         if isinstance(other, Mapping):
