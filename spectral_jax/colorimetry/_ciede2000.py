@@ -58,6 +58,7 @@ _ATAN_Q = (
 _SIN_TAYLOR = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
 
 
+@jax.custom_jvp
 def _atan2(y, x):
     """atan2(y, x) in radians, (−π, π], for (x, y) != (0, 0), from the Cephes rational atan.
 
@@ -82,6 +83,16 @@ def _atan2(y, x):
     return jnp.copysign(a, y)
 
 
+@_atan2.defjvp
+def _atan2_jvp(primals, tangents):
+    """d atan2 = (x dy − y dx) / (x² + y²) (0 at the origin): a few operations instead of
+    differentiating the rational approximation (a smaller program to compile)."""
+    y, x = primals
+    dy, dx = tangents
+    return _atan2(y, x), (x * dy - y * dx) * _safe_recip(x * x + y * y)
+
+
+@jax.custom_jvp
 def _sin_small(x):
     """sin x for |x| <= π/3 by its Taylor polynomial (Horner in x²; error < 3e-17)."""
     x2 = x * x
@@ -89,6 +100,14 @@ def _sin_small(x):
     for c in reversed(_SIN_TAYLOR[:-1]):
         acc = acc * x2 + c
     return x + x * x2 * acc
+
+
+@_sin_small.defjvp
+def _sin_small_jvp(primals, tangents):
+    """d sin x = cos x dx, cos x = sqrt(1 − sin² x) on |x| <= π/3 (where cos x >= 1/2)."""
+    (x,), (dx,) = primals, tangents
+    s = _sin_small(x)
+    return s, jnp.sqrt(1.0 - s * s) * dx
 
 
 def _safe_sqrt(x):
@@ -101,6 +120,7 @@ def _safe_sqrt(x):
     return jnp.where(zero, 0.0, jnp.sqrt(jnp.where(zero, 1.0, x)))
 
 
+@jax.custom_jvp
 def _safe_hypot(x, y):
     """sqrt(x² + y²) without overflow (components above 2^60 are scaled by the exact power
     of two 2^-64 first) and with a zero gradient at x = y = 0."""
@@ -108,6 +128,17 @@ def _safe_hypot(x, y):
     s = jnp.where(big, _HYPOT_SCALE, 1.0)
     xs, ys = x * s, y * s
     return _safe_sqrt(xs * xs + ys * ys) * jnp.where(big, 1.0 / _HYPOT_SCALE, 1.0)  # exact
+
+
+@_safe_hypot.defjvp
+def _safe_hypot_jvp(primals, tangents):
+    """d|z| = (x dx + y dy) / |z|, and 0 at z = 0 (the zero subgradient): written out, the
+    six hypots of a pair differentiate in a few operations each."""
+    x, y = primals
+    dx, dy = tangents
+    h = _safe_hypot(x, y)
+    r = _safe_recip(h)
+    return h, (x * r) * dx + (y * r) * dy
 
 
 def _safe_recip(x):
