@@ -204,12 +204,12 @@ def finish_starts(
 
 _EXECUTABLES: dict = {}
 
-#: XLA options of the programs that compile far longer than they run — a solver's whole
-#: multi-start loop and the objective's value-and-gradient (a tune runs 0.1–1 s; compiling
-#: took 5–18 s): LLVM optimisation level 0 roughly halves their compile time on CPU for 2–5×
-#: their run time (measured on the 2-core CPU, PS16 Mitchell under F, 6 starts: BFGS loop
-#: 17.7 → 9.6 s to compile, 0.13 → 0.65 s to run; value-and-gradient 10.7 → 6.6 s; a loaded
-#: machine). The batched evaluator, which sweeps, keeps XLA's default level.
+#: XLA options of the programs that compile far longer than they run — a compiled-in solver
+#: loop (``inline=True``, jaxopt): LLVM optimisation level 0 roughly halves their compile
+#: time on CPU for 2–5× their run time (measured on the 2-core CPU, PS16 Mitchell under F,
+#: 6 starts: BFGS loop 17.7 → 9.6 s to compile, 0.13 → 0.65 s to run; a loaded machine).
+#: The objective's value-and-gradient, which the host-driven solvers call hundreds of
+#: times, and the batched evaluator keep XLA's default level.
 SOLVER_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
 
 
