@@ -199,32 +199,45 @@ def compare_numpy(refl, ill, sizes: dict) -> dict:
 # ----------------------------------------------------------------------------------------
 
 
-def _unit_costs(dtype, n: int = 1 << 20) -> dict[str, float]:
-    """Seconds per element of each elementwise operation, measured here (XLA, jit)."""
+def _unit_costs(dtype, n: int = 1 << 14, terms: int = 16) -> dict[str, float]:
+    """Seconds per element of each elementwise operation, measured here (XLA, jit).
+
+    Compute-bound by design: a cache-resident array (``n`` elements) and ``terms``
+    independent applications per element (``Σ_j op(x + j·10⁻³)``), minus the same sum
+    without the operation — so memory traffic and the adds cancel instead of hiding the
+    operation's own cost.
+    """
     import jax
     import jax.numpy as jnp
 
     x = jnp.asarray(np.random.default_rng(0).uniform(0.1, 2.0, n), dtype)
     y = x[::-1]
     ops = {
-        "atan2": lambda x, y: jnp.arctan2(x, y),
-        "sine": lambda x, y: jnp.sin(x) + y,
-        "cosine": lambda x, y: jnp.cos(x) + y,
-        "exponential": lambda x, y: jnp.exp(x) + y,
-        "log": lambda x, y: jnp.log(x) + y,
-        "sqrt": lambda x, y: jnp.sqrt(x) + y,
-        "rsqrt": lambda x, y: jax.lax.rsqrt(x) + y,
-        "cbrt": lambda x, y: jnp.cbrt(x) + y,
-        "divide": lambda x, y: x / y,
-        "power": lambda x, y: x**y,
-        "add": lambda x, y: x + y,
+        "atan2": jnp.arctan2,
+        "sine": lambda a, b: jnp.sin(a),
+        "cosine": lambda a, b: jnp.cos(a),
+        "exponential": lambda a, b: jnp.exp(a),
+        "log": lambda a, b: jnp.log(a),
+        "sqrt": lambda a, b: jnp.sqrt(a),
+        "rsqrt": lambda a, b: jax.lax.rsqrt(a),
+        "cbrt": lambda a, b: jnp.cbrt(a),
+        "divide": jnp.divide,
+        "power": jnp.power,
+        "none": lambda a, b: a,
     }
+
+    def summed(op):
+        def f(x, y):
+            return sum(op(x + 1e-3 * j, y) for j in range(terms))
+
+        return jax.jit(f)
+
     cost = {}
-    for name, f in ops.items():
-        g = jax.jit(f)
+    for name, op in ops.items():
+        g = summed(op)
         _block(g(x, y))
-        cost[name] = _best_time(lambda g=g: g(x, y), 5) / n
-    base = cost.pop("add")  # memory traffic of one elementwise pass
+        cost[name] = _best_time(lambda g=g: g(x, y), 20) / (n * terms)
+    base = cost.pop("none")
     return {k: max(v - base, 0.0) for k, v in cost.items()}
 
 
@@ -339,7 +352,7 @@ def scaling(refl, ill, sizes: dict) -> dict:
     for k in sizes["K"]:
         spectra = _mixed_spectra(np.asarray(refl), k)
         ev = Evaluator(rep, jnp.asarray(ill), jnp.asarray(spectra))
-        p = max(8, sizes["P_scale"] * 342 // max(k, 342))
+        p = sizes["P_scale"]  # a whole block at every K (fewer sets would be padded to it)
         params = _params(p, jnp.float64)
         _block(ev.batch(params, chunk=min(64, p)))
         t = _best_time(lambda ev=ev, params=params, p=p: ev.batch(params, chunk=min(64, p)), 2)
@@ -515,8 +528,8 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
         return {
             "set": "builtin",
             "P": 256,
-            "P_stage": 64,
-            "P_scale": 64,
+            "P_stage": 256,  # whole blocks: Evaluator.batch pads to BLOCK = 256 sets
+            "P_scale": 256,
             "np_repeats": 3,
             "repeats": 3,
             "K": [342, 3000],
@@ -528,8 +541,8 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
     return {
         "set": "builtin",
         "P": 1024,
-        "P_stage": 128,
-        "P_scale": 128,
+        "P_stage": 256,
+        "P_scale": 256,
         "np_repeats": 5,
         "repeats": 5,
         "K": [342, 1000, 3000, 10000],
