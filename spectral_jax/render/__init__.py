@@ -8,8 +8,7 @@ the rendered ColorChecker figures). Install Mitsuba with ``pip install -e '.[ren
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from .._lazy import lazy_exports
 
 #: public name → the submodule that defines it (imported on first use, PEP 562: the
 #: ``render:`` section's keys are checked without importing JAX)
@@ -41,12 +40,7 @@ _NAMES = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _NAMES:
-        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __dir__ = lazy_exports(__name__, _NAMES)
 
 
 __all__ = [

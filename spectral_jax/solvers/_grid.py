@@ -15,18 +15,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..filters import FILTER_SPECS, THESIS_EXTENTS, extent_to_radius
+from ..filters import extent_to_radius
+from ..filters._spec import THESIS_GRID  # noqa: F401 - the thesis's resolution, re-exported
 from ._objective import Objective
 from ._result import TuneResult, finish
-
-#: The thesis's resolution (from the registry, ``filters.FILTER_SPECS``): extent e ∈ {3, 5,
-#: …, 21} dense 5 nm samples (radius 2.5·e/Δ_N target spacings at PS-N, SPEC §4) and each
-#: kind's shape-parameter grid (b, c in [−3, 3] step 0.2; τ, α in [0.05, 5] step 0.05).
-#: Each entry is (start, stop, step), stop included.
-THESIS_GRID: dict[str, tuple[float, float, float]] = {
-    "extent": THESIS_EXTENTS,
-    **{n: g for spec in FILTER_SPECS.values() for n, g in spec.thesis_grid.items()},
-}
 
 
 def axis(start: float, stop: float, step: float) -> np.ndarray:

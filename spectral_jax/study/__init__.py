@@ -7,9 +7,7 @@ docs/config.md. Modules: :mod:`.config` (validation, jax-free → the frozen typ
 :mod:`.report` and :mod:`.figures` (what a person reads).
 """
 
-import importlib
-from typing import Any
-
+from .._lazy import lazy_exports
 from ._errors import ConfigError
 
 #: public name → the submodule that defines it (imported on first use, PEP 562, so the
@@ -33,12 +31,7 @@ _NAMES = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _NAMES:
-        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __dir__ = lazy_exports(__name__, _NAMES)
 
 
 __all__ = [
