@@ -210,34 +210,34 @@ def _minimise(
     return result
 
 
-def optimistix_bfgs(
-    objective: Objective,
-    starts: np.ndarray,
-    max_steps: int = 200,
-    rtol: float = 1e-6,
-    atol: float = 1e-8,
-    record_path: bool = True,
-    inline: bool = False,
-) -> TuneResult:
+def _solver(name: str, doc: str):
+    """The public solver function of ``name`` (a :data:`MINIMISERS` key): explicit options,
+    so a misspelt one is a TypeError."""
+
+    def solve(
+        objective: Objective,
+        starts: np.ndarray,
+        max_steps: int = 200,
+        rtol: float = 1e-6,
+        atol: float = 1e-8,
+        record_path: bool = True,
+        inline: bool = False,
+    ) -> TuneResult:
+        return _minimise(name, objective, starts, max_steps, rtol, atol, record_path, inline)
+
+    solve.__name__ = solve.__qualname__ = name.replace("-", "_")
+    solve.__doc__ = doc
+    return solve
+
+
+optimistix_bfgs = _solver(
+    "optimistix-bfgs",
     """Multi-start BFGS (``optimistix.BFGS``) from ``starts`` (S, d); see the module
-    docstring."""
-    return _minimise(
-        "optimistix-bfgs", objective, starts, max_steps, rtol, atol, record_path, inline
-    )
-
-
-def optimistix_lbfgs(
-    objective: Objective,
-    starts: np.ndarray,
-    max_steps: int = 200,
-    rtol: float = 1e-6,
-    atol: float = 1e-8,
-    record_path: bool = True,
-    inline: bool = False,
-) -> TuneResult:
+    docstring.""",
+)
+optimistix_lbfgs = _solver(
+    "optimistix-lbfgs",
     """Multi-start limited-memory BFGS (``optimistix.LBFGS``, history 10) from ``starts``:
     the same reparameterisation, stop rule, counting and in-run path as
-    :func:`optimistix_bfgs`."""
-    return _minimise(
-        "optimistix-lbfgs", objective, starts, max_steps, rtol, atol, record_path, inline
-    )
+    :func:`optimistix_bfgs`.""",
+)
