@@ -178,7 +178,7 @@ def resampling_matrix(
         if not bool(jnp.all(ok)):
             if kind == INDEXED:
                 kind, params = named_params(params["kind_index"], params["shape"])
-            raise ValueError(_empty_message(kind, n, float(radius), ok, params))
+            raise ValueError(empty_support_message(kind, n, float(radius), params, ok))
         return out
     bad = violation() | ~jnp.all(ok)
     collectors = _collectors()
@@ -226,12 +226,19 @@ def collect_filter_violations() -> Iterator[list]:
         _collectors().pop()
 
 
-def _empty_message(kind: str, n: int, radius: float, ok, params) -> str:
-    rows = np.flatnonzero(~np.asarray(ok).ravel())
+def empty_support_message(kind: str, n: int, radius: float, params, ok=None) -> str:
+    """Why PS-``n`` weights of ``kind`` at these parameters are undefined (``ok``: the rows
+    that are fine, when known), for a flagged set (``Evaluator.filter_violations``) whose
+    parameters lie inside their domains."""
+    if ok is None:
+        which = "some target sample's weights"
+    else:
+        rows = np.flatnonzero(~np.asarray(ok).ravel())
+        which = f"the weights of {rows.size} target sample(s) (first: sample {rows[0]})"
     shape = ", ".join(f"{k}={float(v):g}" for k, v in params.items())
     return (
-        f"filter {kind!r} (radius={radius:g}{', ' + shape if shape else ''}) on PS{n}: the "
-        f"weights of {rows.size} target sample(s) (first: sample {rows[0]}) are empty or "
+        f"filter {kind!r} (radius={radius:g}{', ' + shape if shape else ''}) on PS{n}: "
+        f"{which} are empty or "
         f"cancel: no dense 5 nm node inside a support of ±{radius * target_spacing(n):.3g} nm,"
         f" or shape parameters that sum the kernel to zero; PS{n} needs radius > "
         f"{min_radius(n):.4g} (or use no filter: linear interpolation)"

@@ -34,6 +34,8 @@ from ..evaluation import (
     resolve_reflectances,
 )
 from ..evaluation._stats import summary_statistics_batch
+from ..filters._resample import empty_support_message
+from ..filters._spec import check_filter_params
 from ._columns import OPTIMISE_COLUMNS, RESULT_COLUMNS
 from ._errors import ConfigError
 from ._io import (
@@ -211,12 +213,13 @@ def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, p
     bad: dict[tuple, str] = {}
     flagged = ev.filter_violations(_columns(batch))  # one batched program, not a call per set
     for p in (p for p, f in zip(batch, flagged, strict=True) if f):
-        try:
-            rep.sampling_matrix(dict(p), np.float64)
-        except ValueError as e:
-            if "outside its domain" in str(e):  # a config error, not a degenerate kernel
-                raise ConfigError(f"{g.scenarios[0].name}: {e}") from None
-            bad[p] = str(e)
+        params = dict(p)
+        radius = params.pop("radius")
+        try:  # host-side (an eager resampling matrix compiles ~1 s of small programs)
+            check_filter_params(rep.filter, {"radius": radius, **params}, "filter", rep.max_radius)
+        except ValueError as e:  # a config error, not a degenerate kernel
+            raise ConfigError(f"{g.scenarios[0].name}: {e}") from None
+        bad[p] = empty_support_message(rep.filter, rep.samples, float(radius), params)
     good = [p for p in batch if p not in bad]
     if not bad:
         raise RuntimeError(f"{g.scenarios[0].name}: filter domain error in a batch")
