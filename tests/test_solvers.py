@@ -248,14 +248,16 @@ def test_undefined_filter_is_a_penalty_for_solvers_and_an_error_elsewhere(refl):
     assert 0 < obj.value(good) < 50 and obj.mean(good) == pytest.approx(obj.value(good))
     with pytest.raises(Exception, match="no unfiltered fallback"):  # equinox.error_if
         ev.delta_e({"radius": bad[0], "b": 3.0, "c": 1.0}).block_until_ready()
-    # the batched flags agree with the eager check, set by set (kinds as data included)
+    # the batched program flags exactly the sets the eager check refuses (NaN there), and
+    # batch raises naming one
     r3 = sj.filters.extent_to_radius(3, 16)
     sets = {
         "radius": np.array([r3, r3, 2.5, r3]),
         "b": np.array([3.0, 0.0, 3.0, 3.0]),
         "c": np.array([1.0, 0.5, 1.0, 1.0 + 1e-3]),
     }
-    flags = ev.filter_violations(sets)
+    de, flags = ev.batch_flagged(sets)
+    assert np.all(np.isnan(np.asarray(de)[flags])) and np.all(np.isfinite(np.asarray(de)[~flags]))
     eager = []
     for i in range(4):
         try:
@@ -264,3 +266,9 @@ def test_undefined_filter_is_a_penalty_for_solvers_and_an_error_elsewhere(refl):
         except ValueError:
             eager.append(True)
     assert flags.tolist() == eager and eager[0] and not eager[1]
+    with pytest.raises(ValueError, match="parameter set 0 .*no unfiltered fallback"):
+        ev.batch(sets)
+    # a grid over such a point: the penalty there, as the objective's own value
+    thetas = np.stack([sets["radius"], sets["b"], sets["c"]], axis=1)
+    values = obj.value_batch(thetas)
+    assert np.all(values[flags] == DEGENERATE_PENALTY) and np.all(values[~flags] < 50)

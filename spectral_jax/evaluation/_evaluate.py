@@ -100,42 +100,31 @@ def _delta_e_batch(rep, white, params, shared, arrays: Prepared, chunk: int, red
     """ΔE of P parameter sets, P a multiple of ``chunk``: ``lax.map`` over chunks of
     ``chunk`` sets, ``vmap`` within a chunk (bounded memory). ``shared`` holds parameters
     common to every set (the kind index: unbatched, ``lax.switch`` stays a branch instead of
-    computing every kernel and selecting)."""
+    computing every kernel and selecting).
+
+    Returns (ΔE, flags (P,)): a flagged set's filter weights are undefined (a parameter
+    outside its kernel's domain, or a target sample whose support is empty or cancels, the
+    checks of :func:`~spectral_jax.filters.resampling_matrix` collected as flags); its ΔE
+    is NaN, never a fallback's plausible number."""
 
     def f(p):
-        d = delta_e_program(rep, white, {**p, **shared}, arrays)
-        return jnp.mean(d) if reduce == "mean" else d
+        with collect_filter_violations() as flags:
+            d = delta_e_program(rep, white, {**p, **shared}, arrays)
+        bad = jnp.any(jnp.stack(flags)) if flags else jnp.zeros((), bool)
+        d = jnp.where(bad, jnp.nan, d)
+        return (jnp.mean(d) if reduce == "mean" else d), bad
 
     size = jax.tree.leaves(params)[0].shape[0]
     n_chunks = size // chunk
     chunks = jax.tree.map(lambda x: x.reshape(n_chunks, chunk, *x.shape[1:]), params)
-    out = jax.lax.map(jax.vmap(f), chunks)
-    return out.reshape(n_chunks * chunk, *out.shape[2:])
+    out, bad = jax.lax.map(jax.vmap(f), chunks)
+    return out.reshape(n_chunks * chunk, *out.shape[2:]), bad.reshape(n_chunks * chunk)
 
 
 @jax.jit
 def _mean_pairs(d):
     """(P, I, K) → (P,) means (on the block's device; one small program per shape)."""
     return jnp.mean(d, axis=tuple(range(1, d.ndim)))
-
-
-@functools.partial(jax.jit, static_argnames=("rep",))
-def _violations_batch(rep, params, shared):
-    """(P,) flags: True where a set's filter weights are undefined (a parameter outside its
-    kernel's domain, or a target sample whose support is empty or cancels), one program per
-    representation and block shape (the checks of :func:`~spectral_jax.filters.
-    resampling_matrix`, collected as flags instead of raised)."""
-
-    def one(p):
-        p = {**p, **shared}
-        dtype = jnp.result_type(*jax.tree.leaves(p), jnp.float32)
-        with collect_filter_violations() as flags:
-            for role in ("illuminants", "reflectances"):
-                if rep.filter_of(role)[0] is not None:
-                    rep.sampling_matrix(p, dtype, role)
-        return jnp.any(jnp.stack(flags)) if flags else jnp.zeros((), bool)
-
-    return jax.vmap(one)(params)
 
 
 @functools.partial(jax.jit, static_argnames=("product",))
@@ -463,7 +452,8 @@ class Evaluator:
         batch of any size — a sweep group, a grid, a heat map — reuses the one program of
         this representation and these data shapes, and a set's ΔE does not depend on the
         batch it came in. Within a block, ``lax.map`` runs over chunks of ``chunk`` sets,
-        ``vmap`` within a chunk (bounded memory).
+        ``vmap`` within a chunk (bounded memory). A set whose filter weights are undefined
+        (see :meth:`batch_flagged`) is a ValueError naming it.
 
         The parameter axis is split over ``devices`` local devices (default
         :attr:`devices`, else ``jax.local_device_count()``): P is padded to a multiple of
@@ -473,8 +463,42 @@ class Evaluator:
         ``"p"``). Running the identical program makes the values equal a one-device run bit
         for bit. For several hosts call ``jax.distributed.initialize()`` first and give each
         process its share of the sets (:func:`spectral_jax.solvers.grid_search` does).
-        Traced parameters (under ``jit``/``grad``) run as one traced program instead.
+        Traced parameters (under ``jit``/``grad``) run as one traced program instead (an
+        undefined set is then an ``equinox.error_if`` runtime error).
         """
+        out, flags = self._batch(params, chunk, reduce, devices)
+        if flags is not None and flags.any():
+            i = int(np.flatnonzero(flags)[0])
+            shown = ", ".join(
+                f"{k}={float(np.asarray(v)[i]):g}" for k, v in params.items() if np.ndim(v) == 1
+            )
+            kind = getattr(self.rep, "filter", None) or getattr(self.rep, "separate", None)
+            raise ValueError(
+                f"filter {kind!r} on {self.rep.method}{self.rep.samples}: parameter set {i} "
+                f"({shown}; {int(flags.sum())} set(s) in all) has a parameter outside its "
+                "domain or a target sample whose support holds no dense node or cancels; "
+                "no unfiltered fallback"
+            )
+        return out
+
+    def batch_flagged(
+        self,
+        params: Mapping,
+        chunk: int = 64,
+        reduce: str | None = "mean",
+        devices: int | None = None,
+    ) -> tuple[Any, np.ndarray]:
+        """(:meth:`batch`'s ΔE, flags (P,) bool) for concrete parameters, without raising: a
+        flagged set's filter weights are undefined (a parameter outside its kernel's domain,
+        or a kernel that is zero or cancels over some target sample's support, e.g. Mitchell
+        b = 3, c = 1 at the thesis's extent 3) and its ΔE is NaN. The same program as
+        :meth:`batch`: a sweep finds its few degenerate sets in the run itself."""
+        out, flags = self._batch(params, chunk, reduce, devices)
+        if flags is None:
+            raise ValueError("batch_flagged takes concrete parameters (not traced)")
+        return out, flags
+
+    def _batch(self, params: Mapping, chunk: int, reduce, devices):
         params = self._canonical(params)
         size = int(jax.tree.leaves(params)[0].shape[0])
         chunk = int(max(1, chunk))
@@ -484,14 +508,14 @@ class Evaluator:
             index = params.pop("kind_index")
             shared["kind_index"] = index[0] if traced else np.asarray(index)[0]
         if traced:
-            return self._traced_batch(params, shared, size, chunk, reduce)
+            return self._traced_batch(params, shared, size, chunk, reduce), None
         n_dev = int(devices or self.devices or jax.local_device_count())
         step = n_dev * chunk
         padded = -(-size // step) * step
         host = jax.tree.map(lambda x: _pad_rows(np.asarray(x), padded), params)
         block = max(chunk, BLOCK - BLOCK % chunk)
         share = padded // n_dev
-        outs = []
+        outs, flags = [], []
         for i, device in enumerate(self._devices(n_dev)):
             shard = jax.tree.map(lambda x, i=i: x[i * share : (i + 1) * share], host)
             args = self.arrays if n_dev == 1 else jax.device_put(self.arrays, device)
@@ -499,48 +523,30 @@ class Evaluator:
             for start in range(0, share, block):
                 part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + block], block), shard)
                 part = jax.device_put(part, device)
-                # one program whatever ``reduce``: the pairs, averaged on the host (a sweep
+                # one program whatever ``reduce``: the pairs, averaged on the device (a sweep
                 # that keeps pairs and a grid that keeps means share the compilation)
-                out = _delta_e_batch(self.core_rep, self.white, part, shared, args, chunk, None)
+                out, bad = _delta_e_batch(
+                    self.core_rep, self.white, part, shared, args, chunk, None
+                )
                 if reduce == "mean":
                     out = _mean_pairs(out)
-                parts.append((out, min(block, share - start)))
+                m = min(block, share - start)
+                parts.append((out, m))
+                flags.append(np.asarray(bad)[:m])
             if n_dev == 1:  # on the host: eager slices and concatenations compile programs
                 outs.append(np.concatenate([np.asarray(o)[:m] for o, m in parts]))
             else:
                 outs.append(jnp.concatenate([o[:m] for o, m in parts]))
+        flags = np.concatenate(flags)[:size]
         if n_dev == 1:
             out = outs[0]
-            return jnp.asarray(out if padded == size else out[:size])
-        else:
-            from jax.sharding import NamedSharding, PartitionSpec
+            return jnp.asarray(out if padded == size else out[:size]), flags
+        from jax.sharding import NamedSharding, PartitionSpec
 
-            sharding = NamedSharding(parameter_mesh(n_dev), PartitionSpec("p"))
-            shape = (padded, *outs[0].shape[1:])
-            out = jax.make_array_from_single_device_arrays(shape, sharding, outs)
-        return out if padded == size else jnp.asarray(np.asarray(out)[:size])
-
-    def filter_violations(self, params: Mapping) -> np.ndarray:
-        """(P,) bool for P parameter sets (dict of (P,) arrays): True where the filter
-        weights are undefined, i.e. where :meth:`batch` would raise (a parameter outside its
-        kernel's domain, or a kernel that sums to zero over some sample's support). One
-        compiled program per representation, in blocks of :data:`BLOCK` sets, so a sweep
-        can find its few degenerate sets without a Python call per set."""
-        if not hasattr(self.core_rep, "filter_of"):
-            size = int(np.shape(next(iter(params.values())))[0]) if params else 0
-            return np.zeros(size, bool)
-        params = self._canonical(params)
-        size = int(jax.tree.leaves(params)[0].shape[0])
-        shared = {}
-        if "kind_index" in params:
-            shared["kind_index"] = np.asarray(params.pop("kind_index"))[0]
-        host = jax.tree.map(np.asarray, params)
-        out = []
-        for start in range(0, size, BLOCK):
-            part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + BLOCK], BLOCK), host)
-            flags = np.asarray(_violations_batch(self.core_rep, part, shared))
-            out.append(flags[: min(BLOCK, size - start)])
-        return np.concatenate(out) if out else np.zeros(0, bool)
+        sharding = NamedSharding(parameter_mesh(n_dev), PartitionSpec("p"))
+        shape = (padded, *outs[0].shape[1:])
+        out = jax.make_array_from_single_device_arrays(shape, sharding, outs)
+        return (out if padded == size else jnp.asarray(np.asarray(out)[:size])), flags
 
     @staticmethod
     def _devices(n_dev: int):
@@ -553,7 +559,15 @@ class Evaluator:
             params = jax.tree.map(
                 lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], padded - size, 0)]), params
             )
-        out = _delta_e_batch(self.core_rep, self.white, params, shared, self.arrays, chunk, reduce)
+        out, bad = _delta_e_batch(
+            self.core_rep, self.white, params, shared, self.arrays, chunk, reduce
+        )
+        out = eqx.error_if(
+            out,
+            jnp.any(bad),
+            "a parameter set's filter weights are undefined (a parameter outside its domain or "
+            "a target sample's support with no dense node); no unfiltered fallback",
+        )
         return out[:size]
 
 

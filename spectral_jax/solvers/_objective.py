@@ -487,11 +487,15 @@ class Objective:
         return np.concatenate(out)
 
     def _batch_block(self, thetas: np.ndarray, chunk: int):
+        # a point whose filter is undefined takes the penalty, as in value() (a grid over
+        # the thesis's b, c may hold one, e.g. Mitchell b = 3, c = 1 at extent 3)
         params = _params_batch(self.static)(jnp.asarray(thetas), self.data)
         if self.tail is None:
-            return self.evaluator.batch(params, chunk=chunk, reduce="mean")
-        d = self.evaluator.batch(params, chunk=chunk, reduce=None)
-        return _tail_batch(_tail_key(self.tail))(d)
+            out, flags = self.evaluator.batch_flagged(params, chunk=chunk, reduce="mean")
+        else:
+            d, flags = self.evaluator.batch_flagged(params, chunk=chunk, reduce=None)
+            out = _tail_batch(_tail_key(self.tail))(d)
+        return np.where(flags, DEGENERATE_PENALTY, np.asarray(out))
 
 
 @functools.cache

@@ -195,23 +195,16 @@ def _prepare_out_dir(
     return {(r["name"], r["label"]): r for r in records}
 
 
-def _is_domain_error(e: Exception) -> bool:
-    text = str(e)
-    return "no unfiltered fallback" in text or "outside its domain" in text
-
-
 def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, pad_to: int):
-    """ΔE of a batch, and the parameter sets whose filter weights are undefined (a kernel
-    summing to zero at every dense node of some target sample, e.g. Mitchell b = 3, c = 1 at
-    the thesis's extent 3): those are skipped with their reason, never given a fallback."""
-    try:
-        return _evaluate_batch(ev, batch, chunk, pad_to), {}
-    except Exception as e:  # equinox.error_if inside the compiled batch
-        if not _is_domain_error(e):
-            raise
+    """ΔE of a batch's good parameter sets, and the sets whose filter weights are undefined
+    (a kernel summing to zero at every dense node of some target sample, e.g. Mitchell b = 3,
+    c = 1 at the thesis's extent 3) with their reason: flagged by the batched program itself
+    (``Evaluator.batch_flagged``), skipped, never given a fallback."""
+    de, flagged = _evaluate_batch(ev, batch, chunk, pad_to)
+    if not flagged.any():
+        return de, {}
     rep = g.scenarios[0].representation()
     bad: dict[tuple, str] = {}
-    flagged = ev.filter_violations(_columns(batch))  # one batched program, not a call per set
     for p in (p for p, f in zip(batch, flagged, strict=True) if f):
         params = dict(p)
         radius = params.pop("radius")
@@ -220,12 +213,8 @@ def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, p
         except ValueError as e:  # a config error, not a degenerate kernel
             raise ConfigError(f"{g.scenarios[0].name}: {e}") from None
         bad[p] = empty_support_message(rep.filter, rep.samples, float(radius), params)
-    good = [p for p in batch if p not in bad]
-    if not bad:
-        raise RuntimeError(f"{g.scenarios[0].name}: filter domain error in a batch")
-    if not good:
-        return None, bad
-    return _evaluate_batch(ev, good, chunk, pad_to), bad
+    keep = ~flagged
+    return (de[keep] if keep.any() else None), bad
 
 
 def _row(s: Scenario, label: str, illuminants: list[str], stats: dict, wall: float) -> dict:
@@ -250,15 +239,16 @@ def _columns(param_sets: list[tuple]) -> dict[str, np.ndarray]:
 
 
 def _evaluate_batch(ev: Evaluator, param_sets: list[tuple], chunk: int, pad_to: int):
-    """ΔE (P, I, K) for P parameter sets in one ``Evaluator.batch`` call (padded to pad_to)."""
+    """(ΔE (P, I, K), flags (P,)) for P parameter sets in one ``Evaluator.batch_flagged``
+    call (padded to pad_to)."""
     if not param_sets[0]:
-        return np.asarray(ev.delta_e({}))[None]
+        return np.asarray(ev.delta_e({}))[None], np.zeros(1, bool)
     cols = _columns(param_sets)
     pad = max(0, pad_to - len(param_sets))
     if pad:
         cols = {n: np.concatenate([v, np.repeat(v[-1:], pad)]) for n, v in cols.items()}
-    out = ev.batch(cols, chunk=chunk, reduce=None)
-    return np.asarray(out)[: len(param_sets)]
+    out, flags = ev.batch_flagged(cols, chunk=chunk, reduce=None)
+    return np.asarray(out)[: len(param_sets)], flags[: len(param_sets)]
 
 
 class _Data:
@@ -318,7 +308,7 @@ def _warm_group(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Eva
         # an error here (e.g. a degenerate first set) is the group's own run's to report
         with contextlib.suppress(Exception):
             if first:  # the batched program (one whatever the batch size), else the single
-                ev.batch(_columns([first]), chunk=ctx["config"].chunk, reduce=None)
+                ev.batch_flagged(_columns([first]), chunk=ctx["config"].chunk, reduce=None)
             else:
                 ev.delta_e({})
     return ev
