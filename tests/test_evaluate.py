@@ -35,15 +35,21 @@ def f_illum():
 
 @pytest.fixture(scope="module")
 def evaluators(builtin, f_illum):
-    """One PS16-under-F Evaluator per filter kind, created on first use, shared by the module;
-    ``.value_and_grad`` is ``jit(value_and_grad(ev.mean))``, compiled once per kind."""
+    """One PS16-under-F Evaluator per filter kind, created on first use, shared by the module,
+    with ``.value_and_grad`` = ``jit(value_and_grad(ev.mean))``, compiled once per kind."""
     cache = {}
+
+    class WithGradient:  # an Evaluator is a frozen equinox.Module: keep the extra beside it
+        def __init__(self, ev):
+            self.ev, self.value_and_grad = ev, jax.jit(jax.value_and_grad(ev.mean))
+
+        def __getattr__(self, name):
+            return getattr(self.ev, name)
 
     def get(kind):
         if kind not in cache:
             ev = sj.Evaluator(PointSampling(16, filter=kind), f_illum, builtin[:K_SUBSET])
-            ev.value_and_grad = jax.jit(jax.value_and_grad(ev.mean))
-            cache[kind] = ev
+            cache[kind] = WithGradient(ev)
         return cache[kind]
 
     return get
@@ -261,7 +267,7 @@ def test_colour_science_objects_as_input():
     np.testing.assert_allclose(np.asarray(by_list), np.asarray(by_name), rtol=1e-12)
     rep = sj.representation("PS", 16)
     ev = sj.Evaluator(rep, ["FL2"], "ohta24")
-    assert ev.illuminant_labels == ["FL2"] and ev.reflectance_labels[0] == "ohta24:dark skin"
+    assert ev.illuminant_labels == ("FL2",) and ev.reflectance_labels[0] == "ohta24:dark skin"
     np.testing.assert_allclose(np.asarray(ev.delta_e()), np.asarray(by_name), rtol=1e-12)
     ev2 = sj.Evaluator(rep, fl2, list(cc.values()))
     np.testing.assert_allclose(np.asarray(ev2.delta_e()), np.asarray(by_name), rtol=1e-12)

@@ -8,7 +8,7 @@ import subprocess
 import sys
 import textwrap
 
-#: One subprocess with 4 forced host devices checks 2- and 4-way sharding (``ev.devices``)
+#: One subprocess with 4 forced host devices checks 2- and 4-way sharding (``Evaluator(devices=…)``)
 #: against a one-device run: each device runs the same single-device program, so one
 #: process (one import, one compile) covers both device counts.
 DEVICE_COUNTS = (2, 4)
@@ -33,8 +33,7 @@ SCRIPT = textwrap.dedent(
     grids = {"b": (-2, 2, 0.5), "c": (-2, 2, 0.5)}
 
     def run(devices):
-        ev = sj.Evaluator(rep, ill, refl)
-        ev.devices = devices
+        ev = sj.Evaluator(rep, ill, refl, devices=devices)
         obj = Objective(ev, free=("b", "c"), bounds={"b": (-2, 2), "c": (-2, 2)},
                         fixed={"radius": 2.5})
         r = grid_search(obj, grid=grids, chunk=4, block=32)

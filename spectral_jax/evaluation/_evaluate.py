@@ -9,6 +9,7 @@ many parameter sets with ``vmap`` inside ``lax.map`` over fixed-size chunks (bou
 
 from __future__ import annotations
 
+import copy
 import functools
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
@@ -342,7 +343,7 @@ def check_wavelengths(wavelengths, samples: int):
     return w
 
 
-class Evaluator:
+class Evaluator(eqx.Module):
     """Prepared scenario: ``Evaluator(rep, illuminants, reflectances).delta_e(params)``.
 
     ``illuminants`` and ``reflectances`` take what :func:`evaluate` takes (resolved by
@@ -351,8 +352,27 @@ class Evaluator:
     (I, 81) / (K, 81) on the 380–780/5 nm grid. ``product`` follows the representation
     (``interpolants`` for PS changes the reference integral too). ``dtype``
     (``"float32"``/``"float64"``, :func:`compute_dtype`) casts the spectra; ``None`` keeps
-    the arrays' own dtype (JAX's default float for names and lists).
+    the arrays' own dtype (JAX's default float for names and lists). ``devices``: see
+    :attr:`devices`.
+
+    An ``equinox.Module``: a frozen pytree whose leaves are the prepared arrays
+    (:attr:`arrays`) and whose static part is the representation, the white convention, the
+    labels and the device count — exactly what the compiled evaluations take, so an
+    Evaluator can itself be passed through ``jax.jit``.
     """
+
+    rep: Representation = eqx.field(static=True)
+    white: str = eqx.field(static=True)
+    #: What the compiled programs run: ``rep`` with a shared, sampled filter's kind made
+    #: data (``filters.INDEXED``), so every kind runs one program; else ``rep`` itself.
+    core_rep: Representation = eqx.field(static=True)
+    illuminant_labels: tuple[str, ...] = eqx.field(static=True)
+    reflectance_labels: tuple[str, ...] = eqx.field(static=True)
+    #: The prepared arrays (:class:`Prepared`), what every compiled evaluation takes.
+    arrays: Prepared
+    #: Local devices :meth:`batch` splits the parameter axis over (None: all of them);
+    #: :meth:`with_devices` gives a copy with another count.
+    devices: int | None = eqx.field(static=True)
 
     def __init__(
         self,
@@ -361,25 +381,33 @@ class Evaluator:
         reflectances,
         white: str = "reference",
         dtype: str | None = None,
+        devices: int | None = None,
     ):
         if white not in WHITE_MODES:
             raise ValueError(f"unknown white {white!r}; valid: {', '.join(WHITE_MODES)}")
         dtype = None if dtype is None else compute_dtype(dtype)  # None: keep the inputs'
         self.rep, self.white = rep, white
-        self.illuminant_labels, illuminants = resolve_illuminants(illuminants)
-        self.reflectance_labels, reflectances = resolve_reflectances(reflectances)
+        ill_labels, illuminants = resolve_illuminants(illuminants)
+        refl_labels, reflectances = resolve_reflectances(reflectances)
+        self.illuminant_labels = tuple(ill_labels)
+        self.reflectance_labels = tuple(refl_labels)
         illuminants = jnp.asarray(illuminants, dtype)
         reflectances = jnp.asarray(reflectances, dtype)
         check_luminance(illuminants)
         product = getattr(rep, "product", "samples")
         lab_ref, white_ref, k = _reference(illuminants, reflectances, product)
         state = rep.prepare(illuminants, reflectances)
-        #: The prepared arrays (:class:`Prepared`), what every compiled evaluation takes.
         self.arrays = Prepared(illuminants, reflectances, lab_ref, white_ref, k, state)
-        # a shared, sampled filter runs with its kind as data: one compiled program for
-        # every kind (filters.INDEXED); ``rep`` stays what the caller gave
         to_data = getattr(rep, "with_kind_as_data", None)
         self.core_rep = to_data() if to_data is not None else rep
+        self.devices = None if devices is None else int(devices)
+
+    def with_devices(self, devices: int | None) -> Evaluator:
+        """This evaluator (the same prepared arrays, nothing recomputed) with :attr:`devices`
+        set to ``devices``."""
+        new = copy.copy(self)
+        object.__setattr__(new, "devices", None if devices is None else int(devices))
+        return new
 
     @property
     def illuminants(self):
@@ -434,9 +462,6 @@ class Evaluator:
 
     def mean(self, params: Mapping | None = None):
         return jnp.mean(self.delta_e(params))
-
-    #: Local devices :meth:`batch` splits the parameter axis over (None: all of them).
-    devices: int | None = None
 
     def batch(
         self,

@@ -112,8 +112,8 @@ def _sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective
             jnp.asarray(ev.illuminants, jnp.float32),
             jnp.asarray(ev.reflectances, jnp.float32),
             ev.white,
+            devices=ev.devices,
         )
-        ev32.devices = ev.devices
         cached = Objective(ev32, objective.free, objective.bounds, objective.fixed, objective.tail)
         objective._sweep32 = cached
     return cached
