@@ -104,7 +104,8 @@ def _host_objective_jvp(primals, tangents):
 @functools.cache
 def _programs(static, max_steps: int, rtol: float, atol: float, name: str, inline: bool):
     """The compiled run of one start (``inline``: of all starts, vmapped, with the
-    objective compiled in) for one static key and stop rule."""
+    objective compiled in, for the objective's ``static`` key; else ``static`` is None) and
+    stop rule."""
     solver = MINIMISERS[name](rtol=rtol, atol=atol)
 
     def fn(u, data):
@@ -174,7 +175,10 @@ def _minimise(
     record_path: bool,
     inline: bool,
 ) -> TuneResult:
-    key = (objective.static, int(max_steps), float(rtol), float(atol), name, bool(inline))
+    # a host-objective loop does not depend on the objective: one program per stop rule and
+    # dimension serves every objective (its shapes key the executable)
+    static = objective.static if inline else None
+    key = (static, int(max_steps), float(rtol), float(atol), name, bool(inline))
     run = _programs(*key)
     u0 = np.stack([to_u(objective, s) for s in starts])
     if inline:
