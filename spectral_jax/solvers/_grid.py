@@ -95,16 +95,23 @@ def timed_batch(
     return np.concatenate(values), sum(times) - compile_s, compile_s
 
 
+#: Grid size from which ``sweep_dtype="auto"`` sweeps in float32 (PS16 under F: ~0.08 ms
+#: per point saved against ~2 s to compile the float32 program).
+AUTO_FLOAT32_POINTS = 4096
+
+
 def _sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
     """``objective`` on a float32 copy of its evaluator when asked and the evaluator is
     float64 (cached on the objective), else ``objective`` itself."""
     import jax.numpy as jnp
 
     ev = objective.evaluator
-    if sweep_dtype is None or jnp.dtype(sweep_dtype) == ev.reflectances.dtype:
+    if sweep_dtype not in ("auto", "float32", None):
+        raise ValueError(
+            f"grid: sweep_dtype must be 'auto', 'float32' or None, got {sweep_dtype!r}"
+        )
+    if sweep_dtype is None or jnp.dtype(jnp.float32) == ev.reflectances.dtype:
         return objective
-    if sweep_dtype != "float32":
-        raise ValueError(f"grid: sweep_dtype must be 'float32' or None, got {sweep_dtype!r}")
     cached = getattr(objective, "_sweep32", None)
     if cached is None:
         ev32 = type(ev)(
@@ -148,18 +155,20 @@ def grid_search(
     grid: Mapping[str, Sequence[float]] | None = None,
     chunk: int = 64,
     block: int = 2048,
-    sweep_dtype: str | None = "float32",
+    sweep_dtype: str | None = "auto",
     refine: int = 16,
 ) -> TuneResult:
     """Evaluate the objective on the grid (``grid_axes`` spec) and return the best point.
 
-    float32 sweeps, float64 answers: with ``sweep_dtype="float32"`` (the default) and a
-    float64 evaluator the grid is swept by a float32 copy of the evaluator (faster, half the
-    memory) and the ``refine`` best points are re-evaluated in float64; the best of those is
-    the answer, and ``result.sweep_gap`` is the largest |f32 − f64| objective difference
-    measured at them (``None`` for a float64 sweep). ``evaluations`` counts the grid points
-    (the float64 re-evaluations, like :func:`finish`'s, are not counted).
-    ``sweep_dtype=None`` sweeps in the evaluator's own dtype.
+    float32 sweeps, float64 answers: with ``sweep_dtype="float32"`` and a float64 evaluator
+    the grid is swept by a float32 copy of the evaluator (1.5–1.9× faster, half the memory)
+    and the ``refine`` best points are re-evaluated in float64; the best of those is the
+    answer, and ``result.sweep_gap`` is the largest |f32 − f64| objective difference
+    measured at them (``None`` for a float64 sweep). ``"auto"`` (the default) does so for
+    grids of at least :data:`AUTO_FLOAT32_POINTS` points and sweeps smaller ones in float64:
+    the float32 program costs a compilation (~2 s here) that a small grid does not earn back.
+    ``sweep_dtype=None`` sweeps in the evaluator's own dtype. ``evaluations`` counts the grid
+    points (the float64 re-evaluations, like :func:`finish`'s, are not counted).
     """
     axes = grid_axes(objective.free, grid, int(objective.evaluator.rep.samples))
     for i, name in enumerate(objective.free):  # the grid inside the objective's box only
@@ -172,6 +181,8 @@ def grid_search(
             )
         axes[name] = v[keep]
     points = grid_points(axes, objective.free)
+    if sweep_dtype == "auto":
+        sweep_dtype = "float32" if len(points) >= AUTO_FLOAT32_POINTS else None
     sweep, gap = _sweep_objective(objective, sweep_dtype), None
     values, wall_s, compile_s = _timed_batch_all_processes(sweep, points, chunk, block)
     if sweep is not objective:
@@ -200,6 +211,7 @@ def grid_search(
         0,
         wall_s,
         compile_s,
+        gradient=False,
     )
     result.sweep_gap = gap
     theta = points[best]

@@ -486,6 +486,14 @@ class Objective:
         self.counts["value"] += size
         return np.concatenate(out)
 
+    def mean_batch(self, thetas, chunk: int = 64) -> np.ndarray:
+        """The plain mean ΔE00 at P points (P, d) through the evaluator's batched program
+        (NaN where the filter is undefined); not counted (a report value, like :meth:`mean`)."""
+        thetas = np.atleast_2d(np.asarray(thetas, float))
+        params = _params_batch(self.static)(jnp.asarray(thetas), self.data)
+        out, flags = self.evaluator.batch_flagged(params, chunk=chunk, reduce="mean")
+        return np.where(flags, np.nan, np.asarray(out))
+
     def _batch_block(self, thetas: np.ndarray, chunk: int):
         # a point whose filter is undefined takes the penalty, as in value() (a grid over
         # the thesis's b, c may hold one, e.g. Mitchell b = 3, c = 1 at extent 3)

@@ -133,21 +133,29 @@ def finish(
     gradient_evaluations: int,
     wall_s: float,
     compile_s: float,
+    gradient: bool = True,
 ) -> tuple[TuneResult, int]:
     """Pick the best start by the solver's reported objective, re-evaluate it on the host
     (objective and plain mean; not added to the counts) and build the TuneResult.
-    Returns it and the index of the best start."""
+    Returns it and the index of the best start. ``gradient=False`` (the grid) re-evaluates
+    through the evaluator's batched program, which the sweep compiled, instead of the
+    value-and-gradient program (no gradient: ``on_bound`` from the position only)."""
     values = np.where(np.isfinite(values), values, np.inf)
     best = int(np.argmin(values))
     theta = np.clip(thetas[best], objective.lower, objective.upper)
     saved = dict(objective.counts)
-    obj, grad = objective.value_and_grad(theta)
+    if gradient:
+        obj, grad = objective.value_and_grad(theta)
+        mean = objective.mean(theta)
+    else:
+        obj, grad = float(objective.value_batch(theta[None])[0]), None
+        mean = float(objective.mean_batch(theta[None])[0])
     objective.counts.update(saved)
     result = TuneResult(
         solver=solver,
         free=tuple(objective.free),
         params=objective.params(theta),
-        mean=objective.mean(theta),
+        mean=mean,
         objective=obj,
         evaluations=int(evaluations),
         gradient_evaluations=int(gradient_evaluations),
