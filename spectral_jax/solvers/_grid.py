@@ -150,6 +150,21 @@ def _timed_batch_all_processes(objective: Objective, points: np.ndarray, chunk: 
     return values, wall_s, compile_s
 
 
+def grid_in_bounds(objective: Objective, grid: Mapping | None = None):
+    """(axes, points (P, d)) of ``grid`` (``grid_axes`` spec) inside the objective's box."""
+    axes = grid_axes(objective.free, grid, int(objective.evaluator.rep.samples))
+    for i, name in enumerate(objective.free):
+        v = axes[name]
+        keep = (v >= objective.lower[i] - 1e-12) & (v <= objective.upper[i] + 1e-12)
+        if not keep.any():
+            raise ValueError(
+                f"grid: no value of {name!r} lies inside its bounds "
+                f"[{objective.lower[i]:g}, {objective.upper[i]:g}]"
+            )
+        axes[name] = v[keep]
+    return axes, grid_points(axes, objective.free)
+
+
 def grid_search(
     objective: Objective,
     grid: Mapping[str, Sequence[float]] | None = None,
@@ -170,17 +185,7 @@ def grid_search(
     ``sweep_dtype=None`` sweeps in the evaluator's own dtype. ``evaluations`` counts the grid
     points (the float64 re-evaluations, like :func:`finish`'s, are not counted).
     """
-    axes = grid_axes(objective.free, grid, int(objective.evaluator.rep.samples))
-    for i, name in enumerate(objective.free):  # the grid inside the objective's box only
-        v = axes[name]
-        keep = (v >= objective.lower[i] - 1e-12) & (v <= objective.upper[i] + 1e-12)
-        if not keep.any():
-            raise ValueError(
-                f"grid: no value of {name!r} lies inside its bounds "
-                f"[{objective.lower[i]:g}, {objective.upper[i]:g}]"
-            )
-        axes[name] = v[keep]
-    points = grid_points(axes, objective.free)
+    axes, points = grid_in_bounds(objective, grid)
     if sweep_dtype == "auto":
         sweep_dtype = "float32" if len(points) >= AUTO_FLOAT32_POINTS else None
     sweep, gap = _sweep_objective(objective, sweep_dtype), None

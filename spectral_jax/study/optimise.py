@@ -188,12 +188,14 @@ def compile_ahead(
     groups: dict[str, list[str]],
     white: str,
 ) -> list:
-    """Callables that compile the section's value-and-gradient programs (one per distinct
-    objective key), for a runner to run in worker threads while it sweeps; the tunes then
-    find them compiled (``solvers._result.compiled`` is thread-safe)."""
+    """Callables that compile the section's value-and-gradient programs and its large
+    grids' float32 sweep programs (one per distinct objective key), for a runner to run in
+    worker threads while it sweeps; the tunes then find them compiled
+    (``solvers._result.compiled`` is thread-safe; jit caches are shared)."""
+    from ..solvers._grid import AUTO_FLOAT32_POINTS, _sweep_objective, grid_in_bounds
+
     cfg = as_section(section)
-    if all(s == "grid" for s in cfg.solvers):
-        return []
+    gradient = any(s != "grid" for s in cfg.solvers)
     gen = cfg.generalise
     train = _subset(reflectances, gen.train) if gen else np.asarray(reflectances[1])
     jobs, seen = [], set()
@@ -205,9 +207,14 @@ def compile_ahead(
                     jobs.append((n, kind, illums))
 
     def job(n, kind, illums):
-        def compile_one() -> float:
+        def compile_one() -> None:
             objective = _objective_for(cfg, n, kind, illums, train, white)[0]
-            return objective.compile_value_and_grad()
+            if gradient:
+                objective.compile_value_and_grad()
+            if "grid" in cfg.solvers and objective.legacy:
+                if len(grid_in_bounds(objective, cfg.grid_spec())[1]) >= AUTO_FLOAT32_POINTS:
+                    centre = (objective.lower + objective.upper) / 2
+                    _sweep_objective(objective, "float32").value_batch(centre[None])
 
         return compile_one
 
