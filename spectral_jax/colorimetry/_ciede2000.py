@@ -147,6 +147,7 @@ def _safe_recip(x):
     return jnp.where(zero, 0.0, 1.0 / jnp.where(zero, 1.0, x))
 
 
+@jax.custom_jvp
 def _c7_ratio_sqrt(c):
     """sqrt(C^7 / (C^7 + 25^7)) for C >= 0, overflow-free in float32 up to C ~ 3e38.
 
@@ -165,6 +166,23 @@ def _c7_ratio_sqrt(c):
     return _safe_sqrt(jnp.where(low, lo7, 1.0) / (1.0 + jnp.where(low, lo7, hi7)))
 
 
+@_c7_ratio_sqrt.defjvp
+def _c7_ratio_sqrt_jvp(primals, tangents):
+    """d f / dc = 3.5 f / (u (1 + u^7)) / 25 with u = C / 25 (0 at C = 0, where f ~ u^3.5),
+    as u^-8 / (1 + u^-7) above u = 1 so that nothing overflows (double-``where``)."""
+    (c,), (dc,) = primals, tangents
+    f = _c7_ratio_sqrt(c)
+    u = c / 25.0
+    low = u <= 1.0
+    pos = u > 0.0
+    u_lo = jnp.where(low & pos, u, 1.0)
+    v = 1.0 / jnp.where(low, 2.0, u)
+    lo = jnp.where(pos, f / (u_lo * (1.0 + u_lo**7)), 0.0)
+    hi = f * v**8 / (1.0 + v**7)
+    return f, (3.5 / 25.0) * jnp.where(low, lo, hi) * dc
+
+
+@jax.custom_jvp
 def _sl_term(d):
     """d² / sqrt(20 + d²) for d = |L̄' − 50| >= 0, without overflow of d² (float32 |L̄'| up
     to ~3e38): d / sqrt(1 + 20 / d²) for d > 1 (double-``where``: each branch sees only its
@@ -174,6 +192,21 @@ def _sl_term(d):
     d_lo = jnp.where(big, 1.0, d)
     lo = d_lo * d_lo
     return jnp.where(big, d_hi / jnp.sqrt(1.0 + 20.0 / (d_hi * d_hi)), lo / jnp.sqrt(20.0 + lo))
+
+
+@_sl_term.defjvp
+def _sl_term_jvp(primals, tangents):
+    """d/dd [d² / sqrt(20 + d²)] = d (40 + d²) / (20 + d²)^1.5, written as
+    (1 + 40 w) / (1 + 20 w)^1.5 with w = 1/d² for d > 1 (no overflow of d²)."""
+    (d,), (dd,) = primals, tangents
+    big = d > 1.0
+    d_lo = jnp.where(big, 1.0, d)
+    w = 1.0 / jnp.where(big, d, 2.0) ** 2
+    q_lo = 20.0 + d_lo * d_lo
+    q_hi = 1.0 + 20.0 * w
+    lo = d_lo * (40.0 + d_lo * d_lo) / (q_lo * jnp.sqrt(q_lo))
+    hi = (1.0 + 40.0 * w) / (q_hi * jnp.sqrt(q_hi))
+    return _sl_term(d), jnp.where(big, hi, lo) * dd
 
 
 def _angle_addition_T(c1, s1):

@@ -16,6 +16,7 @@ _LINEAR_OFFSET = 4.0 / 29.0  # 16/116
 _T_MAX_FRACTION = 1e-13
 
 
+@jax.custom_jvp
 def _cbrt_positive(t):
     """Cube root of t > 0 as exp(log(t) / 3) refined by one Newton step.
 
@@ -26,6 +27,15 @@ def _cbrt_positive(t):
     """
     y = jnp.exp(jnp.log(t) * (1.0 / 3.0))
     return (2.0 * y + t / (y * y)) * (1.0 / 3.0)
+
+
+@_cbrt_positive.defjvp
+def _cbrt_positive_jvp(primals, tangents):
+    """d t^(1/3) = dt / (3 y²), y = t^(1/3) (t > 0 here): written out, not differentiated
+    through the exp-log estimate and the Newton step (a smaller program to compile)."""
+    (t,), (dt,) = primals, tangents
+    y = _cbrt_positive(t)
+    return y, dt / (3.0 * y * y)
 
 
 def _f(t):
