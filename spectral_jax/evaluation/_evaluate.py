@@ -96,36 +96,33 @@ def delta_e_traces() -> int:
     return eqx.debug.get_num_traces(delta_e_program)
 
 
-@functools.partial(jax.jit, static_argnames=("rep", "white", "chunk", "reduce"))
-def _delta_e_batch(rep, white, params, shared, arrays: Prepared, chunk: int, reduce):
+@functools.partial(jax.jit, static_argnames=("rep", "white", "chunk"))
+def _delta_e_batch(rep, white, params, shared, arrays: Prepared, chunk: int):
     """ΔE of P parameter sets, P a multiple of ``chunk``: ``lax.map`` over chunks of
     ``chunk`` sets, ``vmap`` within a chunk (bounded memory). ``shared`` holds parameters
     common to every set (the kind index: unbatched, ``lax.switch`` stays a branch instead of
     computing every kernel and selecting).
 
-    Returns (ΔE, flags (P,)): a flagged set's filter weights are undefined (a parameter
-    outside its kernel's domain, or a target sample whose support is empty or cancels, the
-    checks of :func:`~spectral_jax.filters.resampling_matrix` collected as flags); its ΔE
-    is NaN, never a fallback's plausible number."""
+    Returns (ΔE (P, I, K), mean ΔE (P,), flags (P,)) — both forms from one program, so a
+    sweep that keeps pairs and a grid that keeps means share its compilation (the caller
+    reads back only the one it needs). A flagged set's filter weights are undefined (a
+    parameter outside its kernel's domain, or a target sample whose support is empty or
+    cancels: the checks of :func:`~spectral_jax.filters.resampling_matrix` collected as
+    flags); its ΔE is NaN, never a fallback's plausible number."""
 
     def f(p):
         with collect_filter_violations() as flags:
             d = delta_e_program(rep, white, {**p, **shared}, arrays)
         bad = jnp.any(jnp.stack(flags)) if flags else jnp.zeros((), bool)
         d = jnp.where(bad, jnp.nan, d)
-        return (jnp.mean(d) if reduce == "mean" else d), bad
+        return d, jnp.mean(d), bad
 
     size = jax.tree.leaves(params)[0].shape[0]
     n_chunks = size // chunk
     chunks = jax.tree.map(lambda x: x.reshape(n_chunks, chunk, *x.shape[1:]), params)
-    out, bad = jax.lax.map(jax.vmap(f), chunks)
-    return out.reshape(n_chunks * chunk, *out.shape[2:]), bad.reshape(n_chunks * chunk)
-
-
-@jax.jit
-def _mean_pairs(d):
-    """(P, I, K) → (P,) means (on the block's device; one small program per shape)."""
-    return jnp.mean(d, axis=tuple(range(1, d.ndim)))
+    d, mean, bad = jax.lax.map(jax.vmap(f), chunks)
+    p = n_chunks * chunk
+    return d.reshape(p, *d.shape[2:]), mean.reshape(p), bad.reshape(p)
 
 
 @functools.partial(jax.jit, static_argnames=("product",))
@@ -548,20 +545,15 @@ class Evaluator(eqx.Module):
             for start in range(0, share, block):
                 part = jax.tree.map(lambda x, s=start: _pad_rows(x[s : s + block], block), shard)
                 part = jax.device_put(part, device)
-                # one program whatever ``reduce``: the pairs, averaged on the device (a sweep
-                # that keeps pairs and a grid that keeps means share the compilation)
-                out, bad = _delta_e_batch(
-                    self.core_rep, self.white, part, shared, args, chunk, None
-                )
-                if reduce == "mean":
-                    out = _mean_pairs(out)
-                m = min(block, share - start)
-                parts.append((out, m))
-                flags.append(np.asarray(bad)[:m])
+                # one program whatever ``reduce`` (it returns pairs and means)
+                d, mean, bad = _delta_e_batch(self.core_rep, self.white, part, shared, args, chunk)
+                parts.append((mean if reduce == "mean" else d, bad, min(block, share - start)))
+            # read back only once every block is dispatched (the devices work meanwhile)
+            flags += [np.asarray(b)[:m] for _, b, m in parts]
             if n_dev == 1:  # on the host: eager slices and concatenations compile programs
-                outs.append(np.concatenate([np.asarray(o)[:m] for o, m in parts]))
+                outs.append(np.concatenate([np.asarray(o)[:m] for o, _, m in parts]))
             else:
-                outs.append(jnp.concatenate([o[:m] for o, m in parts]))
+                outs.append(jnp.concatenate([o[:m] for o, _, m in parts]))
         flags = np.concatenate(flags)[:size]
         if n_dev == 1:
             out = outs[0]
@@ -584,9 +576,8 @@ class Evaluator(eqx.Module):
             params = jax.tree.map(
                 lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], padded - size, 0)]), params
             )
-        out, bad = _delta_e_batch(
-            self.core_rep, self.white, params, shared, self.arrays, chunk, reduce
-        )
+        d, mean, bad = _delta_e_batch(self.core_rep, self.white, params, shared, self.arrays, chunk)
+        out = mean if reduce == "mean" else d
         out = eqx.error_if(
             out,
             jnp.any(bad),
