@@ -33,8 +33,9 @@ class Representation:
 
     @property
     def n(self) -> int:
-        """Stored values per spectrum (the fixed part; spikes add 2 each, see stored_size)."""
-        raise NotImplementedError
+        """Stored values per spectrum (the fixed part; spikes add 2 each, see stored_size):
+        the ``samples`` option of every method."""
+        return self.samples
 
     @property
     def label(self) -> str:

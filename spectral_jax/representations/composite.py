@@ -79,9 +79,5 @@ class Composite(CompositeOptions, SpikedRepresentation):
     lighting application", Computer Graphics Forum 13(3) (Proc. Eurographics '94).
     """
 
-    @property
-    def n(self) -> int:
-        return self.samples
-
     def smooth_projector(self) -> np.ndarray:
         return _projector(self.samples, self.basis)

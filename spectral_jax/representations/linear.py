@@ -40,10 +40,6 @@ class LinearBasis(LinearBasisOptions, Representation):
     Proceedings of SIGGRAPH 93, 191–198.
     """
 
-    @property
-    def n(self) -> int:
-        return self.samples
-
     def prepare(self, illuminants: ArrayLike, reflectances: ArrayLike) -> dict[str, jax.Array]:
         spectra = jnp.asarray(reflectances).reshape(-1, 81)
         if self.fit == "scene":

@@ -72,10 +72,6 @@ class PointSampling(PointSamplingOptions, Representation):
 
         return cls(samples, separate=(norm(illuminants), norm(reflectances)), **options)
 
-    @property
-    def n(self) -> int:
-        return self.samples
-
     def with_kind_as_data(self) -> PointSampling:
         """This representation with a shared, sampled-weights filter's kind made data
         (:data:`~spectral_jax.filters.INDEXED`), so every kind runs one compiled program;

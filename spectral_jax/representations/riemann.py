@@ -45,10 +45,6 @@ def riemann_matrices(n: int) -> tuple[np.ndarray, np.ndarray]:
 class RiemannSum(RiemannSumOptions, Representation):
     """RS-N: bin means, piecewise-constant reconstruction."""
 
-    @property
-    def n(self) -> int:
-        return self.samples
-
     def encode(
         self, spectra: ArrayLike, params: dict | None = None, state: Any = None
     ) -> jax.Array:
