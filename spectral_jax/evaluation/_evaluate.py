@@ -9,7 +9,6 @@ many parameter sets with ``vmap`` inside ``lax.map`` over fixed-size chunks (bou
 
 from __future__ import annotations
 
-import copy
 import functools
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
@@ -367,8 +366,7 @@ class Evaluator(eqx.Module):
     reflectance_labels: tuple[str, ...] = eqx.field(static=True)
     #: The prepared arrays (:class:`Prepared`), what every compiled evaluation takes.
     arrays: Prepared
-    #: Local devices :meth:`batch` splits the parameter axis over (None: all of them);
-    #: :meth:`with_devices` gives a copy with another count.
+    #: Local devices :meth:`batch` splits the parameter axis over (None: all of them).
     devices: int | None = eqx.field(static=True)
 
     def __init__(
@@ -398,13 +396,6 @@ class Evaluator(eqx.Module):
         to_data = getattr(rep, "with_kind_as_data", None)
         self.core_rep = to_data() if to_data is not None else rep
         self.devices = None if devices is None else int(devices)
-
-    def with_devices(self, devices: int | None) -> Evaluator:
-        """This evaluator (the same prepared arrays, nothing recomputed) with :attr:`devices`
-        set to ``devices``."""
-        new = copy.copy(self)
-        object.__setattr__(new, "devices", None if devices is None else int(devices))
-        return new
 
     @property
     def illuminants(self):

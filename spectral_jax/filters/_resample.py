@@ -228,7 +228,7 @@ def collect_filter_violations() -> Iterator[list]:
 
 def empty_support_message(kind: str, n: int, radius: float, params, ok=None) -> str:
     """Why PS-``n`` weights of ``kind`` at these parameters are undefined (``ok``: the rows
-    that are fine, when known), for a flagged set (``Evaluator.filter_violations``) whose
+    that are fine, when known), for a flagged set (``Evaluator.batch_flagged``) whose
     parameters lie inside their domains."""
     if ok is None:
         which = "some target sample's weights"

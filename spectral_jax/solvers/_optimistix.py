@@ -35,6 +35,7 @@ extra program.
 from __future__ import annotations
 
 import functools
+import itertools
 import time
 
 import equinox as eqx
@@ -68,8 +69,9 @@ MINIMISERS = {"optimistix-bfgs": optx.BFGS, "optimistix-lbfgs": optx.LBFGS}
 
 
 #: Objectives whose value-and-gradient a compiled solver loop is running now (the host
-#: callback looks its objective up by the id passed into the loop).
+#: callback looks its objective up by the id passed into the loop), and their ids.
 _ACTIVE: dict[int, Objective] = {}
+_IDS = itertools.count()
 
 
 def _host_value_and_grad(theta: np.ndarray, oid: np.ndarray):
@@ -186,9 +188,8 @@ def _minimise(
     else:
         # the loop holds optimistix's algebra only; each step calls the objective's shared
         # value-and-gradient program, compiled here first (counted as this run's compile)
-        oid = id(objective)
         data = {k: objective.data[k] for k in ("lower", "upper")}
-        data["oid"] = np.asarray(oid % 2**31, np.int32)
+        data["oid"] = np.asarray(next(_IDS) % 2**31, np.int32)
         compile_s = objective.compile_value_and_grad()
     exe, c = compiled((name, key), run, jnp.asarray(u0 if inline else u0[0]), data)
     compile_s += c

@@ -203,7 +203,7 @@ def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, p
     de, flagged = _evaluate_batch(ev, batch, chunk, pad_to)
     if not flagged.any():
         return de, {}
-    rep = g.scenarios[0].representation()
+    rep = ev.rep
     bad: dict[tuple, str] = {}
     for p in (p for p, f in zip(batch, flagged, strict=True) if f):
         params = dict(p)
