@@ -217,6 +217,10 @@ def objective_delta_e(static, theta, data):
     )
 
 
+#: XLA:CPU options of the shared value-and-gradient program (:meth:`Objective._vg_executable`;
+#: other backends compile it with their defaults).
+VG_OPTIONS: dict[str, object] = {"xla_cpu_use_fusion_emitters": False}
+
 #: Objective value where the filter is undefined (parameters outside the kernel's domain,
 #: or a support with no dense node): far above any mean ΔE00, with zero gradient, so a line
 #: search backs off; never reported as a mean (:func:`objective_value_and_mean`: NaN there).
@@ -398,9 +402,14 @@ class Objective:
         """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
         from ._result import compiled
 
-        # full XLA optimisation: solvers call it hundreds of times (1.5 against 4.1 ms a
-        # call at level 0, for 0.5 s more compilation; PS16 Mitchell, 2-core CPU)
-        return compiled(("value_and_grad", self.static), self._vg_jit, theta, self.data, options={})
+        # full LLVM optimisation: solvers call it hundreds of times (1.3 against 3.1 ms a
+        # call at level 0). XLA:CPU's older loop emitters instead of its fusion emitters:
+        # 1.6 against 1.9 s to compile, the same 1.25–1.3 ms a call (PS16 Mitchell, 2-core
+        # CPU); the batched sweep programs keep the fusion emitters (they run 7–30 % faster)
+        options = VG_OPTIONS if jax.default_backend() == "cpu" else {}
+        return compiled(
+            ("value_and_grad", self.static), self._vg_jit, theta, self.data, options=options
+        )
 
     def compile_value_and_grad(self) -> float:
         """Compile the shared value-and-gradient program now; the seconds it took (0.0 when
