@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= runs/quickstart
 
-.PHONY: demo test test-slow lint format bench clean
+.PHONY: demo test test-slow lint format bench clean data-snapshot
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,10 @@ test: $(STAMP)
 # the slow variants that `make test` deselects (pytest's `slow` marker, pyproject.toml)
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m slow
+
+# rewrite spectral_jax/datasets/builtin.npz from the installed colour-science (data/README.md)
+data-snapshot: $(STAMP)
+	$(BIN)/python -c "from spectral_jax.datasets._builtin import write_snapshot; print(write_snapshot())"
 
 lint: $(STAMP)
 	$(BIN)/ruff check spectral_jax tests experiments

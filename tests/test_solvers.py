@@ -230,6 +230,20 @@ def test_halton_is_the_radical_inverse_sequence():
     np.testing.assert_allclose(halton(2, 1, skip=1000)[:, 0], [0.3427734375, 0.8427734375])
 
 
+@pytest.mark.parametrize("dim, skip", [(1, 0), (3, 0), (7, 2000), (12, 5000)])
+def test_halton_equals_scipy_unscrambled(dim, skip):
+    """The same points as scipy.stats.qmc.Halton(scramble=False) fast-forwarded past the
+    first two indices (dimensions up to 12: bases up to 37)."""
+    from scipy.stats import qmc
+
+    from spectral_jax.solvers import halton
+
+    ref = qmc.Halton(dim, scramble=False)
+    ref.fast_forward(skip + 2)
+    np.testing.assert_allclose(halton(50, dim, skip=skip), ref.random(50), rtol=0, atol=1e-15)
+    assert halton(0, dim).shape == (0, dim)
+
+
 def test_undefined_filter_is_a_penalty_for_solvers_and_an_error_elsewhere(refl):
     """Mitchell b = 3, c = 1 at the thesis's e = 3 on PS16 is zero at every dense node of
     an on-node target: a solver's line search may probe it inside the bounds, so the

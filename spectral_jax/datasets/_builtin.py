@@ -1,7 +1,13 @@
 """Built-in spectral data, all taken from colour-science and aligned to the dense grid.
 
 SPEC §1: built-in datasets are aligned with ``SpectralDistribution.align`` defaults onto
-380–780 nm at 5 nm. Results are cached per name (the arrays are read-only).
+380–780 nm at 5 nm. The aligned arrays ship as a snapshot, ``builtin.npz`` next to this
+file, written by ``make data-snapshot`` (:func:`write_snapshot`) from the installed
+colour-science (its version is stored in the file): importing colour-science and aligning
+the 342 spectra cost ~1 s of every run's start, and config validation needs the
+illuminant names before anything else loads. ``tests/test_datasets_builtin.py`` checks the
+snapshot against colour-science itself. Results are cached per name (the arrays are
+read-only).
 """
 
 from __future__ import annotations
@@ -9,6 +15,7 @@ from __future__ import annotations
 import functools
 import os
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -19,6 +26,8 @@ CMFS_NAME = "CIE 1931 2 Degree Standard Observer"
 #: Order of the sets inside ``builtin`` (342 spectra).
 BUILTIN_SETS = ("ohta24", "tcs1995", "cqs90", "cie2017", "aces190")
 REFLECTANCE_SETS = (*BUILTIN_SETS, "builtin")
+#: The shipped snapshot of the colour-science data (see the module docstring).
+SNAPSHOT = Path(__file__).with_name("builtin.npz")
 
 
 def _shape():
@@ -69,13 +78,19 @@ def _load_set(name: str) -> tuple[list[str], np.ndarray]:
 
 
 @functools.cache
+def _snapshot() -> dict[str, np.ndarray]:
+    with np.load(SNAPSHOT, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+@functools.cache
 def _reflectances(name: str) -> tuple[tuple[str, ...], np.ndarray]:
     names = BUILTIN_SETS if name == "builtin" else (name,)
+    snap = _snapshot()
     labels, arrays = [], []
     for set_name in names:
-        lab, arr = _load_set(set_name)
-        labels += [f"{set_name}:{x}" for x in lab]
-        arrays.append(arr)
+        labels += [f"{set_name}:{x}" for x in snap[f"labels:{set_name}"].tolist()]
+        arrays.append(snap[f"reflectances:{set_name}"])
     return tuple(labels), _readonly(np.concatenate(arrays))
 
 
@@ -120,28 +135,28 @@ def reflectances(name: str = "builtin") -> tuple[list[str], np.ndarray]:
     )
 
 
-def illuminant_names() -> list[str]:
-    """Every illuminant colour-science ships in ``colour.SDS_ILLUMINANTS``."""
-    import colour
-
-    return sorted(k for k in colour.SDS_ILLUMINANTS.keys() if k == k.strip())
-
-
 @functools.cache
-def _illuminant(name: str) -> np.ndarray:
-    import colour
+def _illuminant_table() -> dict[str, int]:
+    return {n: i for i, n in enumerate(_snapshot()["illuminant_names"].tolist())}
 
-    return _readonly(_align(colour.SDS_ILLUMINANTS[name]))
+
+def illuminant_names() -> list[str]:
+    """Every illuminant colour-science ships in ``colour.SDS_ILLUMINANTS`` (names without
+    surrounding spaces), sorted."""
+    return sorted(_illuminant_table())
 
 
 def illuminant(name: str) -> np.ndarray:
-    """Relative spectral power (81,) of a colour-science illuminant, e.g. ``"A"``, ``"FL11"``."""
-    import colour
-
-    if name not in colour.SDS_ILLUMINANTS:
+    """Relative spectral power (81,) of a colour-science illuminant, e.g. ``"A"``, ``"FL11"``
+    (any letter case, as colour-science's own mapping: ``"fl11"`` is FL11)."""
+    table = _illuminant_table()
+    if name not in table:
+        folded = {n.casefold(): n for n in table}
+        if isinstance(name, str) and name.casefold() in folded:
+            return _illuminant(folded[name.casefold()])
         import difflib
 
-        close = difflib.get_close_matches(name, illuminant_names(), n=3)
+        close = difflib.get_close_matches(str(name), illuminant_names(), n=3)
         hint = f" (did you mean {', '.join(close)}?)" if close else ""
         raise ValueError(
             f"unknown illuminant {name!r}{hint}; valid names: {', '.join(illuminant_names())}"
@@ -150,13 +165,42 @@ def illuminant(name: str) -> np.ndarray:
 
 
 @functools.cache
+def _illuminant(name: str) -> np.ndarray:
+    return _readonly(_snapshot()["illuminants"][_illuminant_table()[name]])
+
+
+@functools.cache
 def cmfs() -> np.ndarray:
     """CIE 1931 2° colour-matching functions x̄, ȳ, z̄ on the dense grid, shape (81, 3)."""
-    import colour
-
-    return _readonly(_align(colour.MSDS_CMFS[CMFS_NAME]))
+    return _readonly(_snapshot()["cmfs"])
 
 
 def wavelengths() -> np.ndarray:
     """The dense grid (81,) in nm."""
     return WAVELENGTHS.copy()
+
+
+def snapshot_from_colour() -> dict[str, np.ndarray]:
+    """The snapshot's arrays computed now from the installed colour-science."""
+    import colour
+
+    out: dict[str, np.ndarray] = {"colour_version": np.asarray(colour.__version__)}
+    for set_name in BUILTIN_SETS:
+        labels, values = _load_set(set_name)
+        out[f"labels:{set_name}"] = np.asarray(labels, dtype=str)
+        out[f"reflectances:{set_name}"] = np.ascontiguousarray(values, dtype=np.float64)
+    names = sorted(k for k in colour.SDS_ILLUMINANTS.keys() if k == k.strip())
+    out["illuminant_names"] = np.asarray(names, dtype=str)
+    out["illuminants"] = np.stack([_align(colour.SDS_ILLUMINANTS[n]) for n in names])
+    out["cmfs"] = _align(colour.MSDS_CMFS[CMFS_NAME])
+    return out
+
+
+def write_snapshot(path: str | Path = SNAPSHOT) -> Path:
+    """Write :func:`snapshot_from_colour` to ``path`` (atomically: a temp file, renamed)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        np.savez_compressed(fh, **snapshot_from_colour())
+    os.replace(tmp, path)
+    return path

@@ -100,7 +100,7 @@ def timed_batch(
 AUTO_FLOAT32_POINTS = 4096
 
 
-def _sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
+def sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
     """``objective`` on a float32 copy of its evaluator when asked and the evaluator is
     float64 (cached on the objective), else ``objective`` itself."""
     import jax.numpy as jnp
@@ -188,7 +188,7 @@ def grid_search(
     axes, points = grid_in_bounds(objective, grid)
     if sweep_dtype == "auto":
         sweep_dtype = "float32" if len(points) >= AUTO_FLOAT32_POINTS else None
-    sweep, gap = _sweep_objective(objective, sweep_dtype), None
+    sweep, gap = sweep_objective(objective, sweep_dtype), None
     values, wall_s, compile_s = _timed_batch_all_processes(sweep, points, chunk, block)
     if sweep is not objective:
         t0 = time.perf_counter()

@@ -27,12 +27,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-with warnings.catch_warnings():
-    # jaxopt is unmaintained (its own warning says so); it stays behind this one module so
-    # it can be swapped (e.g. for optax's L-BFGS with projection) without touching callers.
-    warnings.simplefilter("ignore", DeprecationWarning)
-    import jaxopt
-
 from ._objective import Objective, objective_value
 from ._result import TuneResult, compiled, finish_starts
 
@@ -44,6 +38,13 @@ def _programs(static, max_steps: int, gtol: float):
     def fun(z, data):
         lo, hi = data["lower"], data["upper"]
         return objective_value(static, lo + (hi - lo) * z, data)
+
+    with warnings.catch_warnings():
+        # jaxopt is unmaintained (its own warning says so); it stays behind this one module
+        # so it can be swapped (e.g. for optax's L-BFGS with projection) without touching
+        # callers. Imported on first use: it costs ~0.3 s (scipy.optimize and more).
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import jaxopt
 
     solver = jaxopt.LBFGSB(
         fun=fun, maxiter=int(max_steps), tol=float(gtol), stop_if_linesearch_fails=True

@@ -11,7 +11,6 @@ from typing import Any
 
 import jax
 import numpy as np
-from scipy.stats import qmc
 
 from ._objective import Objective
 
@@ -61,15 +60,35 @@ class TuneResult:
         return np.asarray([self.params[n] for n in self.free])
 
 
+def _primes(count: int) -> list[int]:
+    """The first ``count`` primes (2, 3, 5, …)."""
+    primes: list[int] = []
+    k = 2
+    while len(primes) < count:
+        if all(k % p for p in primes if p * p <= k):
+            primes.append(k)
+        k += 1
+    return primes
+
+
 def halton(n: int, dim: int, skip: int = 0) -> np.ndarray:
-    """Halton points ``skip + 2 … skip + n + 1`` in [0, 1)^dim, unscrambled
-    (:class:`scipy.stats.qmc.Halton`; index 1, the point 0.5 in the first dimension, is
-    skipped: it repeats the box centre that starts use first)."""
+    """Halton points ``skip + 2 … skip + n + 1`` in [0, 1)^dim, unscrambled: coordinate j of
+    point i is the radical inverse of i in the j-th prime base (the digits of i mirrored
+    about the radix point; :class:`scipy.stats.qmc.Halton` with ``scramble=False`` gives the
+    same points). Index 1, the point 0.5 in the first dimension, is skipped: it repeats the
+    box centre that starts use first. Written here because importing ``scipy.stats`` costs
+    ~1 s of every run's start."""
     if n < 1:
         return np.empty((0, dim))
-    sampler = qmc.Halton(dim, scramble=False)
-    sampler.fast_forward(skip + 2)
-    return sampler.random(n)
+    index = np.arange(skip + 2, skip + n + 2, dtype=np.int64)
+    out = np.zeros((n, dim))
+    for j, base in enumerate(_primes(dim)):
+        rest, scale = index.copy(), 1.0
+        while rest.any():
+            scale /= base
+            rest, digit = np.divmod(rest, base)
+            out[:, j] += digit * scale
+    return out
 
 
 def make_starts(

@@ -22,7 +22,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ._objective import Objective
 from ._result import TuneResult, finish_starts
@@ -37,6 +36,8 @@ def scipy_lbfgsb(
     record_path: bool = True,
 ) -> TuneResult:
     """Multi-start L-BFGS-B from ``starts`` (S, d); see the module docstring."""
+    from scipy.optimize import minimize  # on first use: ~0.3 s to import
+
     lo, hi = objective.lower, objective.upper
     span = hi - lo
     starts = np.atleast_2d(np.asarray(starts, float))

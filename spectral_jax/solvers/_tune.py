@@ -77,7 +77,20 @@ def level_starts(
     start: Mapping[str, float] | None = None,
     chunk: int = 64,
 ) -> tuple[np.ndarray, int, float, float]:
-    """Screened starts (see the module docstring): (starts, evaluations, wall_s, compile_s)."""
+    """Screened starts (see the module docstring): (starts, evaluations, wall_s, compile_s).
+
+    Deterministic in its arguments, so it is computed once per objective and arguments (a
+    study tunes one objective with several solvers); a repeat returns the first call's
+    starts with its evaluations and times (each solver's cost includes its screening)."""
+    key = (int(keep), int(screen), int(seed), tuple(sorted((start or {}).items())), int(chunk))
+    cache = objective.__dict__.setdefault("_level_starts", {})
+    if key not in cache:
+        cache[key] = _level_starts(objective, keep, screen, seed, start, chunk)
+    chosen, count, wall_s, compile_s = cache[key]
+    return chosen.copy(), count, wall_s, compile_s
+
+
+def _level_starts(objective, keep, screen, seed, start, chunk):
     levels = radius_levels(objective)
     i_r = objective.free.index("radius")
     shape = [j for j in range(objective.dim) if j != i_r]

@@ -265,12 +265,13 @@ def mitchell_heatmap(
     A solver's optimum (★) lies on its own slice; a gradient path moves in (radius, b, c)
     and is drawn dashed as its projection onto the slice, with the radius at both ends in
     the legend. The grid's (b, c) points appear on the grid solver's slice only. Cost: one
-    batched evaluation (``objective.evaluator.batch``) of ``resolution²`` parameter sets
-    per distinct slice.
+    batched evaluation of ``resolution²`` parameter sets per distinct slice, in float32 from
+    :data:`~spectral_jax.solvers._grid.AUTO_FLOAT32_POINTS` sets in all (as a grid sweep).
     """
     from matplotlib.colors import LogNorm
 
     from ..solvers import grid_axes
+    from ..solvers._grid import AUTO_FLOAT32_POINTS, sweep_objective
 
     panels = heatmap_panels(results, objective.free)
     (b_lo, b_hi), (c_lo, c_hi) = objective.bounds["b"], objective.bounds["c"]
@@ -288,7 +289,11 @@ def mitchell_heatmap(
     params = {k: np.concatenate(v) for k, v in columns.items()}
     params["b"] = np.tile(bb.ravel(), len(slices))
     params["c"] = np.tile(cc.ravel(), len(slices))
-    means = np.asarray(objective.evaluator.batch(params, chunk=64)).reshape(-1, *bb.shape)
+    # a picture: swept as grid search sweeps (float32 from AUTO_FLOAT32_POINTS sets, the
+    # program the grid compiled; |f32 − f64| ≤ ~1e-4 in a mean, README), not the answers
+    dtype = "float32" if len(params["b"]) >= AUTO_FLOAT32_POINTS else None
+    ev = sweep_objective(objective, dtype).evaluator
+    means = np.asarray(ev.batch(params, chunk=64), float).reshape(-1, *bb.shape)
     lo = max(float(np.nanmin(means)), 1e-6)
     norm = LogNorm(vmin=lo, vmax=max(float(np.nanquantile(means, 0.9)), lo * 1.01))
     g = grid_axes(["b", "c"], grid_spec)

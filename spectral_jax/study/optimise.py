@@ -192,7 +192,7 @@ def compile_ahead(
     grids' float32 sweep programs (one per distinct objective key), for a runner to run in
     worker threads while it sweeps; the tunes then find them compiled
     (``solvers._result.compiled`` is thread-safe; jit caches are shared)."""
-    from ..solvers._grid import AUTO_FLOAT32_POINTS, _sweep_objective, grid_in_bounds
+    from ..solvers._grid import AUTO_FLOAT32_POINTS, grid_in_bounds, sweep_objective
 
     cfg = as_section(section)
     gradient = any(s != "grid" for s in cfg.solvers)
@@ -214,7 +214,7 @@ def compile_ahead(
             if "grid" in cfg.solvers and objective.legacy:
                 if len(grid_in_bounds(objective, cfg.grid_spec())[1]) >= AUTO_FLOAT32_POINTS:
                     centre = (objective.lower + objective.upper) / 2
-                    _sweep_objective(objective, "float32").value_batch(centre[None])
+                    sweep_objective(objective, "float32").value_batch(centre[None])
 
         return compile_one
 
