@@ -19,3 +19,18 @@ def test_batch_equals_per_row_exactly():
         d = de[i].ravel()
         assert row["n"] == 150 and row["max"] == d.max() and row["median"] == np.median(d)
         assert row["q97_5"] == np.quantile(d, 0.975) and row["std"] == d.std()
+
+
+def test_quantiles_equal_numpys_for_every_size_and_nan():
+    """Sizes 1…40 (every floor/ceil case of the five quantiles), ties, and a NaN row."""
+    rng = np.random.default_rng(11)
+    for n in range(1, 41):
+        de = rng.gamma(2.0, 1.0, (6, n))
+        de[1] = 1.0
+        de[2, : n // 2] = 0.0
+        if n > 1:
+            de[5, n // 3] = np.nan
+        cols = summary_statistics_batch(de)
+        ref = np.quantile(de, (0.025, 0.25, 0.5, 0.75, 0.975), axis=1)
+        for name, r in zip(("q2_5", "q25", "median", "q75", "q97_5"), ref, strict=True):
+            np.testing.assert_array_equal(np.asarray(cols[name]), r, err_msg=f"{name} n={n}")

@@ -84,8 +84,10 @@ def test_results_csv_round_trip(reference_run):
     out = reference_run.out_dir
     with open(out / "results.csv", newline="") as fh:
         reader = csv.DictReader(fh)
-        assert reader.fieldnames == SPEC_COLUMNS == list(RESULT_COLUMNS)
+        # SPEC §6's columns, then ours: what each row computed in
+        assert reader.fieldnames == [*SPEC_COLUMNS, "dtype"] == list(RESULT_COLUMNS)
         rows = list(reader)
+    assert {r["dtype"] for r in rows} == {"float64"}  # a small sweep: float64 throughout
     data = json.loads((out / "results.json").read_text())
     assert len(rows) == len(data["rows"]) == N_ROWS
     for c, j in zip(rows, data["rows"], strict=True):
@@ -274,3 +276,60 @@ def test_cli(tmp_path, capsys):
     assert cli.main(["run", str(tmp_path / "bad.yaml"), "--out", str(tmp_path / "b")]) == 2
     err = capsys.readouterr().err
     assert "scenarios[0].filter.kind: unknown filter 'mitchel'; did you mean 'mitchell'?" in err
+
+
+TINY32 = {**TINY, "sweep_dtype": "float32"}
+
+
+def test_float32_sweeps_float64_answers(tmp_path, reference_run):
+    """``sweep_dtype: float32``: the tent sweep's rows are float32 (within 1e-3 of the
+    float64 run's), its best set is evaluated again in float64 and equals a direct float64
+    evaluation; rows outside sweeps stay float64; the report states the gap; a resumed run
+    that lost the re-evaluation redoes the same sets with the same result."""
+    from spectral_jax.evaluation import Evaluator
+    from spectral_jax.study.config import config_hash, validate_config
+
+    assert config_hash(validate_config(TINY32)) != config_hash(validate_config(TINY))
+    result = run_study(TINY32, tmp_path, progress=False)
+    by_name = {r["name"]: r for r in result.rows}
+    ref = {r["name"]: r for r in reference_run.rows}
+    sweep = [r for r in result.rows if r["name"].startswith("filtered/")]
+    assert {by_name["plain/PS8"]["dtype"], by_name["riemann/RS8"]["dtype"]} == {"float64"}
+    best = min(sweep, key=lambda r: ref[r["name"]]["mean"])
+    assert best["dtype"] == "float64"
+    assert {r["dtype"] for r in sweep} == {"float32", "float64"}
+    for r in sweep:  # float64 rows: the float64 run's to rounding; float32 ones: not
+        gap = abs(r["mean"] - ref[r["name"]]["mean"])
+        assert gap < 1e-3 and (gap < 1e-12) == (r["dtype"] == "float64")
+    _, ill = runner_mod.resolve_illuminants(["FL2", "FL11"])
+    _, refl = runner_mod.resolve_reflectances("ohta24")
+    s = next(
+        s for s in runner_mod.expand_scenarios(validate_config(TINY)) if s.name == best["name"]
+    )
+    direct = Evaluator(s.representation(), ill, refl).delta_e(dict(s.params))
+    assert best["mean"] == pytest.approx(float(np.mean(np.asarray(direct))), rel=1e-12)
+    meta = json.loads((tmp_path / "run.json").read_text())
+    info = meta["sweep_float32"]
+    assert meta["sweep_dtype"] == "float32" and info["reevaluated_sets"] >= 1
+    assert 0 < info["max_mean_gap"] < 1e-3
+    assert "float32 sweeps, float64 answers" in (tmp_path / "report.md").read_text()
+    # lose the float64 records (a kill between the sweep and its re-evaluation): resume
+    partial = tmp_path / runner_mod.PARTIAL
+    kept = [x for x in partial.read_text().splitlines() if '"dtype":"float64","mean_f32"' not in x]
+    partial.write_text("\n".join(kept) + "\n")
+    again = run_study(TINY32, tmp_path, progress=False)
+    assert _strip(again.rows) == _strip(result.rows)
+
+
+def test_sweep_dtype_auto_and_bad_values():
+    from spectral_jax.study import ConfigError
+    from spectral_jax.study.config import validate_config
+    from spectral_jax.study.runner import AUTO_FLOAT32_SETS, sweep_dtype_of
+
+    cfg = validate_config(TINY)
+    groups = runner_mod.plan_groups(runner_mod.expand_scenarios(cfg), cfg)
+    assert cfg.sweep_dtype == "auto" and sweep_dtype_of(cfg, groups) is None  # 5 swept sets
+    assert sweep_dtype_of(validate_config(TINY32), groups) == "float32"
+    assert AUTO_FLOAT32_SETS == 4096
+    with pytest.raises(ConfigError, match=r"sweep_dtype: unknown dtype 'f32'"):
+        validate_config({**TINY, "sweep_dtype": "f32"})

@@ -20,12 +20,13 @@ def summary_statistics_batch(delta_e) -> dict[str, list]:
     ``delta_e`` is (P, ...) — e.g. a batch's (P, I, K) ΔE — and each row is pooled over its
     trailing axes. Returns ``{name: list of P Python numbers}`` (column form, ready for
     records and CSV rows): one vectorised numpy pass per statistic instead of a Python loop
-    over rows (the quantiles sort each row once). Equal to the per-row function (the
-    reductions run along the last, contiguous axis either way).
+    over rows (the quantiles from one sort of each row, ~5× faster than ``np.quantile``'s
+    partitions). Equal to the per-row function, and to ``np.quantile``'s default (linear)
+    method bit for bit.
     """
     d = np.asarray(delta_e, dtype=np.float64)
     d = np.ascontiguousarray(d.reshape(d.shape[0], -1))
-    q = np.quantile(d, _QUANTILES, axis=1)
+    q = _quantiles_linear(np.sort(d, axis=1))
     return {
         "n": [int(d.shape[1])] * d.shape[0],
         "mean": d.mean(axis=1).tolist(),
@@ -35,5 +36,24 @@ def summary_statistics_batch(delta_e) -> dict[str, list]:
         "q25": q[1].tolist(),
         "q75": q[3].tolist(),
         "q97_5": q[4].tolist(),
-        "max": d.max(axis=1).tolist(),
+        "max": d.max(axis=1).tolist(),  # NaN-propagating, like np.quantile
     }
+
+
+def _quantiles_linear(sorted_rows: np.ndarray) -> np.ndarray:
+    """``np.quantile(x, _QUANTILES, axis=1)`` of rows already sorted (numpy's ``linear``
+    method and its two-sided interpolation formula, so the values are identical); a row
+    holding NaN gives NaN, as ``np.quantile`` does."""
+    n = sorted_rows.shape[1]
+    out = np.empty((len(_QUANTILES), sorted_rows.shape[0]))
+    for j, q in enumerate(_QUANTILES):
+        v = q * (n - 1)
+        lo = int(np.floor(v))
+        hi = min(lo + 1, n - 1)
+        t = v - lo
+        a, b = sorted_rows[:, lo], sorted_rows[:, hi]
+        diff = b - a
+        out[j] = b - diff * (1.0 - t) if t >= 0.5 else a + diff * t
+    bad = np.isnan(sorted_rows[:, -1])  # np.sort puts NaN last
+    out[:, bad] = np.nan
+    return out

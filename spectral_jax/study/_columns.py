@@ -1,4 +1,6 @@
-"""The output columns fixed by SPEC §6 (results.csv and optimise.csv), in order."""
+"""The output columns fixed by SPEC §6 (results.csv and optimise.csv), in order; each CSV
+ends with columns of its own after SPEC's (results.csv: ``dtype``, what the row computed in:
+``float32`` for a float32 sweep's rows, see ``sweep_dtype`` in docs/config.md)."""
 
 from ..evaluation import STAT_NAMES
 
@@ -13,6 +15,7 @@ RESULT_COLUMNS = (
     "white",
     *STAT_NAMES,
     "wall_s",
+    "dtype",
 )
 OPTIMISE_COLUMNS = (
     "method",

@@ -98,6 +98,12 @@ def safe_file_stem(text: str, max_len: int = 60) -> str:
     return f"{slug[:max_len]}-{digest}"
 
 
+# One encoder each, built once: ``json.dumps`` with options builds a new one per call,
+# a third of the cost of a 10⁵-row sweep's rows.
+_ROW_JSON = json.JSONEncoder(ensure_ascii=False, default=str)
+_COMPACT_JSON = json.JSONEncoder(separators=(",", ":"))
+
+
 def atomic_write_json(path: str | Path, obj: Any) -> None:
     """Indented JSON (small files: run.json, caches)."""
     atomic_write_text(path, json.dumps(obj, indent=2, ensure_ascii=False, default=str) + "\n")
@@ -106,22 +112,31 @@ def atomic_write_json(path: str | Path, obj: Any) -> None:
 def atomic_write_rows_json(path: str | Path, head: Mapping[str, Any], rows: list) -> None:
     """``{**head, "rows": [...]}`` with one compact row per line (sweeps have 10⁵ rows)."""
     parts = [json.dumps(dict(head), indent=2, ensure_ascii=False, default=str)[:-2]]
-    body = ",\n".join(json.dumps(r, ensure_ascii=False, default=str) for r in rows)
+    body = ",\n".join(map(_ROW_JSON.encode, rows))
     parts.append(f',\n  "rows": [\n{body}\n  ]\n}}\n')
     atomic_write_text(path, "".join(parts))
 
 
 def csv_text(rows: Iterable[Mapping[str, Any]], columns: Sequence[str]) -> str:
     """CSV with exactly ``columns``; floats written with ``repr`` so they round-trip."""
+    rows = list(rows)
+    cells = []
+    for c in columns:  # column by column: one converter mapped over a column of one type
+        values = [row.get(c) for row in rows]
+        kinds = set(map(type, values))
+        fast = _CELL.get(kinds.pop()) if len(kinds) == 1 else None
+        cells.append(list(map(fast or _cell, values)))
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(columns)
-    for row in rows:
-        writer.writerow([_cell(row.get(c)) for c in columns])
+    writer.writerows(zip(*cells, strict=True))
     return buf.getvalue()
 
 
 def _cell(v: Any) -> str:
+    fast = _CELL.get(type(v))
+    if fast is not None:  # the common exact types, without the isinstance chain below
+        return fast(v)
     if v is None:
         return ""
     if isinstance(v, bool):
@@ -129,13 +144,22 @@ def _cell(v: Any) -> str:
     if isinstance(v, float):
         return repr(v)
     if isinstance(v, Mapping | list):
-        return json.dumps(v, separators=(",", ":"))
+        return _COMPACT_JSON.encode(v)
     return str(v)
+
+
+_CELL: dict[type, Callable[[Any], str]] = {
+    float: float.__repr__,
+    str: str,
+    int: int.__repr__,
+    bool: lambda v: "true" if v else "false",
+    type(None): lambda v: "",
+}
 
 
 def append_jsonl(path: str | Path, records: Iterable[Mapping[str, Any]]) -> None:
     """Append records as JSON lines and fsync, so they survive a crash right after."""
-    text = "".join(json.dumps(r, separators=(",", ":"), allow_nan=True) + "\n" for r in records)
+    text = "".join(_COMPACT_JSON.encode(r) + "\n" for r in records)
     _guard(Path(path))
     with open(path, "a", encoding="utf-8") as fh:
         fh.write(text)

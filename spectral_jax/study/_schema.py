@@ -319,6 +319,8 @@ class StudyConfig:
     batch_size: int
     render: FrozenDict | None = None
     limits: FrozenDict = dataclasses.field(default_factory=FrozenDict)
+    #: "auto", "float32" or "float64": what parameter sweeps compute in (runner).
+    sweep_dtype: str = "auto"
 
     @property
     def set_names(self) -> list[str]:
@@ -345,5 +347,7 @@ class StudyConfig:
         }
         if self.render is not None:  # only when present: other configs keep their hash
             out["render"] = thaw(self.render)
+        if self.sweep_dtype != "auto":  # likewise: only when set
+            out["sweep_dtype"] = self.sweep_dtype
         out["limits"] = dict(self.limits)
         return out

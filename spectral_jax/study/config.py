@@ -56,8 +56,11 @@ TOP_KEYS = (
     "render",
     "chunk",
     "batch_size",
+    "sweep_dtype",
     "limits",
 )
+#: ``sweep_dtype``: what parameter sweeps compute in (:func:`~.runner.sweep_dtype_of`).
+SWEEP_DTYPES = ("auto", "float32", "float64")
 #: Keys that steer how a run is executed but not its numbers: left out of the hash.
 EXECUTION_KEYS = ("chunk", "batch_size", "limits")
 DEFAULT_CHUNK = 64
@@ -410,6 +413,7 @@ def _validate_config(raw: Any, base_dir: str | Path) -> StudyConfig:
         check_render_keys(raw["render"])
     chunk = _positive_int(raw.get("chunk", DEFAULT_CHUNK), "chunk")
     batch_size = _positive_int(raw.get("batch_size", DEFAULT_BATCH_SIZE), "batch_size")
+    sweep_dtype = _choice(raw.get("sweep_dtype", "auto"), SWEEP_DTYPES, "sweep_dtype", "dtype")
     reflectances = _reflectances(raw.get("reflectances", "builtin"), Path(base_dir))
     illuminants = _illuminants(raw["illuminants"])
     render = None
@@ -428,6 +432,7 @@ def _validate_config(raw: Any, base_dir: str | Path) -> StudyConfig:
         optimise=optimise,
         chunk=chunk,
         batch_size=batch_size,
+        sweep_dtype=sweep_dtype,
         render=render,
     )
     from .scenarios import check_representations, check_unique_names

@@ -156,7 +156,27 @@ def _header(config: StudyConfig, meta: Mapping) -> str:
         "- ΔE00 statistics over all (illuminant, reflectance) pairs of a label; σ is the "
         "population standard deviation; full data in `results.csv`.",
     ]
+    sweep = _sweep_text(meta)
+    if sweep:
+        lines.append(sweep)
     return "\n".join(lines)
+
+
+def _sweep_text(meta: Mapping) -> str:
+    """The float32-sweeps line (``sweep_dtype``), with the measured float32–float64 gap."""
+    if meta.get("sweep_dtype") != "float32":
+        return ""
+    info = meta.get("sweep_float32") or {}
+    gap = info.get("max_mean_gap")
+    return (
+        "- float32 sweeps, float64 answers (`sweep_dtype`): parameter sweeps computed in "
+        f"float32; each sweep's sets within {info.get('margin', 0):g} of its lowest float32 "
+        f"mean (at most {info.get('max_sets')}) evaluated again in float64: "
+        f"{info.get('reevaluated_sets', 0)} set(s) in this invocation, so each sweep's best "
+        "row in the tables below is float64; largest float32–float64 gap of a mean among them "
+        f"{'—' if gap is None else f'{gap:.1e}'}. `results.csv`'s `dtype` column says which "
+        "rows are which."
+    )
 
 
 def scenario_tables(rows: list[Mapping]) -> str:

@@ -61,6 +61,17 @@ OPTIMISE_PARTIAL = "optimise.partial.json"
 PAIRS_LIMIT = 50
 
 
+#: Float32 sweeps, float64 answers (``sweep_dtype``): a sweep's sets within this much of its
+#: lowest float32 mean (10× the largest float32–float64 gap of a mean seen in ``bench``),
+#: at most :data:`REEVALUATE_MAX` of them, are evaluated again in float64, so each sweep's
+#: best row — what the report's tables and the headline rows show — is a float64 number.
+REEVALUATE_MARGIN = 1e-3
+REEVALUATE_MAX = 16
+#: ``sweep_dtype: auto`` sweeps in float32 from this many swept parameter sets in a run
+#: (the float32 programs' compilation is then earned back; solvers._grid's own rule).
+AUTO_FLOAT32_SETS = 4096
+
+
 #: Files a run writes at fixed names (besides figures): a foreign file of one of these names
 #: (not in the manifest) is never replaced, and ``--force`` deletes only listed files.
 FIXED_OUTPUTS = (
@@ -287,14 +298,43 @@ def _todo(g: Group, done: dict) -> list[tuple]:
     ]
 
 
-def _group_evaluator(g: Group, ctx: dict) -> Evaluator:
+def sweep_dtype_of(config: StudyConfig, groups: list[Group]) -> str | None:
+    """``"float32"`` when this run's parameter sweeps (groups of more than one distinct
+    parameter set) compute on float32 copies of the data, their best sets re-evaluated in
+    float64 (:func:`_reevaluate_sweeps`); None when everything computes in the run's own
+    dtype. ``sweep_dtype``: ``float32``, ``float64``, or ``auto`` = float32 from
+    :data:`AUTO_FLOAT32_SETS` swept sets. A float32 run (``--no-x64``) has nothing to copy."""
+    import jax
+
+    if not jax.config.jax_enable_x64 or config.sweep_dtype == "float64":
+        return None
+    if config.sweep_dtype == "float32":
+        return "float32"
+    swept = sum(len(u) for u in (g.unique_params for g in groups) if len(u) > 1)
+    return "float32" if swept >= AUTO_FLOAT32_SETS else None
+
+
+def _swept32(g: Group, ctx: dict) -> bool:
+    """True if ``g`` is a sweep computed in float32 (:func:`sweep_dtype_of`)."""
+    return ctx.get("sweep_dtype") == "float32" and len(g.unique_params) > 1
+
+
+def _row_dtype(g: Group, ctx: dict) -> str:
+    import jax
+
+    return "float64" if jax.config.jax_enable_x64 and not _swept32(g, ctx) else "float32"
+
+
+def _group_evaluator(g: Group, ctx: dict, float32: bool = False) -> Evaluator:
+    """The group's evaluator; on float32 copies of the data when ``float32``."""
     data = ctx["data"]
+    illuminants, reflectances = data.illuminants[g.label], data.reflectances[g.set_name][1]
+    if float32:
+        illuminants = np.asarray(illuminants, np.float32)
+        reflectances = np.asarray(reflectances, np.float32)
     try:
         return Evaluator(
-            g.scenarios[0].representation(),
-            data.illuminants[g.label],
-            data.reflectances[g.set_name][1],
-            g.scenarios[0].white,
+            g.scenarios[0].representation(), illuminants, reflectances, g.scenarios[0].white
         )
     except ValueError as e:  # data-dependent preparation, e.g. LIN-n with < n spectra
         raise ConfigError(f"{g.scenarios[0].name} ({g.row_label}): {e}") from None
@@ -303,7 +343,7 @@ def _group_evaluator(g: Group, ctx: dict) -> Evaluator:
 def _warm_group(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Evaluator:
     """The group's evaluator, with its program compiled by evaluating its first parameter
     set when ``compile_program`` (any batch size runs the same program: Evaluator.batch)."""
-    ev = _group_evaluator(g, ctx)
+    ev = _group_evaluator(g, ctx, _swept32(g, ctx))
     if compile_program:
         # an error here (e.g. a degenerate first set) is the group's own run's to report
         with contextlib.suppress(Exception):
@@ -320,7 +360,17 @@ def _program_key(g: Group, ctx: dict, first: tuple) -> tuple:
     rep = g.scenarios[0].representation()
     core = rep.with_kind_as_data() if hasattr(rep, "with_kind_as_data") else rep
     n_ill = len(ctx["config"].illuminants[g.label])
-    return (core, g.scenarios[0].white, n_ill, g.set_name, bool(first))
+    return (core, g.scenarios[0].white, n_ill, g.set_name, bool(first), _swept32(g, ctx))
+
+
+def _warm_reevaluation(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Evaluator:
+    """A float32 sweep's float64 evaluator for :func:`_reevaluate_sweeps`, its single-set
+    program compiled when ``compile_program`` (one per representation and data shapes)."""
+    ev = _group_evaluator(g, ctx)
+    if compile_program:
+        with contextlib.suppress(Exception):
+            ev.delta_e(dict(first))
+    return ev
 
 
 def _quietly(task) -> None:
@@ -354,7 +404,7 @@ def _evaluators_ahead(groups: list[Group], ctx: dict, done: dict):
 
     pool = ThreadPoolExecutor(max(1, min(4, os.cpu_count() or 1)), "spectral-jax-compile")
     seen: set = set()
-    futures = []
+    futures, reevaluate = [], []
     try:
         for g in groups:
             todo = _todo(g, done)
@@ -365,9 +415,18 @@ def _evaluators_ahead(groups: list[Group], ctx: dict, done: dict):
             run = contextvars.copy_context().run  # the caller's settings in the worker
             futures.append(pool.submit(run, _warm_group, g, ctx, todo[0], key not in seen))
             seen.add(key)
+        for g in groups:  # float64 re-evaluations of float32 sweeps: needed after them
+            if not _swept32(g, ctx):
+                reevaluate.append(None)
+                continue
+            first = next(iter(g.unique_params))
+            key = (*_program_key(g, ctx, first)[:4], "float64 single")
+            run = contextvars.copy_context().run
+            reevaluate.append(pool.submit(run, _warm_reevaluation, g, ctx, first, key not in seen))
+            seen.add(key)
         for task in _optimise_compiles(ctx):  # after the sweeps': they are needed first
             pool.submit(contextvars.copy_context().run, _quietly, task)
-        yield futures
+        yield futures, reevaluate
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -386,6 +445,7 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
     # every batch of a group has one shape whatever was resumed (min(size, distinct sets)),
     # so a resumed run evaluates with the same compiled program: equal to the last bit
     pad_to = min(size, len(uniq))
+    dtype = _row_dtype(g, ctx)
     written = 0
     for start in range(0, len(todo), size):
         batch = todo[start : start + size]
@@ -412,7 +472,11 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
             for s in uniq[p]:
                 if (s.name, g.row_label) in done:
                     continue
-                rec = {"config_hash": ctx["hash"], **_row(s, g.row_label, names, stats, share)}
+                rec = {
+                    "config_hash": ctx["hash"],
+                    **_row(s, g.row_label, names, stats, share),
+                    "dtype": dtype,
+                }
                 if keep_pairs or i == best:  # a sweep keeps its batch-best for box plots
                     rec["delta_e"] = np.asarray(d, dtype=float).ravel().tolist()
                 records.append(rec)
@@ -423,6 +487,72 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
     return written
 
 
+def _reevaluation_todo(g: Group, done: dict) -> list[tuple]:
+    """The parameter sets of float32 sweep ``g`` to evaluate in float64: those within
+    :data:`REEVALUATE_MARGIN` of its lowest float32 mean (at most :data:`REEVALUATE_MAX`,
+    lowest first), less those done. Chosen by the float32 means (kept as ``mean_f32``), so
+    a resumed run picks the same sets."""
+    means = {}
+    for p, ss in g.unique_params.items():
+        rec = done.get((ss[0].name, g.row_label))
+        if rec is not None and "skipped" not in rec:
+            means[p] = rec.get("mean_f32", rec["mean"])
+    if not means:
+        return []
+    ranked = sorted(means, key=means.__getitem__)[:REEVALUATE_MAX]
+    lowest = means[ranked[0]]
+    return [
+        p
+        for p in ranked
+        if means[p] <= lowest + REEVALUATE_MARGIN
+        and done[(g.unique_params[p][0].name, g.row_label)].get("dtype") == "float32"
+    ]
+
+
+def _reevaluate_sweeps(groups: list[Group], ctx: dict, done: dict, ahead: list) -> dict:
+    """Float32 sweeps, float64 answers: evaluate each float32 sweep's best sets
+    (:func:`_reevaluation_todo`) again in float64 and replace their rows (with their per-pair
+    ΔE). Returns what run.json records: how many sets, and the largest float32–float64 gap
+    of a mean among them (this run's sets)."""
+    count, gap = 0, 0.0
+    for g, future in zip(groups, ahead, strict=True):
+        if future is None:
+            continue
+        todo = _reevaluation_todo(g, done)
+        if not todo:
+            continue
+        ev, names, records = future.result(), list(ctx["config"].illuminants[g.label]), []
+        for p in todo:
+            t0 = time.perf_counter()
+            try:
+                de = np.asarray(ev.delta_e(dict(p)), dtype=float)
+            except ValueError:  # undefined in float64 alone: the float32 row stays
+                continue
+            wall = time.perf_counter() - t0
+            stats = {k: v[0] for k, v in summary_statistics_batch(de[None]).items()}
+            for s in g.unique_params[p]:
+                mean32 = done[(s.name, g.row_label)]["mean"]
+                records.append(
+                    {
+                        "config_hash": ctx["hash"],
+                        **_row(s, g.row_label, names, stats, wall),
+                        "dtype": "float64",
+                        "mean_f32": mean32,
+                        "delta_e": de.ravel().tolist(),
+                    }
+                )
+                gap = max(gap, abs(stats["mean"] - mean32))
+            count += 1
+        append_jsonl(ctx["out"] / PARTIAL, records)
+        done.update({(r["name"], r["label"]): r for r in records})
+    return {
+        "reevaluated_sets": count,
+        "max_mean_gap": gap if count else None,
+        "margin": REEVALUATE_MARGIN,
+        "max_sets": REEVALUATE_MAX,
+    }
+
+
 def _ordered_rows(scenarios: list[Scenario], config: StudyConfig, done: dict) -> list[dict]:
     """Final rows in config order: scenario, then reflectance set, then illuminant label."""
     sets = config.set_names
@@ -431,8 +561,8 @@ def _ordered_rows(scenarios: list[Scenario], config: StudyConfig, done: dict) ->
         for set_name in sets:
             for label in config.illuminants:
                 rec = done[(s.name, row_label(set_name, label, len(sets)))]
-                if "skipped" not in rec:
-                    rows.append({c: rec[c] for c in RESULT_COLUMNS})
+                if "skipped" not in rec:  # rows of older runs: no dtype (float64 then)
+                    rows.append({c: rec.get(c, "float64") for c in RESULT_COLUMNS})
     return rows
 
 
@@ -632,13 +762,17 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
     skipped_before = len(_skipped(done))
     resumed -= skipped_before  # resumed result rows (skipped records are not rows)
     evaluated = 0
+    ctx["sweep_dtype"] = sweep_dtype_of(cfg, groups)
+    meta["sweep_dtype"] = ctx["sweep_dtype"] or ("float64" if meta["x64"] else "float32")
     with (
         _progress_bar(total, min(len(done), total), progress) as bar,
-        _evaluators_ahead(groups, ctx, done) as ahead,
+        _evaluators_ahead(groups, ctx, done) as (ahead, ahead64),
     ):
         for g, ev in zip(groups, ahead, strict=True):
             evaluated += _run_group(g, ctx, done, bar, None if ev is None else ev.result())
         bar.close()
+        if ctx["sweep_dtype"] is not None:
+            meta["sweep_float32"] = _reevaluate_sweeps(groups, ctx, done, ahead64)
         opt = _run_optimise(ctx, progress)  # its programs compiled ahead by the same pool
     if cfg.render is not None:
         from ..render._study import run_render

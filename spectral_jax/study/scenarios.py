@@ -16,6 +16,7 @@ group is one batched, once-compiled computation.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 from collections.abc import Iterator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
@@ -211,8 +212,9 @@ class Group:
     rep_key: tuple
     scenarios: list[Scenario]
 
-    @property
+    @functools.cached_property
     def unique_params(self) -> dict[tuple, list[Scenario]]:
+        """Distinct parameter sets → their scenarios (computed once, after planning)."""
         out: dict[tuple, list[Scenario]] = {}
         for s in self.scenarios:
             out.setdefault(s.params, []).append(s)
