@@ -25,6 +25,8 @@ Conventions
 
 from __future__ import annotations
 
+import functools
+
 CITATION = (
     'Thomas Kment, "Spectral data representation techniques for realistic image synthesis", '
     "Diplomarbeit, TU Wien, 2011"
@@ -192,8 +194,16 @@ def illuminant_class(illuminants) -> str | None:
     """``"NF"``/``"F"`` if ``illuminants`` (names, or one string joined by ``+``) are exactly
     the thesis's set of that class, else None (no thesis counterpart)."""
     if isinstance(illuminants, str):
-        illuminants = illuminants.split("+")
-    names = set(illuminants)
+        return _class_of_joined(illuminants)
+    return _class_of(frozenset(illuminants))
+
+
+@functools.lru_cache(maxsize=256)
+def _class_of_joined(joined: str) -> str | None:  # a results row's column: asked per row
+    return _class_of(frozenset(joined.split("+")))
+
+
+def _class_of(names: frozenset) -> str | None:
     for klass, members in CLASS_ILLUMINANTS.items():
         if names == set(members):
             return klass

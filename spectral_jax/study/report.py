@@ -518,10 +518,11 @@ def _table_7_1(rows: list[Mapping]) -> str:
     t71 = _thesis.THESIS_TABLE_7_1
     n, klass = t71["samples"], t71["class"]
     ours: dict[str, Mapping] = {}
+    classes = label_classes(rows)
     for r in rows:
         if r["method"] != "PS" or int(r["samples"]) != n or not is_thesis_variant(r):
             continue
-        if label_classes([r]).get(r["label"]) != klass:
+        if classes.get(r["label"]) != klass:
             continue
         kind = r["filter"] or "none"
         if kind not in ours or r["mean"] < ours[kind]["mean"]:
