@@ -319,6 +319,11 @@ def test_float32_sweeps_float64_answers(tmp_path, reference_run):
     partial.write_text("\n".join(kept) + "\n")
     again = run_study(TINY32, tmp_path, progress=False)
     assert _strip(again.rows) == _strip(result.rows)
+    redone = json.loads((tmp_path / "run.json").read_text())["sweep_float32"]
+    assert redone["reevaluated_sets"] == info["reevaluated_sets"]
+    finished = run_study(TINY32, tmp_path, progress=False)  # nothing left to evaluate
+    assert finished.evaluated == 0 and _strip(finished.rows) == _strip(result.rows)
+    assert json.loads((tmp_path / "run.json").read_text())["sweep_float32"]["reevaluated_sets"] == 0
 
 
 def test_sweep_dtype_auto_and_bad_values():

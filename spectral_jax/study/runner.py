@@ -416,8 +416,8 @@ def _evaluators_ahead(groups: list[Group], ctx: dict, done: dict):
             futures.append(pool.submit(run, _warm_group, g, ctx, todo[0], key not in seen))
             seen.add(key)
         for g in groups:  # float64 re-evaluations of float32 sweeps: needed after them
-            if not _swept32(g, ctx):
-                reevaluate.append(None)
+            if not _swept32(g, ctx) or not (_todo(g, done) or _reevaluation_todo(g, done)):
+                reevaluate.append(None)  # (a finished run resumed: nothing to compile)
                 continue
             first = next(iter(g.unique_params))
             key = (*_program_key(g, ctx, first)[:4], "float64 single")
