@@ -440,7 +440,7 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
         return 0
     cfg, size = ctx["config"], ctx["config"].batch_size
     names = list(cfg.illuminants[g.label])
-    ev = ev if ev is not None else _group_evaluator(g, ctx)
+    ev = ev if ev is not None else _group_evaluator(g, ctx, _swept32(g, ctx))
     keep_pairs = len(uniq) <= PAIRS_LIMIT
     # every batch of a group has one shape whatever was resumed (min(size, distinct sets)),
     # so a resumed run evaluates with the same compiled program: equal to the last bit
@@ -526,7 +526,7 @@ def _reevaluate_sweeps(groups: list[Group], ctx: dict, done: dict, ahead: list) 
             t0 = time.perf_counter()
             try:
                 de = np.asarray(ev.delta_e(dict(p)), dtype=float)
-            except ValueError:  # undefined in float64 alone: the float32 row stays
+            except (ValueError, RuntimeError):  # undefined in float64 alone: f32 row stays
                 continue
             wall = time.perf_counter() - t0
             stats = {k: v[0] for k, v in summary_statistics_batch(de[None]).items()}
@@ -562,7 +562,8 @@ def _ordered_rows(scenarios: list[Scenario], config: StudyConfig, done: dict) ->
             for label in config.illuminants:
                 rec = done[(s.name, row_label(set_name, label, len(sets)))]
                 if "skipped" not in rec:  # rows of older runs: no dtype (float64 then)
-                    rows.append({c: rec.get(c, "float64") for c in RESULT_COLUMNS})
+                    rec = {"dtype": "float64", **rec}
+                    rows.append({c: rec[c] for c in RESULT_COLUMNS})
     return rows
 
 
