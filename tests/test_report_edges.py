@@ -5,6 +5,7 @@ slices at each solver's own radius, progress bars stay off a non-terminal, and
 
 from __future__ import annotations
 
+import csv
 import io
 import json
 from types import SimpleNamespace
@@ -174,8 +175,13 @@ def test_no_x64_runs_in_float32_and_records_it(tmp_path, restore_x64):
     out = tmp_path / "o"
     argv = ["run", str(tmp_path / "c.yaml"), "--out", str(out), "--no-progress", "--no-x64"]
     assert cli.main(argv) == 0
-    assert json.loads((out / "run.json").read_text())["x64"] is False
-    assert "float32 (x64 False)" in (out / "report.md").read_text()
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["x64"] is False and meta["sweep_dtype"] == "float32"
+    report = (out / "report.md").read_text()
+    assert "float32 (x64 False)" in report
+    assert "float64 answers" not in report  # nothing was evaluated again in float64
+    with open(out / "results.csv", newline="") as fh:
+        assert [r["dtype"] for r in csv.DictReader(fh)] == ["float32"]
     delta_e = np.load(out / "delta_e.npz")["F|plain/PS8"]  # the 24 pairs' ΔE00, kept as float64
     # computed in float32: every value is a float32 number (a float64 result would be one
     # with probability ~2⁻²⁹ each)

@@ -163,10 +163,12 @@ def _header(config: StudyConfig, meta: Mapping) -> str:
 
 
 def _sweep_text(meta: Mapping) -> str:
-    """The float32-sweeps line (``sweep_dtype``), with the measured float32–float64 gap."""
-    if meta.get("sweep_dtype") != "float32":
+    """The float32-sweeps line (``sweep_dtype``), with the measured float32–float64 gap;
+    none for a float32 run (``--no-x64``: its sweeps are float32 too, nothing is evaluated
+    again in float64, and run.json has no ``sweep_float32``)."""
+    info = meta.get("sweep_float32")
+    if meta.get("sweep_dtype") != "float32" or not info:
         return ""
-    info = meta.get("sweep_float32") or {}
     gap = info.get("max_mean_gap")
     return (
         "- float32 sweeps, float64 answers (`sweep_dtype`): parameter sweeps computed in "
