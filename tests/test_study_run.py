@@ -326,6 +326,41 @@ def test_float32_sweeps_float64_answers(tmp_path, reference_run):
     assert json.loads((tmp_path / "run.json").read_text())["sweep_float32"]["reevaluated_sets"] == 0
 
 
+def test_reevaluation_finishes_a_set_shared_by_scenarios_after_a_torn_append(tmp_path):
+    """Two scenarios share a swept set; an append torn between their float64 rows left one
+    float64 and one float32: a resume re-evaluates the set (both rows float64, ``mean_f32``
+    the float32 mean, not the float64 one), and a NaN float32 mean ranks nowhere. Synthetic
+    rows and a stub evaluator: no JAX."""
+    from types import SimpleNamespace
+
+    from spectral_jax.study.scenarios import Group, Scenario
+
+    def scen(name, r):
+        return Scenario(name, name[0], "PS", 8, filter="tent", params=(("radius", r),))
+
+    names = [("a/3", 3.0), ("a/1", 1.0), ("b/1", 1.0), ("a/2", 2.0)]  # the NaN one first
+    g = Group("ohta24", "F", "F", (), [scen(n, r) for n, r in names])
+    f32 = {"dtype": "float32", "mean": 1.0}
+    done = {
+        ("a/1", "F"): {"dtype": "float64", "mean": 1.0002, "mean_f32": 1.0},
+        ("b/1", "F"): dict(f32),
+        ("a/2", "F"): {**f32, "mean": 1.0005},
+        ("a/3", "F"): {**f32, "mean": float("nan")},
+    }
+    assert runner_mod._reevaluation_todo(g, done) == [(("radius", 1.0),), (("radius", 2.0),)]
+    float64_means = {1.0: 1.0002, 2.0: 1.0006}
+    ev = SimpleNamespace(delta_e=lambda p: np.full((2, 3), float64_means[p["radius"]]))
+    ctx = {"config": SimpleNamespace(illuminants={"F": ("FL2", "FL11")}), "hash": "h"}
+    info = runner_mod._reevaluate_sweeps(
+        [g], {**ctx, "out": tmp_path}, done, [SimpleNamespace(result=lambda: ev)]
+    )
+    assert info["reevaluated_sets"] == 2
+    assert info["max_mean_gap"] == pytest.approx(2e-4, abs=1e-12)  # 1.0002 − 1.0
+    assert [done[(n, "F")]["mean_f32"] for n in ("a/1", "b/1", "a/2")] == [1.0, 1.0, 1.0005]
+    assert {done[(n, "F")]["dtype"] for n in ("a/1", "b/1", "a/2")} == {"float64"}
+    assert runner_mod._reevaluation_todo(g, done) == []
+
+
 def test_sweep_dtype_auto_and_bad_values():
     from spectral_jax.study import ConfigError
     from spectral_jax.study.config import validate_config

@@ -491,22 +491,26 @@ def _reevaluation_todo(g: Group, done: dict) -> list[tuple]:
     """The parameter sets of float32 sweep ``g`` to evaluate in float64: those within
     :data:`REEVALUATE_MARGIN` of its lowest float32 mean (at most :data:`REEVALUATE_MAX`,
     lowest first), less those done. Chosen by the float32 means (kept as ``mean_f32``), so
-    a resumed run picks the same sets."""
+    a resumed run picks the same sets. A set counts as done only when every scenario sharing
+    it has its float64 row (an append torn between them leaves the rest float32); a NaN mean
+    ranks nowhere (it would make the sort and the margin meaningless)."""
     means = {}
     for p, ss in g.unique_params.items():
         rec = done.get((ss[0].name, g.row_label))
         if rec is not None and "skipped" not in rec:
-            means[p] = rec.get("mean_f32", rec["mean"])
+            mean = rec.get("mean_f32", rec["mean"])
+            if mean == mean:
+                means[p] = mean
     if not means:
         return []
     ranked = sorted(means, key=means.__getitem__)[:REEVALUATE_MAX]
     lowest = means[ranked[0]]
-    return [
-        p
-        for p in ranked
-        if means[p] <= lowest + REEVALUATE_MARGIN
-        and done[(g.unique_params[p][0].name, g.row_label)].get("dtype") == "float32"
-    ]
+
+    def float32_left(p) -> bool:
+        recs = (done.get((s.name, g.row_label)) or {} for s in g.unique_params[p])
+        return any(r.get("dtype") == "float32" for r in recs)
+
+    return [p for p in ranked if means[p] <= lowest + REEVALUATE_MARGIN and float32_left(p)]
 
 
 def _reevaluate_sweeps(groups: list[Group], ctx: dict, done: dict, ahead: list) -> dict:
@@ -531,7 +535,8 @@ def _reevaluate_sweeps(groups: list[Group], ctx: dict, done: dict, ahead: list) 
             wall = time.perf_counter() - t0
             stats = {k: v[0] for k, v in summary_statistics_batch(de[None]).items()}
             for s in g.unique_params[p]:
-                mean32 = done[(s.name, g.row_label)]["mean"]
+                rec = done[(s.name, g.row_label)]  # float64 already after a torn append
+                mean32 = rec.get("mean_f32", rec["mean"])
                 records.append(
                     {
                         "config_hash": ctx["hash"],
