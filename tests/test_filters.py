@@ -327,3 +327,24 @@ def test_kind_as_data_domain_and_batches():
     for i, k in enumerate(kinds):
         expect = F.resampling_matrix(k, 16, 1.5, **F.filter_defaults(k))
         np.testing.assert_allclose(np.asarray(mats[i]), np.asarray(expect), atol=1e-15)
+
+
+def test_float32_flags_the_kernel_that_is_zero_at_every_node_as_float64_does():
+    """Mitchell b = 3, c = 1 at the thesis's extent 3 is zero at every dense node of some
+    target sample: float64 leaves ~3e-15 of rounding noise there, float32 ~1.6e-6 (14 ulps),
+    which normalised would be plausible weights (PS16: mean ΔE 0.87). Both dtypes flag it
+    in the batched, kind-as-data program; a neighbouring setting is not flagged."""
+    from spectral_jax.evaluation import Evaluator, resolve_illuminants, resolve_reflectances
+    from spectral_jax.representations import representation
+
+    _, ill = resolve_illuminants(["FL2"])
+    _, refl = resolve_reflectances("ohta24")
+    for n in (8, 16):
+        rep = representation("PS", n, filter="mitchell", product="samples", edge="zero")
+        r = F.extent_to_radius(3, n)
+        params = {"radius": np.full(2, r), "b": np.array([3.0, 2.8]), "c": np.array([1.0, 1.0])}
+        for dtype in (np.float32, np.float64):
+            ev = Evaluator(rep, np.asarray(ill, dtype), np.asarray(refl, dtype))
+            out, flags = ev.batch_flagged(params, reduce="mean")
+            assert flags.tolist() == [True, False], (n, dtype)
+            assert np.isnan(np.asarray(out)[0]) and np.isfinite(np.asarray(out)[1])

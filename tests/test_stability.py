@@ -88,7 +88,7 @@ def _support_ok(kind, n, col):
     """Mirror of the resampling matrix's support rule for many cases (traceable): every
     target sample's kernel reaches a dense node and does not cancel."""
     from spectral_jax.filters import kernel
-    from spectral_jax.filters._resample import _EMPTY, _TINY, _offsets
+    from spectral_jax.filters._resample import _offsets, support_thresholds
 
     def one(c):
         x, _ = _offsets(n, MAX_R)
@@ -98,7 +98,8 @@ def _support_ok(kind, n, col):
         peak = jnp.max(jnp.abs(kernel(kind, probe, radius, **c)))
         k = k / jnp.where(peak > 0, peak, 1.0)
         mass = jnp.abs(k).sum(-1)
-        return jnp.all((mass > _EMPTY) & (jnp.abs(k.sum(-1)) > _TINY * mass))
+        empty, tiny = support_thresholds(radius.dtype)
+        return jnp.all((mass > empty) & (jnp.abs(k.sum(-1)) > tiny * mass))
 
     return jax.vmap(one)(dict(col))
 

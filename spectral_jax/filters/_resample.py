@@ -49,6 +49,19 @@ from ._spec import (  # noqa: F401 - the grid facts' home, re-exported here
 _TINY = 1e-6
 #: Σ|k| over a support at most this fraction of the kernel's peak: no node inside it.
 _EMPTY = 1e-9
+#: ... and in any dtype at least this many ulps of it: where a kernel is exactly zero at
+#: every node of a support (Mitchell b = 3, c = 1 at the thesis's extent 3), float32 leaves
+#: ~14 ulps of rounding noise, which normalised would be plausible-looking weights.
+_NOISE_ULPS = 1000
+
+
+def support_thresholds(dtype) -> tuple[float, float]:
+    """(empty, tiny) of the support rule in ``dtype``: a target sample's Σ|k| (relative to
+    the kernel's peak) must exceed ``empty`` and its |Σk| must exceed ``tiny``·Σ|k| —
+    :data:`_EMPTY` and :data:`_TINY`, raised to :data:`_NOISE_ULPS` and 64 ulps of the
+    dtype (float32: 1.2e-4 and 7.6e-6; float64 keeps 1e-9 and 1e-6)."""
+    eps = float(jnp.finfo(dtype).eps)
+    return max(_EMPTY, _NOISE_ULPS * eps), max(_TINY, 64 * eps)
 
 
 @functools.cache
@@ -105,7 +118,8 @@ def resampling_matrix(
     ``radius`` and ``params`` may be traced. Their domains (``filters.FILTER_DOMAINS``,
     ``0 < radius ≤ max_radius``) are enforced, and so is a usable support: every target
     sample's kernel must reach a dense node and its sum must not cancel to rounding noise
-    (|Σk| > 1e-6·Σ|k|). With concrete values a violation is a ValueError naming the
+    (|Σk| > 1e-6·Σ|k| and Σ|k| > 1e-9 of the peak, at least 64 and 1000 ulps of the dtype:
+    :func:`support_thresholds`). With concrete values a violation is a ValueError naming the
     parameter; traced (under ``jit``/``grad``/``vmap``) an ``equinox.error_if`` runtime error.
     Never a silent unfiltered result: "no filter" is ``kind=None`` (linear interpolation).
     ``weights``: ``"sampled"`` (the kernel at the 5 nm nodes, the thesis's) or
@@ -164,7 +178,8 @@ def resampling_matrix(
     # ratio; gradient-free scale): a tiny radius or α gives kernel sums ~1e-12, whose
     # 1/total² in the quotient rule overflows float32 gradients (inf − inf) although the
     # weights are O(1). Relative to that peak, nodes whose |k| sum to ≤ _EMPTY are an empty
-    # support (rounding noise of a kernel that is zero there, e.g. Mitchell b = 3, c = 1).
+    # support (rounding noise of a kernel that is zero there, e.g. Mitchell b = 3, c = 1;
+    # at least _NOISE_ULPS ulps of the dtype).
     probe = jnp.linspace(-1.0, 1.0, 65, dtype=dtype) * radius
     peak = jax.lax.stop_gradient(jnp.max(jnp.abs(kfun(probe, radius))))
     k = k / jnp.where(peak > 0, peak, 1.0)
@@ -172,7 +187,8 @@ def resampling_matrix(
     summed = k_in if edge == "renormalize" else k
     total = jnp.sum(summed, axis=1, keepdims=True)
     mass = jnp.sum(jnp.abs(summed), axis=1, keepdims=True)
-    ok = (mass > _EMPTY) & (jnp.abs(total) > _TINY * mass)
+    empty, tiny = support_thresholds(dtype)
+    ok = (mass > empty) & (jnp.abs(total) > tiny * mass)
     out = jnp.where(ok, k_in / jnp.where(ok, total, 1.0), 0.0)
     if concrete and not isinstance(ok, jax.core.Tracer):
         if not bool(jnp.all(ok)):
