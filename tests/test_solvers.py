@@ -18,7 +18,7 @@ from spectral_jax.solvers import (
     smooth_quantile,
     tune,
 )
-from spectral_jax.solvers._tune import edge_discontinuous, radius_levels
+from spectral_jax.solvers._tune import edge_discontinuous, level_starts, radius_levels
 
 BOUNDS = {"radius": (0.5, 10.5), "b": (-3.0, 3.0), "c": (-3.0, 3.0)}
 STEPS = 15  # one stop rule for every optimistix test: the compiled program is shared
@@ -198,6 +198,14 @@ def test_radius_levels_piecewise_constant(refl):
     i = 30
     vals = obj.value_batch([[levels[i] - half, 2.0], [levels[i], 2.0], [levels[i] + half, 2.0]])
     assert np.ptp(vals) == 0.0
+    # screened starts: computed once per objective and start (an array value too), and the
+    # caller's copy is its own
+    first = level_starts(obj, 2, start={"tau": np.array(2.0)})
+    kept = first[0].copy()
+    first[0][:] = 0.0
+    again = level_starts(obj, 2, start={"tau": 2})
+    np.testing.assert_array_equal(again[0], kept)
+    assert again[1:] == first[1:] and again[1] == 4 * len(levels)
 
 
 def test_grid_respects_bounds_and_degenerate_axes(objective):

@@ -82,7 +82,10 @@ def level_starts(
     Deterministic in its arguments, so it is computed once per objective and arguments (a
     study tunes one objective with several solvers); a repeat returns the first call's
     starts with its evaluations and times (each solver's cost includes its screening)."""
-    key = (int(keep), int(screen), int(seed), tuple(sorted((start or {}).items())), int(chunk))
+    # keyed by the first start itself (what ``start`` means for the screening): a start
+    # given as arrays is not hashable, and {"tau": 2} and {"tau": 2.0} are one key
+    centre = tuple(make_starts(objective, 1, seed, start)[0].tolist())
+    key = (int(keep), int(screen), int(seed), centre, int(chunk))
     cache = objective.__dict__.setdefault("_level_starts", {})
     if key not in cache:
         cache[key] = _level_starts(objective, keep, screen, seed, start, chunk)
