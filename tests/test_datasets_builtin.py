@@ -40,6 +40,8 @@ def test_loaders_read_the_snapshot_in_colour_sciences_terms(fresh):
     assert illuminant_names() == sorted(colour.SDS_ILLUMINANTS.keys())
     np.testing.assert_allclose(illuminant("FL11"), B._align(colour.SDS_ILLUMINANTS["FL11"]))
     np.testing.assert_array_equal(illuminant("fl11"), illuminant("FL11"))
+    slug = "iso-7589-photographic-daylight"  # colour-science's slug form of the name
+    np.testing.assert_array_equal(illuminant(slug), B._align(colour.SDS_ILLUMINANTS[slug]))
     assert cmfs().shape == (81, 3)
     assert cmfs()[35, 1] == pytest.approx(1.0, abs=1e-6)  # ȳ(555 nm) = 1 (CIE 1931 2°)
 

@@ -323,7 +323,9 @@ def test_float32_sweeps_float64_answers(tmp_path, reference_run):
     assert redone["reevaluated_sets"] == info["reevaluated_sets"]
     finished = run_study(TINY32, tmp_path, progress=False)  # nothing left to evaluate
     assert finished.evaluated == 0 and _strip(finished.rows) == _strip(result.rows)
-    assert json.loads((tmp_path / "run.json").read_text())["sweep_float32"]["reevaluated_sets"] == 0
+    last = json.loads((tmp_path / "run.json").read_text())["sweep_float32"]
+    assert last["reevaluated_now"] == 0 and last["reevaluated_sets"] == info["reevaluated_sets"]
+    assert last["max_mean_gap"] == info["max_mean_gap"]  # over the run, resumed rows too
 
 
 def test_reevaluation_finishes_a_set_shared_by_scenarios_after_a_torn_append(tmp_path):
@@ -350,15 +352,49 @@ def test_reevaluation_finishes_a_set_shared_by_scenarios_after_a_torn_append(tmp
     assert runner_mod._reevaluation_todo(g, done) == [(("radius", 1.0),), (("radius", 2.0),)]
     float64_means = {1.0: 1.0002, 2.0: 1.0006}
     ev = SimpleNamespace(delta_e=lambda p: np.full((2, 3), float64_means[p["radius"]]))
-    ctx = {"config": SimpleNamespace(illuminants={"F": ("FL2", "FL11")}), "hash": "h"}
+    ctx = {
+        "config": SimpleNamespace(illuminants={"F": ("FL2", "FL11")}),
+        "hash": "h",
+        "sweep_dtype": "float32",
+    }
     info = runner_mod._reevaluate_sweeps(
         [g], {**ctx, "out": tmp_path}, done, [SimpleNamespace(result=lambda: ev)]
     )
-    assert info["reevaluated_sets"] == 2
+    assert info["reevaluated_sets"] == info["reevaluated_now"] == 2
     assert info["max_mean_gap"] == pytest.approx(2e-4, abs=1e-12)  # 1.0002 − 1.0
     assert [done[(n, "F")]["mean_f32"] for n in ("a/1", "b/1", "a/2")] == [1.0, 1.0, 1.0005]
     assert {done[(n, "F")]["dtype"] for n in ("a/1", "b/1", "a/2")} == {"float64"}
     assert runner_mod._reevaluation_todo(g, done) == []
+
+
+def test_reevaluation_keeps_going_until_the_best_row_is_float64(tmp_path):
+    """20 sets tie within the margin (more than REEVALUATE_MAX) and float64 adds 2e-5 to
+    each mean: the 16 best float32 sets go first, then the 4 left whose float32 means beat
+    the best float64 one; the sweep's lowest row ends float64. Synthetic rows, no JAX."""
+    from types import SimpleNamespace
+
+    from spectral_jax.study.scenarios import Group, Scenario
+
+    n = runner_mod.REEVALUATE_MAX + 4
+    scen = [
+        Scenario(f"t/{i}", "t", "PS", 8, filter="tent", params=(("radius", float(i)),))
+        for i in range(n)
+    ]
+    g = Group("ohta24", "F", "F", (), scen)
+    done = {(s.name, "F"): {"dtype": "float32", "mean": 1.0 + 1e-6 * i} for i, s in enumerate(scen)}
+    ev = SimpleNamespace(delta_e=lambda p: np.full((2, 3), 1.0 + 1e-6 * p["radius"] + 2e-5))
+    ctx = {
+        "config": SimpleNamespace(illuminants={"F": ("FL2", "FL11")}),
+        "hash": "h",
+        "sweep_dtype": "float32",
+        "out": tmp_path,
+    }
+    first = runner_mod._reevaluation_todo(g, done)
+    assert len(first) == runner_mod.REEVALUATE_MAX
+    info = runner_mod._reevaluate_sweeps([g], ctx, done, [SimpleNamespace(result=lambda: ev)])
+    assert info["reevaluated_now"] == n
+    best = min(done.values(), key=lambda r: r["mean"])
+    assert best["dtype"] == "float64" and best["name"] == "t/0"
 
 
 def test_sweep_dtype_auto_and_bad_values():

@@ -148,12 +148,14 @@ def illuminant_names() -> list[str]:
 
 def illuminant(name: str) -> np.ndarray:
     """Relative spectral power (81,) of a colour-science illuminant, e.g. ``"A"``, ``"FL11"``
-    (any letter case, as colour-science's own mapping: ``"fl11"`` is FL11)."""
+    (also in any letter case or slug form, as colour-science's own mapping accepts them:
+    ``"fl11"`` is FL11, ``"iso-7589-photographic-daylight"`` is ISO 7589 Photographic
+    Daylight)."""
     table = _illuminant_table()
     if name not in table:
-        folded = {n.casefold(): n for n in table}
-        if isinstance(name, str) and name.casefold() in folded:
-            return _illuminant(folded[name.casefold()])
+        alias = _illuminant_aliases().get(_canonical(name)) if isinstance(name, str) else None
+        if alias is not None:
+            return _illuminant(alias)
         import difflib
 
         close = difflib.get_close_matches(str(name), illuminant_names(), n=3)
@@ -162,6 +164,21 @@ def illuminant(name: str) -> np.ndarray:
             f"unknown illuminant {name!r}{hint}; valid names: {', '.join(illuminant_names())}"
         )
     return _illuminant(name)
+
+
+def _canonical(name: str) -> str:
+    """A name without letter case, spaces and punctuation (``"fl3-1"`` → ``"fl31"``)."""
+    return "".join(ch for ch in name.casefold() if ch.isalnum())
+
+
+@functools.cache
+def _illuminant_aliases() -> dict[str, str]:
+    """Canonical form → name, for the forms only one name has (colour-science's mapping
+    accepted lower-case and slug forms, e.g. ``"iso-7589-photographic-daylight"``)."""
+    forms: dict[str, list[str]] = {}
+    for n in _illuminant_table():
+        forms.setdefault(_canonical(n), []).append(n)
+    return {k: v[0] for k, v in forms.items() if len(v) == 1}
 
 
 @functools.cache

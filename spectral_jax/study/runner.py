@@ -490,72 +490,92 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
 def _reevaluation_todo(g: Group, done: dict) -> list[tuple]:
     """The parameter sets of float32 sweep ``g`` to evaluate in float64: those within
     :data:`REEVALUATE_MARGIN` of its lowest float32 mean (at most :data:`REEVALUATE_MAX`,
-    lowest first), less those done. Chosen by the float32 means (kept as ``mean_f32``), so
-    a resumed run picks the same sets. A set counts as done only when every scenario sharing
-    it has its float64 row (an append torn between them leaves the rest float32); a NaN mean
-    ranks nowhere (it would make the sort and the margin meaningless)."""
-    means = {}
+    lowest first), then any whose float32 mean is below the lowest float64 mean so far (so
+    the sweep's best row is always a float64 one, even where more than REEVALUATE_MAX sets
+    tie within the float32–float64 gap), less those done. Chosen by the float32 means (kept
+    as ``mean_f32``), so a resumed run picks the same sets. A set counts as done only when
+    every scenario sharing it has its float64 row (an append torn between them leaves the
+    rest float32); a NaN mean ranks nowhere (it would make the sort and the margin
+    meaningless)."""
+    means, rows = {}, {}
     for p, ss in g.unique_params.items():
-        rec = done.get((ss[0].name, g.row_label))
-        if rec is not None and "skipped" not in rec:
+        rows[p] = [done.get((s.name, g.row_label)) or {} for s in ss]
+        rec = rows[p][0]
+        if rec and "skipped" not in rec:
             mean = rec.get("mean_f32", rec["mean"])
             if mean == mean:
                 means[p] = mean
     if not means:
         return []
-    ranked = sorted(means, key=means.__getitem__)[:REEVALUATE_MAX]
+    ranked = sorted(means, key=means.__getitem__)
     lowest = means[ranked[0]]
-
-    def float32_left(p) -> bool:
-        recs = (done.get((s.name, g.row_label)) or {} for s in g.unique_params[p])
-        return any(r.get("dtype") == "float32" for r in recs)
-
-    return [p for p in ranked if means[p] <= lowest + REEVALUATE_MARGIN and float32_left(p)]
+    chosen = [p for p in ranked[:REEVALUATE_MAX] if means[p] <= lowest + REEVALUATE_MARGIN]
+    float64 = [r["mean"] for p in means for r in rows[p] if r.get("dtype") == "float64"]
+    if float64:
+        best64 = min(float64)
+        chosen += [p for p in ranked if p not in chosen and means[p] < best64]
+    return [p for p in chosen if any(r.get("dtype") == "float32" for r in rows[p])]
 
 
 def _reevaluate_sweeps(groups: list[Group], ctx: dict, done: dict, ahead: list) -> dict:
     """Float32 sweeps, float64 answers: evaluate each float32 sweep's best sets
-    (:func:`_reevaluation_todo`) again in float64 and replace their rows (with their per-pair
-    ΔE). Returns what run.json records: how many sets, and the largest float32–float64 gap
-    of a mean among them (this run's sets)."""
-    count, gap = 0, 0.0
+    (:func:`_reevaluation_todo`, until it has none left) again in float64 and replace their
+    rows (with their per-pair ΔE). Returns what run.json records: the sets evaluated again
+    in this invocation, and over the whole run (resumed ones included) how many sets carry
+    a float64 row with its float32 mean and the largest gap of a mean among them."""
+    now = 0
     for g, future in zip(groups, ahead, strict=True):
         if future is None:
             continue
-        todo = _reevaluation_todo(g, done)
-        if not todo:
-            continue
-        ev, names, records = future.result(), list(ctx["config"].illuminants[g.label]), []
-        for p in todo:
-            t0 = time.perf_counter()
-            try:
-                de = np.asarray(ev.delta_e(dict(p)), dtype=float)
-            except (ValueError, RuntimeError):  # undefined in float64 alone: f32 row stays
-                continue
-            wall = time.perf_counter() - t0
-            stats = {k: v[0] for k, v in summary_statistics_batch(de[None]).items()}
-            for s in g.unique_params[p]:
-                rec = done[(s.name, g.row_label)]  # float64 already after a torn append
-                mean32 = rec.get("mean_f32", rec["mean"])
-                records.append(
-                    {
-                        "config_hash": ctx["hash"],
-                        **_row(s, g.row_label, names, stats, wall),
-                        "dtype": "float64",
-                        "mean_f32": mean32,
-                        "delta_e": de.ravel().tolist(),
-                    }
-                )
-                gap = max(gap, abs(stats["mean"] - mean32))
-            count += 1
-        append_jsonl(ctx["out"] / PARTIAL, records)
-        done.update({(r["name"], r["label"]): r for r in records})
+        failed: set = set()
+        while todo := [p for p in _reevaluation_todo(g, done) if p not in failed]:
+            now += _reevaluate(g, ctx, done, future.result(), todo, failed)
+    again = [  # (group, set, row) of every float64 row re-evaluated from a float32 one
+        (i, p, rec)
+        for i, g in enumerate(groups)
+        if _swept32(g, ctx)
+        for p, ss in g.unique_params.items()
+        for rec in (done.get((s.name, g.row_label)) or {} for s in ss)
+        if "mean_f32" in rec
+    ]
     return {
-        "reevaluated_sets": count,
-        "max_mean_gap": gap if count else None,
+        "reevaluated_sets": len({(i, p) for i, p, _ in again}),
+        "reevaluated_now": now,
+        "max_mean_gap": max((abs(r["mean"] - r["mean_f32"]) for *_, r in again), default=None),
         "margin": REEVALUATE_MARGIN,
         "max_sets": REEVALUATE_MAX,
     }
+
+
+def _reevaluate(g: Group, ctx: dict, done: dict, ev, todo: list, failed: set) -> int:
+    """Evaluate ``todo`` of sweep ``g`` in float64 with ``ev`` and replace their rows;
+    returns how many sets. A set that fails in float64 alone joins ``failed`` and keeps its
+    float32 rows."""
+    names, records, count = list(ctx["config"].illuminants[g.label]), [], 0
+    for p in todo:
+        t0 = time.perf_counter()
+        try:
+            de = np.asarray(ev.delta_e(dict(p)), dtype=float)
+        except (ValueError, RuntimeError):
+            failed.add(p)
+            continue
+        wall = time.perf_counter() - t0
+        stats = {k: v[0] for k, v in summary_statistics_batch(de[None]).items()}
+        for s in g.unique_params[p]:
+            rec = done[(s.name, g.row_label)]  # float64 already after a torn append
+            records.append(
+                {
+                    "config_hash": ctx["hash"],
+                    **_row(s, g.row_label, names, stats, wall),
+                    "dtype": "float64",
+                    "mean_f32": rec.get("mean_f32", rec["mean"]),
+                    "delta_e": de.ravel().tolist(),
+                }
+            )
+        count += 1
+    append_jsonl(ctx["out"] / PARTIAL, records)
+    done.update({(r["name"], r["label"]): r for r in records})
+    return count
 
 
 def _ordered_rows(scenarios: list[Scenario], config: StudyConfig, done: dict) -> list[dict]:
