@@ -18,7 +18,7 @@ import numpy as np
 from ..filters import extent_to_radius
 from ..filters._spec import THESIS_GRID  # noqa: F401 - the thesis's resolution, re-exported
 from ._objective import Objective
-from ._result import TuneResult, finish
+from ._result import TuneResult, compile_clock, finish
 
 
 def axis(start: float, stop: float, step: float) -> np.ndarray:
@@ -74,25 +74,19 @@ def timed_batch(
     objective: Objective, points: np.ndarray, chunk: int = 64, block: int = 2048
 ) -> tuple[np.ndarray, float, float]:
     """Objective at ``points`` in blocks of ``block`` (each padded to that size, so one
-    compiled program), with (values, warm wall time, estimated compile time): compile =
-    first block's time − a warm block's time (the mean of the others; with a single block a
-    warm repeat, not counted, is timed)."""
+    compiled program), with (values, wall time less compilation, compile time): the seconds
+    this thread spent tracing, lowering and compiling (:func:`~._result.compile_clock`), so
+    a grid of one block needs no warm repeat to tell the two apart."""
     block = int(min(block, len(points)))
-    values, times = [], []
-    for i in range(0, len(points), block):
-        t0 = time.perf_counter()
-        values.append(objective.value_batch(points[i : i + block], chunk=chunk, block=block))
-        times.append(time.perf_counter() - t0)
-    if len(times) > 1:
-        warm = float(np.mean(times[1:]))
-    else:
-        saved = dict(objective.counts)
-        t0 = time.perf_counter()
-        objective.value_batch(points[:block], chunk=chunk, block=block)
-        warm = time.perf_counter() - t0
-        objective.counts.update(saved)
-    compile_s = max(0.0, times[0] - warm)
-    return np.concatenate(values), sum(times) - compile_s, compile_s
+    values = []
+    t0 = time.perf_counter()
+    with compile_clock() as clock:
+        for i in range(0, len(points), block):
+            part = points[i : i + block]
+            values.append(objective.value_batch(part, chunk=chunk, block=block))
+    total = time.perf_counter() - t0
+    compile_s = min(clock[0], total)
+    return np.concatenate(values), total - compile_s, compile_s
 
 
 #: Grid size from which ``sweep_dtype="auto"`` sweeps in float32 (PS16 under F: ~0.08 ms

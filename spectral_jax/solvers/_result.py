@@ -3,6 +3,7 @@ start points, the on-bound test and the final re-evaluation."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import threading
 import time
@@ -247,6 +248,41 @@ def _signature(args) -> tuple:
 
 _LOCK = threading.Lock()
 _IN_FLIGHT: dict = {}
+
+#: JAX's monitoring events of a compilation (trace, lowering, XLA compile; jax._src.dispatch).
+_COMPILE_EVENTS = frozenset(
+    {
+        "/jax/core/compile/jaxpr_trace_duration",
+        "/jax/core/compile/jaxpr_to_mlir_module_duration",
+        "/jax/core/compile/backend_compile_duration",
+    }
+)
+_CLOCK = threading.local()
+
+
+def _on_event(event: str, duration: float, **_) -> None:
+    clock = getattr(_CLOCK, "seconds", None)
+    if clock is not None and event in _COMPILE_EVENTS:
+        clock[0] += duration
+
+
+jax.monitoring.register_event_duration_secs_listener(_on_event)
+
+
+@contextlib.contextmanager
+def compile_clock():
+    """Seconds this thread spends tracing, lowering and compiling programs inside the block,
+    from JAX's monitoring events: ``with compile_clock() as c: …; c[0]``. Compilations in
+    other threads (a study's compile-ahead pool) are not counted; nested clocks add theirs
+    to the enclosing one."""
+    outer, seconds = getattr(_CLOCK, "seconds", None), [0.0]
+    _CLOCK.seconds = seconds
+    try:
+        yield seconds
+    finally:
+        _CLOCK.seconds = outer
+        if outer is not None:
+            outer[0] += seconds[0]
 
 
 def compiled(key, jitted, *args, options: Mapping | None = None):
