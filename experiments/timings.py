@@ -1,6 +1,6 @@
 """Measure the wall times the README quotes, in one run, with the machine they ran on.
 
-    python experiments/timings.py [--write] [--skip-thesis]
+    python experiments/timings.py [--write] [--skip-thesis] [--rounds N]
 
 Each figure is a fresh process (what a user waits for):
 
@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -67,42 +68,54 @@ def _run(config: str, out: Path, *extra: str, env=None):
     return wall, load
 
 
-def measure(skip_thesis: bool) -> list[tuple[str, str, str]]:
+def measure(skip_thesis: bool) -> list[tuple[str, float, str, str]]:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         w, load = _run("configs/quickstart.yaml", tmp / "q-cold", "--no-cache")
-        rows.append(("quickstart cold (`--no-cache`)", f"{w:.1f} s", load))
+        rows.append(("quickstart cold (`--no-cache`)", w, f"{w:.1f} s", load))
         env = {**os.environ, "SPECTRAL_JAX_CACHE_DIR": str(tmp / "cache")}
         _run("configs/quickstart.yaml", tmp / "q-fill", env=env)
         w, load = _run("configs/quickstart.yaml", tmp / "q-warm", env=env)
-        rows.append(("quickstart warm (cache filled by an identical run)", f"{w:.1f} s", load))
+        rows.append(("quickstart warm (cache filled by an identical run)", w, f"{w:.1f} s", load))
         if not skip_thesis:
             w, load = _run("configs/thesis_filters.yaml", tmp / "t-cold", "--no-cache")
-            rows.append(("thesis_filters cold (`--no-cache`)", f"{w:.1f} s", load))
+            rows.append(("thesis_filters cold (`--no-cache`)", w, f"{w:.1f} s", load))
         wall, load, out = _timed([sys.executable, "-c", FIRST_TUNE])
         tune_s, compile_s, solve_s, mean, setup_s = out.split()
         rows.append(
             (
                 "first BFGS `tune` (6 starts, PS16 Mitchell, F), fresh process",
+                float(tune_s),
                 f"{tune_s} s (compile {compile_s} s, solve {solve_s} s; mean ΔE00 {mean}; "
                 f"imports + Evaluator {setup_s} s)",
                 load,
             )
         )
         wall, load, _ = _timed([*CLI, "--help"])
-        rows.append(("`spectral-jax --help`", f"{wall:.2f} s", load))
+        rows.append(("`spectral-jax --help`", wall, f"{wall:.2f} s", load))
         bad = tmp / "bad.yaml"
         bad.write_text("name: x\nreflectances: builtin\nilluminants: [A]\nscenarioz: []\n")
         wall, load, _ = _timed([*CLI, "run", str(bad), "--out", str(tmp / "b")], expect=2)
-        rows.append(("bad top-level key (exit 2)", f"{wall:.2f} s", load))
+        rows.append(("bad top-level key (exit 2)", wall, f"{wall:.2f} s", load))
         bad.write_text(
             "name: x\nreflectances: builtin\nilluminants: [A]\n"
             "scenarios:\n  - {name: a, method: PS, samples: 8, filtr: null}\n"
         )
         wall, load, _ = _timed([*CLI, "run", str(bad), "--out", str(tmp / "b")], expect=2)
-        rows.append(("bad key inside a scenario (exit 2)", f"{wall:.2f} s", load))
+        rows.append(("bad key inside a scenario (exit 2)", wall, f"{wall:.2f} s", load))
     return rows
+
+
+def _row(same: tuple) -> str:
+    """One table row from every round's (label, seconds, text, load) of one figure."""
+    label = same[0][0]
+    if len(same) == 1:
+        return f"| {label} | {same[0][2]} | {same[0][3]} |"
+    median = statistics.median(r[1] for r in same)
+    texts = "; ".join(f"round {i + 1}: {r[2]}" for i, r in enumerate(same))
+    loads = "; ".join(r[3] for r in same)
+    return f"| {label} | median {median:.2f} s ({texts}) | {loads} |"
 
 
 def machine() -> str:
@@ -121,19 +134,30 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="write docs/timings.md")
     ap.add_argument("--skip-thesis", action="store_true", help="leave out thesis_filters")
+    ap.add_argument(
+        "--rounds", type=int, default=1, help="measure everything this many times (noisy VMs)"
+    )
     args = ap.parse_args()
-    rows = measure(args.skip_thesis)
+    rounds = [measure(args.skip_thesis) for _ in range(max(1, args.rounds))]
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    command = "python experiments/timings.py --write" + (
+        f" --rounds {len(rounds)}" if len(rounds) > 1 else ""
+    )
     lines = [
         "# Measured wall times",
         "",
-        f"`python experiments/timings.py --write` on {machine()}, {stamp}; float64. Load",
-        "average (1/5/15 min) before → after each run: above ~1 the machine was shared and",
-        "the figure is inflated.",
+        f"`{command}` on {machine()}, {stamp}; float64. Load average (1/5/15 min) before →",
+        "after each run: above ~1 the machine was shared and the figure is inflated."
+        + (
+            f" Each figure was measured {len(rounds)} times, one round after the other: the"
+            " median, then every round's figure and load."
+            if len(rounds) > 1
+            else ""
+        ),
         "",
         "| what | wall time | load average |",
         "| --- | --- | --- |",
-        *[f"| {a} | {b} | {c} |" for a, b, c in rows],
+        *[_row(same) for same in zip(*rounds, strict=True)],
         "",
     ]
     text = "\n".join(lines)
