@@ -497,24 +497,33 @@ def _reevaluation_todo(g: Group, done: dict) -> list[tuple]:
     every scenario sharing it has its float64 row (an append torn between them leaves the
     rest float32); a NaN mean ranks nowhere (it would make the sort and the margin
     meaningless)."""
-    means, rows = {}, {}
-    for p, ss in g.unique_params.items():
-        rows[p] = [done.get((s.name, g.row_label)) or {} for s in ss]
-        rec = rows[p][0]
-        if rec and "skipped" not in rec:
-            mean = rec.get("mean_f32", rec["mean"])
-            if mean == mean:
-                means[p] = mean
-    if not means:
+    label, sets, means, float64 = g.row_label, [], [], []
+    for p, ss in g.unique_params.items():  # one look-up per set: a sweep has 10⁴ of them
+        rec = done.get((ss[0].name, label))
+        if rec is None or "skipped" in rec:
+            continue
+        mean = rec.get("mean_f32", rec["mean"])
+        if mean == mean:
+            sets.append(p)
+            means.append(mean)
+        if rec.get("dtype") == "float64":
+            float64.append(rec["mean"])
+    if not sets:
         return []
-    ranked = sorted(means, key=means.__getitem__)
-    lowest = means[ranked[0]]
-    chosen = [p for p in ranked[:REEVALUATE_MAX] if means[p] <= lowest + REEVALUATE_MARGIN]
-    float64 = [r["mean"] for p in means for r in rows[p] if r.get("dtype") == "float64"]
+    means = np.asarray(means)
+    order = np.argsort(means, kind="stable")  # by index: set tuples are slow to hash
+    top = order[:REEVALUATE_MAX]
+    chosen = top[means[top] <= means[order[0]] + REEVALUATE_MARGIN].tolist()
     if float64:
-        best64 = min(float64)
-        chosen += [p for p in ranked if p not in chosen and means[p] < best64]
-    return [p for p in chosen if any(r.get("dtype") == "float32" for r in rows[p])]
+        taken = np.zeros(len(sets), bool)
+        taken[chosen] = True
+        chosen += order[(means[order] < min(float64)) & ~taken[order]].tolist()
+
+    def float32_left(p) -> bool:
+        rows = (done.get((s.name, label)) or {} for s in g.unique_params[p])
+        return any(r.get("dtype") == "float32" for r in rows)
+
+    return [sets[i] for i in chosen if float32_left(sets[i])]
 
 
 def _reevaluate_sweeps(groups: list[Group], ctx: dict, done: dict, ahead: list) -> dict:
