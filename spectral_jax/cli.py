@@ -231,6 +231,7 @@ def _run(args: argparse.Namespace) -> int:
             force=args.force,
             progress=not args.no_progress,
             config_path=args.config,
+            figure_worker=True,
         )
     except (ConfigError, ValueError, OSError) as e:  # one line naming the culprit
         return _error(e)

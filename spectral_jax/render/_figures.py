@@ -120,7 +120,7 @@ def checker_figure(result: Mapping, section: Mapping, path: Path) -> Path:
     fig.text(
         0.5, 0.005, "\n".join(textwrap.wrap(caption, 150)), ha="center", va="bottom", fontsize=8
     )
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.set_layout_engine("tight", rect=(0, 0.06, 1, 1))
     save_png(fig, path, 110)
     return path
 
@@ -164,7 +164,7 @@ def bars_figure(result: Mapping, section: Mapping, path: Path) -> Path:
         "different pipeline)",
         fontsize=10,
     )
-    fig.tight_layout()
+    fig.set_layout_engine("tight")
     save_png(fig, path, 100)
     return path
 

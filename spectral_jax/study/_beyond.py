@@ -249,7 +249,7 @@ def wavelength_figure(names, spectra, rows, path: pathlib.Path, title: str) -> p
         ax.text(782, y, label, va="center", fontsize=7)
     ax.set(xlabel="wavelength (nm)", ylabel="relative power", title=title, xlim=(375, 860))
     ax.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
+    fig.set_layout_engine("tight")
     save_png(fig, path, 120)
     return path
 
@@ -276,7 +276,7 @@ def radius_sweep_figure(
     ax.set(xlabel="radius r (target spacings)", ylabel="mean ΔE00", title=title)
     ax.set_yscale("log")
     ax.legend(fontsize=8)
-    fig.tight_layout()
+    fig.set_layout_engine("tight")
     save_png(fig, path, 120)
     return path, best
 

@@ -76,10 +76,20 @@ def atomic_write_with(path: str | Path, write: Callable[[IO[bytes]], None]) -> N
 
 
 def save_png(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Write a matplotlib figure as PNG atomically and close it."""
-    atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+    """Write a matplotlib figure as PNG atomically and close it. Inside
+    :func:`~._painter.painting` the path is claimed here and the figure laid out and saved
+    by the painter's worker process (wait for it before relying on the file)."""
     import matplotlib.pyplot as plt
 
+    from ._painter import PAINTER
+
+    painter = PAINTER.get()
+    if painter is not None:
+        _guard(Path(path))
+        if painter.submit(fig, Path(path), dpi):
+            plt.close(fig)
+            return Path(path)
+    atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
     plt.close(fig)
     return Path(path)
 

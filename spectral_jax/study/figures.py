@@ -85,7 +85,7 @@ def box_plot(headline: list[Mapping], pairs: Mapping, label: str, path: Path) ->
     ax.set_ylabel("ΔE00 (whiskers 2.5–97.5 %, ▲ mean)")
     ax.set_title(f"ΔE00 distribution per scenario — {label}")
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
+    fig.set_layout_engine("tight")  # laid out when saved (by the painter)
     return save_png(fig, path)
 
 
@@ -128,19 +128,15 @@ def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) ->
         ax.set_xlabel("x (target sample spacings)")
         ax.axhline(0, color="k", lw=0.5)
         ax.legend(fontsize=6)
-    fig.tight_layout()
+    fig.set_layout_engine("tight")  # laid out when saved (by the painter)
     return save_png(fig, path)
 
 
 def _plain_log_labels(minor: bool = False):
     """Log-axis tick labels as plain numbers (``0.6``, ``20``) instead of ``6×10⁻¹``."""
-    from matplotlib.ticker import LogFormatter
+    from ._mpl import plain_log_labels
 
-    class Plain(LogFormatter):
-        def __call__(self, x, pos=None):  # label where LogFormatter would, as %.3g
-            return f"{x:.3g}" if super().__call__(x, pos) else ""
-
-    return Plain(labelOnlyBase=False, minor_thresholds=(2, 0.5) if minor else (2, 0.4))
+    return plain_log_labels(minor)
 
 
 def extent_sweep(
@@ -206,7 +202,7 @@ def extent_sweep(
     extra = 0.25 * -(-len(names) // ncol) + 0.2
     fig.set_size_inches(w, h + extra)
     fig.legend(handles, names, loc="lower center", ncol=ncol, fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, extra / (h + extra), 1, 1))
+    fig.set_layout_engine("tight", rect=(0, extra / (h + extra), 1, 1))
     return save_png(fig, path)
 
 

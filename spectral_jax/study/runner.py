@@ -50,6 +50,7 @@ from ._io import (
     repair_jsonl,
 )
 from ._outdir import Manifest, RunDirError, RunLock, check_out_path, remove_stale_temps
+from ._painter import PAINTER, painting
 from ._schema import StudyConfig, thaw
 from .config import config_hash, load_config, validate_config
 from .scenarios import Group, Scenario, expand_scenarios, plan_groups, row_label
@@ -717,6 +718,7 @@ def run_study(
     base_dir: str | Path = ".",
     limits: Mapping[str, float] | None = None,
     config_path: str | Path | None = None,
+    figure_worker: bool = False,
 ) -> RunResult:
     """Run a config: a YAML path, a parsed mapping (CSV paths relative to ``base_dir``) or
     a typed :class:`~._schema.StudyConfig` as :func:`~.config.validate_config` returns it.
@@ -728,7 +730,9 @@ def run_study(
     another config's results (and not ``force``) or a foreign file at an output name.
     ``run.json``'s ``state`` is ``running``, then ``finished``, ``interrupted`` or
     ``failed``. ``limits`` raise the caps of :mod:`spectral_jax._limits`; ``config_path``
-    is the YAML file a typed config was read from (recorded in run.json).
+    is the YAML file a typed config was read from (recorded in run.json). ``figure_worker``
+    (the CLI's default) lays out and saves the figures in a worker process
+    (:mod:`._painter`) while the run writes its other files: the same files, sooner.
     """
     t_start = time.perf_counter()
     cfg, path = _load(config, base_dir, limits)
@@ -754,7 +758,8 @@ def run_study(
             "finished": None,
         }
         try:
-            return _run_locked(cfg, digest, out, done, meta, progress, t_start)
+            with painting(figure_worker):
+                return _run_locked(cfg, digest, out, done, meta, progress, t_start)
         except BaseException as e:
             state = "interrupted" if isinstance(e, KeyboardInterrupt | SystemExit) else "failed"
             meta |= {"state": state, "stopped": _now(), "error": str(e)[:500] or type(e).__name__}
@@ -823,6 +828,8 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
         "eval_wall_s": time.perf_counter() - t_start,  # up to the final files
     }
     _write_outputs(ctx, scenarios, rows, _pairs(scenarios, done), opt, meta)
+    if (painter := PAINTER.get()) is not None:
+        painter.wait()  # every figure on disk before the run calls itself finished
     meta |= {"state": "finished", "finished": _now(), "wall_s": time.perf_counter() - t_start}
     atomic_write_json(out / "run.json", {**meta, "config": cfg.to_dict()})
     evaluated = meta["evaluated_rows"]

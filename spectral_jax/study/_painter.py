@@ -1,0 +1,108 @@
+"""Figures saved by a worker process while the run goes on.
+
+Laying out and rasterising a PNG (matplotlib's ``tight_layout`` and Agg ``savefig``) is
+two thirds of a figure's cost and holds the GIL: ``thesis_filters.yaml`` spent 3.8 s of
+its outputs on six figures, one core, while the other core idled. A :class:`Painter`
+takes each figure as built (its artists, pickled: a few ms) and a spawned worker process
+lays it out and saves it, so the run writes its CSV, JSON and report meanwhile.
+
+The run directory's bookkeeping stays in the run's process: :func:`~._io.save_png` claims
+the path (the manifest's write guard) before the figure goes to the worker, and the run
+waits for every figure (:meth:`Painter.wait`, re-raising a worker's error) before it calls
+itself finished. A figure that does not pickle, or a worker that died, is saved in-process
+instead: the same file either way.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import pickle
+from collections.abc import Iterator
+from pathlib import Path
+
+#: The painter :func:`~._io.save_png` hands figures to (None: save in-process).
+PAINTER: contextvars.ContextVar[Painter | None] = contextvars.ContextVar(
+    "spectral_jax_painter", default=None
+)
+
+
+def _warm() -> None:
+    """Worker start-up: import matplotlib while the run is still evaluating."""
+    import matplotlib.pyplot  # noqa: F401
+
+    from . import _mpl  # noqa: F401
+
+
+def save_pickled(blob: bytes, path: str, dpi: int) -> str:
+    """Unpickle a figure and save it as PNG atomically (what the worker runs)."""
+    import matplotlib.pyplot as plt
+
+    from ._io import atomic_write_with
+
+    fig = pickle.loads(blob)
+    try:
+        atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+    finally:
+        plt.close(fig)
+    return path
+
+
+class Painter:
+    """One spawned worker process that saves pickled figures in submission order."""
+
+    def __init__(self):
+        self._pool = None  # started by the first figure: not while the run compiles
+        self._jobs: list[tuple[bytes, str, int, object]] = []
+
+    def _started(self):
+        if self._pool is None:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(
+                1, mp_context=multiprocessing.get_context("spawn"), initializer=_warm
+            )
+        return self._pool
+
+    def submit(self, fig, path: Path, dpi: int) -> bool:
+        """Queue ``fig`` for ``path``; False (nothing queued) when it does not pickle."""
+        try:
+            blob = pickle.dumps(fig, protocol=pickle.HIGHEST_PROTOCOL)
+            future = self._started().submit(save_pickled, blob, str(path), dpi)
+        except Exception:  # an artist holding a closure, no processes here…: in-process
+            return False
+        self._jobs.append((blob, str(path), dpi, future))
+        return True
+
+    def wait(self) -> None:
+        """Block until every queued figure is saved; a worker's exception is raised here. A
+        figure the worker could not take (the process died) is saved in-process."""
+        from concurrent.futures.process import BrokenProcessPool
+
+        jobs, self._jobs = self._jobs, []
+        for blob, path, dpi, future in jobs:
+            try:
+                future.result()
+            except BrokenProcessPool:
+                save_pickled(blob, path, dpi)
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+@contextlib.contextmanager
+def painting(enabled: bool = True) -> Iterator[Painter | None]:
+    """Within the block :func:`~._io.save_png` hands figures to a worker process (when
+    ``enabled``; started by the first figure; in-process where none starts). Call
+    :meth:`Painter.wait` before relying on the files; on an exception the queued figures
+    are dropped with the worker."""
+    painter = Painter() if enabled else None
+    token = PAINTER.set(painter)
+    try:
+        yield painter
+    finally:
+        PAINTER.reset(token)
+        if painter is not None:
+            painter.close()
