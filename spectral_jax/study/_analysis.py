@@ -30,17 +30,27 @@ def _defaults(method: str) -> dict[str, Any]:
     return {f.name: f.default for f in dataclasses.fields(cls)}
 
 
+_FILTER_PARAM_SET = frozenset(FILTER_PARAMS)
+
+
 def variant(row: Mapping[str, Any], drop: Iterable[str] = ()) -> str:
     """Options of a row other than filter parameters and defaults, as ``k=v`` ("" if none)."""
-    drop = set(drop) | set(FILTER_PARAMS)
-    defaults = _defaults(row["method"])
+    params, white, drop = row["params"], row.get("white", "reference"), tuple(drop)
+    items = tuple((k, v) for k, v in params.items() if k not in _FILTER_PARAM_SET)
+    try:  # asked ~7× per row of 10⁵-row sweeps, which share a few option sets
+        return _variant(row["method"], white, items, drop)
+    except TypeError:  # an unhashable option value (a list of wavelengths)
+        return _variant.__wrapped__(row["method"], white, items, drop)
+
+
+@functools.lru_cache(maxsize=4096)
+def _variant(method: str, white: str, items: tuple, drop: tuple) -> str:
+    defaults = _defaults(method)
     parts = [
-        f"{k}={v}"
-        for k, v in row["params"].items()
-        if k not in drop and (k not in defaults or defaults[k] != v)
+        f"{k}={v}" for k, v in items if k not in drop and (k not in defaults or defaults[k] != v)
     ]
-    if row.get("white", "reference") != "reference":
-        parts.append(f"white={row['white']}")
+    if white != "reference":
+        parts.append(f"white={white}")
     return ",".join(parts)
 
 
@@ -214,7 +224,8 @@ def label_classes(rows: Iterable[Mapping]) -> dict[str, str | None]:
     """Label → thesis class of its rows' illuminants (first row of each label)."""
     out: dict[str, str | None] = {}
     for r in rows:
-        out.setdefault(r["label"], thesis_class(r))
+        if r["label"] not in out:
+            out[r["label"]] = thesis_class(r)
     return out
 
 

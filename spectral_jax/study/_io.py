@@ -110,8 +110,39 @@ def safe_file_stem(text: str, max_len: int = 60) -> str:
 
 # One encoder each, built once: ``json.dumps`` with options builds a new one per call,
 # a third of the cost of a 10⁵-row sweep's rows.
-_ROW_JSON = json.JSONEncoder(ensure_ascii=False, default=str)
 _COMPACT_JSON = json.JSONEncoder(separators=(",", ":"))
+_ORJSON_OPTIONS = ("OPT_SERIALIZE_NUMPY", "OPT_NON_STR_KEYS")
+
+
+def _finite(obj: Any) -> bool:
+    """No NaN or infinity anywhere in ``obj`` (dicts, lists and tuples of JSON values)."""
+    if isinstance(obj, float):
+        return obj - obj == 0
+    if isinstance(obj, dict):
+        return all(map(_finite, obj.values()))
+    if isinstance(obj, list | tuple):
+        if all(type(x) is float for x in obj):  # a ΔE list: one sum in C (NaN if any is
+            total = sum(obj)  # not finite; an overflow to inf only costs the slow encoder)
+            return total - total == 0
+        return all(map(_finite, obj))
+    return True
+
+
+def json_lines(records: Sequence[Mapping[str, Any]], sep: bytes = b"\n") -> bytes:
+    """Each record as one compact JSON text, joined by ``sep`` (UTF-8).
+
+    orjson (8× faster than the standard library on a sweep's 10⁵ rows) unless a value is
+    NaN or infinite, which orjson would write as ``null``: then the standard encoder's
+    ``NaN``/``Infinity``, which every reader here parses back."""
+    import orjson
+
+    if all(map(_finite, records)):
+        opts = 0
+        for name in _ORJSON_OPTIONS:
+            opts |= getattr(orjson, name)
+        return sep.join(orjson.dumps(r, default=str, option=opts) for r in records)
+    enc = json.JSONEncoder(separators=(",", ":"), ensure_ascii=False, default=str)
+    return sep.join(enc.encode(dict(r)).encode("utf-8") for r in records)
 
 
 def atomic_write_json(path: str | Path, obj: Any) -> None:
@@ -121,10 +152,12 @@ def atomic_write_json(path: str | Path, obj: Any) -> None:
 
 def atomic_write_rows_json(path: str | Path, head: Mapping[str, Any], rows: list) -> None:
     """``{**head, "rows": [...]}`` with one compact row per line (sweeps have 10⁵ rows)."""
-    parts = [json.dumps(dict(head), indent=2, ensure_ascii=False, default=str)[:-2]]
-    body = ",\n".join(map(_ROW_JSON.encode, rows))
-    parts.append(f',\n  "rows": [\n{body}\n  ]\n}}\n')
-    atomic_write_text(path, "".join(parts))
+    start = json.dumps(dict(head), indent=2, ensure_ascii=False, default=str)[:-2]
+    body = json_lines(rows, b",\n")
+    with atomic_open(path, "wb") as fh:
+        fh.write(start.encode("utf-8") + b',\n  "rows": [\n')
+        fh.write(body)
+        fh.write(b"\n  ]\n}\n")
 
 
 def csv_text(rows: Iterable[Mapping[str, Any]], columns: Sequence[str]) -> str:
@@ -169,9 +202,10 @@ _CELL: dict[type, Callable[[Any], str]] = {
 
 def append_jsonl(path: str | Path, records: Iterable[Mapping[str, Any]]) -> None:
     """Append records as JSON lines and fsync, so they survive a crash right after."""
-    text = "".join(_COMPACT_JSON.encode(r) + "\n" for r in records)
+    records = list(records)
+    text = json_lines(records) + b"\n" if records else b""
     _guard(Path(path))
-    with open(path, "a", encoding="utf-8") as fh:
+    with open(path, "ab") as fh:
         fh.write(text)
         fh.flush()
         os.fsync(fh.fileno())

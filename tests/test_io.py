@@ -1,0 +1,32 @@
+"""JSON lines and rows (study._io.json_lines: orjson, the standard encoder for NaN/inf)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from spectral_jax.study._io import append_jsonl, atomic_write_rows_json, json_lines, read_jsonl
+
+
+def test_json_lines_round_trip_as_the_standard_library_reads_it():
+    rows = [
+        {"mean": np.float64(0.1) * 3, "q": 1e-300, "big": 1.7e308, "n": 1026, "s": "Δé/€"},
+        {"delta_e": [0.5, 2.0 / 3.0, 12345.678], "params": {"b": -1.0, "c": 0.5}, "x": None},
+    ]
+    lines = json_lines(rows).split(b"\n")
+    assert [json.loads(line) for line in lines] == json.loads(json.dumps(rows, default=float))
+    assert json.loads(lines[0])["mean"] == float(np.float64(0.1) * 3)  # every bit kept
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
+def test_json_lines_keeps_nan_and_inf_where_orjson_would_write_null(bad, tmp_path):
+    for rec in ({"mean": bad}, {"delta_e": [1.0, bad, 2.0]}, {"params": {"b": bad}}):
+        back = json.loads(json_lines([rec]))
+        value = json.dumps(back)
+        assert "null" not in value and ("NaN" in value or "Infinity" in value)
+    append_jsonl(tmp_path / "p.jsonl", [{"mean": 1.0}, {"mean": bad}])
+    got = read_jsonl(tmp_path / "p.jsonl")
+    assert got[0] == {"mean": 1.0} and np.isnan(got[1]["mean"]) == np.isnan(bad)
+    atomic_write_rows_json(tmp_path / "r.json", {"metadata": {}}, [{"mean": bad}, {"mean": 2.0}])
+    rows = json.loads((tmp_path / "r.json").read_text())["rows"]
+    assert rows[1] == {"mean": 2.0} and str(rows[0]["mean"]) == str(bad)
