@@ -200,6 +200,28 @@ def test_batch_chunks_equal_single_means(evaluators):
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
 
 
+def test_delta_e_once_equals_delta_e_compiled_once_for_every_kind(evaluators):
+    """The few-calls program (XLA optimisation level 0 on CPU) is the same arithmetic:
+    equal to delta_e to ~1e-15 relative; one trace and one executable for every kind and
+    parameter value; an undefined filter is an error, not a number."""
+    from spectral_jax._compiled import _EXECUTABLES
+
+    ev, lanczos = evaluators("mitchell"), evaluators("lanczos")
+    start = {"radius": 2.5, "b": -1.0, "c": 0.5}
+    ev.delta_e_once(start), ev.delta_e(start), lanczos.delta_e_once({"radius": 2.5})  # compiles
+    lanczos.mean({"radius": 2.5})
+    before, programs = delta_e_traces(), len(_EXECUTABLES)
+    for v in ((2.0, 0.0, 0.3), (3.3, 0.7, -0.2)):
+        p = _p(("radius", "b", "c"), v)
+        once, full = np.asarray(ev.delta_e_once(p)), np.asarray(ev.delta_e(p))
+        np.testing.assert_allclose(once, full, rtol=1e-13, atol=0)
+    once = float(np.mean(np.asarray(lanczos.delta_e_once({"radius": 1.5}))))
+    assert once == pytest.approx(float(lanczos.mean({"radius": 1.5})), rel=1e-13)
+    assert delta_e_traces() == before and len(_EXECUTABLES) == programs
+    with pytest.raises(Exception, match="outside|domain|support"):
+        ev.delta_e_once({"radius": -1.0, "b": 0.0, "c": 0.0})
+
+
 # -- errors --------------------------------------------------------------------------------------
 def test_error_messages(builtin):
     with pytest.raises(ValueError, match=r"unknown illuminant 'FL99'.*valid names: .*FL11"):

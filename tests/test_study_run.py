@@ -351,7 +351,7 @@ def test_reevaluation_finishes_a_set_shared_by_scenarios_after_a_torn_append(tmp
     }
     assert runner_mod._reevaluation_todo(g, done) == [(("radius", 1.0),), (("radius", 2.0),)]
     float64_means = {1.0: 1.0002, 2.0: 1.0006}
-    ev = SimpleNamespace(delta_e=lambda p: np.full((2, 3), float64_means[p["radius"]]))
+    ev = SimpleNamespace(delta_e_once=lambda p: np.full((2, 3), float64_means[p["radius"]]))
     ctx = {
         "config": SimpleNamespace(illuminants={"F": ("FL2", "FL11")}),
         "hash": "h",
@@ -382,7 +382,7 @@ def test_reevaluation_keeps_going_until_the_best_row_is_float64(tmp_path):
     ]
     g = Group("ohta24", "F", "F", (), scen)
     done = {(s.name, "F"): {"dtype": "float32", "mean": 1.0 + 1e-6 * i} for i, s in enumerate(scen)}
-    ev = SimpleNamespace(delta_e=lambda p: np.full((2, 3), 1.0 + 1e-6 * p["radius"] + 2e-5))
+    ev = SimpleNamespace(delta_e_once=lambda p: np.full((2, 3), 1.0 + 1e-6 * p["radius"] + 2e-5))
     ctx = {
         "config": SimpleNamespace(illuminants={"F": ("FL2", "FL11")}),
         "hash": "h",

@@ -90,6 +90,19 @@ delta_e_program = eqx.debug.assert_max_traces(delta_e_from, max_traces=None)
 _delta_e = jax.jit(delta_e_program, static_argnums=(0, 1))
 
 
+#: XLA options of :meth:`Evaluator.delta_e_once` (CPU): LLVM optimisation level 0 compiles
+#: PS16 Mitchell's single-set program in 0.73 s instead of 1.21 s and runs it in 1.25 ms
+#: instead of 0.47 (2-core CPU, F, 342 reflectances): the better trade for a program asked a
+#: handful of times (a float32 sweep's float64 re-evaluations, a group of one set).
+ONCE_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
+
+
+@functools.cache
+def _single_program(rep: Representation, white: str):
+    """:func:`delta_e_program` with its static arguments bound, for ahead-of-time compiling."""
+    return jax.jit(functools.partial(delta_e_program, rep, white))
+
+
 def delta_e_traces() -> int:
     """How often the evaluations (single and batched) have been traced (``equinox.debug``)."""
     return eqx.debug.get_num_traces(delta_e_program)
@@ -447,6 +460,22 @@ class Evaluator(eqx.Module):
         """ΔE00 (I, K) for one parameter set (dict of scalars; ``{}`` for none)."""
         params = self._canonical(params or {})
         return _delta_e(self.core_rep, self.white, params, self.arrays)
+
+    def delta_e_once(self, params: Mapping | None = None):
+        """:meth:`delta_e` from a program compiled for a few calls (:data:`ONCE_COMPILER_OPTIONS`
+        on CPU: ~40 % less compile time, ~2.5× the run time), shared across threads; equal
+        to :meth:`delta_e` to ~1e-15 relative in float64 (another compilation of the same
+        arithmetic). Traced parameters go to :meth:`delta_e`."""
+        from .._compiled import compiled
+
+        params = self._canonical(params or {})
+        if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params)):
+            return _delta_e(self.core_rep, self.white, params, self.arrays)
+        options = ONCE_COMPILER_OPTIONS if jax.default_backend() == "cpu" else {}
+        program = _single_program(self.core_rep, self.white)
+        key = ("delta_e_once", self.core_rep, self.white)
+        exe, _ = compiled(key, program, params, self.arrays, options=options)
+        return exe(params, self.arrays)
 
     def mean(self, params: Mapping | None = None):
         return jnp.mean(self.delta_e(params))

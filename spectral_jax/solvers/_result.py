@@ -6,13 +6,13 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import threading
-import time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import jax
 import numpy as np
 
+from .._compiled import compiled as _compiled
 from ._objective import Objective
 
 #: A free parameter within this fraction of its box range of a bound counts as on the bound.
@@ -230,8 +230,6 @@ def finish_starts(
     )
 
 
-_EXECUTABLES: dict = {}
-
 #: XLA options of the programs that compile far longer than they run — a compiled-in solver
 #: loop (``inline=True``, jaxopt): LLVM optimisation level 0 roughly halves their compile
 #: time on CPU for 2–5× their run time (measured on the 2-core CPU, PS16 Mitchell under F,
@@ -240,14 +238,6 @@ _EXECUTABLES: dict = {}
 #: times, and the batched evaluator keep XLA's default level.
 SOLVER_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
 
-
-def _signature(args) -> tuple:
-    leaves, tree = jax.tree.flatten(args)
-    return tree, tuple((np.shape(x), np.dtype(getattr(x, "dtype", type(x))).str) for x in leaves)
-
-
-_LOCK = threading.Lock()
-_IN_FLIGHT: dict = {}
 
 #: JAX's monitoring events of a compilation (trace, lowering, XLA compile; jax._src.dispatch).
 _COMPILE_EVENTS = frozenset(
@@ -286,31 +276,7 @@ def compile_clock():
 
 
 def compiled(key, jitted, *args, options: Mapping | None = None):
-    """AOT-compile ``jitted`` for ``args`` once per (key, shapes) with XLA ``options``
-    (default :data:`SOLVER_COMPILER_OPTIONS`); return it and the seconds this call spent
-    compiling or waiting for another thread's compilation of it (0.0 when it existed).
-
-    Thread-safe: a program compiled ahead in a worker thread (a study's runner does) is
-    compiled once; a caller that needs it meanwhile waits for it.
-    """
-    full = (key, _signature(args))
-    t0, waited = time.perf_counter(), False
-    while True:
-        with _LOCK:
-            if full in _EXECUTABLES:
-                return _EXECUTABLES[full], (time.perf_counter() - t0 if waited else 0.0)
-            pending = _IN_FLIGHT.get(full)
-            if pending is None:
-                _IN_FLIGHT[full] = threading.Event()
-                break
-        waited = True
-        pending.wait()  # the owner finished (or failed: then compile here)
-    try:
-        opts = SOLVER_COMPILER_OPTIONS if options is None else options
-        exe = jitted.lower(*args).compile(dict(opts))
-        with _LOCK:
-            _EXECUTABLES[full] = exe
-    finally:
-        with _LOCK:
-            _IN_FLIGHT.pop(full).set()
-    return exe, time.perf_counter() - t0
+    """:func:`spectral_jax._compiled.compiled` with XLA ``options`` defaulting to
+    :data:`SOLVER_COMPILER_OPTIONS`: (executable, seconds spent compiling or waiting)."""
+    opts = SOLVER_COMPILER_OPTIONS if options is None else options
+    return _compiled(key, jitted, *args, options=opts)

@@ -254,7 +254,7 @@ def _evaluate_batch(ev: Evaluator, param_sets: list[tuple], chunk: int, pad_to: 
     """(ΔE (P, I, K), flags (P,)) for P parameter sets in one ``Evaluator.batch_flagged``
     call (padded to pad_to)."""
     if not param_sets[0]:
-        return np.asarray(ev.delta_e({}))[None], np.zeros(1, bool)
+        return np.asarray(ev.delta_e_once({}))[None], np.zeros(1, bool)
     cols = _columns(param_sets)
     pad = max(0, pad_to - len(param_sets))
     if pad:
@@ -351,7 +351,7 @@ def _warm_group(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Eva
             if first:  # the batched program (one whatever the batch size), else the single
                 ev.batch_flagged(_columns([first]), chunk=ctx["config"].chunk, reduce=None)
             else:
-                ev.delta_e({})
+                ev.delta_e_once({})
     return ev
 
 
@@ -370,7 +370,7 @@ def _warm_reevaluation(g: Group, ctx: dict, first: tuple, compile_program: bool)
     ev = _group_evaluator(g, ctx)
     if compile_program:
         with contextlib.suppress(Exception):
-            ev.delta_e(dict(first))
+            ev.delta_e_once(dict(first))
     return ev
 
 
@@ -565,7 +565,7 @@ def _reevaluate(g: Group, ctx: dict, done: dict, ev, todo: list, failed: set) ->
     for p in todo:
         t0 = time.perf_counter()
         try:
-            de = np.asarray(ev.delta_e(dict(p)), dtype=float)
+            de = np.asarray(ev.delta_e_once(dict(p)), dtype=float)
         except (ValueError, RuntimeError):
             failed.add(p)
             continue
