@@ -55,6 +55,11 @@ class Painter:
         self._pool = None  # started by the first figure: not while the run compiles
         self._jobs: list[tuple[bytes, str, int, object]] = []
 
+    def start(self) -> None:
+        """Start the worker now (it imports matplotlib while the run goes on); idempotent."""
+        with contextlib.suppress(Exception):  # no processes here: figures in-process
+            self._started()
+
     def _started(self):
         if self._pool is None:
             import multiprocessing

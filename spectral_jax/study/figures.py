@@ -104,11 +104,24 @@ def _kernel_curve():
     return jax.jit(kernel_indexed)
 
 
+def _curve(kind: str, radius: float, params: Mapping) -> tuple[np.ndarray, np.ndarray]:
+    """(x, kernel(x)) over the support of ``kind`` at ``radius`` (801 points)."""
+    from ..filters import indexed_params
+
+    x = np.linspace(-radius * 1.05, radius * 1.05, 801)
+    q = indexed_params(kind, {"radius": radius, **params})
+    return x, np.asarray(_kernel_curve()(q["kind_index"], x, q["radius"], q["shape"]))
+
+
+def warm_filter_shapes() -> None:
+    """Compile the kernel-curve program of :func:`filter_shapes` now (a runner does so in its
+    compile-ahead pool, so the figures do not wait ~0.5 s for it)."""
+    _curve("tent", 1.0, {})
+
+
 def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) -> Path | None:
     """Each filter kind at its best parameters (per N), kernel against x (every kind through
     one compiled program: the kind is data, :func:`~spectral_jax.filters.kernel_indexed`)."""
-    from ..filters import indexed_params
-
     best = {k: r for k, r in best_rows.items() if k[0] == label}
     if not best:
         return None
@@ -117,9 +130,7 @@ def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) ->
     for (_, n, var, kind), r in best.items():
         p = filter_params(r)
         radius = float(p.pop("radius"))
-        x = np.linspace(-radius * 1.05, radius * 1.05, 801)
-        q = indexed_params(kind, {"radius": radius, **p})
-        y = np.asarray(_kernel_curve()(q["kind_index"], x, q["radius"], q["shape"]))
+        x, y = _curve(kind, radius, p)
         tag = f" [{var}]" if var else ""
         e = extent_text(radius, n)
         axes[n].plot(x, y, label=f"{kind} e={e} r={radius:.3g}{tag} ({r['mean']:.3f})")

@@ -427,6 +427,10 @@ def _evaluators_ahead(groups: list[Group], ctx: dict, done: dict):
             seen.add(key)
         for task in _optimise_compiles(ctx):  # after the sweeps': they are needed first
             pool.submit(contextvars.copy_context().run, _quietly, task)
+        if any(s.filter for g in groups for s in g.scenarios[:1]):  # the filters figure
+            from .figures import warm_filter_shapes
+
+            pool.submit(contextvars.copy_context().run, _quietly, warm_filter_shapes)
         yield futures, reevaluate
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
@@ -689,6 +693,8 @@ def _write_outputs(
     from .report import render_report
 
     out = ctx["out"]
+    # figures first: a painter (CLI runs) draws them while the files below are written
+    figures = write_figures(rows, pairs, out / "figures")
     atomic_write_text(out / "results.csv", csv_text(rows, RESULT_COLUMNS))
     atomic_write_rows_json(
         out / "results.json", {"metadata": meta, "columns": list(RESULT_COLUMNS)}, rows
@@ -698,7 +704,6 @@ def _write_outputs(
         atomic_write_with(out / "delta_e.npz", lambda fh: np.savez_compressed(fh, **arrays))
     if opt is not None:
         atomic_write_text(out / "optimise.csv", csv_text(opt["rows"], OPTIMISE_COLUMNS))
-    figures = write_figures(rows, pairs, out / "figures")
     seg = []
     if any(sc.method in ("CS", "RE") for sc in scenarios):
         seg = segmentation_counts(scenarios, ctx["data"].reflectances, ctx["data"].illuminants)
@@ -811,6 +816,8 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
         for g, ev in zip(groups, ahead, strict=True):
             evaluated += _run_group(g, ctx, done, bar, None if ev is None else ev.result())
         bar.close()
+        if (painter := PAINTER.get()) is not None:
+            painter.start()  # ready for the figures (matplotlib imported meanwhile)
         if ctx["sweep_dtype"] is not None:
             meta["sweep_float32"] = _reevaluate_sweeps(groups, ctx, done, ahead64)
         opt = _run_optimise(ctx, progress)  # its programs compiled ahead by the same pool
