@@ -30,3 +30,10 @@ def test_json_lines_keeps_nan_and_inf_where_orjson_would_write_null(bad, tmp_pat
     atomic_write_rows_json(tmp_path / "r.json", {"metadata": {}}, [{"mean": bad}, {"mean": 2.0}])
     rows = json.loads((tmp_path / "r.json").read_text())["rows"]
     assert rows[1] == {"mean": 2.0} and str(rows[0]["mean"]) == str(bad)
+
+
+def test_json_lines_finite_hint_skips_the_scan_only():
+    rows = [{"mean": 0.25, "delta_e": [1.0, 2.0]}]
+    assert json_lines(rows, finite=True) == json_lines(rows)
+    # the hint is the caller's word: a NaN under it is orjson's null (why the runner checks)
+    assert json_lines([{"mean": float("nan")}], finite=True) == b'{"mean":null}'

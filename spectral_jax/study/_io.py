@@ -128,15 +128,18 @@ def _finite(obj: Any) -> bool:
     return True
 
 
-def json_lines(records: Sequence[Mapping[str, Any]], sep: bytes = b"\n") -> bytes:
+def json_lines(
+    records: Sequence[Mapping[str, Any]], sep: bytes = b"\n", finite: bool = False
+) -> bytes:
     """Each record as one compact JSON text, joined by ``sep`` (UTF-8).
 
     orjson (8× faster than the standard library on a sweep's 10⁵ rows) unless a value is
     NaN or infinite, which orjson would write as ``null``: then the standard encoder's
-    ``NaN``/``Infinity``, which every reader here parses back."""
+    ``NaN``/``Infinity``, which every reader here parses back. ``finite=True``: the caller
+    has checked that no value is (numpy over its columns), so the records are not scanned."""
     import orjson
 
-    if all(map(_finite, records)):
+    if finite or all(map(_finite, records)):
         opts = 0
         for name in _ORJSON_OPTIONS:
             opts |= getattr(orjson, name)
@@ -200,10 +203,13 @@ _CELL: dict[type, Callable[[Any], str]] = {
 }
 
 
-def append_jsonl(path: str | Path, records: Iterable[Mapping[str, Any]]) -> None:
-    """Append records as JSON lines and fsync, so they survive a crash right after."""
+def append_jsonl(
+    path: str | Path, records: Iterable[Mapping[str, Any]], finite: bool = False
+) -> None:
+    """Append records as JSON lines and fsync, so they survive a crash right after
+    (``finite``: see :func:`json_lines`)."""
     records = list(records)
-    text = json_lines(records) + b"\n" if records else b""
+    text = json_lines(records, finite=finite) + b"\n" if records else b""
     _guard(Path(path))
     with open(path, "ab") as fh:
         fh.write(text)

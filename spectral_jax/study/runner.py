@@ -472,8 +472,12 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
         share = (time.perf_counter() - t0) / len(batch)
         columns = summary_statistics_batch(de)  # one numpy pass per statistic, not per row
         best = int(np.argmin(columns["mean"]))
+        # every number of these records is finite (config values are checked): numpy says
+        # so for the computed ones, and the JSON writer need not scan them one by one
+        finite = bool(np.isfinite(de).all() and np.isfinite(list(columns.values())).all())
+        keys, values = list(columns), list(zip(*columns.values(), strict=True))
         for i, (p, d) in enumerate(zip(batch, de, strict=True)):
-            stats = {k: v[i] for k, v in columns.items()}
+            stats = dict(zip(keys, values[i], strict=True))
             for s in uniq[p]:
                 if (s.name, g.row_label) in done:
                     continue
@@ -485,7 +489,7 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
                 if keep_pairs or i == best:  # a sweep keeps its batch-best for box plots
                     rec["delta_e"] = np.asarray(d, dtype=float).ravel().tolist()
                 records.append(rec)
-        append_jsonl(ctx["out"] / PARTIAL, records)
+        append_jsonl(ctx["out"] / PARTIAL, records, finite=finite)
         done.update({(r["name"], r["label"]): r for r in records})
         bar.update(len(records))
         written += len(records)
