@@ -51,3 +51,41 @@ def test_a_figure_that_does_not_pickle_is_saved_in_process(tmp_path):
         save_png(fig, tmp_path / "inline.png")
         assert (tmp_path / "inline.png").exists()  # before any wait: saved here
         assert painter._pool is None  # nothing went to a worker, none was started
+
+
+def test_optimise_cache_is_written_after_its_figures_are_on_disk(tmp_path, monkeypatch):
+    """A resumed run skips a cached optimise section: its heat maps, saved by the worker,
+    must exist before optimise.partial.json says the section is done."""
+    from pathlib import Path
+
+    from spectral_jax.study import runner
+
+    config = {
+        "name": "painter",
+        "reflectances": "builtin",
+        "illuminants": {"F": ["FL2"]},
+        "scenarios": [{"name": "u", "method": "PS", "samples": 8}],
+        "optimise": {
+            "samples": 8,
+            "filters": {"mitchell": {"tune": ["radius", "b", "c"]}},
+            "solvers": ["optimistix-bfgs", "grid"],
+            "starts": 2,
+            "max_steps": 5,
+            "grid": {"extent": [3, 5, 2], "b": [-1, 1, 1], "c": [0, 1, 1]},
+            "heatmap": {"resolution": 5},
+        },
+    }
+    cfg, _ = runner._load(config, ".", None)
+    ctx = {"config": cfg, "hash": "h", "out": tmp_path, "data": runner._Data(cfg)}
+    written, real = [], runner.atomic_write_json
+
+    def spy(path, obj):
+        if Path(path).name == runner.OPTIMISE_PARTIAL:
+            written.append([Path(f).exists() for f in obj["figures"]])
+        return real(path, obj)
+
+    monkeypatch.setattr(runner, "atomic_write_json", spy)
+    with painting(True) as painter:
+        runner._run_optimise(ctx, progress=False)
+        assert painter._pool is not None  # the heat map went to the worker
+    assert written == [[True]]

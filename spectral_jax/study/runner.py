@@ -680,6 +680,8 @@ def _run_optimise(ctx: dict, progress: bool) -> dict | None:
         "markdown": "\n\n".join(markdown),
         "figures": figures,
     }
+    if (painter := PAINTER.get()) is not None:
+        painter.wait()  # a resumed run skips this section: its figures must be on disk
     atomic_write_json(cache, result)
     return result
 
