@@ -36,7 +36,8 @@ _FILTER_PARAM_SET = frozenset(FILTER_PARAMS)
 def variant(row: Mapping[str, Any], drop: Iterable[str] = ()) -> str:
     """Options of a row other than filter parameters and defaults, as ``k=v`` ("" if none)."""
     params, white, drop = row["params"], row.get("white", "reference"), tuple(drop)
-    items = tuple((k, v) for k, v in params.items() if k not in _FILTER_PARAM_SET)
+    # the value's type is part of the key: 1, 1.0 and True are equal but print differently
+    items = tuple((k, v, type(v)) for k, v in params.items() if k not in _FILTER_PARAM_SET)
     try:  # asked ~7× per row of 10⁵-row sweeps, which share a few option sets
         return _variant(row["method"], white, items, drop)
     except TypeError:  # an unhashable option value (a list of wavelengths)
@@ -47,7 +48,7 @@ def variant(row: Mapping[str, Any], drop: Iterable[str] = ()) -> str:
 def _variant(method: str, white: str, items: tuple, drop: tuple) -> str:
     defaults = _defaults(method)
     parts = [
-        f"{k}={v}" for k, v in items if k not in drop and (k not in defaults or defaults[k] != v)
+        f"{k}={v}" for k, v, _ in items if k not in drop and (k not in defaults or defaults[k] != v)
     ]
     if white != "reference":
         parts.append(f"white={white}")
