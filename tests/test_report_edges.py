@@ -187,3 +187,18 @@ def test_no_x64_runs_in_float32_and_records_it(tmp_path, restore_x64):
     # with probability ~2⁻²⁹ each)
     assert delta_e.shape == (24,)
     np.testing.assert_array_equal(delta_e.astype(np.float32).astype(np.float64), delta_e)
+
+
+def test_variant_memo_keeps_option_types_and_unhashable_values():
+    """variant() is memoised per option set: equal values of different types (1, True)
+    still print as themselves, filter parameters never enter it, lists still work."""
+    from spectral_jax.study._analysis import variant
+
+    def row(**params):
+        return {"method": "PS", "params": {"radius": 2.0, "b": 0.1, **params}}
+
+    assert variant(row(edge=1)) == "edge=1"
+    assert variant(row(edge=True)) == "edge=True"
+    assert variant(row(edge="zero")) == ""  # PS's default edge
+    assert variant(row(wavelengths=[400.0, 500.0])) == "wavelengths=[400.0, 500.0]"
+    assert variant({**row(edge="clamp"), "white": "represented"}, ["edge"]) == "white=represented"
