@@ -22,8 +22,20 @@ _IN_FLIGHT: dict = {}
 
 
 def _signature(args) -> tuple:
+    """Tree, shapes, dtypes and placements (an executable is compiled for its devices)."""
     leaves, tree = jax.tree.flatten(args)
-    return tree, tuple((np.shape(x), np.dtype(getattr(x, "dtype", type(x))).str) for x in leaves)
+    return tree, tuple(
+        (np.shape(x), np.dtype(getattr(x, "dtype", type(x))).str, _placement(x)) for x in leaves
+    )
+
+
+def _placement(x):
+    sharding = getattr(x, "sharding", None)
+    try:
+        hash(sharding)
+    except TypeError:
+        return None
+    return sharding
 
 
 def compiled(key, jitted, *args, options: Mapping):

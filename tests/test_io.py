@@ -37,3 +37,19 @@ def test_json_lines_finite_hint_skips_the_scan_only():
     assert json_lines(rows, finite=True) == json_lines(rows)
     # the hint is the caller's word: a NaN under it is orjson's null (why the runner checks)
     assert json_lines([{"mean": float("nan")}], finite=True) == b'{"mean":null}'
+
+
+def test_a_torn_line_ending_inside_a_utf8_character_is_skipped(tmp_path):
+    """orjson writes raw UTF-8: an append cut inside 'Δ' must not block a resume."""
+    path = tmp_path / "p.jsonl"
+    append_jsonl(path, [{"name": "ΔE/1", "mean": 1.0}, {"name": "ΔE/2", "mean": 2.0}])
+    data = path.read_bytes()
+    cut = data.rindex("Δ".encode()) + 1  # inside the last line's two-byte Δ
+    path.write_bytes(data[:cut])
+    assert read_jsonl(path) == [{"name": "ΔE/1", "mean": 1.0}]
+
+
+def test_json_lines_takes_what_orjson_refuses():
+    big = 2**64  # beyond orjson's 64-bit integers: the standard encoder writes it
+    assert json.loads(json_lines([{"max_width": big}])) == {"max_width": big}
+    assert json.loads(json_lines([{"x": np.float32(0.5)}])) == {"x": "0.5"}  # as before

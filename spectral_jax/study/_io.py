@@ -115,9 +115,12 @@ _ORJSON_OPTIONS = ("OPT_SERIALIZE_NUMPY", "OPT_NON_STR_KEYS")
 
 
 def _finite(obj: Any) -> bool:
-    """No NaN or infinity anywhere in ``obj`` (dicts, lists and tuples of JSON values)."""
+    """No NaN or infinity anywhere in ``obj`` (dicts, lists and tuples of JSON values; a
+    numpy float or array counts as not finite: the standard encoder takes it, as before)."""
     if isinstance(obj, float):
         return obj - obj == 0
+    if type(obj).__module__ == "numpy":  # (numpy not imported here: config checks are fast)
+        return type(obj).__name__.startswith(("int", "uint", "bool"))
     if isinstance(obj, dict):
         return all(map(_finite, obj.values()))
     if isinstance(obj, list | tuple):
@@ -143,7 +146,10 @@ def json_lines(
         opts = 0
         for name in _ORJSON_OPTIONS:
             opts |= getattr(orjson, name)
-        return sep.join(orjson.dumps(r, default=str, option=opts) for r in records)
+        try:
+            return sep.join(orjson.dumps(r, default=str, option=opts) for r in records)
+        except orjson.JSONEncodeError:  # e.g. an integer beyond 64 bits: the standard way
+            pass
     enc = json.JSONEncoder(separators=(",", ":"), ensure_ascii=False, default=str)
     return sep.join(enc.encode(dict(r)).encode("utf-8") for r in records)
 
@@ -223,13 +229,13 @@ def read_jsonl(path: str | Path) -> list[dict]:
     if not path.exists():
         return []
     out = []
-    with open(path, encoding="utf-8") as fh:
+    with open(path, "rb") as fh:  # bytes: a torn line may end inside a UTF-8 character
         for line in fh:
-            if not line.endswith("\n"):
+            if not line.endswith(b"\n"):
                 break  # torn last line of an interrupted append
             try:
                 out.append(json.loads(line))
-            except json.JSONDecodeError:
+            except (json.JSONDecodeError, UnicodeDecodeError):
                 continue
     return out
 

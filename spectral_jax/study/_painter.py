@@ -28,10 +28,38 @@ PAINTER: contextvars.ContextVar[Painter | None] = contextvars.ContextVar(
 
 
 def _warm() -> None:
-    """Worker start-up: import matplotlib while the run is still evaluating."""
+    """Worker start-up: import matplotlib while the run is still evaluating. Ctrl-C is the
+    run's to handle (the worker would print a traceback of its idle wait), and the worker
+    exits when the run's process is gone, even SIGKILLed (else it waits for work forever)."""
+    import multiprocessing
+    import os
+    import signal
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+
+        def watch():
+            parent.join()  # returns when the parent's process ends
+            os._exit(1)
+
+        threading.Thread(target=watch, name="spectral-jax-parent-watch", daemon=True).start()
     import matplotlib.pyplot  # noqa: F401
 
     from . import _mpl  # noqa: F401
+
+
+def _noop() -> None:
+    """A task that makes the pool spawn its worker (:meth:`Painter.start`)."""
+
+
+def _remove_temps(path: str) -> None:
+    """Temp files of an atomic write of ``path`` that a killed worker left behind."""
+    p = Path(path)
+    for tmp in p.parent.glob(f".{p.name}.*.tmp"):
+        with contextlib.suppress(OSError):
+            tmp.unlink()
 
 
 def save_pickled(blob: bytes, path: str, dpi: int) -> str:
@@ -58,7 +86,7 @@ class Painter:
     def start(self) -> None:
         """Start the worker now (it imports matplotlib while the run goes on); idempotent."""
         with contextlib.suppress(Exception):  # no processes here: figures in-process
-            self._started()
+            self._started().submit(_noop)  # the pool spawns its worker at a first task
 
     def _started(self):
         if self._pool is None:
@@ -81,15 +109,22 @@ class Painter:
         return True
 
     def wait(self) -> None:
-        """Block until every queued figure is saved; a worker's exception is raised here. A
-        figure the worker could not take (the process died) is saved in-process."""
+        """Block until every queued figure is saved. A worker's OSError (the file could not
+        be written) is raised here; a figure the worker could not take (its process died,
+        or it could not unpickle the figure) is saved in-process, and a killed worker's temp
+        file removed."""
         from concurrent.futures.process import BrokenProcessPool
 
         jobs, self._jobs = self._jobs, []
         for blob, path, dpi, future in jobs:
             try:
                 future.result()
+            except OSError:
+                raise
             except BrokenProcessPool:
+                _remove_temps(path)
+                save_pickled(blob, path, dpi)
+            except Exception:  # e.g. a class the worker cannot import: the same figure here
                 save_pickled(blob, path, dpi)
 
     def close(self) -> None:
