@@ -1,10 +1,10 @@
-"""Figures saved by a worker process while the run goes on.
+"""Figures saved by worker processes while the run goes on.
 
 Laying out and rasterising a PNG (matplotlib's ``tight_layout`` and Agg ``savefig``) is
 two thirds of a figure's cost and holds the GIL: ``thesis_filters.yaml`` spent 3.8 s of
 its outputs on six figures, one core, while the other core idled. A :class:`Painter`
-takes each figure as built (its artists, pickled: a few ms) and a spawned worker process
-lays it out and saves it, so the run writes its CSV, JSON and report meanwhile.
+takes each figure as built (its artists, pickled: a few ms) and spawned worker processes
+lay it out and save it, so the run writes its CSV, JSON and report meanwhile.
 
 The run directory's bookkeeping stays in the run's process: :func:`~._io.save_png` claims
 the path (the manifest's write guard) before the figure goes to the worker, and the run
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import os
 import pickle
 from collections.abc import Iterator
 from pathlib import Path
@@ -27,12 +28,17 @@ PAINTER: contextvars.ContextVar[Painter | None] = contextvars.ContextVar(
 )
 
 
+#: Worker processes: figures are independent, and at the end the run only waits for them
+#: (quickstart with a warm cache, four A/B pairs on 2 cores: 19.7 s mean with two workers,
+#: 21.0 s with one; thesis_filters cold 28.7 against 28.9 s).
+WORKERS = max(1, min(2, os.cpu_count() or 1))
+
+
 def _warm() -> None:
     """Worker start-up: import matplotlib while the run is still evaluating. Ctrl-C is the
     run's to handle (the worker would print a traceback of its idle wait), and the worker
     exits when the run's process is gone, even SIGKILLed (else it waits for work forever)."""
     import multiprocessing
-    import os
     import signal
     import threading
 
@@ -77,7 +83,7 @@ def save_pickled(blob: bytes, path: str, dpi: int) -> str:
 
 
 class Painter:
-    """One spawned worker process that saves pickled figures in submission order."""
+    """Spawned worker processes (:data:`WORKERS`) that save pickled figures."""
 
     def __init__(self):
         self._pool = None  # started by the first figure: not while the run compiles
@@ -86,7 +92,9 @@ class Painter:
     def start(self) -> None:
         """Start the worker now (it imports matplotlib while the run goes on); idempotent."""
         with contextlib.suppress(Exception):  # no processes here: figures in-process
-            self._started().submit(_noop)  # the pool spawns its worker at a first task
+            pool = self._started()
+            for _ in range(WORKERS):  # the pool spawns a worker per task it cannot place
+                pool.submit(_noop)
 
     def _started(self):
         if self._pool is None:
@@ -94,7 +102,7 @@ class Painter:
             from concurrent.futures import ProcessPoolExecutor
 
             self._pool = ProcessPoolExecutor(
-                1, mp_context=multiprocessing.get_context("spawn"), initializer=_warm
+                WORKERS, mp_context=multiprocessing.get_context("spawn"), initializer=_warm
             )
         return self._pool
 
