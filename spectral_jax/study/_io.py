@@ -111,7 +111,7 @@ def safe_file_stem(text: str, max_len: int = 60) -> str:
 # One encoder each, built once: ``json.dumps`` with options builds a new one per call,
 # a third of the cost of a 10⁵-row sweep's rows.
 _COMPACT_JSON = json.JSONEncoder(separators=(",", ":"))
-_ORJSON_OPTIONS = ("OPT_SERIALIZE_NUMPY", "OPT_NON_STR_KEYS")
+_LINE_JSON = json.JSONEncoder(separators=(",", ":"), ensure_ascii=False, default=str)
 
 
 def _finite(obj: Any) -> bool:
@@ -143,15 +143,12 @@ def json_lines(
     import orjson
 
     if finite or all(map(_finite, records)):
-        opts = 0
-        for name in _ORJSON_OPTIONS:
-            opts |= getattr(orjson, name)
+        opts = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
         try:
             return sep.join(orjson.dumps(r, default=str, option=opts) for r in records)
         except orjson.JSONEncodeError:  # e.g. an integer beyond 64 bits: the standard way
             pass
-    enc = json.JSONEncoder(separators=(",", ":"), ensure_ascii=False, default=str)
-    return sep.join(enc.encode(dict(r)).encode("utf-8") for r in records)
+    return sep.join(_LINE_JSON.encode(dict(r)).encode("utf-8") for r in records)
 
 
 def atomic_write_json(path: str | Path, obj: Any) -> None:

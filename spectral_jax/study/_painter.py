@@ -140,6 +140,13 @@ class Painter:
             self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+def wait_for_figures() -> None:
+    """Block until the current painter (if any) has saved every figure queued so far."""
+    painter = PAINTER.get()
+    if painter is not None:
+        painter.wait()
+
+
 @contextlib.contextmanager
 def painting(enabled: bool = True) -> Iterator[Painter | None]:
     """Within the block :func:`~._io.save_png` hands figures to a worker process (when

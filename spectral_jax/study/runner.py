@@ -50,7 +50,7 @@ from ._io import (
     repair_jsonl,
 )
 from ._outdir import Manifest, RunDirError, RunLock, check_out_path, remove_stale_temps
-from ._painter import PAINTER, painting
+from ._painter import PAINTER, painting, wait_for_figures
 from ._schema import StudyConfig, thaw
 from .config import config_hash, load_config, validate_config
 from .scenarios import Group, Scenario, expand_scenarios, plan_groups, row_label
@@ -680,8 +680,7 @@ def _run_optimise(ctx: dict, progress: bool) -> dict | None:
         "markdown": "\n\n".join(markdown),
         "figures": figures,
     }
-    if (painter := PAINTER.get()) is not None:
-        painter.wait()  # a resumed run skips this section: its figures must be on disk
+    wait_for_figures()  # a resumed run skips this section: its figures must be on disk
     atomic_write_json(cache, result)
     return result
 
@@ -841,8 +840,7 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
         "eval_wall_s": time.perf_counter() - t_start,  # up to the final files
     }
     _write_outputs(ctx, scenarios, rows, _pairs(scenarios, done), opt, meta)
-    if (painter := PAINTER.get()) is not None:
-        painter.wait()  # every figure on disk before the run calls itself finished
+    wait_for_figures()  # every figure on disk before the run calls itself finished
     meta |= {"state": "finished", "finished": _now(), "wall_s": time.perf_counter() - t_start}
     atomic_write_json(out / "run.json", {**meta, "config": cfg.to_dict()})
     evaluated = meta["evaluated_rows"]
