@@ -53,3 +53,14 @@ def test_json_lines_takes_what_orjson_refuses():
     big = 2**64  # beyond orjson's 64-bit integers: the standard encoder writes it
     assert json.loads(json_lines([{"max_width": big}])) == {"max_width": big}
     assert json.loads(json_lines([{"x": np.float32(0.5)}])) == {"x": "0.5"}  # as before
+
+
+def test_json_lines_sends_only_the_record_orjson_cannot_write_to_the_standard_encoder():
+    """One NaN (or numpy float) among 10⁵ rows must not slow every row down, nor change
+    them: the other records keep orjson's text (1e-05 → 0.00001), numpy integers stay
+    numbers, and ``None`` (also ``null``) is no reason to fall back."""
+    rows = [{"q": 1e-05, "n": np.int64(3), "f": None}, {"q": float("nan")}, {"q": 1e-05}]
+    lines = json_lines(rows).split(b"\n")
+    assert lines[0] == b'{"q":0.00001,"n":3,"f":null}' and lines[2] == b'{"q":0.00001}'
+    assert lines[1] == b'{"q":NaN}'
+    assert json_lines([{"q": 1e-05, "x": np.float32(0.5)}]) == b'{"q":1e-05,"x":"0.5"}'

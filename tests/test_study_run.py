@@ -133,20 +133,25 @@ def test_run_metadata_report_and_figures(reference_run):
 
 
 def test_group_compiles_once(tmp_path):
+    """Each group runs 3 batches of 2 (padded), and PS9 and PS13 share their sample
+    bucket's program (Evaluator(pad_samples=True)): one trace for both groups. (A
+    max_radius no other test uses, so the program is this test's own.)"""
     cfg = {
         **TINY,
         "scenarios": [
             {
                 "name": "h",
                 "method": "PS",
-                "samples": 9,
+                "samples": [9, 13],
+                "max_radius": 11.0,
                 "filter": {"kind": "hann", "extent": [3, 5, 7, 9, 11]},
             }
         ],
     }
     before = delta_e_traces()
-    run_study(cfg, tmp_path, progress=False)  # 3 batches of 2 (padded), one trace
+    result = run_study(cfg, tmp_path, progress=False)
     assert delta_e_traces() - before == 1
+    assert sorted({r["samples"] for r in result.rows}) == [9, 13] and len(result.rows) == 10
 
 
 def test_resume_after_interruption(tmp_path, monkeypatch, reference_run):

@@ -362,7 +362,9 @@ class Evaluator(eqx.Module):
     (``interpolants`` for PS changes the reference integral too). ``dtype``
     (``"float32"``/``"float64"``, :func:`compute_dtype`) casts the spectra; ``None`` keeps
     the arrays' own dtype (JAX's default float for names and lists). ``devices``: see
-    :attr:`devices`.
+    :attr:`devices`. ``pad_samples``: a PS-N whose filter kind can be data runs as its
+    sample bucket's program (``PointSampling.with_samples_as_data``: PS4…PS16 share one),
+    equal to its own to rounding (~1e-15 relative in float64); it takes no ``wavelengths``.
 
     An ``equinox.Module``: a frozen pytree whose leaves are the prepared arrays
     (:attr:`arrays`) and whose static part is the representation, the white convention, the
@@ -390,6 +392,7 @@ class Evaluator(eqx.Module):
         white: str = "reference",
         dtype: str | None = None,
         devices: int | None = None,
+        pad_samples: bool = False,
     ):
         if white not in WHITE_MODES:
             raise ValueError(f"unknown white {white!r}; valid: {', '.join(WHITE_MODES)}")
@@ -405,10 +408,23 @@ class Evaluator(eqx.Module):
         product = getattr(rep, "product", "samples")
         lab_ref, white_ref, k = _reference(illuminants, reflectances, product)
         state = rep.prepare(illuminants, reflectances)
-        self.arrays = Prepared(illuminants, reflectances, lab_ref, white_ref, k, state)
         to_data = getattr(rep, "with_kind_as_data", None)
         self.core_rep = to_data() if to_data is not None else rep
+        if pad_samples and hasattr(rep, "with_samples_as_data"):
+            padded = rep.with_samples_as_data()
+            if padded is not rep:
+                self.core_rep = padded
+                float_dtype = np.dtype(jnp.result_type(reflectances.dtype, jnp.float32))
+                state = jax.tree.map(jnp.asarray, rep.padded_state(float_dtype))
+        self.arrays = Prepared(illuminants, reflectances, lab_ref, white_ref, k, state)
         self.devices = None if devices is None else int(devices)
+
+    @property
+    def padded(self) -> bool:
+        """True when PS-N runs as its sample bucket's program (``pad_samples``)."""
+        from ..representations.point import PaddedPointSampling
+
+        return isinstance(self.core_rep, PaddedPointSampling)
 
     @property
     def illuminants(self):
@@ -440,6 +456,8 @@ class Evaluator(eqx.Module):
         compiled program."""
         dtype = jnp.result_type(self.reflectances.dtype, jnp.float32)
         params = dict(params)
+        if self.padded and "wavelengths" in params:
+            raise ValueError("an Evaluator with pad_samples=True takes no 'wavelengths'")
         if self.core_rep is not self.rep and "kind_index" not in params:
             wavelengths = params.pop("wavelengths", None)
             if "radius" not in params:

@@ -86,6 +86,76 @@ def _offsets(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
     return x, inside
 
 
+#: PS-N sizes that share one kind-as-data program: N in [lo, hi] runs as PS-hi whose rows
+#: beyond N are zero (:func:`padded_geometry`), on the extended grid of PS-lo (the widest
+#: in the bucket). A sweep over PS4, PS8 and PS16 then compiles one program, not three.
+SAMPLE_BUCKETS: tuple[tuple[int, int], ...] = ((4, 16), (17, 64))
+
+
+def sample_bucket(n: int) -> tuple[int, int] | None:
+    """The (lo, hi) of :data:`SAMPLE_BUCKETS` holding PS-``n``, or None."""
+    return next(((lo, hi) for lo, hi in SAMPLE_BUCKETS if lo <= n <= hi), None)
+
+
+def _reach(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """PS-``n``'s (row, extended-grid column) pairs a kernel of radius <= ``max_radius`` can
+    reach (|x| <= max_radius plus half a node: every kernel is 0 beyond its radius), row by
+    row, with their kernel arguments x: (rows, columns, x)."""
+    x, _ = _offsets(n, max_radius)
+    half = 0.5 * WAVELENGTH_STEP / target_spacing(n)
+    rows, cols = np.nonzero(np.abs(x) <= max_radius + half)
+    return rows, cols, x[rows, cols]
+
+
+@functools.cache
+def _bucket_pairs(lo: int, hi: int, max_radius: float) -> int:
+    """The most reachable pairs of any PS-N in [lo, hi]: the flat length of the bucket."""
+    return max(_reach(m, max_radius)[0].size for m in range(lo, hi + 1))
+
+
+@functools.cache
+def padded_geometry(n: int, max_radius: float) -> dict[str, np.ndarray]:
+    """PS-``n``'s filter geometry as data for :func:`resampling_matrix` (``geometry=``),
+    padded to its bucket (:func:`sample_bucket`; ``hi`` target rows, M pairs): the kernel
+    arguments ``x`` (M,) of the (row, node) pairs a kernel can reach (0 beyond PS-n's own),
+    ``node`` (M,) marking the real ones, ``rows`` (hi, M) each row's pairs (a 0/1 matrix:
+    the kernel sums as one product), ``gather`` (hi, 81) the pair of each (row, dense node),
+    M (a zero) where there is none, ``row`` (hi,) the real target samples and ``fallback``
+    (hi, 81) their linear interpolation. Every N of a bucket evaluates ~M kernel values, about
+    what PS-hi's own (N, E) grid takes; padding adds exact zeros: PS-n's weights are its own
+    to rounding (the sums' order), its rows beyond n zero."""
+    bucket = sample_bucket(n)
+    if bucket is None:
+        raise ValueError(f"PS{n} is in no sample bucket {SAMPLE_BUCKETS}")
+    lo, hi = bucket
+    size = _bucket_pairs(lo, hi, float(max_radius))
+    rows, cols, x_n = _reach(n, float(max_radius))
+    m = rows.size
+    x = np.zeros(size)
+    x[:m] = x_n
+    node = np.arange(size) < m
+    members = np.zeros((hi, size))
+    members[rows, np.arange(m)] = 1.0
+    _, inside = extended_grid(n, float(max_radius))
+    dense = np.cumsum(inside) - 1  # extended column → dense node (where inside)
+    gather = np.full((hi, N_DENSE), size, dtype=np.int32)
+    on = inside[cols]
+    gather[rows[on], dense[cols[on]]] = np.flatnonzero(on)
+    fallback = np.zeros((hi, N_DENSE))
+    fallback[:n] = linear_sampling_matrix(n)
+    out = {
+        "x": x,
+        "node": node,
+        "rows": members,
+        "gather": gather,
+        "row": np.arange(hi) < n,
+        "fallback": fallback,
+    }
+    for v in out.values():
+        v.setflags(write=False)
+    return out
+
+
 def linear_sampling_at(wavelengths, dtype=None):
     """Linear interpolation of dense spectra at ``wavelengths`` (N,) in 380–780 nm: the
     (N, 81) hat weights ``max(0, 1 − |λ_i − λ_j| / 5 nm)`` (traceable, differentiable)."""
@@ -111,6 +181,7 @@ def resampling_matrix(
     dtype=None,
     weights: str = "sampled",
     wavelengths=None,
+    geometry=None,
     **params,
 ):
     """The (n, 81) weight matrix converting dense spectra to PS-n through filter ``kind``.
@@ -126,6 +197,9 @@ def resampling_matrix(
     ``"integrated"`` (the kernel integrated against each node's hat; SPEC §4).
     ``wavelengths``: None for ``linspace(380, 780, n)``, else the (n,) target positions
     (may be traced), the kernel still scaled by the uniform spacing Δ_n.
+    ``geometry``: :func:`padded_geometry` of some PS-m as data (may be traced; sampled
+    weights, no ``wavelengths``): the (n, 81) weights of PS-m, its rows beyond m zero, with
+    ``n`` the bucket's size — one compiled program for every m of a bucket.
     """
     if edge not in EDGE_MODES:
         raise ValueError(f"unknown edge mode {edge!r}; valid: {', '.join(EDGE_MODES)}")
@@ -136,7 +210,14 @@ def resampling_matrix(
         # Python scalars are weak: they take the default float (float64 under x64), arrays
         # keep their dtype; at least float32.
         dtype = jnp.promote_types(jnp.result_type(radius, *params.values(), 1.0), jnp.float32)
-    if wavelengths is None:
+    node = row = None
+    if geometry is not None:
+        if weights != "sampled" or wavelengths is not None:
+            raise ValueError("a padded geometry takes sampled weights and no wavelengths")
+        x = jnp.asarray(geometry["x"], dtype)
+        node, row = geometry["node"], geometry["row"]
+        fallback = jnp.asarray(geometry["fallback"], dtype)
+    elif wavelengths is None:
         x, inside = _offsets(n, float(max_radius))
         x = jnp.asarray(x, dtype)
         fallback = jnp.asarray(linear_sampling_matrix(n), dtype)
@@ -174,6 +255,8 @@ def resampling_matrix(
         k = integrated_weights(kind, x, WAVELENGTH_STEP / target_spacing(n), radius, **params)
     else:
         k = kfun(x, radius)
+    if node is not None:  # padding: exact zeros (the kernel saw the safe argument 0 there)
+        k = jnp.where(node, k, 0.0)
     # scaled by the kernel's peak |k| over its support first (exact: the weights are a
     # ratio; gradient-free scale): a tiny radius or α gives kernel sums ~1e-12, whose
     # 1/total² in the quotient rule overflows float32 gradients (inf − inf) although the
@@ -183,20 +266,33 @@ def resampling_matrix(
     probe = jnp.linspace(-1.0, 1.0, 65, dtype=dtype) * radius
     peak = jax.lax.stop_gradient(jnp.max(jnp.abs(kfun(probe, radius))))
     k = k / jnp.where(peak > 0, peak, 1.0)
-    k_in = k[:, inside]
-    summed = k_in if edge == "renormalize" else k
-    total = jnp.sum(summed, axis=1, keepdims=True)
-    mass = jnp.sum(jnp.abs(summed), axis=1, keepdims=True)
+    if node is None:
+        k_in = k[:, inside]
+        summed = k_in if edge == "renormalize" else k
+        total = jnp.sum(summed, axis=1, keepdims=True)
+        mass = jnp.sum(jnp.abs(summed), axis=1, keepdims=True)
+    else:  # flat pairs: gather the dense nodes' weights, sum each row's pairs as a product
+        k_in = jnp.take(jnp.append(k, jnp.zeros(1, k.dtype)), geometry["gather"], axis=0)
+        if edge == "renormalize":
+            total = jnp.sum(k_in, axis=1, keepdims=True)
+            mass = jnp.sum(jnp.abs(k_in), axis=1, keepdims=True)
+        else:
+            members = jnp.asarray(geometry["rows"], dtype)
+            total, mass = (members @ k)[:, None], (members @ jnp.abs(k))[:, None]
     empty, tiny = support_thresholds(dtype)
     ok = (mass > empty) & (jnp.abs(total) > tiny * mass)
     out = jnp.where(ok, k_in / jnp.where(ok, total, 1.0), 0.0)
+    # a padded row is no target sample: zero weights (and a zero fallback), never a flag
+    fine = ok if row is None else ok | ~jnp.asarray(row)[:, None]
     if concrete and not isinstance(ok, jax.core.Tracer):
-        if not bool(jnp.all(ok)):
+        if not bool(jnp.all(fine)):
             if kind == INDEXED:
                 kind, params = named_params(params["kind_index"], params["shape"])
-            raise ValueError(empty_support_message(kind, n, float(radius), params, ok))
+            if row is not None:
+                n = int(np.asarray(row).sum())
+            raise ValueError(empty_support_message(kind, n, float(radius), params, fine))
         return out
-    bad = violation() | ~jnp.all(ok)
+    bad = violation() | ~jnp.all(fine)
     collectors = _collectors()
     if collectors:  # a solver's objective: flag it, keep every value and gradient finite
         collectors[-1].append(bad)
@@ -204,7 +300,8 @@ def resampling_matrix(
     return eqx.error_if(
         out,
         bad,
-        f"filter {kind!r} on PS{n}: a parameter is outside its domain (filters."
+        f"filter {kind!r} on PS{n if row is None else f'-N (N <= {n})'}: a parameter is "
+        "outside its domain (filters."
         f"FILTER_DOMAINS, 0 < radius <= max_radius {float(max_radius):g}) or a target "
         "sample's support holds no dense node (radius too small); no unfiltered fallback",
     )

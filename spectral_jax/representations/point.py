@@ -40,7 +40,12 @@ from ..colorimetry import (
 )
 from ..datasets import cmfs
 from ..filters import INDEXED, filter_defaults, resampling_matrix
-from ..filters._resample import linear_sampling_at, linear_sampling_matrix
+from ..filters._resample import (
+    linear_sampling_at,
+    linear_sampling_matrix,
+    padded_geometry,
+    sample_bucket,
+)
 from ._base import Representation
 from ._options import PRODUCT_MODES, ROLES, PointSamplingOptions  # noqa: F401 - re-exported
 
@@ -81,6 +86,32 @@ class PointSampling(PointSamplingOptions, Representation):
         if self.weights != "sampled":
             return self
         return dataclasses.replace(self, filter=INDEXED)
+
+    def with_samples_as_data(self) -> PointSampling:
+        """:meth:`with_kind_as_data`, and N made data too: PS-N of a sample bucket
+        (:data:`~spectral_jax.filters._resample.SAMPLE_BUCKETS`, e.g. 4…16) as the bucket's
+        largest size with rows beyond N zero (:class:`PaddedPointSampling`; its arrays from
+        :meth:`padded_state`), so PS4, PS8 and PS16 run one compiled program. Itself when
+        the kind cannot be data, ``product`` is ``interpolants`` or N is in no bucket."""
+        core = self.with_kind_as_data()
+        bucket = sample_bucket(self.samples)
+        if core.filter != INDEXED or self.product != "samples" or bucket is None:
+            return self
+        return PaddedPointSampling(
+            bucket[1], INDEXED, self.edge, self.product, self.max_radius, self.weights
+        )
+
+    def padded_state(self, dtype) -> dict:
+        """The data of :meth:`with_samples_as_data`'s representation for this PS-N: its
+        filter geometry (:func:`~spectral_jax.filters._resample.padded_geometry`) and its
+        to-XYZ matrix, both zero beyond N (NumPy, floats in ``dtype``)."""
+        geometry = dict(padded_geometry(self.samples, float(self.max_radius)))
+        bucket = geometry["row"].size
+        recon = np.zeros((bucket, 3))
+        recon[: self.samples] = _reconstruction_xyz(self.samples)
+        for k in ("x", "rows", "fallback"):
+            geometry[k] = geometry[k].astype(dtype)
+        return {"geometry": geometry, "recon": recon.astype(dtype)}
 
     def filter_of(self, role: str) -> tuple[str | None, str]:
         """(kind, weights) applied to ``role`` (``"illuminants"`` or ``"reflectances"``)."""
@@ -170,3 +201,37 @@ class PointSampling(PointSamplingOptions, Representation):
     @property
     def ops_to_xyz(self) -> int:
         return 3 * self.samples
+
+
+@dataclasses.dataclass(frozen=True)
+class PaddedPointSampling(PointSampling):
+    """PS-N of a sample bucket run as PS-``samples`` (the bucket's largest N) with N as
+    data: :meth:`PointSampling.with_samples_as_data`'s compiled form. Its ``state`` is
+    :meth:`PointSampling.padded_state` of the real PS-N (rows beyond N are zero weights and
+    zero to-XYZ rows, so the colours are PS-N's to rounding); the filter's kind is data
+    (:data:`~spectral_jax.filters.INDEXED`). Not a configurable method: evaluators build it
+    (``Evaluator(..., pad_samples=True)``); ``params`` take no ``wavelengths``."""
+
+    def sampling_matrix(self, params=None, dtype=jnp.float32, role="reflectances", state=None):
+        if state is None or (params or {}).get("wavelengths") is not None:
+            raise ValueError("a padded PS takes its geometry as state and no wavelengths")
+        p = self.filter_params(params, role)
+        radius = p.pop("radius")
+        return resampling_matrix(
+            INDEXED,
+            self.samples,
+            radius,
+            self.edge,
+            self.max_radius,
+            dtype=dtype,
+            geometry=state["geometry"],
+            **p,
+        )
+
+    def encode(self, spectra, params=None, state=None, role: str = "reflectances"):
+        spectra = jnp.asarray(spectra)
+        dtype = jnp.result_type(spectra, *jax.tree.leaves(params or {}), jnp.float32)
+        return spectra @ self.sampling_matrix(params, dtype, role, state).T
+
+    def bind(self, params, state=None):
+        return state

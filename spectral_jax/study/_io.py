@@ -131,24 +131,42 @@ def _finite(obj: Any) -> bool:
     return True
 
 
+def _orjson_default(v: Any) -> Any:
+    """orjson's hook for what it does not write itself: numpy integers and booleans as
+    numbers (as orjson's numpy option would), other numpy values refused (the record goes
+    through the standard encoder, as before), anything else as ``str``."""
+    if type(v).__module__ == "numpy":
+        if type(v).__name__.startswith(("int", "uint", "bool")):
+            return v.item()
+        raise TypeError(type(v).__name__)
+    return str(v)
+
+
 def json_lines(
     records: Sequence[Mapping[str, Any]], sep: bytes = b"\n", finite: bool = False
 ) -> bytes:
     """Each record as one compact JSON text, joined by ``sep`` (UTF-8).
 
-    orjson (8× faster than the standard library on a sweep's 10⁵ rows) unless a value is
-    NaN or infinite, which orjson would write as ``null``: then the standard encoder's
-    ``NaN``/``Infinity``, which every reader here parses back. ``finite=True``: the caller
-    has checked that no value is (numpy over its columns), so the records are not scanned."""
+    orjson (8× faster than the standard library on a sweep's 10⁵ rows), except for a record
+    that it refuses (a numpy float or array, an integer beyond 64 bits) or that holds a NaN
+    or an infinity, which orjson writes as ``null``: that record takes the standard
+    encoder's ``NaN``/``Infinity``, which every reader here parses back. Only a record whose
+    orjson text holds ``null`` is scanned for such values; ``finite=True``: the caller has
+    checked that none is (numpy over its columns), and no record is scanned."""
     import orjson
 
-    if finite or all(map(_finite, records)):
-        opts = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
+    dumps, opts, error = orjson.dumps, orjson.OPT_NON_STR_KEYS, orjson.JSONEncodeError
+
+    def line(r: Mapping[str, Any]) -> bytes:
         try:
-            return sep.join(orjson.dumps(r, default=str, option=opts) for r in records)
-        except orjson.JSONEncodeError:  # e.g. an integer beyond 64 bits: the standard way
-            pass
-    return sep.join(_LINE_JSON.encode(dict(r)).encode("utf-8") for r in records)
+            text = dumps(r, default=_orjson_default, option=opts)
+        except error:
+            return _LINE_JSON.encode(dict(r)).encode("utf-8")
+        if not finite and b"null" in text and not _finite(r):
+            return _LINE_JSON.encode(dict(r)).encode("utf-8")
+        return text
+
+    return sep.join(map(line, records))
 
 
 def atomic_write_json(path: str | Path, obj: Any) -> None:

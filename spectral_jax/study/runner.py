@@ -335,7 +335,11 @@ def _group_evaluator(g: Group, ctx: dict, float32: bool = False) -> Evaluator:
         reflectances = np.asarray(reflectances, np.float32)
     try:
         return Evaluator(
-            g.scenarios[0].representation(), illuminants, reflectances, g.scenarios[0].white
+            g.scenarios[0].representation(),
+            illuminants,
+            reflectances,
+            g.scenarios[0].white,
+            pad_samples=_pads_samples(g),
         )
     except ValueError as e:  # data-dependent preparation, e.g. LIN-n with < n spectra
         raise ConfigError(f"{g.scenarios[0].name} ({g.row_label}): {e}") from None
@@ -355,11 +359,20 @@ def _warm_group(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Eva
     return ev
 
 
+def _pads_samples(g: Group) -> bool:
+    """Whether the group's PS-N runs as its sample bucket's program (PS4…PS16 share one:
+    ``Evaluator(pad_samples=True)``): unless a parameter set places the wavelengths."""
+    return not any(k == "wavelengths" for p in g.unique_params for k, _ in p)
+
+
 def _program_key(g: Group, ctx: dict, first: tuple) -> tuple:
     """What decides a group's compiled program: representation (a sampled filter's kind is
-    data), white, data shapes, and whether it has parameters."""
+    data; PS-N of a sample bucket runs as the bucket's), white, data shapes, and whether it
+    has parameters."""
     rep = g.scenarios[0].representation()
     core = rep.with_kind_as_data() if hasattr(rep, "with_kind_as_data") else rep
+    if _pads_samples(g) and hasattr(rep, "with_samples_as_data"):
+        core = rep.with_samples_as_data()
     n_ill = len(ctx["config"].illuminants[g.label])
     return (core, g.scenarios[0].white, n_ill, g.set_name, bool(first), _swept32(g, ctx))
 
