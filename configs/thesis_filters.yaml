@@ -7,9 +7,10 @@
 # lanczos 10 × 100 tau, mitchell 10 × 31 b × 31 c = 9,610 → 11,660 filtered scenarios;
 # × 3 N = 34,980 (+3 unfiltered) scenarios, × 2 labels = 69,966 rows (each 3 × 342 pairs);
 # 6 are skipped (Mitchell b = 3, c = 1 at extent 3: the kernel is 0 at every dense node).
-# Measured (2 CPU cores, float64): Evaluator.batch runs ~3,500-4,300 parameter sets/s for
-# PS16 (chunk 64); the whole run (54 groups, compilation and ~110 MB of output included)
-# takes about 1.5-2 minutes. See docs/config.md.
+# The sweeps run in float32 (sweep_dtype auto), their best sets again in float64; PS4, PS8
+# and PS16 share one compiled program (sample buckets, README "Compilation"). Wall times of
+# the whole run (54 groups, compilation and ~110 MB of output included): docs/timings.md
+# (experiments/timings.py); evaluator throughput: `spectral-jax bench`. See docs/config.md.
 # Run:  spectral-jax run configs/thesis_filters.yaml --out runs/thesis_filters
 name: thesis_filters
 description: >-

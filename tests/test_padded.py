@@ -144,8 +144,22 @@ def test_padded_evaluator_refuses_wavelengths_and_keeps_what_it_cannot_pad(data)
         )
     for rep in (
         representation("PS", 3, filter="hann"),  # no bucket
-        representation("PS", 8),  # no filter
         representation("PS", 8, filter="hann", product="interpolants"),
         representation("RS", 8),
     ):
         assert not Evaluator(rep, ill, refl, pad_samples=True).padded
+
+
+def test_unfiltered_ps_shares_one_program_across_n(data):
+    """Unfiltered PS-N (linear interpolation) pads too: PS4, PS8 and PS16 run one
+    single-set program, each equal to its own evaluation."""
+    from spectral_jax._compiled import _EXECUTABLES
+
+    ill, refl = data
+    before = len(_EXECUTABLES)
+    for n in (4, 8, 16):
+        rep = representation("PS", n)
+        own, pad = Evaluator(rep, ill, refl), Evaluator(rep, ill, refl, pad_samples=True)
+        assert pad.padded and pad.core_rep.filter is None
+        np.testing.assert_allclose(pad.delta_e_once({}), own.delta_e({}), rtol=0, atol=1e-11)
+    assert len(_EXECUTABLES) - before == 1

@@ -22,7 +22,7 @@ from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
-from ..filters import MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
+from ..filters import INDEXED, MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
 from ..filters._kernels import check_filter_params
 from ..filters._resample import collect_filter_violations
 from ..representations import Representation, representation
@@ -458,7 +458,8 @@ class Evaluator(eqx.Module):
         params = dict(params)
         if self.padded and "wavelengths" in params:
             raise ValueError("an Evaluator with pad_samples=True takes no 'wavelengths'")
-        if self.core_rep is not self.rep and "kind_index" not in params:
+        indexed = getattr(self.core_rep, "filter", None) == INDEXED
+        if indexed and self.core_rep is not self.rep and "kind_index" not in params:
             wavelengths = params.pop("wavelengths", None)
             if "radius" not in params:
                 raise ValueError(f"filter {self.rep.filter!r}: parameters need a 'radius'")

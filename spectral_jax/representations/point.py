@@ -91,14 +91,18 @@ class PointSampling(PointSamplingOptions, Representation):
         """:meth:`with_kind_as_data`, and N made data too: PS-N of a sample bucket
         (:data:`~spectral_jax.filters._resample.SAMPLE_BUCKETS`, e.g. 4…16) as the bucket's
         largest size with rows beyond N zero (:class:`PaddedPointSampling`; its arrays from
-        :meth:`padded_state`), so PS4, PS8 and PS16 run one compiled program. Itself when
-        the kind cannot be data, ``product`` is ``interpolants`` or N is in no bucket."""
+        :meth:`padded_state`), so PS4, PS8 and PS16 run one compiled program (unfiltered
+        PS-N too: their linear interpolation, one program of their own). Itself when the
+        kind cannot be data, ``product`` is ``interpolants`` or N is in no bucket."""
         core = self.with_kind_as_data()
         bucket = sample_bucket(self.samples)
-        if core.filter != INDEXED or self.product != "samples" or bucket is None:
+        unfiltered = self.filter is None and self.separate is None
+        if not (core.filter == INDEXED or unfiltered) or self.product != "samples":
+            return self
+        if bucket is None:
             return self
         return PaddedPointSampling(
-            bucket[1], INDEXED, self.edge, self.product, self.max_radius, self.weights
+            bucket[1], core.filter, self.edge, self.product, self.max_radius, self.weights
         )
 
     def padded_state(self, dtype) -> dict:
@@ -209,12 +213,15 @@ class PaddedPointSampling(PointSampling):
     data: :meth:`PointSampling.with_samples_as_data`'s compiled form. Its ``state`` is
     :meth:`PointSampling.padded_state` of the real PS-N (rows beyond N are zero weights and
     zero to-XYZ rows, so the colours are PS-N's to rounding); the filter's kind is data
-    (:data:`~spectral_jax.filters.INDEXED`). Not a configurable method: evaluators build it
-    (``Evaluator(..., pad_samples=True)``); ``params`` take no ``wavelengths``."""
+    (:data:`~spectral_jax.filters.INDEXED`), or there is none. Not a configurable method:
+    evaluators build it (``Evaluator(..., pad_samples=True)``); ``params`` take no
+    ``wavelengths``."""
 
     def sampling_matrix(self, params=None, dtype=jnp.float32, role="reflectances", state=None):
         if state is None or (params or {}).get("wavelengths") is not None:
             raise ValueError("a padded PS takes its geometry as state and no wavelengths")
+        if self.filter is None:  # linear interpolation, zero beyond N
+            return jnp.asarray(state["geometry"]["fallback"], dtype)
         p = self.filter_params(params, role)
         radius = p.pop("radius")
         return resampling_matrix(

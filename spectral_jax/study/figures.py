@@ -50,6 +50,12 @@ def _pyplot():
     return plt
 
 
+def import_pyplot() -> None:
+    """Import matplotlib's pyplot (Agg) now: ~0.5 s that a runner spends in its
+    compile-ahead pool while the sweeps run, rather than when the figures are due."""
+    _pyplot()
+
+
 def _slug(label: str) -> str:
     """File-name part for a label: safe characters, length-capped, hashed when changed."""
     return safe_file_stem(label)

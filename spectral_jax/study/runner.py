@@ -440,10 +440,11 @@ def _evaluators_ahead(groups: list[Group], ctx: dict, done: dict):
             seen.add(key)
         for task in _optimise_compiles(ctx):  # after the sweeps': they are needed first
             pool.submit(contextvars.copy_context().run, _quietly, task)
-        if any(s.filter for g in groups for s in g.scenarios[:1]):  # the filters figure
-            from .figures import warm_filter_shapes
+        from .figures import import_pyplot, warm_filter_shapes
 
+        if any(s.filter for g in groups for s in g.scenarios[:1]):  # the filters figure
             pool.submit(contextvars.copy_context().run, _quietly, warm_filter_shapes)
+        pool.submit(_quietly, import_pyplot)  # while the sweeps run, not before the figures
         yield futures, reevaluate
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
