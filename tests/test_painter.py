@@ -89,3 +89,29 @@ def test_optimise_cache_is_written_after_its_figures_are_on_disk(tmp_path, monke
         runner._run_optimise(ctx, progress=False)
         assert painter._pool is not None  # the heat map went to the worker
     assert written == [[True]]
+
+
+def test_worker_writes_the_same_csv_and_a_killed_worker_leaves_it_to_the_run(tmp_path):
+    """study._io.write_csv inside painting(): the worker's file equals the in-process one
+    (NaN, None, dicts, non-ASCII included); if the worker's process dies, wait() writes it
+    here instead and leaves no temp file."""
+    import os
+    import signal
+
+    from spectral_jax.study._io import csv_text, write_csv
+
+    rows = [
+        {"name": "ΔE/1", "mean": 0.1 + 0.2, "params": {"b": -1.0}, "x": None},
+        {"name": "a,b", "mean": float("nan"), "params": {}, "x": True},
+    ]
+    columns = ["name", "mean", "params", "x"]
+    with painting(True) as painter:
+        write_csv(tmp_path / "w.csv", rows, columns)
+        painter.wait()
+        assert (tmp_path / "w.csv").read_text(encoding="utf-8") == csv_text(rows, columns)
+        for pid in list(painter._pool._processes):  # every worker gone: the pool breaks
+            os.kill(pid, signal.SIGKILL)
+        write_csv(tmp_path / "k.csv", rows, columns)
+        painter.wait()
+        assert (tmp_path / "k.csv").read_text(encoding="utf-8") == csv_text(rows, columns)
+    assert not list(tmp_path.glob("*.tmp"))

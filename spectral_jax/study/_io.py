@@ -94,6 +94,21 @@ def save_png(fig, path: str | Path, dpi: int = 110) -> Path:
     return Path(path)
 
 
+def write_csv(path: str | Path, rows: list, columns: Sequence[str]) -> Path:
+    """:func:`csv_text` written atomically to ``path``; inside :func:`~._painter.painting`
+    the path is claimed here and the text formatted and written by a worker process (a
+    sweep's 10⁵ rows: ~1.5 s that the run spends on its JSON and report meanwhile)."""
+    from ._painter import PAINTER, write_text_file
+
+    painter = PAINTER.get()
+    if painter is not None:
+        _guard(Path(path))
+        if painter.submit_call(write_text_file, (str(path), csv_text, rows, columns), path):
+            return Path(path)
+    atomic_write_text(path, csv_text(rows, columns))
+    return Path(path)
+
+
 def safe_file_stem(text: str, max_len: int = 60) -> str:
     """A file-name-safe stem for a label: ``[A-Za-z0-9_.-]`` kept, the rest ``_``; when that
     changes the text or it is longer than ``max_len``, a hash of the label is appended (so two

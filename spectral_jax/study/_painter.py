@@ -82,12 +82,21 @@ def save_pickled(blob: bytes, path: str, dpi: int) -> str:
     return path
 
 
+def write_text_file(path: str, render, *args) -> str:
+    """``atomic_write_text(path, render(*args))`` (what the worker runs for a text file)."""
+    from ._io import atomic_write_text
+
+    atomic_write_text(path, render(*args))
+    return path
+
+
 class Painter:
-    """Spawned worker processes (:data:`WORKERS`) that save pickled figures."""
+    """Spawned worker processes (:data:`WORKERS`) that save pickled figures (and write
+    other files the run hands over, :meth:`submit_call`)."""
 
     def __init__(self):
         self._pool = None  # started by the first figure: not while the run compiles
-        self._jobs: list[tuple[bytes, str, int, object]] = []
+        self._jobs: list[tuple[object, tuple, str, object]] = []  # (fn, args, path, future)
 
     def start(self) -> None:
         """Start the worker now (it imports matplotlib while the run goes on); idempotent."""
@@ -110,10 +119,19 @@ class Painter:
         """Queue ``fig`` for ``path``; False (nothing queued) when it does not pickle."""
         try:
             blob = pickle.dumps(fig, protocol=pickle.HIGHEST_PROTOCOL)
-            future = self._started().submit(save_pickled, blob, str(path), dpi)
-        except Exception:  # an artist holding a closure, no processes here…: in-process
+        except Exception:  # an artist holding a closure…: in-process
             return False
-        self._jobs.append((blob, str(path), dpi, future))
+        return self.submit_call(save_pickled, (blob, str(path), dpi), path)
+
+    def submit_call(self, fn, args: tuple, path: Path | str) -> bool:
+        """Queue ``fn(*args)`` (module-level, picklable arguments), which writes ``path``
+        atomically; False (nothing queued) when no worker takes it. :meth:`wait` runs it
+        in-process if the worker could not."""
+        try:
+            future = self._started().submit(fn, *args)
+        except Exception:  # no processes here…: in-process
+            return False
+        self._jobs.append((fn, args, str(path), future))
         return True
 
     def wait(self) -> None:
@@ -124,16 +142,16 @@ class Painter:
         from concurrent.futures.process import BrokenProcessPool
 
         jobs, self._jobs = self._jobs, []
-        for blob, path, dpi, future in jobs:
+        for fn, args, path, future in jobs:
             try:
                 future.result()
             except OSError:
                 raise
             except BrokenProcessPool:
                 _remove_temps(path)
-                save_pickled(blob, path, dpi)
-            except Exception:  # e.g. a class the worker cannot import: the same figure here
-                save_pickled(blob, path, dpi)
+                fn(*args)
+            except Exception:  # e.g. a class the worker cannot import: the same file here
+                fn(*args)
 
     def close(self) -> None:
         if self._pool is not None:

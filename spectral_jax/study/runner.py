@@ -48,6 +48,7 @@ from ._io import (
     csv_text,
     read_jsonl,
     repair_jsonl,
+    write_csv,
 )
 from ._outdir import Manifest, RunDirError, RunLock, check_out_path, remove_stale_temps
 from ._painter import PAINTER, painting, wait_for_figures
@@ -714,7 +715,7 @@ def _write_outputs(
     out = ctx["out"]
     # figures first: a painter (CLI runs) draws them while the files below are written
     figures = write_figures(rows, pairs, out / "figures")
-    atomic_write_text(out / "results.csv", csv_text(rows, RESULT_COLUMNS))
+    write_csv(out / "results.csv", rows, RESULT_COLUMNS)  # by a painter's worker if any
     atomic_write_rows_json(
         out / "results.json", {"metadata": meta, "columns": list(RESULT_COLUMNS)}, rows
     )
