@@ -461,32 +461,60 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
     cfg, size = ctx["config"], ctx["config"].batch_size
     names = list(cfg.illuminants[g.label])
     ev = ev if ev is not None else _group_evaluator(g, ctx, _swept32(g, ctx))
-    keep_pairs = len(uniq) <= PAIRS_LIMIT
     # every batch of a group has one shape whatever was resumed (min(size, distinct sets)),
     # so a resumed run evaluates with the same compiled program: equal to the last bit
     pad_to = min(size, len(uniq))
     dtype = _row_dtype(g, ctx)
     written = 0
-    for start in range(0, len(todo), size):
-        batch = todo[start : start + size]
+    batches = [todo[start : start + size] for start in range(0, len(todo), size)]
+    # the next batch evaluates in a helper thread while this one's records are written (XLA
+    # runs without the GIL): host work and evaluation overlap, one batch in flight
+    from concurrent.futures import ThreadPoolExecutor
+
+    ahead = ThreadPoolExecutor(1, "spectral-jax-batch") if len(batches) > 1 else None
+    try:
+        pending = _next_batch(ahead, g, ev, batches[0], cfg.chunk, pad_to)
+        for i, batch in enumerate(batches):
+            de, bad, elapsed = pending.result() if ahead is not None else pending
+            if i + 1 < len(batches):
+                pending = _next_batch(ahead, g, ev, batches[i + 1], cfg.chunk, pad_to)
+            written += _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype)
+    finally:
+        if ahead is not None:
+            ahead.shutdown(wait=True, cancel_futures=True)
+    return written
+
+
+def _next_batch(ahead, g: Group, ev: Evaluator, batch: list, chunk: int, pad_to: int):
+    """``(ΔE, flagged, seconds)`` of a batch: a future of the ``ahead`` thread, or now."""
+
+    def run():
         t0 = time.perf_counter()
-        de, bad = _evaluate_checked(g, ev, batch, cfg.chunk, pad_to)
-        records = [
-            {"config_hash": ctx["hash"], "name": s.name, "label": g.row_label, "skipped": why}
-            for p, why in bad.items()
-            for s in uniq[p]
-            if (s.name, g.row_label) not in done
-        ]
-        batch = [p for p in batch if p not in bad]
-        if not batch:
-            append_jsonl(ctx["out"] / PARTIAL, records)
-            done.update({(r["name"], r["label"]): r for r in records})
-            bar.update(len(records))
-            written += len(records)
-            continue
-        share = (time.perf_counter() - t0) / len(batch)
+        de, bad = _evaluate_checked(g, ev, batch, chunk, pad_to)
+        return de, bad, time.perf_counter() - t0
+
+    if ahead is None:
+        return run()
+    return ahead.submit(contextvars.copy_context().run, run)
+
+
+def _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype) -> int:
+    """Records of one evaluated batch (``elapsed`` seconds) appended to the partial file;
+    returns the rows written."""
+    uniq = g.unique_params
+    records = [
+        {"config_hash": ctx["hash"], "name": s.name, "label": g.row_label, "skipped": why}
+        for p, why in bad.items()
+        for s in uniq[p]
+        if (s.name, g.row_label) not in done
+    ]
+    batch = [p for p in batch if p not in bad]
+    finite = False
+    if batch:
+        share = elapsed / len(batch)
         columns = summary_statistics_batch(de)  # one numpy pass per statistic, not per row
         best = int(np.argmin(columns["mean"]))
+        keep_pairs = len(uniq) <= PAIRS_LIMIT
         # every number of these records is finite (config values are checked): numpy says
         # so for the computed ones, and the JSON writer need not scan them one by one
         finite = bool(np.isfinite(de).all() and np.isfinite(list(columns.values())).all())
@@ -504,11 +532,10 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
                 if keep_pairs or i == best:  # a sweep keeps its batch-best for box plots
                     rec["delta_e"] = np.asarray(d, dtype=float).ravel().tolist()
                 records.append(rec)
-        append_jsonl(ctx["out"] / PARTIAL, records, finite=finite)
-        done.update({(r["name"], r["label"]): r for r in records})
-        bar.update(len(records))
-        written += len(records)
-    return written
+    append_jsonl(ctx["out"] / PARTIAL, records, finite=finite)
+    done.update({(r["name"], r["label"]): r for r in records})
+    bar.update(len(records))
+    return len(records)
 
 
 def _reevaluation_todo(g: Group, done: dict) -> list[tuple]:
