@@ -364,7 +364,8 @@ class Evaluator(eqx.Module):
     the arrays' own dtype (JAX's default float for names and lists). ``devices``: see
     :attr:`devices`. ``pad_samples``: a PS-N whose filter kind can be data runs as its
     sample bucket's program (``PointSampling.with_samples_as_data``: PS4…PS16 share one),
-    equal to its own to rounding (~1e-15 relative in float64); it takes no ``wavelengths``.
+    its ΔE equal to its own to rounding (≤ ~1e-12 in float64: the kernel sums run in another
+    order); it takes no ``wavelengths``.
 
     An ``equinox.Module``: a frozen pytree whose leaves are the prepared arrays
     (:attr:`arrays`) and whose static part is the representation, the white convention, the
