@@ -513,3 +513,12 @@ def test_atan2_and_sin_helpers():
     np.testing.assert_allclose(out, np.arctan2(y, x), rtol=0, atol=1e-15)
     s = np.linspace(0.0, np.pi / 3, 1001)
     np.testing.assert_allclose(np.asarray(jax.jit(_cd._sin_small)(s)), np.sin(s), atol=1e-16)
+
+
+def test_float32_program_holds_no_float64_operation():
+    """float32 in, float32 throughout the compiled program: a ``where`` between two Python
+    floats is a float64 select under x64, converted per element (slow where float64 is,
+    e.g. on many GPUs). (Weak float64 scalars in the lowered text fold into float32.)"""
+    lab = jnp.zeros((4, 3), jnp.float32)
+    text = jax.jit(ciede2000).lower(lab, lab).compile().as_text()
+    assert "f64" not in text and "f32" in text

@@ -58,6 +58,12 @@ _ATAN_Q = (
 _SIN_TAYLOR = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
 
 
+def _const(value: float, like) -> jax.Array:
+    """``value`` in ``like``'s dtype: a ``where`` between two Python floats would be a
+    float64 select (under x64) converted per element, in float32 programs too."""
+    return jnp.asarray(value, jnp.result_type(like))
+
+
 @jax.custom_jvp
 def _atan2(y, x):
     """atan2(y, x) in radians, (−π, π], for (x, y) != (0, 0), from the Cephes rational atan.
@@ -77,7 +83,7 @@ def _atan2(y, x):
         p = p * z2 + c
     for c in _ATAN_Q[1:]:
         q = q * z2 + c
-    a = jnp.where(big, math.pi / 4, 0.0) + (z + z * z2 * p / q)
+    a = jnp.where(big, _const(math.pi / 4, z), _const(0.0, z)) + (z + z * z2 * p / q)
     a = jnp.where(ay > ax, math.pi / 2 - a, a)
     a = jnp.where(x < 0, math.pi - a, a)
     return jnp.copysign(a, y)
@@ -125,9 +131,10 @@ def _safe_hypot(x, y):
     """sqrt(x² + y²) without overflow (components above 2^60 are scaled by the exact power
     of two 2^-64 first) and with a zero gradient at x = y = 0."""
     big = jnp.maximum(jnp.abs(x), jnp.abs(y)) > _HYPOT_BIG
-    s = jnp.where(big, _HYPOT_SCALE, 1.0)
+    s = jnp.where(big, _const(_HYPOT_SCALE, x), _const(1.0, x))
     xs, ys = x * s, y * s
-    return _safe_sqrt(xs * xs + ys * ys) * jnp.where(big, 1.0 / _HYPOT_SCALE, 1.0)  # exact
+    back = jnp.where(big, _const(1.0 / _HYPOT_SCALE, x), _const(1.0, x))  # exact
+    return _safe_sqrt(xs * xs + ys * ys) * back
 
 
 @_safe_hypot.defjvp
@@ -335,7 +342,8 @@ def ciede2000(
     opposite = (x1 * x2 + y1 * y2) < 0
     antipodal = (p1 == p2) & opposite & ~any_neutral
     h1_low = (b1 > 0) | ((b1 == 0) & (a1 > 0))  # h1' < 180°
-    sign = jnp.where(antipodal, jnp.where(h1_low, 1.0, -1.0), jnp.where(p1 > p2, 1.0, -1.0))
+    one = _const(1.0, a1)
+    sign = jnp.where(antipodal, jnp.where(h1_low, one, -one), jnp.where(p1 > p2, one, -one))
     # Equal chroma vectors give u1 = u2 exactly; say so explicitly, since XLA may contract
     # a2' r2 − a1' r1 into an FMA and leave a rounding residual (a spurious O(1) gradient of
     # |ΔH'| at identical colours, where the zero subgradient is wanted).
