@@ -352,6 +352,18 @@ def check_wavelengths(wavelengths, samples: int):
     return w
 
 
+def core_representation(rep: Representation, pad_samples: bool = False) -> Representation:
+    """What an Evaluator of ``rep`` compiles: ``rep`` with a shared, sampled filter's kind
+    made data (``with_kind_as_data``), and with ``pad_samples`` PS-N as its sample bucket's
+    (``with_samples_as_data``) where it can be; else ``rep`` itself."""
+    if pad_samples and hasattr(rep, "with_samples_as_data"):
+        padded = rep.with_samples_as_data()
+        if padded is not rep:
+            return padded
+    to_data = getattr(rep, "with_kind_as_data", None)
+    return to_data() if to_data is not None else rep
+
+
 class Evaluator(eqx.Module):
     """Prepared scenario: ``Evaluator(rep, illuminants, reflectances).delta_e(params)``.
 
@@ -409,14 +421,10 @@ class Evaluator(eqx.Module):
         product = getattr(rep, "product", "samples")
         lab_ref, white_ref, k = _reference(illuminants, reflectances, product)
         state = rep.prepare(illuminants, reflectances)
-        to_data = getattr(rep, "with_kind_as_data", None)
-        self.core_rep = to_data() if to_data is not None else rep
-        if pad_samples and hasattr(rep, "with_samples_as_data"):
-            padded = rep.with_samples_as_data()
-            if padded is not rep:
-                self.core_rep = padded
-                float_dtype = np.dtype(jnp.result_type(reflectances.dtype, jnp.float32))
-                state = jax.tree.map(jnp.asarray, rep.padded_state(float_dtype))
+        self.core_rep = core_representation(rep, pad_samples)
+        if self.padded:
+            float_dtype = np.dtype(jnp.result_type(reflectances.dtype, jnp.float32))
+            state = jax.tree.map(jnp.asarray, rep.padded_state(float_dtype))
         self.arrays = Prepared(illuminants, reflectances, lab_ref, white_ref, k, state)
         self.devices = None if devices is None else int(devices)
 

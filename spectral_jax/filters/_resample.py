@@ -87,8 +87,8 @@ def _offsets(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 #: PS-N sizes that share one kind-as-data program: N in [lo, hi] runs as PS-hi whose rows
-#: beyond N are zero (:func:`padded_geometry`), on the extended grid of PS-lo (the widest
-#: in the bucket). A sweep over PS4, PS8 and PS16 then compiles one program, not three.
+#: beyond N are zero (:func:`padded_geometry`: as many kernel pairs as the N of the bucket
+#: that reaches most). A sweep over PS4, PS8 and PS16 then compiles one program, not three.
 SAMPLE_BUCKETS: tuple[tuple[int, int], ...] = ((4, 16), (17, 64))
 
 

@@ -97,9 +97,7 @@ class PointSampling(PointSamplingOptions, Representation):
         core = self.with_kind_as_data()
         bucket = sample_bucket(self.samples)
         unfiltered = self.filter is None and self.separate is None
-        if not (core.filter == INDEXED or unfiltered) or self.product != "samples":
-            return self
-        if bucket is None:
+        if not (core.filter == INDEXED or unfiltered) or self.product != "samples" or not bucket:
             return self
         return PaddedPointSampling(
             bucket[1], core.filter, self.edge, self.product, self.max_radius, self.weights
@@ -144,8 +142,11 @@ class PointSampling(PointSamplingOptions, Representation):
             return jnp.asarray(sample_wavelengths(self.samples))
         return jnp.asarray(w)
 
-    def sampling_matrix(self, params: dict | None = None, dtype=jnp.float32, role="reflectances"):
-        """The (N, 81) dense → samples matrix of ``role`` for these parameters."""
+    def sampling_matrix(
+        self, params: dict | None = None, dtype=jnp.float32, role="reflectances", state=None
+    ):
+        """The (N, 81) dense → samples matrix of ``role`` for these parameters (``state``:
+        the prepared arrays; a plain PS-N needs none)."""
         kind, weights = self.filter_of(role)
         wavelengths = (params or {}).get("wavelengths")
         if kind is None:
@@ -172,7 +173,7 @@ class PointSampling(PointSamplingOptions, Representation):
         spectra = jnp.asarray(spectra)
         leaves = jax.tree.leaves(params or {})
         dtype = jnp.result_type(spectra, *leaves, jnp.float32)
-        return spectra @ self.sampling_matrix(params, dtype, role).T
+        return spectra @ self.sampling_matrix(params, dtype, role, state).T
 
     def encode_illuminants(self, spectra, params=None, state=None):
         return self.encode(spectra, params, state, role="illuminants")
@@ -234,11 +235,6 @@ class PaddedPointSampling(PointSampling):
             geometry=state["geometry"],
             **p,
         )
-
-    def encode(self, spectra, params=None, state=None, role: str = "reflectances"):
-        spectra = jnp.asarray(spectra)
-        dtype = jnp.result_type(spectra, *jax.tree.leaves(params or {}), jnp.float32)
-        return spectra @ self.sampling_matrix(params, dtype, role, state).T
 
     def bind(self, params, state=None):
         return state

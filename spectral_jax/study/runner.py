@@ -33,6 +33,7 @@ from ..evaluation import (
     resolve_illuminants,
     resolve_reflectances,
 )
+from ..evaluation._evaluate import core_representation
 from ..evaluation._stats import summary_statistics_batch
 from ..filters._resample import empty_support_message
 from ..filters._spec import check_filter_params
@@ -370,10 +371,7 @@ def _program_key(g: Group, ctx: dict, first: tuple) -> tuple:
     """What decides a group's compiled program: representation (a sampled filter's kind is
     data; PS-N of a sample bucket runs as the bucket's), white, data shapes, and whether it
     has parameters."""
-    rep = g.scenarios[0].representation()
-    core = rep.with_kind_as_data() if hasattr(rep, "with_kind_as_data") else rep
-    if _pads_samples(g) and hasattr(rep, "with_samples_as_data"):
-        core = rep.with_samples_as_data()
+    core = core_representation(g.scenarios[0].representation(), _pads_samples(g))
     n_ill = len(ctx["config"].illuminants[g.label])
     return (core, g.scenarios[0].white, n_ill, g.set_name, bool(first), _swept32(g, ctx))
 
@@ -471,31 +469,19 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
     # runs without the GIL): host work and evaluation overlap, one batch in flight
     from concurrent.futures import ThreadPoolExecutor
 
-    ahead = ThreadPoolExecutor(1, "spectral-jax-batch") if len(batches) > 1 else None
-    try:
-        pending = _next_batch(ahead, g, ev, batches[0], cfg.chunk, pad_to)
-        for i, batch in enumerate(batches):
-            de, bad, elapsed = pending.result() if ahead is not None else pending
-            if i + 1 < len(batches):
-                pending = _next_batch(ahead, g, ev, batches[i + 1], cfg.chunk, pad_to)
-            written += _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype)
-    finally:
-        if ahead is not None:
-            ahead.shutdown(wait=True, cancel_futures=True)
-    return written
-
-
-def _next_batch(ahead, g: Group, ev: Evaluator, batch: list, chunk: int, pad_to: int):
-    """``(ΔE, flagged, seconds)`` of a batch: a future of the ``ahead`` thread, or now."""
-
-    def run():
+    def evaluate(batch: list) -> tuple:  # (ΔE, flagged sets, seconds)
         t0 = time.perf_counter()
-        de, bad = _evaluate_checked(g, ev, batch, chunk, pad_to)
+        de, bad = _evaluate_checked(g, ev, batch, cfg.chunk, pad_to)
         return de, bad, time.perf_counter() - t0
 
-    if ahead is None:
-        return run()
-    return ahead.submit(contextvars.copy_context().run, run)
+    with ThreadPoolExecutor(1, "spectral-jax-batch") as ahead:
+        pending = ahead.submit(contextvars.copy_context().run, evaluate, batches[0])
+        for i, batch in enumerate(batches):
+            de, bad, elapsed = pending.result()
+            if i + 1 < len(batches):
+                pending = ahead.submit(contextvars.copy_context().run, evaluate, batches[i + 1])
+            written += _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype)
+    return written
 
 
 def _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype) -> int:
