@@ -14,6 +14,7 @@ invalid config or output directory, 130 interrupted (rerun to resume).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -97,10 +98,27 @@ def _add_x64_flag(p: argparse.ArgumentParser) -> None:
     )
 
 
+#: XLA flags the CLI adds unless ``XLA_FLAGS`` already sets them. 512-bit vectors on CPU:
+#: where AVX-512 exists (the project's 2-core Xeon) the batched evaluator runs 10–20 %
+#: faster (PS16 Mitchell, F, K = 342: float64 150 → 126 µs per set, float32 85 → 77);
+#: elsewhere LLVM uses the widest vectors the CPU has, as before.
+CLI_XLA_FLAGS = {"xla_cpu_prefer_vector_width": "512"}
+
+
+def _add_xla_flags(environ=os.environ) -> None:
+    """Add :data:`CLI_XLA_FLAGS` to ``XLA_FLAGS`` (read when JAX starts its backend)."""
+    flags = environ.get("XLA_FLAGS", "")
+    extra = [f"--{k}={v}" for k, v in CLI_XLA_FLAGS.items() if f"--{k}=" not in flags]
+    if extra:
+        environ["XLA_FLAGS"] = " ".join([flags, *extra]).strip()
+
+
 def _setup_jax(args: argparse.Namespace) -> None:
     """Import JAX (only now: --help and config-key errors do not wait for it), run in
     float64 unless ``--no-x64`` (``bench`` always: it measures both) and turn the
-    persistent compilation cache on unless ``--no-cache``."""
+    persistent compilation cache on unless ``--no-cache``. Adds :data:`CLI_XLA_FLAGS`
+    first (no effect if this process's JAX backend already started)."""
+    _add_xla_flags()
     import jax
 
     from ._cache import disable_compilation_cache, enable_compilation_cache

@@ -26,6 +26,24 @@ def test_cache_dir_precedence(monkeypatch, tmp_path):
     assert _cache.cache_dir() is None
 
 
+def test_cli_xla_flags_added_unless_set():
+    """The CLI's XLA flags join XLA_FLAGS; a flag the user set keeps the user's value."""
+    from spectral_jax.cli import CLI_XLA_FLAGS, _add_xla_flags
+
+    env = {}
+    _add_xla_flags(env)
+    assert env["XLA_FLAGS"].split() == [f"--{k}={v}" for k, v in CLI_XLA_FLAGS.items()]
+    env = {"XLA_FLAGS": "--xla_cpu_prefer_vector_width=256 --xla_dump_to=/tmp/x"}
+    _add_xla_flags(env)
+    assert env["XLA_FLAGS"] == "--xla_cpu_prefer_vector_width=256 --xla_dump_to=/tmp/x"
+    env = {"XLA_FLAGS": "--xla_backend_optimization_level=0"}
+    _add_xla_flags(env)
+    assert env["XLA_FLAGS"].split() == [
+        "--xla_backend_optimization_level=0",
+        "--xla_cpu_prefer_vector_width=512",
+    ]
+
+
 def _python(code: str, env: dict) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-c", textwrap.dedent(code)],

@@ -47,22 +47,47 @@ def _scaled_product_xyz(rep: Representation, s, r, k, state):
     return sigma[None, :, :] * out
 
 
+def _folded_product_xyz(rep: Representation, ks, refl, params, state):
+    """k · product(s, encode(R)) (I, K, 3) through :meth:`PointSampling.folded_xyz`, or None
+    where the representation has no folded form. Scaled like :func:`_scaled_product_xyz`:
+    ``σ · folded(R / σ)`` with σ = max|R| per (dense) reflectance, gradient-free and
+    parameter-free (computed once per call, not per set)."""
+    folded = getattr(rep, "folded_xyz", None)
+    if folded is None:
+        return None
+    mag = jax.lax.stop_gradient(jnp.max(jnp.abs(refl), axis=-1, keepdims=True))
+    ok = (mag > 0) & jnp.isfinite(mag)
+    sigma = jnp.where(ok, mag, 1.0)
+    xyz = folded(ks, refl / sigma, params, state)
+    if xyz is None:
+        return None
+    # components first: each of X, Y, Z is contiguous for XYZ → Lab and CIEDE2000
+    return jnp.moveaxis(sigma[None, None, :, 0] * xyz, 0, -1)
+
+
 def _test_lab(rep: Representation, white: str, params, illum, refl, white_ref, k, state):
     state = rep.bind(params, state)
     s = rep.encode_illuminants(illum, params, state)
-    r = rep.encode_reflectances(refl, params, state)
-    if rep.method in _BILINEAR and isinstance(s, jax.Array) and isinstance(r, jax.Array):
-        xyz = _scaled_product_xyz(rep, s, r, k, state)
-    else:
-        s_b = jax.tree.map(lambda x: x[:, None], s)
-        r_b = jax.tree.map(lambda x: x[None, :], r)
-        xyz = k[:, None, None] * rep.product_xyz(s_b, r_b, state)
+    xyz = None
+    if isinstance(s, jax.Array):
+        xyz = _folded_product_xyz(rep, k[:, None] * s, refl, params, state)
+    if xyz is None:
+        xyz = _product_xyz(rep, s, rep.encode_reflectances(refl, params, state), k, state)
     if white == "represented":
         ones = rep.encode_reflectances(jnp.ones_like(illum[:1]), params, state)
         w = k[:, None] * rep.product_xyz(s, jax.tree.map(lambda x: x[:1], ones), state)
     else:
         w = white_ref
     return xyz_to_lab(xyz, w[:, None, :])
+
+
+def _product_xyz(rep: Representation, s, r, k, state):
+    """k · product(s, r) (I, K, 3) of encoded lights s and reflectances r (the general path)."""
+    if rep.method in _BILINEAR and isinstance(s, jax.Array) and isinstance(r, jax.Array):
+        return _scaled_product_xyz(rep, s, r, k, state)
+    s_b = jax.tree.map(lambda x: x[:, None], s)
+    r_b = jax.tree.map(lambda x: x[None, :], r)
+    return k[:, None, None] * rep.product_xyz(s_b, r_b, state)
 
 
 class Prepared(NamedTuple):

@@ -191,10 +191,29 @@ class PointSampling(PointSamplingOptions, Representation):
             return {"tensor": interpolant_tensor_at(w)}
         return {"recon": reconstruction_xyz_at(w)}
 
-    def to_xyz(self, coeffs, state=None):
+    def reconstruction_matrix(self, state=None, dtype=jnp.float32):
+        """(N, 3): the to-XYZ matrix of the samples (``state["recon"]`` when bound)."""
         if isinstance(state, dict) and "recon" in state:
-            return coeffs @ state["recon"].astype(coeffs.dtype)
-        return coeffs @ jnp.asarray(_reconstruction_xyz(self.samples), coeffs.dtype)
+            return state["recon"].astype(dtype)
+        return jnp.asarray(_reconstruction_xyz(self.samples), dtype)
+
+    def to_xyz(self, coeffs, state=None):
+        return coeffs @ self.reconstruction_matrix(state, coeffs.dtype)
+
+    def folded_xyz(self, ks, reflectances, params=None, state=None):
+        """``product_xyz(ks, encode_reflectances(R))`` for every (light, reflectance) pair,
+        components first (3, I, K), as one product of the dense reflectances (K, 81) with
+        G (3, I, 81), G[c, i, λ] = Σ_n A[n, λ]·ks[i, n]·M[n, c] (A: the reflectances'
+        sampling matrix, M: the to-XYZ matrix). Exact by linearity; for PS16, K = 342 and
+        3 lights it takes 0.26 M multiply-adds per parameter set instead of 0.49 M (encode
+        the reflectances, then multiply and sum), and a vmapped chunk of sets is one GEMM.
+        None for ``product="interpolants"`` (its bilinear tensor takes the general path)."""
+        if self.product != "samples":
+            return None
+        dtype = jnp.result_type(ks, reflectances)
+        a = self.sampling_matrix(params, dtype, "reflectances", state)
+        g = jnp.einsum("nl,in,nc->cil", a, ks, self.reconstruction_matrix(state, dtype))
+        return jnp.einsum("kl,cil->cik", reflectances, g)
 
     def product_xyz(self, a, b, state=None):
         if self.product == "interpolants":
