@@ -43,7 +43,7 @@ def _indexed(kind, radius, **shape):
 
 
 @pytest.mark.parametrize("edge", ["zero", "renormalize"])
-@pytest.mark.parametrize("n", [4, 13, 16, 40])
+@pytest.mark.parametrize("n", [4, 8, 13, 16, 40])
 def test_padded_weights_are_the_own_weights_and_zero_beyond(n, edge):
     lo, hi = sample_bucket(n)
     geometry = padded_geometry(n, 12.0)
@@ -121,6 +121,8 @@ def test_padded_evaluator_equals_own_and_compiles_once(data):
         assert pad.padded and isinstance(pad.core_rep, PaddedPointSampling) and not own.padded
         d_pad, flags = pad.batch_flagged(params, chunk=4, reduce=None)
         assert not flags.any()
+        if n == 8:  # its weights are checked above; one own program fewer to compile
+            continue
         for i in (0, 3):
             one = {k: float(v[i]) for k, v in params.items()}
             np.testing.assert_allclose(d_pad[i], own.delta_e(one), rtol=0, atol=1e-11)

@@ -16,7 +16,9 @@ SCRIPT = textwrap.dedent(
     """
     import json, os, sys
     n = int(sys.argv[1])
-    os.environ["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={n}"
+    # optimisation level 0: compile time halves, and every device runs the same program
+    os.environ["XLA_FLAGS"] = (f"--xla_force_host_platform_device_count={n} "
+                               "--xla_backend_optimization_level=0")
     import jax
     jax.config.update("jax_enable_x64", True)
     import numpy as np
