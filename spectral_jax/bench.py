@@ -10,10 +10,11 @@ Sections (each measured here, on this machine, in this run):
    difference between the two ways.
 2. **float32 vs float64**: speed, and the largest |ΔE| gap (per pair and of the mean) over
    random parameter sets.
-3. **Per-stage time** (filter weights; encode + product + to-XYZ; XYZ → Lab; CIEDE2000) and
-   the **transcendental-count bound**: the elementwise transcendental and division
-   operations of the compiled program counted from its optimised HLO, times their unit
-   cost measured here, against the measured time per parameter set.
+3. **Per-stage time** (filter weights; encode + product + to-XYZ, folded into one product
+   R @ G; XYZ → Lab; CIEDE2000) and the **transcendental-count bound**: the elementwise
+   transcendental and division operations of the compiled program counted from its
+   optimised HLO, times their unit cost measured here, against the measured time per
+   parameter set.
 4. **K and N scaling** (342 → 10,000 spectra; PS4 … PS32), **peak memory** (max RSS).
 5. **Sharding**: the batched evaluator on 1 device vs all local devices (efficiency).
 6. **Speed/accuracy frontier**: every method and size (PS also with its Mitchell filter
@@ -260,7 +261,7 @@ def _stages_one(refl, ill, sizes: dict, dtype) -> dict:
     from .colorimetry import ciede2000, xyz_to_lab
     from .evaluation import Evaluator, delta_e_from
     from .representations import representation
-    from .representations.point import _reconstruction_xyz
+    from .representations.point import _reconstruction_xyz, fold_xyz
 
     rep = representation("PS", 16, filter="mitchell")
     ev = Evaluator(rep, jnp.asarray(ill, dtype), jnp.asarray(refl, dtype))
@@ -271,10 +272,12 @@ def _stages_one(refl, ill, sizes: dict, dtype) -> dict:
     def weights(q):
         return jax.vmap(lambda one: rep.sampling_matrix(one, dtype))(q)
 
-    def xyz_of(w):
-        s = jnp.einsum("if,pnf->pin", ev.illuminants, w)
-        r = jnp.einsum("kf,pnf->pkn", ev.reflectances, w)
-        return ev.k[None, :, None, None] * jnp.einsum("pin,pkn,nc->pikc", s, r, recon)
+    def xyz_of(w):  # the evaluator's folded form (PointSampling.folded_xyz), unscaled
+        def one(a):
+            ks = ev.k[:, None] * (ev.illuminants @ a.T)
+            return jnp.moveaxis(fold_xyz(a, ks, recon, ev.reflectances), 0, -1)
+
+        return jax.vmap(one)(w)
 
     def lab_of(xyz):
         return xyz_to_lab(xyz, ev.white_ref[None, :, None, :])
@@ -282,7 +285,7 @@ def _stages_one(refl, ill, sizes: dict, dtype) -> dict:
     def de_of(lab):
         return ciede2000(ev.lab_ref[None], lab)
 
-    stage_names = ["filter weights", "encode + product + to-XYZ", "XYZ → Lab", "CIEDE2000"]
+    stage_names = ["filter weights", "encode + product + to-XYZ (R @ G)", "XYZ → Lab", "CIEDE2000"]
     x, times = params, {}
     for sname, f in zip(stage_names, (weights, xyz_of, lab_of, de_of), strict=True):
         f = jax.jit(f)

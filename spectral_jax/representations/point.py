@@ -58,6 +58,13 @@ def _reconstruction_xyz(n: int) -> np.ndarray:
     return m
 
 
+def fold_xyz(a, ks, recon, reflectances):
+    """Σ_n (R A^T)[k, n]·ks[i, n]·M[n, c] as R @ G: (3, I, K) from the reflectances'
+    sampling matrix ``a`` (N, 81), ``ks`` (I, N), ``recon`` M (N, 3) and R (K, 81)."""
+    g = jnp.einsum("nl,in,nc->cil", a, ks, recon)
+    return jnp.einsum("kl,cil->cik", reflectances, g)
+
+
 @dataclasses.dataclass(frozen=True)
 class PointSampling(PointSamplingOptions, Representation):
     """PS-N. ``filter=None`` is plain linear interpolation (not a small-radius filter).
@@ -212,8 +219,7 @@ class PointSampling(PointSamplingOptions, Representation):
             return None
         dtype = jnp.result_type(ks, reflectances)
         a = self.sampling_matrix(params, dtype, "reflectances", state)
-        g = jnp.einsum("nl,in,nc->cil", a, ks, self.reconstruction_matrix(state, dtype))
-        return jnp.einsum("kl,cil->cik", reflectances, g)
+        return fold_xyz(a, ks, self.reconstruction_matrix(state, dtype), reflectances)
 
     def product_xyz(self, a, b, state=None):
         if self.product == "interpolants":
