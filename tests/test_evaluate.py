@@ -366,3 +366,45 @@ def test_readme_python_examples():
     assert results.attempted > 0, "README.md has no Python example"
     assert not not_doctest, f"README.md blocks at lines {not_doctest} are not in doctest form"
     assert results.failed == 0, report
+
+
+def test_folded_product_equals_encode_then_multiply(builtin, f_illum):
+    """PS's folded XYZ (R @ G, components first) equals encoding the reflectances and then
+    multiplying and summing (the general bilinear path), in value and in gradient: separate
+    light/material filters, and a shared filter at traced non-uniform wavelengths (a shared
+    filter on the uniform grid is what the SPEC-figure tests above compute)."""
+    from spectral_jax.evaluation._evaluate import _folded_product_xyz, _product_xyz
+
+    refl = jnp.asarray(builtin[:K_SUBSET])
+    illum = jnp.asarray(f_illum)
+    k = sj.colorimetry.normalising_factor(illum)
+    wl = jnp.asarray(np.linspace(385.0, 770.0, 8) + np.sin(np.arange(8)))
+    cases = [
+        (
+            PointSampling.with_filters(8, illuminants="gaussian", reflectances="hann"),
+            {"illuminants": {"radius": 1.5, "alpha": 2.0}, "reflectances": {"radius": 1.2}},
+        ),
+        (PointSampling(8, filter="lanczos"), {"radius": 2.0, "tau": 1.5, "wavelengths": wl}),
+    ]
+    for rep, params in cases:
+
+        def both(p, rep=rep):
+            state = rep.bind(p, None)
+            s = rep.encode_illuminants(illum, p, state)
+            r = rep.encode_reflectances(refl, p, state)
+            folded = _folded_product_xyz(rep, k[:, None] * s, refl, p, state)
+            return folded, _product_xyz(rep, s, r, k, state)
+
+        def checked(p, both=both):  # values and both gradients: one program per case
+            def energy(p, i):
+                return jnp.sum(both(p)[i][..., 1] ** 2)
+
+            return both(p), jax.grad(energy)(p, 0), jax.grad(energy)(p, 1)
+
+        (folded, general), g_folded, g_general = jax.jit(checked)(params)
+        assert folded.shape == general.shape == (3, K_SUBSET, 3)
+        np.testing.assert_allclose(folded, general, rtol=1e-12, atol=1e-12)
+        for a, b in zip(jax.tree.leaves(g_folded), jax.tree.leaves(g_general), strict=True):
+            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)
+    interp = PointSampling(8, filter="hann", product="interpolants")
+    assert interp.folded_xyz(jnp.ones((3, 8)), refl, {"radius": 1.0}) is None
