@@ -34,3 +34,16 @@ def test_quantiles_equal_numpys_for_every_size_and_nan():
         ref = np.quantile(de, (0.025, 0.25, 0.5, 0.75, 0.975), axis=1)
         for name, r in zip(("q2_5", "q25", "median", "q75", "q97_5"), ref, strict=True):
             np.testing.assert_array_equal(np.asarray(cols[name]), r, err_msg=f"{name} n={n}")
+
+
+def test_float32_input_equals_its_float64_copy():
+    """A float32 sweep's ΔE is sorted as float32: every statistic equals the float64 copy's."""
+    rng = np.random.default_rng(7)
+    de = rng.gamma(2.0, 1.0, (9, 3, 41)).astype(np.float32)
+    de[2, 1, 5] = np.nan
+    de[4] = 3.0
+    got = summary_statistics_batch(de)
+    want = summary_statistics_batch(de.astype(np.float64))
+    for name in STAT_NAMES:
+        np.testing.assert_array_equal(np.asarray(got[name]), np.asarray(want[name]), name)
+        assert all(type(v) in (float, int) for v in got[name]), name

@@ -24,9 +24,12 @@ def summary_statistics_batch(delta_e) -> dict[str, list]:
     partitions). Equal to the per-row function, and to ``np.quantile``'s default (linear)
     method bit for bit.
     """
-    d = np.asarray(delta_e, dtype=np.float64)
-    d = np.ascontiguousarray(d.reshape(d.shape[0], -1))
-    q = _quantiles_linear(np.sort(d, axis=1))
+    raw = np.asarray(delta_e)
+    raw = raw.reshape(raw.shape[0], -1)
+    d = np.ascontiguousarray(raw, dtype=np.float64)
+    # a float32 sweep's values sort as themselves (half the bytes of their float64 copies,
+    # the same order and so the same order statistics, taken to float64 before use)
+    q = _quantiles_linear(np.sort(raw if raw.dtype == np.float32 else d, axis=1))
     return {
         "n": [int(d.shape[1])] * d.shape[0],
         "mean": d.mean(axis=1).tolist(),
@@ -51,7 +54,8 @@ def _quantiles_linear(sorted_rows: np.ndarray) -> np.ndarray:
         lo = int(np.floor(v))
         hi = min(lo + 1, n - 1)
         t = v - lo
-        a, b = sorted_rows[:, lo], sorted_rows[:, hi]
+        a = sorted_rows[:, lo].astype(np.float64)
+        b = sorted_rows[:, hi].astype(np.float64)
         diff = b - a
         out[j] = b - diff * (1.0 - t) if t >= 0.5 else a + diff * t
     bad = np.isnan(sorted_rows[:, -1])  # np.sort puts NaN last

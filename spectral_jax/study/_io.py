@@ -2,8 +2,9 @@
 
 A final file is written to a temporary file in the same directory, flushed, fsync'd, and
 moved over the target with :func:`os.replace` — a reader sees the old file or the new one,
-never half of one. Partial results are appended one JSON line per scenario and fsync'd,
-so an interruption loses at most the batch in flight; a torn last line is skipped on read.
+never half of one. Partial results are appended one JSON line per scenario (a sweep's
+appends fsync'd at least once a second and at the end of each group), so an interruption
+loses at most the batch in flight; a torn last line is skipped on read.
 """
 
 from __future__ import annotations
@@ -240,17 +241,31 @@ _CELL: dict[type, Callable[[Any], str]] = {
 
 
 def append_jsonl(
-    path: str | Path, records: Iterable[Mapping[str, Any]], finite: bool = False
+    path: str | Path,
+    records: Iterable[Mapping[str, Any]],
+    finite: bool = False,
+    sync: bool = True,
 ) -> None:
-    """Append records as JSON lines and fsync, so they survive a crash right after
-    (``finite``: see :func:`json_lines`)."""
+    """Append records as JSON lines and (``sync``) fsync, so they survive an operating-system
+    crash right after; a killed process loses nothing written either way (``finite``: see
+    :func:`json_lines`)."""
     records = list(records)
     text = json_lines(records, finite=finite) + b"\n" if records else b""
     _guard(Path(path))
     with open(path, "ab") as fh:
         fh.write(text)
         fh.flush()
-        os.fsync(fh.fileno())
+        if sync:
+            os.fsync(fh.fileno())
+
+
+def fsync_file(path: str | Path) -> None:
+    """fsync an existing file (appends made with ``sync=False``)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def read_jsonl(path: str | Path) -> list[dict]:

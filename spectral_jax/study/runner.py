@@ -5,8 +5,8 @@ needs ``force``) → record ``run.json`` → expand scenarios and plan groups (o
 reflectance set × illuminant label × representation × white) → evaluate each group's
 distinct filter parameters in batches of ``batch_size`` (one ``Evaluator.batch`` call each,
 padded to one shape so a group compiles once), appending each batch's rows to
-``results.partial.jsonl`` with fsync → optional optimise section → results.csv,
-results.json, delta_e.npz, figures and report.md, each written atomically.
+``results.partial.jsonl`` (fsync'd at least once a second) → optional optimise section →
+results.csv, results.json, delta_e.npz, figures and report.md, each written atomically.
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ from ._io import (
     atomic_write_text,
     atomic_write_with,
     csv_text,
+    fsync_file,
     read_jsonl,
     repair_jsonl,
     write_csv,
@@ -62,6 +63,9 @@ OPTIMISE_PARTIAL = "optimise.partial.json"
 #: Groups with at most this many distinct parameter sets keep their per-pair ΔE (box plots);
 #: bigger ones keep it only for the lowest-mean setting of each batch (so for the best).
 PAIRS_LIMIT = 50
+#: A sweep's appends to :data:`PARTIAL` are fsync'd at most this often (and at the end of
+#: every group): 313 fsyncs of ~1.8 ms each were 0.55 s of thesis_filters' main thread.
+SYNC_INTERVAL_S = 1.0
 
 
 #: Float32 sweeps, float64 answers (``sweep_dtype``): a sweep's sets within this much of its
@@ -481,6 +485,9 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
             if i + 1 < len(batches):
                 pending = ahead.submit(contextvars.copy_context().run, evaluate, batches[i + 1])
             written += _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype)
+    if ctx.get("unsynced"):
+        fsync_file(ctx["out"] / PARTIAL)
+        ctx["unsynced"], ctx["synced_at"] = False, time.monotonic()
     return written
 
 
@@ -518,7 +525,12 @@ def _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype) -> in
                 if keep_pairs or i == best:  # a sweep keeps its batch-best for box plots
                     rec["delta_e"] = np.asarray(d, dtype=float).ravel().tolist()
                 records.append(rec)
-    append_jsonl(ctx["out"] / PARTIAL, records, finite=finite)
+    # fsync at most once a second (and at the group's end, _run_group): ~2 ms each here
+    sync = time.monotonic() - ctx.get("synced_at", -SYNC_INTERVAL_S) >= SYNC_INTERVAL_S
+    append_jsonl(ctx["out"] / PARTIAL, records, finite=finite, sync=sync)
+    if sync:
+        ctx["synced_at"] = time.monotonic()
+    ctx["unsynced"] = not sync
     done.update({(r["name"], r["label"]): r for r in records})
     bar.update(len(records))
     return len(records)
