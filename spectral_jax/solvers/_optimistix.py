@@ -8,8 +8,8 @@ inverse (logit), clipped to 1e-6 of the range inside the box.
 Objective on the host (default): the compiled loop holds optimistix's own algebra (a
 few (d, d) matrices) and calls the objective through a host callback to the objective's
 compiled value-and-gradient program — the program ``scipy-lbfgsb`` and the final
-re-evaluation run anyway — so a first tune compiles that one program plus a small loop
-(PS16 Mitchell, 2-core CPU: the loop with the objective compiled in took 4.5 s to compile
+re-evaluation run anyway — so a first tune compiles that one program plus a small loop,
+the two at once (PS16 Mitchell, 2-core CPU: the loop with the objective compiled in took 4.5 s to compile
 and 3.1 s to trace, on top of the value-and-gradient's 2.5 s). Starts run one after
 another through the same compiled loop, each to its own stop. ``inline=True`` compiles the
 objective into the loop instead and runs all starts in one program (``jax.vmap`` over
@@ -34,9 +34,11 @@ extra program.
 
 from __future__ import annotations
 
+import contextvars
 import functools
 import itertools
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import equinox as eqx
 import jax
@@ -184,15 +186,23 @@ def _minimise(
     run = _programs(*key)
     u0 = np.stack([to_u(objective, s) for s in starts])
     if inline:
-        data, compile_s = objective.data, 0.0
+        data = objective.data
+        exe, compile_s = compiled((name, key), run, jnp.asarray(u0), data)
     else:
         # the loop holds optimistix's algebra only; each step calls the objective's shared
-        # value-and-gradient program, compiled here first (counted as this run's compile)
+        # value-and-gradient program. The two are independent, so they compile at once (the
+        # loop in a helper thread: XLA compiles without the GIL); this run's compile time
+        # is the wall time of both
         data = {k: objective.data[k] for k in ("lower", "upper")}
         data["oid"] = np.asarray(next(_IDS) % 2**31, np.int32)
-        compile_s = objective.compile_value_and_grad()
-    exe, c = compiled((name, key), run, jnp.asarray(u0 if inline else u0[0]), data)
-    compile_s += c
+        t0, u_first = time.perf_counter(), jnp.asarray(u0[0])
+        with ThreadPoolExecutor(1, "spectral-jax-loop") as pool:
+            loop = pool.submit(
+                contextvars.copy_context().run, compiled, (name, key), run, u_first, data
+            )
+            vg_s = objective.compile_value_and_grad()
+            exe, loop_s = loop.result()
+        compile_s = time.perf_counter() - t0 if vg_s or loop_s else 0.0
     t0 = time.perf_counter()
     if inline:
         out = [np.asarray(x) for x in jax.block_until_ready(exe(jnp.asarray(u0), data))]
