@@ -35,14 +35,19 @@ _INT = jnp.int32
 _BILINEAR = ("PS", "RS", "LIN")
 
 
+def _row_scale(r):
+    """σ = max|r| over the last axis (…, 1), gradient-free; 1 where that is 0 or not finite."""
+    mag = jax.lax.stop_gradient(jnp.max(jnp.abs(r), axis=-1, keepdims=True))
+    ok = (mag > 0) & jnp.isfinite(mag)
+    return jnp.where(ok, mag, 1.0)
+
+
 def _scaled_product_xyz(rep: Representation, s, r, k, state):
     """k · product(s, r) for a bilinear product, evaluated without intermediate overflow:
     ``σ_r · product(k·s, r/σ_r)`` with σ_r = max|r| per reflectance (gradient-free; exact by
     bilinearity). float32 otherwise overflows at S·R·weights ≳ 3e38 (a reflectance of 1e30
     through an amplifying filter) long before the colour itself does."""
-    mag = jax.lax.stop_gradient(jnp.max(jnp.abs(r), axis=-1, keepdims=True))
-    ok = (mag > 0) & jnp.isfinite(mag)
-    sigma = jnp.where(ok, mag, 1.0)
+    sigma = _row_scale(r)
     out = rep.product_xyz((k[:, None] * s)[:, None], (r / sigma)[None, :], state)
     return sigma[None, :, :] * out
 
@@ -55,9 +60,7 @@ def _folded_product_xyz(rep: Representation, ks, refl, params, state):
     folded = getattr(rep, "folded_xyz", None)
     if folded is None:
         return None
-    mag = jax.lax.stop_gradient(jnp.max(jnp.abs(refl), axis=-1, keepdims=True))
-    ok = (mag > 0) & jnp.isfinite(mag)
-    sigma = jnp.where(ok, mag, 1.0)
+    sigma = _row_scale(refl)
     xyz = folded(ks, refl / sigma, params, state)
     if xyz is None:
         return None

@@ -486,9 +486,23 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
                 pending = ahead.submit(contextvars.copy_context().run, evaluate, batches[i + 1])
             written += _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype)
     if ctx.get("unsynced"):
-        fsync_file(ctx["out"] / PARTIAL)
-        ctx["unsynced"], ctx["synced_at"] = False, time.monotonic()
+        _sync_partial(ctx)
     return written
+
+
+def _append_partial(ctx: dict, records: list, finite: bool) -> None:
+    """Append to :data:`PARTIAL`, fsync'd if :data:`SYNC_INTERVAL_S` has passed since the
+    last fsync (else left to a later append or :func:`_sync_partial`: ~2 ms each here)."""
+    sync = time.monotonic() - ctx.get("synced_at", -SYNC_INTERVAL_S) >= SYNC_INTERVAL_S
+    append_jsonl(ctx["out"] / PARTIAL, records, finite=finite, sync=sync)
+    if sync:
+        ctx["synced_at"] = time.monotonic()
+    ctx["unsynced"] = not sync
+
+
+def _sync_partial(ctx: dict) -> None:
+    fsync_file(ctx["out"] / PARTIAL)
+    ctx["unsynced"], ctx["synced_at"] = False, time.monotonic()
 
 
 def _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype) -> int:
@@ -525,12 +539,7 @@ def _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype) -> in
                 if keep_pairs or i == best:  # a sweep keeps its batch-best for box plots
                     rec["delta_e"] = np.asarray(d, dtype=float).ravel().tolist()
                 records.append(rec)
-    # fsync at most once a second (and at the group's end, _run_group): ~2 ms each here
-    sync = time.monotonic() - ctx.get("synced_at", -SYNC_INTERVAL_S) >= SYNC_INTERVAL_S
-    append_jsonl(ctx["out"] / PARTIAL, records, finite=finite, sync=sync)
-    if sync:
-        ctx["synced_at"] = time.monotonic()
-    ctx["unsynced"] = not sync
+    _append_partial(ctx, records, finite)  # fsync'd once a second and at the group's end
     done.update({(r["name"], r["label"]): r for r in records})
     bar.update(len(records))
     return len(records)
