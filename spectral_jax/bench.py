@@ -501,7 +501,9 @@ def plot_frontier(rows: list[dict], path: Path) -> Path:
         ax.set_title(f"{group} ({', '.join(GROUPS[group])}): red = Pareto front")
         ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    from .study import atomic_write_with
+
+    atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=110))
     plt.close(fig)
     return path
 
@@ -560,16 +562,32 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
     }
 
 
-def run_bench(out_dir: str | Path, quick: bool = False, smoke: bool = False) -> dict:
+#: What ``bench`` writes; like ``run``'s outputs, listed in the directory's manifest, and a
+#: foreign file at one of these names is never replaced.
+BENCH_OUTPUTS = ("report.md", "bench.json", "frontier.png")
+
+
+def run_bench(
+    out_dir: str | Path, quick: bool = False, smoke: bool = False, force: bool = False
+) -> dict:
     """Run every section, write ``report.md``, ``frontier.png``, ``bench.json``; return
-    the results. JAX must already be configured (the CLI enables float64)."""
+    the results. JAX must already be configured (the CLI enables float64). ``out_dir``
+    follows ``run``'s rules (:func:`spectral_jax.study.owned_directory`): checked, locked,
+    a foreign file at an output name refused (RunDirError) before anything is measured;
+    ``force`` first deletes this tool's earlier files there."""
+    from .study import owned_directory
+
+    with owned_directory(out_dir, force, BENCH_OUTPUTS) as manifest:
+        return _run_bench(manifest.out, quick, smoke)
+
+
+def _run_bench(out: Path, quick: bool, smoke: bool) -> dict:
     import jax.numpy as jnp
 
     from .datasets import reflectances
     from .evaluation import resolve_illuminants
+    from .study import atomic_write_text
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     sizes = bench_sizes(quick, smoke)
     t_start = time.perf_counter()
     _, refl = reflectances(sizes["set"])
@@ -595,8 +613,8 @@ def run_bench(out_dir: str | Path, quick: bool = False, smoke: bool = False) -> 
     res["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     res["wall_s"] = time.perf_counter() - t_start
     plot_frontier(res["frontier"], out / "frontier.png")
-    (out / "bench.json").write_text(json.dumps(res, indent=1, default=str) + "\n")
-    (out / "report.md").write_text(report_markdown(res))
+    atomic_write_text(out / "bench.json", json.dumps(res, indent=1, default=str) + "\n")
+    atomic_write_text(out / "report.md", report_markdown(res))
     return res
 
 

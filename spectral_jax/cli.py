@@ -60,15 +60,33 @@ def _parser() -> argparse.ArgumentParser:
     )
     be.add_argument("--out", default="runs/bench", help="output directory (default runs/bench)")
     be.add_argument("--quick", action="store_true", help="fewer sizes and repeats (< 1 min)")
+    be.add_argument(
+        "--force", action="store_true", help="delete this tool's earlier files in --out first"
+    )
     _add_cache_flag(be)
     return p
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from .study import ConfigError, check_out_path
+
+    try:  # an unusable --out is answered before JAX starts
+        check_out_path(args.out)
+    except ConfigError as e:
+        return _error(e)
     _setup_jax(args)
     from .bench import run_bench
 
-    res = run_bench(args.out, quick=args.quick)
+    previous = _signals_raise_interrupt()
+    try:
+        res = run_bench(args.out, quick=args.quick, force=args.force)
+    except (ConfigError, OSError) as e:  # foreign files, a busy directory: one line
+        return _error(e)
+    except KeyboardInterrupt:
+        print("\nspectral-jax: bench interrupted", file=sys.stderr)
+        return 130
+    finally:
+        _restore_signals(previous)
     nj = res["numpy_vs_jax"]
     print(
         f"evaluator vs numpy/colour-science (K={nj['K']}): {nj['f64']['ratio_vs_numpy']:.1f}× "

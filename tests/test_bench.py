@@ -35,6 +35,13 @@ def test_bench_smoke_output(tmp_path):
     assert {r["group"] for r in rows} == {"NF", "F"}
     assert all(np.isfinite(r["mean"]) and r["q97_5"] >= r["mean"] * 0 for r in rows)
     assert bench.pareto(rows)  # every group has a front
+    # like a run's outputs: listed in the manifest with their sha256, the lock released
+    from spectral_jax.study._outdir import LOCK_NAME, MANIFEST_NAME, file_sha256
+
+    listed = json.loads((tmp_path / MANIFEST_NAME).read_text())["files"]
+    assert set(listed) == {"report.md", "bench.json", "frontier.png"}
+    assert all(listed[k] == file_sha256(tmp_path / k) for k in listed)
+    assert not (tmp_path / LOCK_NAME).exists()
 
 
 def test_pareto_front():

@@ -27,10 +27,23 @@ WRITE_GUARD: contextvars.ContextVar[Callable[[Path], None] | None] = contextvars
 )
 
 
+#: Called with every path just written in full (set by the runner to its manifest's
+#: ``written``, which records the file's sha256 so ``--force`` never deletes a changed file).
+WRITE_DONE: contextvars.ContextVar[Callable[[Path], None] | None] = contextvars.ContextVar(
+    "spectral_jax_write_done", default=None
+)
+
+
 def _guard(path: Path) -> None:
     guard = WRITE_GUARD.get()
     if guard is not None:
         guard(path)
+
+
+def _written(path: Path) -> None:
+    done = WRITE_DONE.get()
+    if done is not None:
+        done(path)
 
 
 @contextlib.contextmanager
@@ -56,6 +69,7 @@ def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+    _written(path)
 
 
 def _umask() -> int:

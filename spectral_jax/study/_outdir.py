@@ -7,8 +7,12 @@
   dies with its process (the kernel drops it, even after SIGKILL), so a stale lock file
   never blocks: the file only records pid, host and start time for the message.
 - :class:`Manifest` (``DIR/.spectral-jax-manifest.json``) lists every file a run writes,
-  *before* it is written. ``--force`` deletes only those files, and a run refuses to
-  replace a file that exists but is not listed (the user's own ``report.md``, CSV, figure).
+  *before* it is written, and its sha256 once written. ``--force`` deletes only those
+  files, each checked first (relative, inside ``DIR``, no symbolic link on the way, a
+  regular file, not in a nested run's directory, unchanged since written; one failing entry
+  refuses the whole deletion), and a run refuses to replace a file that exists but is not
+  listed (the user's own ``report.md``, CSV, figure). Nothing is listed that the run did
+  not write itself: files appearing meanwhile stay the user's.
 - :func:`remove_stale_temps` deletes the ``.NAME.*.tmp`` files an atomic write leaves when
   its process is killed (SIGKILL cannot be caught); it runs under the lock, so no live run
   owns them.
@@ -20,9 +24,11 @@ import contextlib
 import datetime
 import errno
 import fcntl
+import hashlib
 import json
 import os
 import socket
+import stat
 from pathlib import Path
 
 from ._errors import ConfigError
@@ -131,57 +137,247 @@ def _read_holder(fd: int) -> str:
 
 
 class Manifest:
-    """The set of files (paths relative to the run directory) runs here have written."""
+    """The files (paths relative to the run directory, each with the sha256 of the content
+    this tool wrote) runs here have written.
+
+    Version 2 of the file is ``{"version": 2, "files": {REL: SHA256 | null}}``; a null hash
+    is a file claimed but not yet (or never) hashed, e.g. after a SIGKILL. The version 1
+    format (a plain list of paths) is read with every hash null. Every path is checked before
+    it is claimed and before ``--force`` deletes it (:meth:`check_entry`): relative, no
+    ``..``, no symbolic link on the way, a regular file, not inside a nested directory that
+    holds another run's manifest, and (when hashed) unchanged since it was written.
+    """
 
     def __init__(self, out: Path):
         self.out = Path(out)
+        self.root = Path(os.path.abspath(self.out))
         self.path = self.out / MANIFEST_NAME
-        self.files: set[str] = set()
-        if self.path.exists():
+        self.files: dict[str, str | None] = {}
+        self._this_run: set[str] = set()  # claimed by this process: written, so not checked
+        if os.path.lexists(self.path):
             try:
+                if not stat.S_ISREG(os.lstat(self.path).st_mode):
+                    raise ValueError("not a regular file")
                 data = json.loads(self.path.read_text(encoding="utf-8"))
-                self.files = {str(f) for f in data["files"]}
-            except (OSError, ValueError, KeyError, TypeError):
+                files = data["files"]
+                if isinstance(files, list):  # version 1: a list of paths, no hashes
+                    files = dict.fromkeys(files)
+                if not isinstance(files, dict):
+                    raise TypeError
+                for rel, digest in files.items():
+                    if not isinstance(rel, str) or not (digest is None or isinstance(digest, str)):
+                        raise TypeError
+                self.files = dict(files)
+            except (OSError, ValueError, KeyError, TypeError, AttributeError):
                 raise RunDirError(
                     f"{self.path}: unreadable manifest; move the directory's own files away "
                     "and delete it, or choose another --out"
                 ) from None
 
+    # -- paths -----------------------------------------------------------------------------
+
     def rel(self, path: str | os.PathLike) -> str:
-        return Path(path).resolve().relative_to(self.out.resolve()).as_posix()
+        """``path`` relative to the run directory (lexically: no symbolic link is resolved);
+        RunDirError if it lies outside."""
+        full = os.path.abspath(os.fspath(path))
+        rel = os.path.relpath(full, self.root)
+        if rel == "." or rel == ".." or rel.startswith(".." + os.sep) or os.path.isabs(rel):
+            raise RunDirError(f"{full}: outside the output directory {self.root}")
+        return Path(rel).as_posix()
 
     def owns(self, path: str | os.PathLike) -> bool:
         return self.rel(path) in self.files
 
-    def claim(self, path: str | os.PathLike) -> None:
-        """Record ``path`` before it is written; refuse a foreign file of that name."""
-        rel = self.rel(path)
-        if rel in self.files or rel in (MANIFEST_NAME, LOCK_NAME):
-            return
-        if (self.out / rel).exists():
+    def _walk(self, rel: str, what: str) -> Path:
+        """Check a relative entry lexically and along its directories; return its path."""
+        bad = (
+            not rel
+            or "\x00" in rel
+            or rel.startswith("/")
+            or os.path.isabs(rel)
+            or any(part in ("", ".", "..") for part in rel.split("/"))
+            or rel in (MANIFEST_NAME, LOCK_NAME)
+        )
+        if bad:
             raise RunDirError(
-                f"{self.out / rel}: exists and was not written by spectral-jax (not in "
+                f"{self.path}: {what} {rel!r} is not a plain relative path inside "
+                f"{self.root}; nothing deleted — fix or delete the manifest"
+            )
+        parts = rel.split("/")
+        d = self.root
+        for part in parts[:-1]:
+            d = d / part
+            try:
+                st = os.lstat(d)
+            except FileNotFoundError:
+                return self.root.joinpath(*parts)  # nothing below exists
+            except OSError as e:
+                raise RunDirError(f"{d}: cannot inspect ({_reason(e)})") from None
+            if stat.S_ISLNK(st.st_mode):
+                raise RunDirError(
+                    f"{d}: is a symbolic link; spectral-jax writes and deletes only regular "
+                    f"files inside {self.root} ({what} {rel!r})"
+                )
+            if not stat.S_ISDIR(st.st_mode):
+                raise RunDirError(f"{d}: is not a directory ({what} {rel!r})")
+            if os.path.lexists(d / MANIFEST_NAME) or os.path.lexists(d / LOCK_NAME):
+                raise RunDirError(
+                    f"{d}: is another run's output directory (it has its own "
+                    f"{MANIFEST_NAME}); {what} {rel!r} is not this directory's"
+                )
+        return self.root.joinpath(*parts)
+
+    def check_entry(self, rel: str, what: str = "manifest entry") -> Path | None:
+        """The path of a listed file that may be replaced or deleted, None if it is gone;
+        RunDirError (one line) if it is not a regular file inside the directory or its
+        content changed since this tool wrote it."""
+        p = self._walk(rel, what)
+        try:
+            st = os.lstat(p)
+        except FileNotFoundError:
+            return None
+        except OSError as e:
+            raise RunDirError(f"{p}: cannot inspect ({_reason(e)})") from None
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "not a regular file"
+            raise RunDirError(
+                f"{p}: is {kind}; spectral-jax writes and deletes only regular files "
+                "it wrote; move it away"
+            )
+        real = os.path.realpath(p)
+        if os.path.commonpath([real, os.path.realpath(self.root)]) != os.path.realpath(self.root):
+            raise RunDirError(f"{p}: resolves outside {self.root}; nothing deleted")
+        digest = self.files.get(rel)
+        if digest is not None and file_sha256(p) != digest:
+            raise RunDirError(
+                f"{p}: changed since spectral-jax wrote it (sha256 differs from "
                 f"{MANIFEST_NAME}); move it away or choose another --out"
             )
-        self.files.add(rel)
+        return p
+
+    # -- writing ---------------------------------------------------------------------------
+
+    def claim(self, path: str | os.PathLike) -> None:
+        """Record ``path`` before it is written; refuse a foreign file of that name, one
+        changed since this tool wrote it, a symbolic link, or a nested run's file."""
+        rel = self.rel(path)
+        if rel in self._this_run or rel in (MANIFEST_NAME, LOCK_NAME):
+            return
+        p = self._walk(rel, "output")
+        if os.path.lexists(p):
+            if rel not in self.files:
+                raise RunDirError(
+                    f"{p}: exists and was not written by spectral-jax (not in "
+                    f"{MANIFEST_NAME}); move it away or choose another --out"
+                )
+            self.check_entry(rel, "output")
+        self.files[rel] = None  # hashed once written (:meth:`written`, :meth:`finish`)
+        self._this_run.add(rel)
         self.save()
+
+    def written(self, path: str | os.PathLike) -> None:
+        """Record the content hash of a file this run just wrote in full."""
+        rel = self.rel(path)
+        if rel not in self._this_run:
+            return
+        with contextlib.suppress(OSError):
+            self.files[rel] = file_sha256(self.root / rel)
+            self.save()
+
+    def finish(self) -> None:
+        """Hash this run's files not hashed yet (appended files, a worker's writes)."""
+        changed = False
+        for rel in sorted(self._this_run):
+            if self.files.get(rel) is not None:
+                continue
+            p = self.root / rel
+            with contextlib.suppress(OSError):
+                if stat.S_ISREG(os.lstat(p).st_mode):
+                    self.files[rel] = file_sha256(p)
+                    changed = True
+        if changed:
+            with contextlib.suppress(OSError):
+                self.save()
+
+    def adopt(self, path: str | os.PathLike) -> None:
+        """List an existing regular file as this tool's (a pre-manifest run's outputs)."""
+        rel = self.rel(path)
+        try:
+            p = self._walk(rel, "output")
+            if stat.S_ISREG(os.lstat(p).st_mode):
+                self.files[rel] = file_sha256(p)
+        except (RunDirError, OSError):
+            pass
 
     def save(self) -> None:
         from ._io import atomic_write_json
 
-        atomic_write_json(self.path, {"files": sorted(self.files)})
+        atomic_write_json(self.path, {"version": 2, "files": dict(sorted(self.files.items()))})
 
     def remove_all(self) -> None:
-        """Delete every listed file (``--force``); foreign files stay."""
-        for rel in sorted(self.files):
-            with contextlib.suppress(FileNotFoundError, IsADirectoryError):
-                (self.out / rel).unlink()
-        for d in sorted({(self.out / r).parent for r in self.files}, reverse=True):
-            if d != self.out:
-                with contextlib.suppress(OSError):
+        """Delete every listed file (``--force``); foreign files stay. Every entry is
+        checked first (:meth:`check_entry`): one that fails is a RunDirError and nothing is
+        deleted."""
+        doomed = [(rel, self.check_entry(rel)) for rel in sorted(self.files)]
+        for _, p in doomed:
+            if p is not None:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(p)
+        dirs = {
+            self.root.joinpath(*rel.split("/")[:k])
+            for rel, _ in doomed
+            for k in range(1, rel.count("/") + 1)
+        }
+        for d in sorted(dirs, key=lambda d: len(d.parts), reverse=True):
+            with contextlib.suppress(OSError):
+                if stat.S_ISDIR(os.lstat(d).st_mode):
                     d.rmdir()  # only if now empty
-        self.files = set()
+        self.files = {}
         self.save()
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """Hex sha256 of a file's content (read without following a final symbolic link)."""
+    h = hashlib.sha256()
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    try:
+        with os.fdopen(fd, "rb") as fh:
+            fd = -1
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    finally:
+        if fd != -1:
+            os.close(fd)
+    return h.hexdigest()
+
+
+@contextlib.contextmanager
+def owned_directory(out: str | os.PathLike, force: bool = False, fixed: tuple[str, ...] = ()):
+    """Check ``out``, lock it, read its manifest, refuse foreign files at the ``fixed``
+    names, with ``force`` delete this tool's earlier files there, and route every write of
+    :mod:`._io` through the manifest (claimed before, hashed after) until the block ends.
+    Yields the :class:`Manifest`."""
+    from ._io import WRITE_DONE, WRITE_GUARD
+
+    path = check_out_path(out)
+    with RunLock(path):
+        remove_stale_temps(path)
+        manifest = Manifest(path)
+        for name in fixed:
+            if os.path.lexists(path / name) and not manifest.owns(path / name):
+                raise RunDirError(
+                    f"{path / name}: exists and was not written by spectral-jax (not in "
+                    f"{MANIFEST_NAME}); move it away or choose another --out"
+                )
+        if force:
+            manifest.remove_all()
+        tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
+        try:
+            yield manifest
+        finally:
+            WRITE_DONE.reset(tokens[1])
+            WRITE_GUARD.reset(tokens[0])
+            manifest.finish()
 
 
 def remove_stale_temps(out: Path) -> list[Path]:

@@ -40,6 +40,7 @@ from ..filters._spec import check_filter_params
 from ._columns import OPTIMISE_COLUMNS, RESULT_COLUMNS
 from ._errors import ConfigError
 from ._io import (
+    WRITE_DONE,
     WRITE_GUARD,
     append_jsonl,
     atomic_write_json,
@@ -162,18 +163,20 @@ _LEGACY_GLOBS = ("figures/*.png", "optimise_*.png", "render*.csv", "render*.npz"
 
 def _adopt_legacy(out: Path, manifest: Manifest) -> None:
     """A directory written before manifests existed (run.json with a config hash, no
-    manifest): its fixed-name outputs and figures are this tool's."""
+    manifest): its fixed-name outputs and figures are this tool's (regular files only, none
+    under a symbolic link or in a nested run's directory; hashed now)."""
     import json
 
-    if manifest.path.exists() or not (out / "run.json").exists():
+    if os.path.lexists(manifest.path) or not (out / "run.json").is_file():
         return
     try:
         json.loads((out / "run.json").read_text(encoding="utf-8"))["config_hash"]
     except (OSError, ValueError, KeyError, TypeError):
         return
-    found = [out / n for n in FIXED_OUTPUTS if (out / n).exists()]
+    found = [out / n for n in FIXED_OUTPUTS if os.path.lexists(out / n)]
     found += [p for g in _LEGACY_GLOBS for p in out.glob(g)]
-    manifest.files |= {manifest.rel(p) for p in found}
+    for p in found:
+        manifest.adopt(p)
     manifest.save()
 
 
@@ -184,7 +187,9 @@ def _prepare_out_dir(
     directory holds this config's results; refuse foreign files at the fixed output names."""
     partial, run_json = out / PARTIAL, out / "run.json"
     _adopt_legacy(out, manifest)
-    foreign = [out / n for n in FIXED_OUTPUTS if (out / n).exists() and not manifest.owns(out / n)]
+    foreign = [
+        out / n for n in FIXED_OUTPUTS if os.path.lexists(out / n) and not manifest.owns(out / n)
+    ]
     if foreign:
         raise RunDirError(
             f"{foreign[0]}: exists and was not written by spectral-jax (not in the "
@@ -803,8 +808,7 @@ def run_study(
         remove_stale_temps(out)
         manifest = Manifest(out)
         done = _prepare_out_dir(out, digest, force, manifest)
-        token = WRITE_GUARD.set(manifest.claim)
-        before = _existing_files(out)
+        tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
         meta = {
             "name": cfg.name,
             "config_path": path,
@@ -826,28 +830,9 @@ def run_study(
                 atomic_write_json(out / "run.json", {**meta, "config": cfg.to_dict()})
             raise
         finally:
-            WRITE_GUARD.reset(token)
-            _adopt_new_files(out, manifest, before)
-
-
-def _existing_files(out: Path) -> set[Path]:
-    return {p for p in out.rglob("*") if p.is_file()}
-
-
-def _adopt_new_files(out: Path, manifest: Manifest, before: set[Path]) -> None:
-    """Files that appeared during the run (written by code that does not claim them, e.g.
-    matplotlib's savefig) are this run's: list them so ``--force`` removes them."""
-    from ._outdir import LOCK_NAME
-
-    new = {
-        manifest.rel(p)
-        for p in _existing_files(out) - before
-        if p.name not in (LOCK_NAME, manifest.path.name) and not p.name.endswith(".tmp")
-    }
-    if new - manifest.files:
-        manifest.files |= new
-        with contextlib.suppress(OSError):
-            manifest.save()
+            WRITE_DONE.reset(tokens[1])
+            WRITE_GUARD.reset(tokens[0])
+            manifest.finish()  # hashes of the files appended to or written by a worker
 
 
 def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:

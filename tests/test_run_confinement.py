@@ -1,0 +1,229 @@
+"""Deletion is confined to the files this tool wrote inside ``--out``.
+
+Every ``--force`` case is refused *before* anything is deleted when one manifest entry is
+not a plain relative path to a regular file of this directory (absolute, ``..``, through a
+symbolic link, a directory, inside a nested run's directory) or its content changed since
+the tool wrote it (sha256 in the manifest). Files that appear during a run are never listed.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from spectral_jax.cli import main
+from spectral_jax.study import RunDirError, run_study
+from spectral_jax.study import runner as runner_mod
+from spectral_jax.study._outdir import MANIFEST_NAME, Manifest, file_sha256
+
+SMALL = """\
+name: small
+reflectances: ohta24
+illuminants:
+  F: [FL2]
+scenarios:
+  - name: plain
+    method: PS
+    samples: 8
+"""
+
+
+@pytest.fixture(scope="module")
+def cfg(tmp_path_factory):
+    p = tmp_path_factory.mktemp("cfg") / "small.yaml"
+    p.write_text(SMALL)
+    return p
+
+
+@pytest.fixture(scope="module")
+def done(cfg, tmp_path_factory):
+    out = tmp_path_factory.mktemp("done") / "run"
+    run_study(cfg, out, progress=False)
+    return out
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    import shutil
+
+    shutil.copytree(src, dst, symlinks=True)
+    return dst
+
+
+def _cli(capsys, *argv):
+    code = main([*map(str, argv)])
+    err = capsys.readouterr().err.strip()
+    return code, err
+
+
+def _one_line(err: str) -> bool:
+    return err.count("\n") == 0 and "Traceback" not in err and err.startswith("spectral-jax:")
+
+
+def _tree(root: Path) -> dict[str, bytes]:
+    return {
+        p.relative_to(root).as_posix(): p.read_bytes()
+        for p in sorted(root.rglob("*"))
+        if p.is_file() and not p.is_symlink()
+    }
+
+
+def _add_entries(out: Path, *entries: str, legacy: bool = False) -> None:
+    m = json.loads((out / MANIFEST_NAME).read_text())
+    if legacy:
+        m = {"files": sorted(m["files"]) + list(entries)}
+    else:
+        m["files"].update(dict.fromkeys(entries))
+    (out / MANIFEST_NAME).write_text(json.dumps(m))
+
+
+def test_manifest_records_every_written_file_with_its_hash(done):
+    m = json.loads((done / MANIFEST_NAME).read_text())
+    assert m["version"] == 2
+    on_disk = {
+        p.relative_to(done).as_posix()
+        for p in done.rglob("*")
+        if p.is_file() and p.name not in (MANIFEST_NAME,)
+    }
+    assert on_disk == set(m["files"])  # nothing unlisted, nothing listed that is not there
+    for rel, digest in m["files"].items():
+        assert digest == file_sha256(done / rel), rel
+
+
+@pytest.mark.parametrize("legacy", [False, True])
+def test_force_refuses_entries_outside_out_and_deletes_nothing(cfg, done, tmp_path, capsys, legacy):
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    (outside / "x.txt").write_text("keep me")
+    link_target = tmp_path / "elsewhere"
+    link_target.mkdir()
+    (link_target / "y.txt").write_text("keep me too")
+    run = _copy(done, tmp_path / "a" / "b" / "run")
+    (run / "notes").mkdir()
+    (run / "notes" / "mine.txt").write_text("a directory entry")
+    (run / "linked").symlink_to(link_target, target_is_directory=True)
+    (run / "file_link.txt").symlink_to(outside / "x.txt")
+    cases = {
+        "../../../outside/x.txt": "not a plain relative path",
+        str(outside / "x.txt"): "not a plain relative path",
+        "figures/../../../../outside/x.txt": "not a plain relative path",
+        "linked/y.txt": "symbolic link",
+        "file_link.txt": "symbolic link",
+        "notes": "not a regular file",
+    }
+    for entry, expect in cases.items():
+        before = _tree(tmp_path)
+        manifest_text = (run / MANIFEST_NAME).read_text()
+        _add_entries(run, entry, legacy=legacy)
+        code, err = _cli(capsys, "run", cfg, "--out", run, "--force", "--no-progress")
+        assert code == 2 and _one_line(err) and expect in err, (entry, err)
+        (run / MANIFEST_NAME).write_text(manifest_text)
+        assert _tree(tmp_path) == before, entry  # nothing deleted anywhere
+    assert (outside / "x.txt").read_text() == "keep me"
+    assert (link_target / "y.txt").read_text() == "keep me too"
+
+
+def test_force_keeps_a_file_the_user_changed(cfg, done, tmp_path, capsys):
+    run = _copy(done, tmp_path / "run")
+    (run / "report.md").write_text("my edits")
+    before = _tree(run)
+    code, err = _cli(capsys, "run", cfg, "--out", run, "--force", "--no-progress")
+    assert code == 2 and _one_line(err) and "changed since spectral-jax wrote it" in err
+    assert _tree(run) == before
+    # a resume (no --force) would replace it too: refused the same way
+    code, err = _cli(capsys, "run", cfg, "--out", run, "--no-progress")
+    assert code == 2 and "changed since" in err and (run / "report.md").read_text() == "my edits"
+
+
+def test_old_list_manifest_still_works(cfg, done, tmp_path, capsys):
+    run = _copy(done, tmp_path / "run")
+    m = json.loads((run / MANIFEST_NAME).read_text())
+    (run / MANIFEST_NAME).write_text(json.dumps({"files": sorted(m["files"])}))
+    (run / "mine.txt").write_text("user")
+    code, err = _cli(capsys, "run", cfg, "--out", run, "--force", "--no-progress")
+    assert code == 0, err
+    assert (run / "mine.txt").read_text() == "user"
+    assert json.loads((run / MANIFEST_NAME).read_text())["version"] == 2
+
+
+def test_files_appearing_during_a_run_are_never_adopted(cfg, tmp_path, monkeypatch, capsys):
+    out = tmp_path / "run"
+    real = runner_mod._write_outputs
+
+    def user_writes_meanwhile(ctx, *args, **kwargs):
+        (out / "my_notes.txt").write_text("notes")
+        (out / "analysis").mkdir()
+        (out / "analysis" / "keep.csv").write_text("a,b\n")
+        (out / "figures").mkdir(exist_ok=True)
+        (out / "figures" / "mine.png").write_bytes(b"png")
+        return real(ctx, *args, **kwargs)
+
+    monkeypatch.setattr(runner_mod, "_write_outputs", user_writes_meanwhile)
+    run_study(cfg, out, progress=False)
+    monkeypatch.undo()
+    listed = json.loads((out / MANIFEST_NAME).read_text())["files"]
+    assert not {"my_notes.txt", "analysis/keep.csv", "figures/mine.png"} & set(listed)
+    code, err = _cli(capsys, "run", cfg, "--out", out, "--force", "--no-progress")
+    assert code == 0, err
+    assert (out / "my_notes.txt").read_text() == "notes"
+    assert (out / "analysis" / "keep.csv").read_text() == "a,b\n"
+    assert (out / "figures" / "mine.png").read_bytes() == b"png"
+
+
+def test_a_nested_run_directory_is_never_another_runs(cfg, done, tmp_path, capsys):
+    x = tmp_path / "X"
+    _copy(done, x / "sub")  # a run with its own manifest under X
+    sub_files = _tree(x / "sub")
+    run_study(cfg, x, progress=False)
+    listed = json.loads((x / MANIFEST_NAME).read_text())["files"]
+    assert not any(k.startswith("sub/") for k in listed)
+    code, err = _cli(capsys, "run", cfg, "--out", x, "--force", "--no-progress")
+    assert code == 0, err
+    assert _tree(x / "sub") == sub_files
+    # a manifest entry reaching into the nested run's directory is refused, nothing deleted
+    _add_entries(x, "sub/results.csv")
+    before = _tree(x)
+    code, err = _cli(capsys, "run", cfg, "--out", x, "--force", "--no-progress")
+    assert code == 2 and _one_line(err) and "another run's output directory" in err, err
+    assert _tree(x) == before
+    # a run into X/figures makes it another run's directory: X's run no longer writes there
+    _add_entries(x)  # (the bad entry above removed below)
+    m = json.loads((x / MANIFEST_NAME).read_text())
+    del m["files"]["sub/results.csv"]
+    (x / MANIFEST_NAME).write_text(json.dumps(m))
+    run_study(cfg, x / "figures", progress=False)
+    figures = _tree(x / "figures")
+    with pytest.raises(RunDirError, match="another run's output directory"):
+        run_study(cfg, x, force=True, progress=False)
+    assert _tree(x / "figures") == figures
+
+
+def test_claim_refuses_writing_through_a_symlink(done, tmp_path):
+    run = _copy(done, tmp_path / "run")
+    target = tmp_path / "target"
+    target.mkdir()
+    (run / "figures").rename(tmp_path / "old_figures")
+    (run / "figures").symlink_to(target, target_is_directory=True)
+    m = Manifest(run)
+    with pytest.raises(RunDirError, match="symbolic link"):
+        m.claim(run / "figures" / "box_F.png")
+    with pytest.raises(RunDirError, match="outside the output directory"):
+        m.claim(tmp_path / "x.txt")
+    assert list(target.iterdir()) == []
+
+
+def test_bench_out_follows_the_run_rules(tmp_path, capsys):
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("mine")
+    code, err = _cli(capsys, "bench", "--quick", "--out", a_file)
+    assert code == 2 and _one_line(err) and "exists and is not a directory" in err
+    assert a_file.read_text() == "mine"
+    for name in ("report.md", "bench.json"):
+        d = tmp_path / f"d_{name}"
+        d.mkdir()
+        (d / name).write_text("the user's")
+        code, err = _cli(capsys, "bench", "--quick", "--out", d)
+        assert code == 2 and _one_line(err) and "not written by spectral-jax" in err, err
+        assert (d / name).read_text() == "the user's"
+        assert sorted(p.name for p in d.iterdir()) == [name]
