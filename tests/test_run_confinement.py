@@ -227,3 +227,43 @@ def test_bench_out_follows_the_run_rules(tmp_path, capsys):
         assert code == 2 and _one_line(err) and "not written by spectral-jax" in err, err
         assert (d / name).read_text() == "the user's"
         assert sorted(p.name for p in d.iterdir()) == [name]
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("x64", False), ("device_kind", "gpu:NVIDIA H100"), ("spectral_jax", "0.0.1")],
+)
+def test_resume_under_other_settings_is_refused(cfg, done, tmp_path, capsys, field, value):
+    run = _copy(done, tmp_path / "run")
+    meta = json.loads((run / "run.json").read_text())
+    assert meta["resume_key"]["x64"] is True and set(meta["resume_key"]) == {
+        "config_hash",
+        "x64",
+        "device_kind",
+        "spectral_jax",
+    }
+    meta["resume_key"][field] = value  # as an interrupted run under those settings records
+    (run / "run.json").write_text(json.dumps(meta))
+    from spectral_jax.study._outdir import file_sha256 as sha
+
+    m = json.loads((run / MANIFEST_NAME).read_text())
+    m["files"]["run.json"] = sha(run / "run.json")
+    (run / MANIFEST_NAME).write_text(json.dumps(m))
+    before = _tree(run)
+    with pytest.raises(RunDirError, match=f"computed with {field} {value!r}") as e:
+        run_study(cfg, run, progress=False)
+    assert "\n" not in str(e.value) and "--force" in str(e.value)
+    assert _tree(run) == before
+    result = run_study(cfg, run, force=True, progress=False)  # --force starts over
+    assert result.resumed == 0 and result.evaluated == len(result.rows)
+
+
+def test_resume_under_other_precision_is_refused_cli(cfg, done, tmp_path):
+    import subprocess
+    import sys
+
+    run = _copy(done, tmp_path / "run")  # computed in float64 (the suite runs x64)
+    cmd = [sys.executable, "-m", "spectral_jax.cli", "run", str(cfg), "--out", str(run)]
+    p = subprocess.run([*cmd, "--no-x64", "--no-progress"], capture_output=True, text=True)
+    err = p.stderr.strip()
+    assert p.returncode == 2 and _one_line(err) and "x64 True (this run False)" in err, err

@@ -135,14 +135,43 @@ def environment() -> dict[str, Any]:
 
     from .. import __version__
 
+    device = jax.devices()[0]
     return {
         "spectral_jax": __version__,
         "git_commit": git_commit(),
         "jax": jax.__version__,
-        "device": str(jax.devices()[0]),
+        "device": str(device),
+        "device_kind": f"{device.platform}:{device.device_kind}",
         "x64": bool(jax.config.jax_enable_x64),
         "python": platform.python_version(),
     }
+
+
+#: What a resume must share with the run whose partial results it continues (run.json's
+#: ``resume_key``): rows computed under another dtype, device or package version would be
+#: mixed into one table that names only this run's.
+RESUME_KEY = ("config_hash", "x64", "device_kind", "spectral_jax")
+
+
+def resume_key(digest: str, env: Mapping[str, Any]) -> dict[str, Any]:
+    """This run's :data:`RESUME_KEY` values."""
+    return {"config_hash": digest, **{k: env[k] for k in RESUME_KEY[1:]}}
+
+
+def _check_resume_key(out: Path, saved: Mapping, key: Mapping) -> None:
+    """Refuse to resume partial results computed under a different :data:`RESUME_KEY`
+    (run.json's ``resume_key``; older run.json files: their ``x64`` and ``spectral_jax``)."""
+    recorded = saved.get("resume_key")
+    if not isinstance(recorded, Mapping):
+        recorded = {k: saved[k] for k in ("x64", "spectral_jax") if k in saved}
+    differ = [k for k in RESUME_KEY if k in recorded and recorded[k] != key[k]]
+    if differ:
+        what = ", ".join(f"{k} {recorded[k]!r} (this run {key[k]!r})" for k in differ)
+        hint = " (--x64/--no-x64 as before)" if "x64" in differ else ""
+        raise RunDirError(
+            f"{out}: its partial results were computed with {what}; resume with the same "
+            f"settings{hint} or pass --force to start over"
+        )
 
 
 def _load(
@@ -181,7 +210,7 @@ def _adopt_legacy(out: Path, manifest: Manifest) -> None:
 
 
 def _prepare_out_dir(
-    out: Path, digest: str, force: bool, manifest: Manifest
+    out: Path, digest: str, force: bool, manifest: Manifest, key: Mapping | None = None
 ) -> dict[tuple[str, str], dict]:
     """With ``force`` delete this tool's earlier files (manifest), else check that the
     directory holds this config's results; refuse foreign files at the fixed output names."""
@@ -198,12 +227,13 @@ def _prepare_out_dir(
     if force:  # remove what runs wrote here (listed in the manifest), nothing else
         manifest.remove_all()
         return {}
-    hashes = set()
+    hashes, saved = set(), {}
     if run_json.exists():
         import json
 
         try:
-            hashes.add(json.loads(run_json.read_text(encoding="utf-8"))["config_hash"])
+            saved = json.loads(run_json.read_text(encoding="utf-8"))
+            hashes.add(saved["config_hash"])
         except (ValueError, KeyError, TypeError):
             raise RunDirError(f"{run_json}: unreadable; pass --force to start over") from None
     records = read_jsonl(partial)
@@ -214,6 +244,8 @@ def _prepare_out_dir(
             f"{out} holds results of a different config (hash {sorted(other)[0][:12]}…, this "
             f"config {digest[:12]}…); pass --force to start over or choose another --out"
         )
+    if key is not None and (records or (out / OPTIMISE_PARTIAL).exists()):
+        _check_resume_key(out, saved, key)
     repair_jsonl(partial)
     return {(r["name"], r["label"]): r for r in records}
 
@@ -807,13 +839,15 @@ def run_study(
     with RunLock(out), override_limits(dict(cfg.limits)):
         remove_stale_temps(out)
         manifest = Manifest(out)
-        done = _prepare_out_dir(out, digest, force, manifest)
+        env = environment()
+        done = _prepare_out_dir(out, digest, force, manifest, resume_key(digest, env))
         tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
         meta = {
             "name": cfg.name,
             "config_path": path,
             "config_hash": digest,
-            **environment(),
+            **env,
+            "resume_key": resume_key(digest, env),
             "started": _now(),
             "state": "running",
             "pid": os.getpid(),
