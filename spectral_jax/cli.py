@@ -14,6 +14,7 @@ invalid config or output directory, 130 interrupted (rerun to resume).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 from collections.abc import Sequence
@@ -77,16 +78,10 @@ def _bench(args: argparse.Namespace) -> int:
     _setup_jax(args)
     from .bench import run_bench
 
-    previous = _signals_raise_interrupt()
     try:
         res = run_bench(args.out, quick=args.quick, force=args.force)
     except (ConfigError, OSError) as e:  # foreign files, a busy directory: one line
         return _error(e)
-    except KeyboardInterrupt:
-        print("\nspectral-jax: bench interrupted", file=sys.stderr)
-        return 130
-    finally:
-        _restore_signals(previous)
     nj = res["numpy_vs_jax"]
     print(
         f"evaluator vs numpy/colour-science (K={nj['K']}): {nj['f64']['ratio_vs_numpy']:.1f}× "
@@ -177,6 +172,8 @@ def _parse_limits(items: Sequence[str]) -> dict[str, float]:
 
 
 def _error(message: object) -> int:
+    if SIGNALS.signum is not None:  # an error caused by the interruption: main reports it
+        return SIGNALS.code()
     text = " ".join(str(message).split()) or "error"
     print(f"spectral-jax: error: {text}", file=sys.stderr)
     return 2
@@ -260,7 +257,10 @@ def _run(args: argparse.Namespace) -> int:
     _setup_jax(args)
     from .study import run_study
 
-    previous = _signals_raise_interrupt()
+    SIGNALS.context = (
+        f"; finished scenarios are in {args.out}/results.partial.jsonl — rerun the same "
+        "command to resume"
+    )
     try:
         result = run_study(
             config,
@@ -272,15 +272,6 @@ def _run(args: argparse.Namespace) -> int:
         )
     except (ConfigError, ValueError, OSError) as e:  # one line naming the culprit
         return _error(e)
-    except KeyboardInterrupt:
-        print(
-            f"\nspectral-jax: interrupted; finished scenarios are in {args.out}/"
-            "results.partial.jsonl — rerun the same command to resume",
-            file=sys.stderr,
-        )
-        return 130
-    finally:
-        _restore_signals(previous)
     print(
         f"{len(result.rows)} rows ({result.evaluated} evaluated, {result.resumed} resumed) "
         f"→ {result.out_dir}/results.csv, report.md"
@@ -288,34 +279,200 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt(f"signal {signum}")
+#: Seconds a signalled process has to end by itself (the main thread handles the signal's
+#: KeyboardInterrupt: temp files removed, run.json "interrupted", lock released) before the
+#: watchdog ends it: the main thread may be inside native code that does not return to
+#: Python (a compile, one long XLA call, a render) or the exception may have been swallowed
+#: (raised inside a garbage-collector callback). Under the 2 s the CLI promises.
+GRACE_S = 1.0
+_EXIT_CODES = {2: 130, 15: 143, 1: 129}  # SIGINT, SIGTERM, SIGHUP → 128 + signum
 
 
-def _signals_raise_interrupt() -> dict:
-    """SIGTERM and SIGHUP raise KeyboardInterrupt like Ctrl-C, so temp files are removed and
-    run.json says ``interrupted`` (SIGKILL cannot be caught: the next run cleans up)."""
-    import signal
+class _Signals:
+    """SIGINT, SIGTERM and SIGHUP: the first raises KeyboardInterrupt in the main thread
+    (later ones are ignored while it unwinds); a watchdog thread, woken by the signal
+    through :func:`signal.set_wakeup_fd` even while the main thread is in native code, ends
+    the process after :data:`GRACE_S` with the one-line message and 128 + signum, once the
+    run's emergency cleanups (run.json marked interrupted, lock released) have run."""
 
-    previous = {}
-    for sig in (signal.SIGTERM, signal.SIGHUP):
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self.raised = False  # KeyboardInterrupt raised in the main thread
+        self.deferred = False  # the signal came during a garbage collection (see _handler)
+        self.context = ""
+        self.printed = False
+        self._in_gc = False
+        self._previous: dict = {}
+        self._wakeup = None
+
+    def install(self) -> None:
+        import gc
+        import signal
+        import socket
+        import threading
+
+        self.signum, self.raised, self.deferred = None, False, False
+        self.context, self.printed = "", False
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            try:
+                self._previous[sig] = signal.signal(sig, self._handler)
+            except (ValueError, OSError):  # not the main thread: leave signals alone
+                return
         try:
-            previous[sig] = signal.signal(sig, _interrupt)
-        except (ValueError, OSError):  # not the main thread
-            pass
-    return previous
+            r, w = socket.socketpair()
+            w.setblocking(False)
+            self._wakeup = (r, w, signal.set_wakeup_fd(w.fileno(), warn_on_full_buffer=False))
+        except (ValueError, OSError):
+            return
+        # first and last of the collector's callbacks: a collection in progress is known
+        # before and after every other callback (JAX's among them) runs
+        gc.callbacks.insert(0, self._gc_start)
+        gc.callbacks.append(self._gc_stop)
+        threading.Thread(
+            target=self._watch,
+            args=(r, threading.main_thread().ident),
+            name="spectral-jax-signals",
+            daemon=True,
+        ).start()
+
+    def _gc_start(self, phase, info) -> None:
+        if phase == "start":
+            self._in_gc = True
+
+    def _gc_stop(self, phase, info) -> None:
+        if phase == "stop":
+            self._in_gc = False
+
+    def restore(self) -> None:
+        import gc
+        import signal
+
+        seen = self.signum is not None
+        self.raised = True  # no resend from here on
+        for sig, handler in self._previous.items():
+            # after a signal the process is ending: a late one must not kill it mid-exit
+            signal.signal(sig, signal.SIG_IGN if seen else handler)
+        self._previous = {}
+        for cb in (self._gc_start, self._gc_stop):
+            with contextlib.suppress(ValueError):
+                gc.callbacks.remove(cb)
+        self._in_gc = False
+        if self._wakeup is not None:
+            r, w, previous = self._wakeup
+            signal.set_wakeup_fd(previous)
+            with contextlib.suppress(OSError):
+                w.send(b"\0")  # no signal has number 0: the watchdog just ends
+            w.close()
+            self._wakeup = None
+
+    def _handler(self, signum, frame):
+        if self.raised:
+            return  # the first signal is being handled; the watchdog bounds how long
+        if self.signum is None:
+            self.signum = signum
+        outdir = sys.modules.get("spectral_jax.study._outdir")
+        if outdir is None or not outdir._EMERGENCY:
+            # no output directory held (start-up, validation, choose): nothing to clean up,
+            # so end now (an interrupt raised inside an extension module's initialisation
+            # can crash the interpreter later)
+            self.raised = True
+            self.report()
+            _release_process_resources()
+            os._exit(self.code())
+        if self._in_gc or (frame is not None and frame.f_code is _GC_START_CODE):
+            # an exception raised inside a collection (a gc callback, a __del__) is printed
+            # as "Exception ignored" and lost: the watchdog sends the signal again after it
+            self.deferred = True
+            return
+        self.raised = True
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    def _watch(self, r, main_ident: int) -> None:
+        import signal
+        import time  # (imports before the signal: the main thread may hold import locks)
+
+        while True:
+            try:
+                data = r.recv(64).strip(b"\0")
+            except OSError:
+                return
+            if not data:
+                r.close()
+                return  # restored without a signal (in-process callers, tests)
+            if self.signum is None:  # the main thread has not seen it yet (native code)
+                self.signum = data[0]
+            deadline = time.monotonic() + GRACE_S
+            while time.monotonic() < deadline:
+                time.sleep(0.02)
+                if self.deferred and not self.raised and not self._in_gc:
+                    self.deferred = False
+                    with contextlib.suppress(Exception):
+                        signal.pthread_kill(main_ident, self.signum)
+            outdir = sys.modules.get("spectral_jax.study._outdir")  # none: nothing to clean
+            if outdir is not None:
+                outdir.run_emergency_cleanups()
+            _release_process_resources()
+            self.report()
+            os._exit(self.code())
+
+    def code(self) -> int:
+        return _EXIT_CODES.get(self.signum or 2, 128 + (self.signum or 2))
+
+    def report(self) -> None:
+        if self.printed:
+            return
+        self.printed = True
+        import signal
+
+        try:
+            name = signal.Signals(self.signum or 2).name
+        except ValueError:
+            name = f"signal {self.signum}"
+        with contextlib.suppress(OSError):  # os.write: no lock a stuck thread may hold
+            os.write(2, f"\nspectral-jax: interrupted by {name}{self.context}\n".encode())
 
 
-def _restore_signals(previous: dict) -> None:
-    import signal
+_GC_START_CODE = _Signals._gc_start.__code__
+SIGNALS = _Signals()
 
-    for sig, handler in previous.items():
-        signal.signal(sig, handler)
+
+def _release_process_resources() -> None:
+    """Before an emergency ``os._exit``: unlink the named semaphores of the figure workers'
+    queues (multiprocessing's exit finalizers of priority ≥ 0, which neither block nor
+    join), so its resource tracker has nothing to warn about after the one-line message."""
+    util = sys.modules.get("multiprocessing.util")
+    if util is not None:
+        with contextlib.suppress(Exception):
+            util._run_finalizers(0)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``spectral-jax`` console script."""
-    args = _parser().parse_args(argv)
+    """Entry point of the ``spectral-jax`` console script. SIGINT, SIGTERM and SIGHUP end
+    any command within :data:`GRACE_S` seconds with one line and 128 + signum (130, 143):
+    after one, the process ends here (``os._exit``: CPython would otherwise turn the exit
+    into a SIGINT death when the interrupt passed through code an extension module ran)."""
+    SIGNALS.install()
+    try:
+        code = _dispatch(_parser().parse_args(argv))
+    except BaseException:
+        # the signal's KeyboardInterrupt, or what a library turned it into (an extension
+        # module interrupted while it initialises raises ImportError)
+        if SIGNALS.signum is None:
+            raise
+        code = SIGNALS.code()
+    finally:
+        SIGNALS.restore()
+    if SIGNALS.signum is not None:
+        SIGNALS.report()
+        _release_process_resources()
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(SIGNALS.code())
+    return code
+
+
+def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "run":
         return _run(args)
     if args.command == "choose":

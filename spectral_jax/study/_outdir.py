@@ -29,11 +29,16 @@ import json
 import os
 import socket
 import stat
+from collections.abc import Iterator
 from pathlib import Path
 
 from ._errors import ConfigError
 
 LOCK_NAME = ".spectral-jax.lock"
+#: Cleanups an emergency exit runs (:func:`run_emergency_cleanups`): the CLI's signal
+#: watchdog calls them when the main thread, stuck in native code (a compile, one long XLA
+#: call, a render), has not ended within the grace period after SIGINT/SIGTERM.
+_EMERGENCY: list = []
 MANIFEST_NAME = ".spectral-jax-manifest.json"
 
 
@@ -360,7 +365,7 @@ def owned_directory(out: str | os.PathLike, force: bool = False, fixed: tuple[st
     from ._io import WRITE_DONE, WRITE_GUARD
 
     path = check_out_path(out)
-    with RunLock(path):
+    with RunLock(path) as lock:
         remove_stale_temps(path)
         manifest = Manifest(path)
         for name in fixed:
@@ -372,12 +377,37 @@ def owned_directory(out: str | os.PathLike, force: bool = False, fixed: tuple[st
         if force:
             manifest.remove_all()
         tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
+
+        def emergency() -> None:
+            manifest.finish()
+            lock.release()
+
         try:
-            yield manifest
+            with emergency_cleanup(emergency):
+                yield manifest
         finally:
             WRITE_DONE.reset(tokens[1])
             WRITE_GUARD.reset(tokens[0])
             manifest.finish()
+
+
+@contextlib.contextmanager
+def emergency_cleanup(fn) -> Iterator[None]:
+    """Register ``fn`` (no arguments) for :func:`run_emergency_cleanups` inside the block."""
+    _EMERGENCY.append(fn)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(ValueError):
+            _EMERGENCY.remove(fn)
+
+
+def run_emergency_cleanups() -> None:
+    """Run the registered cleanups, innermost first (from any thread; errors ignored):
+    run.json marked interrupted, manifest hashes saved, locks released."""
+    for fn in reversed(list(_EMERGENCY)):
+        with contextlib.suppress(BaseException):
+            fn()
 
 
 def remove_stale_temps(out: Path) -> list[Path]:

@@ -153,9 +153,24 @@ class Painter:
             except Exception:  # e.g. a class the worker cannot import: the same file here
                 fn(*args)
 
-    def close(self) -> None:
-        if self._pool is not None:
+    def close(self, wait: bool = True) -> None:
+        """Shut the workers down; ``wait=False`` (an interrupted run): kill them at once,
+        so none is left starting (a spawned worker that outlives its parent's queues prints
+        a traceback)."""
+        if self._pool is None:
+            return
+        if wait:
             self._pool.shutdown(wait=True, cancel_futures=True)
+            return
+        procs = list((getattr(self._pool, "_processes", None) or {}).values())
+        for p in procs:
+            with contextlib.suppress(Exception):
+                p.kill()
+        for p in procs:
+            with contextlib.suppress(Exception):
+                p.join(0.5)
+        with contextlib.suppress(Exception):
+            self._pool.shutdown(wait=False, cancel_futures=True)
 
 
 def wait_for_figures() -> None:
@@ -171,11 +186,16 @@ def painting(enabled: bool = True) -> Iterator[Painter | None]:
     ``enabled``; started by the first figure; in-process where none starts). Call
     :meth:`Painter.wait` before relying on the files; on an exception the queued figures
     are dropped with the worker."""
+    from ._outdir import emergency_cleanup
+
     painter = Painter() if enabled else None
     token = PAINTER.set(painter)
+    failed = True
     try:
-        yield painter
+        with emergency_cleanup(lambda: painter is not None and painter.close(wait=False)):
+            yield painter
+        failed = False
     finally:
         PAINTER.reset(token)
-        if painter is not None:
-            painter.close()
+        if painter is not None:  # interrupted: do not wait for workers still starting
+            painter.close(wait=not failed)

@@ -53,7 +53,14 @@ from ._io import (
     repair_jsonl,
     write_csv,
 )
-from ._outdir import Manifest, RunDirError, RunLock, check_out_path, remove_stale_temps
+from ._outdir import (
+    Manifest,
+    RunDirError,
+    RunLock,
+    check_out_path,
+    emergency_cleanup,
+    remove_stale_temps,
+)
 from ._painter import PAINTER, painting, wait_for_figures
 from ._schema import StudyConfig, thaw
 from .config import config_hash, load_config, validate_config
@@ -836,13 +843,28 @@ def run_study(
         path = str(Path(config_path).resolve())
     digest = config_hash(cfg)
     out = check_out_path(out_dir)
-    with RunLock(out), override_limits(dict(cfg.limits)):
+    meta: dict = {}
+    manifest: Manifest | None = None
+
+    def emergency() -> None:  # the CLI's signal watchdog, main thread stuck in native code
+        if manifest is None:
+            lock.release()
+            return
+        if meta.get("scenarios") is not None:  # this run wrote run.json: mark it
+            stop = {"state": "interrupted", "stopped": _now(), "error": "signal"}
+            manifest.claim(out / "run.json")  # ours (checked), so its new hash is recorded
+            atomic_write_json(out / "run.json", {**meta, **stop, "config": cfg.to_dict()})
+            manifest.written(out / "run.json")
+        manifest.finish()
+        lock.release()
+
+    with RunLock(out) as lock, override_limits(dict(cfg.limits)), emergency_cleanup(emergency):
         remove_stale_temps(out)
         manifest = Manifest(out)
         env = environment()
         done = _prepare_out_dir(out, digest, force, manifest, resume_key(digest, env))
         tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
-        meta = {
+        meta |= {
             "name": cfg.name,
             "config_path": path,
             "config_hash": digest,
