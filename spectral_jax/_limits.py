@@ -96,3 +96,55 @@ def _fmt(x: float) -> str:
     if not math.isfinite(x):
         return str(x)
     return f"{int(x):,}"
+
+
+def _kind(mode: int) -> str:
+    import stat
+
+    for test, what in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return what
+    return "not a regular file"
+
+
+def read_input_file(path, cap: int, what: str) -> bytes:
+    """At most ``cap + 1`` bytes of the regular file ``path`` (the caller compares with
+    ``cap``). A directory, FIFO, device or socket is refused (OSError with a message naming
+    its kind) without blocking: opened with ``O_NONBLOCK`` (a FIFO with no writer would
+    block ``open``) and checked with ``fstat`` on that descriptor, before any read. ``what``
+    names the file in the size message (e.g. ``limits.file_bytes``)."""
+    import os
+    import stat
+
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise IsADirectoryError(0, f"{_kind(st.st_mode)}, not a regular file")
+        if st.st_size > cap:
+            raise FileTooLarge(st.st_size, cap, what)
+        os.set_blocking(fd, True)
+        chunks, left = [], cap + 1
+        while left > 0:
+            block = os.read(fd, min(left, 1 << 20))
+            if not block:
+                break
+            chunks.append(block)
+            left -= len(block)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+class FileTooLarge(ValueError):
+    """An input file over its byte cap (raised before it is read)."""
+
+    def __init__(self, size: int, cap: int, what: str):
+        super().__init__(f"file is {size:,} bytes, over the cap {cap:,} ({what})")
+        self.size, self.cap = size, cap

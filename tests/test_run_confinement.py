@@ -9,6 +9,7 @@ the tool wrote it (sha256 in the manifest). Files that appear during a run are n
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -267,3 +268,44 @@ def test_resume_under_other_precision_is_refused_cli(cfg, done, tmp_path):
     p = subprocess.run([*cmd, "--no-x64", "--no-progress"], capture_output=True, text=True)
     err = p.stderr.strip()
     assert p.returncode == 2 and _one_line(err) and "x64 True (this run False)" in err, err
+
+
+def test_fifos_devices_and_directories_are_refused_as_input_files(cfg, tmp_path, capsys):
+    import threading
+
+    fifo = tmp_path / "spectra.csv"
+    os.mkfifo(fifo)
+    loop = tmp_path / "loop.csv"
+    loop.symlink_to(loop)
+    zero = tmp_path / "zero.csv"
+    zero.symlink_to("/dev/zero")
+    a_dir = tmp_path / "dir.csv"
+    a_dir.mkdir()
+    inputs = {
+        fifo: "a FIFO, not a regular file",
+        zero: "a character device, not a regular file",
+        a_dir: "a directory, not a regular file",
+        loop: "symbolic links",
+    }
+    # a FIFO without a writer blocks a plain open() forever: end the test if it does
+    watchdog = threading.Timer(60, lambda: os._exit(3))
+    watchdog.daemon = True
+    watchdog.start()
+    try:
+        for path, expect in inputs.items():
+            code, err = _cli(
+                capsys, "choose", "--illuminants", "FL2", "--reflectances", path, "--budget", "1"
+            )
+            assert code == 2 and _one_line(err) and expect in err and str(path) in err, err
+            text = SMALL.replace("reflectances: ohta24", f"reflectances: {path}")
+            p = tmp_path / "c.yaml"
+            p.write_text(text)
+            out = tmp_path / "out"
+            code, err = _cli(capsys, "run", p, "--out", out, "--no-progress")
+            assert code == 2 and _one_line(err) and expect in err, err
+            assert not out.exists()
+            code, err = _cli(capsys, "run", path, "--out", out, "--no-progress")  # as config
+            assert code == 2 and _one_line(err) and expect in err and str(path) in err, err
+            assert not out.exists()
+    finally:
+        watchdog.cancel()

@@ -26,18 +26,15 @@ def _read_text(path: str | os.PathLike, name: str) -> str:
     """The file's text; gzip (by magic bytes) is decompressed in a stream. The file on disk
     and its decompressed data may each hold at most ``limits.file_bytes`` (a gzip bomb stops
     at the cap, never fills memory); corrupt data of any kind is a ValueError naming it."""
-    from spectral_jax._limits import limit
+    from spectral_jax._limits import FileTooLarge, limit, read_input_file
 
     cap = int(limit("file_bytes"))
-    try:
-        size = os.stat(path).st_size
-        if size > cap:
-            raise ValueError(
-                f"{name}: file is {size:,} bytes, over the cap {cap:,} (limits.file_bytes; "
-                "raise it with 'limits: {file_bytes: …}' if you mean it)"
-            )
-        with open(path, "rb") as fh:
-            raw = fh.read(cap + 1)
+    try:  # a FIFO, device or directory is refused before anything blocks on it
+        raw = read_input_file(path, cap, "limits.file_bytes")
+    except FileTooLarge as exc:
+        raise ValueError(
+            f"{name}: {exc}; raise it with 'limits: {{file_bytes: …}}' if you mean it"
+        ) from None
     except OSError as exc:
         raise ValueError(f"{name}: cannot read file ({exc.strerror or exc})") from None
     if raw[:2] == b"\x1f\x8b":  # gzip magic, whatever the file is called

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import os
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -198,8 +199,8 @@ def validate_render(spec: Any, groups: Mapping[str, list[str]], base_dir: Path) 
     if not isinstance(refl, str):
         raise _error(f"{where}.reflectances: expected a set name or a CSV path")
     if is_csv_path(refl):
-        path = (Path(base_dir) / refl).resolve()
-        if not path.is_file():
+        path = Path(os.path.abspath(Path(base_dir) / refl))  # no resolve(): a link loop raises
+        if not os.path.lexists(path):
             raise _error(f"{where}.reflectances: CSV file not found: {path}")
         refl = str(path)
     elif refl not in REFLECTANCE_SETS:

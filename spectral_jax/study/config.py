@@ -20,13 +20,22 @@ import difflib
 import hashlib
 import json
 import math
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from .._limits import check_limit, current_limits, limit, override_limits, validate_limits
+from .._limits import (
+    FileTooLarge,
+    check_limit,
+    current_limits,
+    limit,
+    override_limits,
+    read_input_file,
+    validate_limits,
+)
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
 from ..evaluation._modes import WHITE_MODES
 from ..filters._spec import (
@@ -132,8 +141,10 @@ def _reflectance_source(spec: Any, where: str, base_dir: Path) -> ReflectanceSou
             f"{where}: unknown reflectance set {spec!r}{hint} (valid: "
             f"{', '.join(REFLECTANCE_SETS)}, or a path to a .csv/.csv.gz file)"
         )
-    path = (base_dir / spec).resolve()
-    if not path.is_file():
+    # lexically absolute: resolve() raises on a symbolic-link loop; what the path names
+    # (a FIFO, a device, a directory, a loop) is refused by the reader, one line, no wait
+    path = Path(os.path.abspath(base_dir / spec))
+    if not os.path.lexists(path):
         raise ConfigError(f"{where}: CSV file not found: {path}")
     from ..datasets import reflectances
 
@@ -477,14 +488,12 @@ def load_config(path: str | Path, limits: Mapping[str, float] | None = None) -> 
     try:
         with override_limits(limits):
             cap = limit("config_bytes")
-        size = path.stat().st_size
-        if size > cap:
+        try:  # a FIFO, device or directory is refused before anything blocks on it
+            data = read_input_file(path, int(cap), "limits.config_bytes")
+        except FileTooLarge as e:
             raise ConfigError(
-                f"{path}: config file is {size:,} bytes, over the cap {int(cap):,} "
-                f"(limits.config_bytes; raise it with --limit config_bytes=… if you mean it)"
-            )
-        with open(path, "rb") as fh:
-            data = fh.read(int(cap) + 1)
+                f"{path}: config {e}; raise it with --limit config_bytes=… if you mean it"
+            ) from None
         text = data.decode("utf-8")
     except OSError as e:
         raise ConfigError(f"{path}: cannot read config ({e.strerror or e})") from None
