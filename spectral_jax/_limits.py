@@ -31,7 +31,16 @@ LIMITS_DOC: dict[str, tuple[float, str]] = {
     "file_bytes": (512 * 2**20, "bytes of an input CSV, on disk and after gunzip"),
     "config_bytes": (4 * 2**20, "bytes of a YAML config file (CLI --limit only)"),
     "description_chars": (10_000, "characters of a config's description"),
+    "chunk": (4096, "parameter sets one compiled call evaluates at once (chunk)"),
+    "starts": (1024, "start points of one optimise tuning (starts)"),
+    "screen": (1024, "shape points per radius level of one start screening (screen)"),
+    "yaml_nodes": (1_000_000, "nodes of a YAML config, aliases expanded"),
+    "yaml_depth": (100, "nesting depth of a YAML config's lists and mappings"),
 }
+#: Largest |spectral value| an input (a CSV, an array given to ``sj.evaluate``/``Evaluator``)
+#: may hold: values, gradients and ΔE stay finite up to it in float32 and float64
+#: (tests/test_stability.py); 1e38 overflows float32 XYZ, 1e300 float64 XYZ·Lab products.
+MAX_ABS_VALUE = 1e30
 DEFAULT_LIMITS: dict[str, float] = {k: v for k, (v, _) in LIMITS_DOC.items()}
 
 _CURRENT: contextvars.ContextVar[Mapping[str, float]] = contextvars.ContextVar(
@@ -90,11 +99,46 @@ def check_limit(key: str, asked: float, where: str, error: type[Exception] = Val
         )
 
 
+def check_count(
+    key: str, value, where: str, error: type[Exception] = ValueError, minimum: int = 1
+) -> int:
+    """``value`` as an int: an integer (an integral float too) ≥ ``minimum`` within the
+    cap of ``key``; else ``error`` naming ``where`` (one line, before anything is sized)."""
+    if not _is_integral(value) or value < minimum:
+        raise error(f"{where}: expected an integer ≥ {minimum}, got {value!r}")
+    check_limit(key, value, where, error)
+    return int(value)
+
+
+#: Seeds index Halton sequences (skip = 1000·seed) and numpy generators: 0 … 2³² − 1.
+MAX_SEED = 2**32 - 1
+
+
+def check_seed(value, where: str, error: type[Exception] = ValueError) -> int:
+    """A seed: an integer in [0, :data:`MAX_SEED`]; else ``error`` naming ``where``."""
+    if not _is_integral(value) or not 0 <= value <= MAX_SEED:
+        raise error(f"{where}: expected an integer seed in [0, {MAX_SEED:,}], got {value!r}")
+    return int(value)
+
+
+def _is_integral(value) -> bool:
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return False
+    try:
+        return math.isfinite(value) and float(value).is_integer()
+    except (OverflowError, TypeError, ValueError):
+        return isinstance(value, numbers.Integral)
+
+
 def _fmt(x: float) -> str:
     if isinstance(x, float) and not x.is_integer():
         return f"{x:g}"
     if not math.isfinite(x):
         return str(x)
+    if abs(x) >= 1e15:  # not a 300-digit number
+        return f"{float(x):.3g}"
     return f"{int(x):,}"
 
 

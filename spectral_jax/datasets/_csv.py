@@ -13,13 +13,12 @@ import numpy as np
 
 from spectral_jax._grid import WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WAVELENGTHS
 
+from .._limits import MAX_ABS_VALUE  # the one definition, beside the caps
+
 __all__ = ["read_spectra_csv", "spectra_from_colour"]
 
 _HALF = WAVELENGTH_STEP / 2.0
 _NODE_ATOL = 1e-6  # nm; a file wavelength this close to a dense node counts as that node
-#: Largest |spectral value| a CSV may hold: values, gradients and ΔE stay finite up to it
-#: in float32 and float64 (tests/test_stability.py); 1e200 would overflow XYZ·Lab products.
-MAX_ABS_VALUE = 1e30
 
 
 def _read_text(path: str | os.PathLike, name: str) -> str:

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._limits import MAX_ABS_VALUE, check_limit
 from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
@@ -212,7 +213,7 @@ def resolve_reflectances(reflectances) -> tuple[list[str], Any]:
         return _reflectances(str(reflectances))
     if _is_colour_object(reflectances):
         return spectra_from_colour(reflectances)
-    arr = jnp.asarray(reflectances)
+    arr = _real_array(reflectances, "reflectances")
     if arr.ndim == 1:
         arr = arr[None]
     if arr.ndim != 2 or arr.shape[-1] != 81 or arr.shape[0] == 0:
@@ -220,10 +221,47 @@ def resolve_reflectances(reflectances) -> tuple[list[str], Any]:
             f"reflectances must be a dataset name, a CSV path or an array (K, 81) on the "
             f"380–780/5 nm grid; got shape {tuple(arr.shape)}"
         )
-    if _is_concrete(arr) and not bool(jnp.all(jnp.isfinite(arr))):
-        bad = int(np.argwhere(~np.isfinite(np.asarray(arr)))[0][0])
-        raise ValueError(f"reflectances: row {bad} contains NaN or inf")
+    _check_values(arr, "reflectances")
+    arr = jnp.asarray(arr)
     return [f"#{i}" for i in range(arr.shape[0])], arr
+
+
+def _real_array(x, what: str):
+    """``x`` as an array of real numbers (numpy, or the JAX array given); ValueError (not
+    TypeError) for object, string, complex or ragged input."""
+    if isinstance(x, jax.Array) or hasattr(x, "aval"):  # traced or on device: as given
+        arr = x
+    else:
+        try:
+            host = np.asarray(x)
+        except (TypeError, ValueError):  # ragged nesting, names mixed with arrays
+            raise ValueError(
+                f"{what}: not an array of numbers (ragged, or names mixed with arrays)"
+            ) from None
+        if host.dtype.kind not in "biuf":
+            raise ValueError(f"{what}: expected real numbers, got an array of dtype {host.dtype}")
+        arr = host
+    if getattr(arr, "dtype", None) is not None and np.dtype(arr.dtype).kind == "c":
+        raise ValueError(f"{what}: expected real numbers, got complex values")
+    return arr  # host arrays stay numpy until checked: 1e300 must not become inf first
+
+
+def _check_values(arr, what: str) -> None:
+    """Concrete spectra: finite and within ±:data:`~spectral_jax._limits.MAX_ABS_VALUE`
+    (beyond it XYZ overflows: NaN in float32 at 1e38, a wrong 0 in float64 at 1e300)."""
+    if not _is_concrete(arr):
+        return
+    host = np.asarray(arr)
+    if not np.all(np.isfinite(host)):
+        bad = int(np.argwhere(~np.isfinite(host))[0][0])
+        raise ValueError(f"{what}: row {bad} contains NaN or inf")
+    big = np.abs(host) > MAX_ABS_VALUE
+    if big.any():
+        row, col = (int(i) for i in np.argwhere(big)[0])
+        raise ValueError(
+            f"{what}: row {row} holds {float(host[row, col]):.3g} (wavelength {380 + 5 * col} "
+            f"nm), beyond ±{MAX_ABS_VALUE:g}, the range the computation keeps finite"
+        )
 
 
 def resolve_illuminants(illuminants) -> tuple[list[str], Any]:
@@ -237,14 +275,13 @@ def resolve_illuminants(illuminants) -> tuple[list[str], Any]:
         if not illuminants:
             raise ValueError("illuminants: empty list")
         return list(illuminants), jnp.stack([jnp.asarray(_illuminant(n)) for n in illuminants])
-    arr = jnp.asarray(illuminants)
+    arr = _real_array(illuminants, "illuminants")
     if arr.ndim == 1:
         arr = arr[None]
     if arr.ndim != 2 or arr.shape[-1] != 81 or arr.shape[0] == 0:
         raise ValueError(f"illuminants: expected names or an array (I, 81), got {arr.shape}")
-    if _is_concrete(arr) and not bool(jnp.all(jnp.isfinite(arr))):
-        bad = int(np.argwhere(~np.isfinite(np.asarray(arr)))[0][0])
-        raise ValueError(f"illuminants: row {bad} contains NaN or inf")
+    _check_values(arr, "illuminants")
+    arr = jnp.asarray(arr)
     return [f"S{i}" for i in range(arr.shape[0])], arr
 
 
@@ -599,6 +636,7 @@ class Evaluator(eqx.Module):
     def _batch(self, params: Mapping, chunk: int, reduce, devices):
         params = self._canonical(params)
         size = int(jax.tree.leaves(params)[0].shape[0])
+        check_limit("chunk", chunk, "chunk")  # before anything is sized by it
         chunk = int(max(1, chunk))
         shared = {}
         traced = any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params))

@@ -9,6 +9,7 @@ representation accepts exactly what the check accepted.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import difflib
 from typing import Any, ClassVar
@@ -72,6 +73,7 @@ class PointSamplingOptions:
     method: ClassVar[str] = "PS"
 
     def __post_init__(self):
+        check_samples(self.samples, "PS")
         if self.samples < 2:
             raise ValueError(f"point sampling needs at least 2 samples, got {self.samples}")
         check_filter(self.filter, self.weights, "PS")
@@ -101,6 +103,7 @@ class RiemannSumOptions:
     method: ClassVar[str] = "RS"
 
     def __post_init__(self):
+        check_samples(self.samples, self.method)
         check_riemann_bins(self.samples)
 
 
@@ -126,6 +129,7 @@ class CompositeOptions(SpikeOptions):
     method: ClassVar[str] = "CS"
 
     def __post_init__(self):
+        check_samples(self.samples, "CS")
         check_series(self.samples, self.basis)
 
 
@@ -138,6 +142,7 @@ class EnhancedRiemannOptions(SpikeOptions):
     method: ClassVar[str] = "RE"
 
     def __post_init__(self):
+        check_samples(self.samples, self.method)
         check_riemann_bins(self.samples)
 
 
@@ -150,6 +155,7 @@ class LinearBasisOptions:
     method: ClassVar[str] = "LIN"
 
     def __post_init__(self):
+        check_samples(self.samples, "LIN")
         if self.fit not in FITS:
             raise ValueError(f"unknown fit {self.fit!r}; valid: {', '.join(FITS)}")
         if not 1 <= self.samples <= 81:
@@ -169,6 +175,23 @@ METHOD_OPTIONS: dict[str, type] = {
 }
 
 
+def check_samples(samples: Any, method: str) -> None:
+    """``samples`` is an integer (an integral float is accepted) within the ``samples`` cap
+    of :mod:`spectral_jax._limits` (4,096 by default): checked before anything is sized by
+    it, in the config schema, the render section, ``choose`` and the Python API alike."""
+    import math
+
+    from .._limits import check_limit
+
+    ok = isinstance(samples, int | float) and not isinstance(samples, bool)
+    if not ok:
+        with contextlib.suppress(TypeError, ValueError):  # numpy integers
+            ok = int(samples) == samples and not isinstance(samples, bool | complex)
+    if not ok or not math.isfinite(samples) or int(samples) != samples:
+        raise ValueError(f"method {method}: samples must be an integer, got {samples!r}")
+    check_limit("samples", int(samples), f"method {method}: samples")
+
+
 def method_key(method: str, samples: Any) -> str:
     """The method name of ``method`` (case-insensitive) after checking it and ``samples``
     (ValueError with a did-you-mean)."""
@@ -177,8 +200,7 @@ def method_key(method: str, samples: Any) -> str:
         close = difflib.get_close_matches(key, METHOD_OPTIONS, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ValueError(f"unknown method {method!r}{hint}; valid: {', '.join(METHOD_OPTIONS)}")
-    if isinstance(samples, bool) or int(samples) != samples:
-        raise ValueError(f"method {key}: samples must be an integer, got {samples!r}")
+    check_samples(samples, key)
     return key
 
 

@@ -13,6 +13,7 @@ import jax
 import numpy as np
 
 from .._compiled import compiled as _compiled
+from .._limits import check_count, check_seed
 from ._objective import Objective
 
 #: A free parameter within this fraction of its box range of a bound counts as on the bound.
@@ -105,9 +106,9 @@ def make_starts(
     seed always gives the same points). An array is used as given (clipped into the box).
     """
     lo, hi = objective.lower, objective.upper
+    seed = check_seed(seed, "seed")
     if isinstance(starts, int | np.integer) and not isinstance(starts, bool):
-        if starts < 1:
-            raise ValueError(f"starts must be ≥ 1, got {starts}")
+        starts = check_count("starts", starts, "starts")
         first = (lo + hi) / 2
         if start:
             first = np.asarray(

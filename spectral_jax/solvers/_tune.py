@@ -21,6 +21,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from .._limits import check_count, check_limit
 from ..filters import filter_spec, target_spacing
 from ._grid import grid_search, timed_batch
 from ._jaxopt import jaxopt_lbfgsb
@@ -84,6 +85,8 @@ def level_starts(
     starts with its evaluations and times (each solver's cost includes its screening)."""
     # keyed by the first start itself (what ``start`` means for the screening): a start
     # given as arrays is not hashable, and {"tau": 2} and {"tau": 2.0} are one key
+    screen = check_count("screen", screen, "screen")
+    check_limit("chunk", chunk, "chunk")
     centre = tuple(make_starts(objective, 1, seed, start)[0].tolist())
     key = (int(keep), int(screen), int(seed), centre, int(chunk))
     cache = objective.__dict__.setdefault("_level_starts", {})

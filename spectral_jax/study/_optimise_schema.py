@@ -12,6 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .._limits import check_count, check_seed
 from ..datasets import REFLECTANCE_SETS, is_csv_path
 from ..filters._spec import (
     EDGE_MODES,
@@ -315,10 +316,10 @@ def validate_optimise(section: Mapping, where: str = "optimise") -> OptimiseSect
         filters=FrozenDict(entries),
         per=tuple(per),
         solvers=tuple(solvers),
-        starts=_integer(section.get("starts", 8), f"{where}.starts", 1),
-        seed=_integer(section.get("seed", 0), f"{where}.seed", 0),
+        starts=check_count("starts", section.get("starts", 8), f"{where}.starts", ConfigError),
+        seed=check_seed(section.get("seed", 0), f"{where}.seed", ConfigError),
         max_steps=_integer(section.get("max_steps", 200), f"{where}.max_steps", 1),
-        screen=_integer(section.get("screen", 4), f"{where}.screen", 1),
+        screen=check_count("screen", section.get("screen", 4), f"{where}.screen", ConfigError),
         **tol,
         tail=_tail(section.get("tail"), f"{where}.tail"),
         grid=FrozenDict(_validate_grid(section.get("grid"), f"{where}.grid")),

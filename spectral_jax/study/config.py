@@ -29,6 +29,7 @@ import yaml
 
 from .._limits import (
     FileTooLarge,
+    check_count,
     check_limit,
     current_limits,
     limit,
@@ -422,7 +423,7 @@ def _validate_config(raw: Any, base_dir: str | Path) -> StudyConfig:
         from ..render._study import check_render_keys
 
         check_render_keys(raw["render"])
-    chunk = _positive_int(raw.get("chunk", DEFAULT_CHUNK), "chunk")
+    chunk = check_count("chunk", raw.get("chunk", DEFAULT_CHUNK), "chunk", ConfigError)
     batch_size = _positive_int(raw.get("batch_size", DEFAULT_BATCH_SIZE), "batch_size")
     sweep_dtype = _choice(raw.get("sweep_dtype", "auto"), SWEEP_DTYPES, "sweep_dtype", "dtype")
     reflectances = _reflectances(raw.get("reflectances", "builtin"), Path(base_dir))
@@ -459,13 +460,92 @@ class _DuplicateKey(yaml.YAMLError):
         self.problem_mark = mark
 
 
+class _Refused(yaml.YAMLError):
+    """A YAML document refused before it is built (its message names the cap)."""
+
+    def __init__(self, message: str, mark):
+        super().__init__(message)
+        self.problem_mark = mark
+
+
 class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that rejects a key given twice in one mapping (YAML keeps the last)."""
+    """SafeLoader that rejects a key given twice in one mapping (YAML keeps the last), a list
+    or mapping as a key, nesting deeper than ``limits.yaml_depth`` (the composer recurses:
+    20,000 ``[`` would be a RecursionError) and more than ``limits.yaml_nodes`` nodes with
+    aliases expanded (a 514-byte "billion laughs" is 10⁹ nodes once something walks it),
+    each counted on the composed node graph before anything is constructed."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+        self._max_depth = int(limit("yaml_depth"))
+        self._max_nodes = int(limit("yaml_nodes"))
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > self._max_depth:
+                mark = self.peek_event().start_mark
+                raise _Refused(
+                    f"nested deeper than {self._max_depth} (limits.yaml_depth; raise it with "
+                    "--limit yaml_depth=… if you mean it)",
+                    mark,
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def compose_document(self):
+        node = super().compose_document()
+        _check_expanded_size(node, self._max_nodes)
+        return node
+
+
+def _check_expanded_size(root, cap: int) -> None:
+    """Refuse a node graph whose tree (aliases expanded) has more than ``cap`` nodes, or
+    that refers to itself; each distinct node is visited once (sizes memoised)."""
+    sizes: dict[int, int] = {}
+    busy: set[int] = set()
+
+    def size(node) -> int:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if key in busy:
+            raise _Refused("an alias refers to a node that contains it", node.start_mark)
+        busy.add(key)
+        total = 1
+        if isinstance(node, yaml.SequenceNode):
+            total += sum(size(child) for child in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            total += sum(size(k) + size(v) for k, v in node.value)
+        busy.discard(key)
+        if total > cap:
+            raise _Refused(
+                f"{total:,}+ nodes with aliases expanded, over the cap {cap:,} "
+                "(limits.yaml_nodes; raise it with --limit yaml_nodes=… if you mean it)",
+                node.start_mark,
+            )
+        sizes[key] = total
+        return total
+
+    if root is not None:
+        size(root)
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 def _mapping_without_duplicates(loader, node, deep=False):
     seen = set()
     for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:  # `<<: *defaults`: merged by construct_mapping
+            continue
+        if not isinstance(key_node, yaml.ScalarNode):
+            kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+            raise _Refused(
+                f"a {kind} as a mapping key; keys must be plain names", key_node.start_mark
+            )
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
             raise _DuplicateKey(key, key_node.start_mark)
@@ -506,7 +586,12 @@ def load_config(path: str | Path, limits: Mapping[str, float] | None = None) -> 
     if "\x00" in text:
         raise ConfigError(f"{path}: not a YAML text file (contains NUL bytes)")
     try:
-        raw = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+        with override_limits(limits):  # --limit yaml_depth=… / yaml_nodes=… apply here
+            raw = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except _Refused as e:
+        mark = e.problem_mark
+        at = f" (line {mark.line + 1})" if mark is not None else ""
+        raise ConfigError(f"{path}: YAML{at}: {e}") from None
     except yaml.YAMLError as e:
         first = str(e).splitlines()[0] if str(e) else "invalid YAML"
         mark = getattr(e, "problem_mark", None)
