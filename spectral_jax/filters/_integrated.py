@@ -28,7 +28,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from ._kernels import kernel
+from ._kernels import weight_kernel
 from ._spec import FILTER_SPECS, WEIGHT_MODES  # noqa: F401 - WEIGHT_MODES re-exported
 
 #: Kernels that are polynomials of degree ≤ 3 between their breakpoints (the registry's
@@ -49,7 +49,7 @@ def _half_cell(kind, a, b, node, s, radius, params, gx, gw):
     nodes_shape = (1,) * mid.ndim + (-1,)  # the G quadrature nodes on a last axis
     u = mid[..., None] + half[..., None] * gx.reshape(nodes_shape)  # (..., 6, G)
     hat = 1.0 - jnp.abs(u - node[..., None, None]) / s
-    f = kernel(kind, u, radius, **params) * hat
+    f = weight_kernel(kind, u, radius, **params) * hat
     return jnp.sum(half * jnp.sum(gw.reshape(nodes_shape) * f, axis=-1), axis=-1)
 
 

@@ -71,6 +71,30 @@ def kernel_gaussian(x, r, alpha=1.0):
     return jnp.where(inside, jnp.maximum(v, 0.0), 0.0)
 
 
+def _one_minus_exp_over(z):
+    """φ(z) = (1 − e^{−z})/z for z ≥ 0, φ(0) = 1, with value *and* derivative accurate to
+    the last digits: its Taylor series below 0.1 (the closed form's derivative cancels
+    there, z e^{−z} against 1 − e^{−z}), the closed form with expm1 above."""
+    small = z < 0.1
+    zs = jnp.where(small, 1.0, z)  # double where: no 0/0 in the unused branch
+    closed = -jnp.expm1(-zs) / zs
+    t = jnp.where(small, z, 0.0)
+    series = 1.0 - t * (1 / 2 - t * (1 / 6 - t * (1 / 24 - t * (1 / 120 - t / 720))))
+    return jnp.where(small, series, closed)
+
+
+def kernel_gaussian_weights(x, r, alpha=1.0):
+    """The Gaussian kernel divided by α: (r² − x²)·exp(−αx²)·φ(α(r² − x²)), φ(z) =
+    (1 − e^{−z})/z, so the α → 0 limit r² − x² (Welch) carries no factor α. The resampling
+    weights normalise this form (the same weights), and its d/dα stays well conditioned in
+    float32 where the kernel's own would cancel in the quotient rule."""
+    d = r * r - x * x
+    inside = d > 0
+    ds = jnp.where(inside, d, 0.0)
+    v = ds * jnp.exp(-alpha * x * x) * _one_minus_exp_over(alpha * ds)
+    return jnp.where(inside, jnp.maximum(v, 0.0), 0.0)
+
+
 def _mitchell_t(t, b, c):
     t = jnp.abs(t)
     t2, t3 = t * t, t * t * t
@@ -231,16 +255,45 @@ def named_params(index: int, shape) -> tuple[str, dict[str, float]]:
     return kind, {n: float(values[j]) for j, n in enumerate(FILTER_SPECS[kind].defaults)}
 
 
-def _branch(spec: KernelSpec):
+def _branch(spec: KernelSpec, weights: bool = False):
     names = tuple(spec.defaults)
 
     def call(x, r, shape):
-        return spec.fn(x, r, **{n: shape[j] for j, n in enumerate(names)})
+        fn = spec.weight_fn if weights else spec.fn
+        return fn(x, r, **{n: shape[j] for j, n in enumerate(names)})
 
     return call
 
 
 _BRANCHES = tuple(_branch(s) for s in FILTER_SPECS.values())
+_WEIGHT_BRANCHES = tuple(_branch(s, weights=True) for s in FILTER_SPECS.values())
+
+
+def weight_kernel(kind: str, x, radius, **params):
+    """What the resampling weights of ``kind`` normalise: the kernel, or a form proportional
+    to it whose parameter gradients survive the normalisation in float32
+    (:attr:`KernelSpec.weight_function`)."""
+    spec = filter_spec(kind)
+    unknown = set(params) - set(spec.defaults)
+    if unknown:
+        raise ValueError(
+            f"filter {kind!r} takes parameters {sorted(spec.defaults) or 'none'} besides "
+            f"radius; got unknown {sorted(unknown)}"
+        )
+    return spec.weight_fn(jnp.asarray(x), jnp.asarray(radius), **{**spec.defaults, **params})
+
+
+def weight_kernel_indexed(index, x, radius, shape):
+    """:func:`weight_kernel` with the kind as data (:func:`kernel_indexed`'s arguments)."""
+    x = jnp.asarray(x)
+    dtype = x.dtype
+    return jax.lax.switch(
+        jnp.asarray(index, jnp.int32),
+        _WEIGHT_BRANCHES,
+        x,
+        jnp.asarray(radius, dtype),
+        jnp.asarray(shape, dtype),
+    )
 
 
 def kernel_indexed(index, x, radius, shape):

@@ -31,9 +31,9 @@ from ._kernels import (
     check_filter_params,
     domain_violation,
     domain_violation_indexed,
-    kernel,
-    kernel_indexed,
     named_params,
+    weight_kernel,
+    weight_kernel_indexed,
 )
 from ._spec import (  # noqa: F401 - the grid facts' home, re-exported here
     EDGE_MODES,
@@ -237,7 +237,7 @@ def resampling_matrix(
             check_filter_params(named_kind, {"radius": radius, **named}, "filter", max_radius)
 
         def kfun(u, r):
-            return kernel_indexed(index, u, r, shape)
+            return weight_kernel_indexed(index, u, r, shape)
 
         def violation():
             return domain_violation_indexed(index, radius, shape, float(max_radius))
@@ -246,7 +246,7 @@ def resampling_matrix(
             check_filter_params(kind, {"radius": radius, **params}, "filter", max_radius)
 
         def kfun(u, r):
-            return kernel(kind, u, r, **params)
+            return weight_kernel(kind, u, r, **params)
 
         def violation():
             return domain_violation(kind, radius, params, float(max_radius))

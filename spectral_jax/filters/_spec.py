@@ -55,6 +55,11 @@ class KernelSpec:
         constant in the radius with sampled weights (:mod:`spectral_jax.solvers._tune`).
     polynomial : a polynomial of degree ≤ 3 between its breakpoints (3-point Gauss–Legendre
         is then exact for the integrated weights, :mod:`._integrated`).
+    weight_function : name of a function proportional to the kernel (by a factor of the
+        parameters alone, so the normalised weights are the same) whose parameter
+        derivatives do not cancel in the weights' quotient rule; None: the kernel itself.
+        The Gaussian's kernel is ≈ α·(r² − x²) at small α: normalising it divides two
+        numbers ~1/α apart in d/dα, which float32 cannot (−0.49 for −1.83 at α = 1e-6).
     """
 
     function: str
@@ -64,6 +69,7 @@ class KernelSpec:
     thesis_grid: Mapping[str, tuple[float, float, float]]
     continuous: bool
     polynomial: bool = False
+    weight_function: str | None = None
 
     @functools.cached_property
     def fn(self) -> Callable[..., Any]:
@@ -71,6 +77,14 @@ class KernelSpec:
         import importlib
 
         return getattr(importlib.import_module(f"{__package__}._kernels"), self.function)
+
+    @functools.cached_property
+    def weight_fn(self) -> Callable[..., Any]:
+        """The function the resampling weights normalise (:attr:`weight_function`)."""
+        import importlib
+
+        name = self.weight_function or self.function
+        return getattr(importlib.import_module(f"{__package__}._kernels"), name)
 
 
 _BC_DOMAIN = (-SHAPE_CAP, SHAPE_CAP)
@@ -89,6 +103,7 @@ FILTER_SPECS: dict[str, KernelSpec] = {
         {"alpha": (1e-4, 5.0)},
         {"alpha": (0.05, 5, 0.05)},
         continuous=True,
+        weight_function="kernel_gaussian_weights",
     ),
     "mitchell": KernelSpec(
         "kernel_mitchell",
