@@ -1,7 +1,7 @@
 # ruff: noqa: E501  (case descriptions and API snippets are kept on one line each)
 """Every hostile or careless input of issue #10, run for real; prints a markdown table.
 
-    python experiments/hostile_inputs.py [--work /tmp/hostile]
+    python experiments/hostile_inputs.py [--work /tmp/hostile] [--issue26]
 
 Each CLI case runs ``python -m spectral_jax.cli`` in a subprocess and records the exit code,
 the stderr's last line (and whether it holds a traceback), the wall time, and whether the
@@ -95,9 +95,14 @@ def api_case(case: str, code: str):
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--work", default="/tmp/hostile")
-    work = Path(ap.parse_args().work)
+    ap.add_argument("--issue26", action="store_true", help="only the cases of issue #26")
+    args = ap.parse_args()
+    work = Path(args.work)
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
+    if args.issue26:
+        issue26(work)
+        return 0
     print("| case | what it does now | wall, files |\n|---|---|---|")
 
     # -- 1. budgets ---------------------------------------------------------------------
@@ -454,7 +459,221 @@ def main() -> int:
         f"max |Δ mean| = {max(diffs):.3g}; equal in {sum(d == 0 for d in diffs)} of {len(diffs)} rows",
         "docs say 'equal to rounding'",
     )
+    issue26(work)
     return 0
+
+
+def _tree(d: Path) -> dict:
+    return {str(p.relative_to(d)): p.read_bytes() for p in d.rglob("*") if p.is_file()}
+
+
+def _signal_case(work: Path, name: str, config: str, sig: int, delay: float) -> None:
+    import signal as _signal
+
+    cfg = work / f"{name}.yaml"
+    cfg.write_text(config)
+    out = work / f"out_{name}"
+    cmd = [PY, "-m", "spectral_jax.cli", "run", str(cfg), "--out", str(out), "--no-progress"]
+    p = subprocess.Popen(
+        cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
+    time.sleep(delay)
+    t0 = time.perf_counter()
+    p.send_signal(sig)
+    try:
+        _, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        _, err = p.communicate()
+    dt = time.perf_counter() - t0
+    state = (
+        json.loads((out / "run.json").read_text())["state"]
+        if (out / "run.json").exists()
+        else "no run.json"
+    )
+    lock = (out / ".spectral-jax.lock").exists()
+    lines = err.strip().splitlines()
+    row(
+        f"{_signal.Signals(sig).name} after {delay:g} s ({name})",
+        f"rc {p.returncode} in {dt:.2f} s; {len(lines)} stderr line(s): `{(lines or [''])[-1][:120]}`",
+        f"run.json {state}; lock {'LEFT' if lock else 'released'}",
+    )
+
+
+def issue26(work: Path) -> None:
+    """The cases of issue #26 (deletion confined, resume key, signals, blocking files, caps,
+    float32 gradients)."""
+    import signal as _signal
+
+    print("\n| issue #26 case | what it does now | notes |\n|---|---|---|")
+    done = work / "i26_done"
+    _cli(["run", _write(work, "i26.yaml", BASE), "--out", done, "--no-progress"])
+    outside = work / "i26_outside"
+    outside.mkdir()
+    (outside / "x.txt").write_text("keep")
+    for entry in ("../i26_outside/x.txt", str(outside / "x.txt")):
+        d = work / "i26_m"
+        shutil.rmtree(d, ignore_errors=True)
+        shutil.copytree(done, d)
+        m = json.loads((d / ".spectral-jax-manifest.json").read_text())
+        m["files"][entry] = None
+        (d / ".spectral-jax-manifest.json").write_text(json.dumps(m))
+        before = _tree(d)
+        code, last, tb, wall, _ = _cli(
+            ["run", work / "i26.yaml", "--out", d, "--force", "--no-progress"]
+        )
+        row(
+            f"manifest entry `{entry[-40:]}` + `--force`",
+            f"exit {code}{' TRACEBACK' if tb else ''}: `{last[:200]}`",
+            f"outside file {'kept' if (outside / 'x.txt').exists() else 'DELETED'}; run dir {'unchanged' if _tree(d) == before else 'CHANGED'}",
+        )
+    # files a user writes into DIR while a run writes there
+    d = work / "i26_during"
+    cfg = _write(
+        work,
+        "i26_slow.yaml",
+        BASE.replace("radius: [1.0, 2.0]", "radius: {grid: [0.5, 6.0, 0.01]}"),
+    )
+    p = subprocess.Popen(
+        [PY, "-m", "spectral_jax.cli", "run", str(cfg), "--out", str(d), "--no-progress"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    while not (d / "run.json").exists() and p.poll() is None:
+        time.sleep(0.05)
+    (d / "my_notes.txt").write_text("notes")
+    (d / "analysis").mkdir()
+    (d / "analysis" / "keep.csv").write_text("a\n")
+    p.wait()
+    code, last, tb, wall, _ = _cli(["run", cfg, "--out", d, "--force", "--no-progress"])
+    kept = (d / "my_notes.txt").exists() and (d / "analysis" / "keep.csv").exists()
+    row(
+        "user files written during a run, then `--force`",
+        f"exit {code}",
+        "user files kept" if kept else "user files DELETED",
+    )
+    # nested run directories
+    x = work / "i26_X"
+    _cli(["run", work / "i26.yaml", "--out", x / "sub", "--no-progress"])
+    sub = _tree(x / "sub")
+    _cli(["run", work / "i26_slow.yaml", "--out", x, "--no-progress"])
+    code, last, tb, wall, _ = _cli(
+        ["run", work / "i26_slow.yaml", "--out", x, "--force", "--no-progress"]
+    )
+    row(
+        "run into X/sub, another config into X, X `--force`",
+        f"exit {code}",
+        "X/sub unchanged" if _tree(x / "sub") == sub else "X/sub CHANGED",
+    )
+    # bench --out
+    a_file = work / "i26_file.txt"
+    a_file.write_text("mine")
+    code, last, tb, wall, _ = _cli(["bench", "--quick", "--out", a_file])
+    row(
+        "`bench --out EXISTING_FILE`",
+        f"exit {code}{' TRACEBACK' if tb else ''}: `{last[:160]}`",
+        f"{wall:.1f} s",
+    )
+    b = work / "i26_bench"
+    b.mkdir()
+    (b / "report.md").write_text("my report")
+    code, last, tb, wall, _ = _cli(["bench", "--quick", "--out", b])
+    row(
+        "`bench --quick --out D` with the user's D/report.md",
+        f"exit {code}: `{last[:160]}`",
+        "report.md kept"
+        if (b / "report.md").read_text() == "my report"
+        else "report.md OVERWRITTEN",
+    )
+    # resume under the other precision
+    r = work / "i26_prec"
+    _cli(["run", work / "i26.yaml", "--out", r, "--no-x64", "--no-progress"])
+    code, last, tb, wall, _ = _cli(["run", work / "i26.yaml", "--out", r, "--no-progress"])
+    row("run under `--no-x64`, rerun without", f"exit {code}: `{last[:200]}`", f"{wall:.1f} s")
+    # signals
+    for sig, delay in ((_signal.SIGTERM, 0.5), (_signal.SIGINT, 3.0), (_signal.SIGTERM, 6.0)):
+        _signal_case(
+            work,
+            f"i26_sig{delay:g}",
+            BASE.replace("radius: [1.0, 2.0]", "radius: {grid: [0.5, 6.0, 0.01]}"),
+            sig,
+            delay,
+        )
+    render = "name: r\nilluminants:\n  F: [FL2]\nrender:\n  reflectances: ohta24\n  illuminants: [FL2]\n  products: [interpolants]\n  spp: 262144\n  seeds: [0]\n  representations: [{name: PS16, method: PS, samples: 16}]\n"
+    _signal_case(work, "i26_render", render, _signal.SIGTERM, 14.0)
+    # blocking and odd input files
+    fifo = work / "i26.csv"
+    os.mkfifo(fifo)
+    for path in (fifo, Path("/dev/zero"), work):
+        try:
+            code, last, tb, wall, _ = _cli(
+                ["choose", "--illuminants", "FL2", "--budget", "1", "--reflectances", path],
+                timeout=20,
+            )
+            row(
+                f"`choose --reflectances {path.name or path}`",
+                f"exit {code}: `{last[:160]}`",
+                f"{wall:.1f} s",
+            )
+        except subprocess.TimeoutExpired:
+            row(f"`choose --reflectances {path.name}`", "HANG (killed after 20 s)", "")
+    # caps, schema
+    opt = BASE + "optimise:\n  filters: {mitchell: {tune: [b, c]}}\n"
+    bomb = 'a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]\n' + "".join(
+        f"{q}: &{q} [{', '.join([f'*{p}'] * 9)}]\n"
+        for p, q in zip("abcdefgh", "bcdefghi", strict=True)
+    )
+    caps = {
+        "render `samples: 5000`": render.replace("samples: 16", "samples: 5000"),
+        "`chunk: 1000000000`": BASE + "chunk: 1000000000\n",
+        "`optimise.starts: 1000000000`": opt + "  starts: 1000000000\n",
+        "`optimise.screen: 1000000000`": opt + "  screen: 1000000000\n",
+        "`optimise.seed: 1.0e+30`": opt + "  seed: 1.0e+30\n",
+        "514-byte alias bomb in `description`": "x: {"
+        + bomb.replace("\n", ", ").rstrip(", ")
+        + "}\n"
+        + BASE.replace("name: h", "name: h\ndescription: *i"),
+        "20,000 nested `[`": BASE + "description: " + "[" * 20000 + "]" * 20000 + "\n",
+        "5,000-deep block sequence": BASE + "description:\n  " + "- " * 5000 + "x\n",
+        "`? [a, b]` as a key": BASE + "? [a, b]\n: 1\n",
+        "`samples: 1.0e+300`": BASE.replace("samples: 16", "samples: 1.0e+300"),
+    }
+    for i, (case, text) in enumerate(caps.items()):
+        run_case(work, f"i26_cap{i}", case, text)
+    code, last, tb, wall, _ = _cli(
+        ["choose", "--illuminants", "FL2", "--budget", "1", "--candidates", "PS99999999"]
+    )
+    row("`choose --candidates PS99999999`", f"exit {code}: `{last[:160]}`", f"{wall:.1f} s")
+    # caps and overflow, Python API
+    api = "import numpy as np, spectral_jax as sj\n"
+    for case, code_text in {
+        "`sj.evaluate('PS', 10**7, …)`": "sj.evaluate('PS', 10**7, ['A'], 'ohta24')",
+        "`sj.evaluate('RS', 100000, …)`": "sj.evaluate('RS', 100000, ['A'], 'ohta24')",
+        "1e38 float32 reflectances": "sj.evaluate('PS', 8, ['A'], np.full((2, 81), 1e38, np.float32))",
+        "1e300 float64 reflectances": "sj.evaluate('PS', 8, ['A'], np.full((2, 81), 1e300))",
+        "complex reflectances": "sj.evaluate('PS', 8, ['A'], np.ones((2, 81), complex))",
+        "`['A', np.ones(81)]` as illuminants": "sj.evaluate('PS', 8, ['A', np.ones(81)], 'ohta24')",
+    }.items():
+        api_case(
+            case,
+            api
+            + f"try:\n    {code_text}\n    print('ACCEPTED')\nexcept ValueError as e:\n    print('ValueError:', e)\n",
+        )
+    api_case(
+        "Gaussian r = 2, PS16, FL2, ohta24: d/dα at α = 1e-6, float32 vs float64",
+        api
+        + "import jax, jax.numpy as jnp\nfrom spectral_jax.evaluation import resolve_illuminants, resolve_reflectances\n"
+        "ill = np.asarray(resolve_illuminants(['FL2'])[1]); refl = np.asarray(resolve_reflectances('ohta24')[1])\n"
+        "g = lambda dt: float(jax.grad(lambda a: jnp.mean(sj.evaluate('PS', 16, ill.astype(dt), refl.astype(dt), filter={'kind': 'gaussian', 'radius': 2.0, 'alpha': a})))(jnp.asarray(1e-6, dt)))\n"
+        "print(f'float32 {g(np.float32):.5f}, float64 {g(np.float64):.5f}')\n",
+    )
+
+
+def _write(work: Path, name: str, text: str) -> Path:
+    p = work / name
+    p.write_text(text)
+    return p
 
 
 if __name__ == "__main__":

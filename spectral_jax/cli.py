@@ -8,7 +8,8 @@
 match SPEC §5 to three decimals; ``--no-x64`` computes in float32 (JAX's default, what the
 Python API uses unless x64 is enabled), and run.json and report.md record which. ``bench``
 measures float32 against float64 itself and always enables x64. Exit status: 0 done, 2
-invalid config or output directory, 130 interrupted (rerun to resume).
+invalid config or output directory, 128 + signum interrupted (130 SIGINT, 143 SIGTERM,
+129 SIGHUP; rerun to resume).
 """
 
 from __future__ import annotations
