@@ -605,7 +605,10 @@ def issue26(work: Path) -> None:
     # blocking and odd input files
     fifo = work / "i26.csv"
     os.mkfifo(fifo)
-    for path in (fifo, Path("/dev/zero"), work):
+    (work / "zero.csv").symlink_to("/dev/zero")
+    (work / "dir.csv").mkdir()
+    (work / "loop.csv").symlink_to(work / "loop.csv")
+    for path in (fifo, work / "zero.csv", work / "dir.csv", work / "loop.csv"):
         try:
             code, last, tb, wall, _ = _cli(
                 ["choose", "--illuminants", "FL2", "--budget", "1", "--reflectances", path],

@@ -158,6 +158,9 @@ class Manifest:
         self.root = Path(os.path.abspath(self.out))
         self.path = self.out / MANIFEST_NAME
         self.files: dict[str, str | None] = {}
+        #: the tool's own resume state, appended to and repaired in place (a torn line
+        #: cut): checked as paths, not by content (each record carries its config hash)
+        self.state_files: set[str] = set()
         self._this_run: set[str] = set()  # claimed by this process: written, so not checked
         if os.path.lexists(self.path):
             try:
@@ -252,7 +255,7 @@ class Manifest:
         real = os.path.realpath(p)
         if os.path.commonpath([real, os.path.realpath(self.root)]) != os.path.realpath(self.root):
             raise RunDirError(f"{p}: resolves outside {self.root}; nothing deleted")
-        digest = self.files.get(rel)
+        digest = None if rel in self.state_files else self.files.get(rel)
         if digest is not None and file_sha256(p) != digest:
             raise RunDirError(
                 f"{p}: changed since spectral-jax wrote it (sha256 differs from "

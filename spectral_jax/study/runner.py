@@ -861,6 +861,7 @@ def run_study(
     with RunLock(out) as lock, override_limits(dict(cfg.limits)), emergency_cleanup(emergency):
         remove_stale_temps(out)
         manifest = Manifest(out)
+        manifest.state_files |= {PARTIAL, OPTIMISE_PARTIAL}
         env = environment()
         done = _prepare_out_dir(out, digest, force, manifest, resume_key(digest, env))
         tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
