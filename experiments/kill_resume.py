@@ -89,6 +89,13 @@ def main() -> int:
         "--late", type=int, default=3, help="kills landed after evaluation (final writes)"
     )
     ap.add_argument("--reuse-base", action="store_true", help="keep a finished WORK/base")
+    ap.add_argument(
+        "--signal",
+        choices=("KILL", "INT", "TERM", "mixed"),
+        default="KILL",
+        help="what each interruption sends (mixed: SIGINT or SIGTERM at random); INT/TERM "
+        "must end the run within 2 s with 130/143 and run.json 'interrupted'",
+    )
     args = ap.parse_args()
     rng = random.Random(args.seed)
     config, work = Path(args.config).resolve(), Path(args.work)
@@ -106,7 +113,7 @@ def main() -> int:
         stderr=subprocess.PIPE,
         text=True,
     )
-    kills, attempts, delays, codes = 0, 0, [], []
+    kills, attempts, delays, codes, graceful = 0, 0, [], [], []
     max_delay = args.max_delay
     while kills < args.kills:
         attempts += 1
@@ -126,8 +133,21 @@ def main() -> int:
             if code == 0:
                 break  # completed: nothing left to interrupt
         except subprocess.TimeoutExpired:
-            p.send_signal(signal.SIGKILL)
-            p.wait()
+            name = args.signal if args.signal != "mixed" else rng.choice(("INT", "TERM"))
+            sig = getattr(signal, f"SIG{name}")
+            t_sig = time.perf_counter()
+            p.send_signal(sig)
+            try:
+                rc = p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                rc = p.wait()
+            if sig != signal.SIGKILL:
+                meta = _text(killed / "run.json")
+                ok = rc == 128 + sig and time.perf_counter() - t_sig < 2.0
+                ok = ok and ('"interrupted"' in meta or not meta)
+                ok = ok and not (killed / ".spectral-jax.lock").exists()
+                graceful.append((name, rc, round(time.perf_counter() - t_sig, 2), ok))
             kills += 1
             delays.append(round(time.perf_counter() - started, 1))
         if max_delay is None and base_proc.poll() is not None:
@@ -154,6 +174,8 @@ def main() -> int:
         f"kill delays (s): {delays}"
     )
     print(f"exit codes of attempts that ended before their kill: {codes}")
+    if graceful:
+        print(f"signals (name, rc, seconds to exit, ok): {graceful}")
     print(
         f"baseline exit {base_proc.returncode}"
         f"{(' ' + base_err.strip()[-200:]) if base_proc.returncode else ''}; "
@@ -168,6 +190,7 @@ def main() -> int:
     del base_s
     ok = final.returncode == 0 and base_proc.returncode == 0 and diff == 0 and n > 0
     ok = ok and not leftovers and not lock and state == "finished" and odiff in (0,)
+    ok = ok and all(g[-1] for g in graceful)
     print("RESULT:", "equal to an uninterrupted run" if ok else "DIFFERENT / FAILED")
     return 0 if ok else 1
 

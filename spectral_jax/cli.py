@@ -76,7 +76,10 @@ def _bench(args: argparse.Namespace) -> int:
         check_out_path(args.out)
     except ConfigError as e:
         return _error(e)
-    _setup_jax(args)
+    try:
+        _setup_jax(args)
+    except BackendUnavailable as e:
+        return _error(e)
     from .bench import run_bench
 
     try:
@@ -141,6 +144,15 @@ def _setup_jax(args: argparse.Namespace) -> None:
     jax.config.update("jax_enable_x64", bool(getattr(args, "x64", True)))
     if getattr(args, "no_cache", False) or enable_compilation_cache() is None:
         disable_compilation_cache()
+    try:  # start the backend now, before any output directory is locked or written
+        jax.devices()
+    except RuntimeError as e:  # e.g. JAX_PLATFORMS=tpu on a machine without one
+        first = (str(e).strip().splitlines() or ["unknown error"])[0]
+        raise BackendUnavailable(f"JAX backend unavailable: {first}") from None
+
+
+class BackendUnavailable(ValueError):
+    """JAX cannot start the requested backend (one line, exit 2)."""
 
 
 def _parse_candidates(text: str) -> tuple[tuple[str, tuple[int, ...]], ...]:
@@ -181,7 +193,10 @@ def _error(message: object) -> int:
 
 
 def _choose(args: argparse.Namespace) -> int:
-    _setup_jax(args)
+    try:
+        _setup_jax(args)
+    except BackendUnavailable as e:
+        return _error(e)
     import numpy as np
 
     from .evaluation import cheapest_representation, resolve_illuminants, resolve_reflectances
@@ -255,7 +270,10 @@ def _run(args: argparse.Namespace) -> int:
         config = load_config(args.config, limits)
     except (ConfigError, ValueError, OSError) as e:
         return _error(e)
-    _setup_jax(args)
+    try:
+        _setup_jax(args)
+    except BackendUnavailable as e:
+        return _error(e)
     from .study import run_study
 
     SIGNALS.context = (

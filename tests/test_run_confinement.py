@@ -309,3 +309,21 @@ def test_fifos_devices_and_directories_are_refused_as_input_files(cfg, tmp_path,
             assert not out.exists()
     finally:
         watchdog.cancel()
+
+
+@pytest.mark.parametrize(
+    "env, expect",
+    [({"JAX_PLATFORMS": "tpu"}, "JAX backend unavailable"), ({"XLA_FLAGS": "--no_such"}, None)],
+)
+def test_backend_failures_leave_nothing_behind(cfg, tmp_path, env, expect):
+    """The backend starts before --out is touched: an unavailable platform is one line and
+    exit 2; XLA's abort on a garbage flag (uncatchable) leaves no directory and no lock."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "spectral_jax.cli", "run", str(cfg), "--out", str(out)]
+    p = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, **env})
+    assert p.returncode != 0 and not out.exists(), p.stderr
+    if expect is not None:
+        assert p.returncode == 2 and _one_line(p.stderr.strip()) and expect in p.stderr
