@@ -73,6 +73,8 @@ def validate_limits(spec: Mapping | None, where: str = "limits") -> dict[str, fl
         ok = isinstance(value, int | float) and not isinstance(value, bool)
         if not ok or not math.isfinite(value) or value <= 0:
             raise ValueError(f"{where}.{key}: expected a positive finite number, got {value!r}")
+        if key != "max_radius" and value < 1:  # a count: 0.5 must not become a cap of 0
+            raise ValueError(f"{where}.{key}: expected a count ≥ 1, got {value!r}")
         out[key] = float(value) if key == "max_radius" else int(value)
     return out
 

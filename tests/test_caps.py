@@ -151,3 +151,17 @@ def test_api_inputs_of_the_wrong_kind_are_value_errors():
             sj.evaluate("PS", 8, ["A"], bad)
     with pytest.raises(ValueError, match="illuminants: not an array of numbers"):
         sj.evaluate("PS", 8, ["A", np.ones(81)], "ohta24")
+
+
+def test_limit_values_that_are_not_counts(tmp_path, capsys):
+    p = tmp_path / "c.yaml"
+    p.write_text(BASE)
+    for item, expect in (
+        ("scenarios=0.5", "expected a count ≥ 1, got 0.5"),
+        ("x=1", "unknown key"),
+    ):
+        code = main(["run", str(p), "--out", str(tmp_path / "o"), "--limit", item])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and _one_line(err) and expect in err, err
+    code = main(["run", str(p), "--out", str(tmp_path / "o"), "--limit", "config_bytes=1e300"])
+    assert code == 0, capsys.readouterr().err  # a huge cap is a cap, not an OverflowError
