@@ -165,3 +165,14 @@ def test_limit_values_that_are_not_counts(tmp_path, capsys):
         assert code == 2 and _one_line(err) and expect in err, err
     code = main(["run", str(p), "--out", str(tmp_path / "o"), "--limit", "config_bytes=1e300"])
     assert code == 0, capsys.readouterr().err  # a huge cap is a cap, not an OverflowError
+
+
+def test_batch_shapes_are_value_errors():
+    ev = sj.Evaluator(sj.representation("PS", 8, filter="tent"), ["FL2"], "ohta24")
+    for params, expect in (
+        ({"radius": np.array([])}, "empty parameter arrays"),
+        ({"radius": np.ones((2, 2))}, "'radius' must have 1 dimension"),
+        ({"radius": np.float64(1.0)}, "'radius' must have 1 dimension"),
+    ):
+        with pytest.raises(ValueError, match=expect):
+            ev.batch(params)

@@ -264,6 +264,31 @@ def _check_values(arr, what: str) -> None:
         )
 
 
+#: Batched parameters with a trailing axis of their own: (P, N) wavelengths, (P, slots) shape.
+_MATRIX_PARAMS = ("wavelengths", "shape")
+
+
+def _check_batch_shapes(params: Mapping) -> None:
+    """A batch is P ≥ 1 parameter sets: every parameter (P,) — (P, …) for the matrix ones —
+    with one P; else a ValueError naming it (not an IndexError or TypeError later)."""
+    if not params:
+        raise ValueError("batch: no parameters given (use delta_e({}) for none)")
+    sizes = {}
+    for k, v in params.items():
+        want = 2 if k in _MATRIX_PARAMS else 1
+        for leaf in jax.tree.leaves(v):
+            if jnp.ndim(leaf) != want:
+                raise ValueError(
+                    f"batch: parameter {k!r} must have {want} dimension(s) (one value per "
+                    f"set{', each a row' if want == 2 else ''}), got shape {tuple(jnp.shape(leaf))}"
+                )
+            sizes[k] = int(jnp.shape(leaf)[0])
+    if len(set(sizes.values())) > 1:
+        raise ValueError(f"batch: parameters of different lengths {sizes}")
+    if not min(sizes.values(), default=0):
+        raise ValueError("batch: empty parameter arrays (need at least one parameter set)")
+
+
 def resolve_illuminants(illuminants) -> tuple[list[str], Any]:
     """Names (``"FL2"``), a list of names, colour-science spectra, or an array (I, 81)."""
     if isinstance(illuminants, str):
@@ -635,6 +660,7 @@ class Evaluator(eqx.Module):
 
     def _batch(self, params: Mapping, chunk: int, reduce, devices):
         params = self._canonical(params)
+        _check_batch_shapes(params)
         size = int(jax.tree.leaves(params)[0].shape[0])
         check_limit("chunk", chunk, "chunk")  # before anything is sized by it
         chunk = int(max(1, chunk))
