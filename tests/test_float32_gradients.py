@@ -53,7 +53,10 @@ def _check(data, kind, radius, name, value, fixed, rel, fd_step):
     assert abs(g32 - g64) <= rel * abs(g64), (kind, name, value, g32, g64)
 
 
-@pytest.mark.parametrize("alpha", [1e-6, 1e-5, 1e-3])
+@pytest.mark.parametrize(
+    "alpha",
+    [1e-6, pytest.param(1e-5, marks=pytest.mark.slow), pytest.param(1e-3, marks=pytest.mark.slow)],
+)
 def test_gaussian_small_alpha_float32_gradient(data, alpha):
     _check(data, "gaussian", 2.0, "alpha", alpha, {}, 1e-3, alpha * 1e-2)
 

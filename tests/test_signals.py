@@ -69,7 +69,9 @@ def _cmd(cfg: Path, out: Path) -> list[str]:
     return [sys.executable, "-m", "spectral_jax.cli", "run", str(cfg), "--out", str(out)]
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+@pytest.mark.parametrize(
+    "sig", [signal.SIGTERM, pytest.param(signal.SIGINT, marks=pytest.mark.slow)]
+)
 def test_signal_while_evaluating(cfg, tmp_path, sig):
     out = tmp_path / "run"
     started = time.monotonic()
