@@ -9,6 +9,7 @@ many parameter sets with ``vmap`` inside ``lax.map`` over fixed-size chunks (bou
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
@@ -33,6 +34,8 @@ _INT = jnp.int32
 
 #: Methods whose colour is a bilinear form of two coefficient arrays (illuminant, reflectance).
 _BILINEAR = ("PS", "RS", "LIN")
+#: Methods whose stored values are linear in the spectrum (a scale passes through encode).
+_LINEAR = ("PS", "RS", "LIN")
 
 
 def _row_scale(r):
@@ -68,7 +71,30 @@ def _folded_product_xyz(rep: Representation, ks, refl, params, state):
     return jnp.moveaxis(sigma[None, None, :, 0] * xyz, 0, -1)
 
 
+def _dense_lights_lab(rep: Representation, white: str, params, illum, refl, white_ref, k, state):
+    """Test Lab (I, K, 3) with the lights kept dense (SPEC §3, ``lights: dense``): only the
+    reflectances go through ``rep``; the colour is k·Σ S·R̂·x̄ȳz̄ (PS ``interpolants``: the
+    exact integral). A linear method runs on R/σ (σ = max|R| per reflectance, gradient-free)
+    and scales back, as the sampled path does, so float32 does not overflow early."""
+    state = rep.bind(params, state)
+    ks = k[:, None] * illum
+    if rep.method in _LINEAR:
+        sigma = _row_scale(refl)
+        r = rep.encode_reflectances(refl / sigma, params, state)
+        xyz = sigma[None, :, :] * rep.dense_light_xyz(ks, r, state)
+    else:
+        xyz = rep.dense_light_xyz(ks, rep.encode_reflectances(refl, params, state), state)
+    if white == "represented":
+        ones = rep.encode_reflectances(jnp.ones_like(illum[:1]), params, state)
+        w = rep.dense_light_xyz(ks, ones, state)[:, 0]
+    else:
+        w = white_ref
+    return xyz_to_lab(xyz, w[:, None, :])
+
+
 def _test_lab(rep: Representation, white: str, params, illum, refl, white_ref, k, state):
+    if getattr(rep, "lights", "sampled") == "dense":
+        return _dense_lights_lab(rep, white, params, illum, refl, white_ref, k, state)
     state = rep.bind(params, state)
     s = rep.encode_illuminants(illum, params, state)
     xyz = None
@@ -380,6 +406,31 @@ def check_wavelengths(wavelengths, samples: int):
     return w
 
 
+def check_warp(warp):
+    """MESE's warp: 9 knot phases, φ(380) = −π, φ(780) = 0, strictly increasing (concrete
+    values are checked; traced ones pass). Returns the array."""
+    w = jnp.asarray(warp)
+    if w.ndim != 1 or w.shape[0] != 9:
+        raise ValueError(
+            f"warp: expected 9 knot phases (380, 430, …, 780 nm), got shape {tuple(w.shape)}"
+        )
+    if _is_concrete(w):
+        a = np.asarray(w, dtype=float)
+        if not np.all(np.isfinite(a)):
+            raise ValueError("warp: contains NaN or inf")
+        if abs(a[0] + np.pi) > 1e-6 or abs(a[-1]) > 1e-6:
+            raise ValueError(
+                f"warp: must run from -pi at 380 nm to 0 at 780 nm, got {a[0]:g}…{a[-1]:g}"
+            )
+        bad = np.flatnonzero(np.diff(a) <= 0)
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(
+                f"warp: must be strictly increasing; knot {i + 1} ({a[i + 1]:g}) follows {a[i]:g}"
+            )
+    return w
+
+
 def core_representation(rep: Representation, pad_samples: bool = False) -> Representation:
     """What an Evaluator of ``rep`` compiles: ``rep`` with a shared, sampled filter's kind
     made data (``with_kind_as_data``), and with ``pad_samples`` PS-N as its sample bucket's
@@ -406,6 +457,7 @@ class Evaluator(eqx.Module):
     sample bucket's program (``PointSampling.with_samples_as_data``: PS4…PS16 share one),
     its ΔE equal to its own to rounding (≤ ~1e-12 in float64: the kernel sums run in another
     order); it takes no ``wavelengths``.
+    ``lights``: None keeps ``rep``'s own; ``"sampled"``/``"dense"`` replaces it (SPEC §3).
 
     An ``equinox.Module``: a frozen pytree whose leaves are the prepared arrays
     (:attr:`arrays`) and whose static part is the representation, the white convention, the
@@ -434,7 +486,13 @@ class Evaluator(eqx.Module):
         dtype: str | None = None,
         devices: int | None = None,
         pad_samples: bool = False,
+        lights: str | None = None,
     ):
+        if lights is not None and lights != getattr(rep, "lights", None):
+            try:
+                rep = dataclasses.replace(rep, lights=lights)
+            except TypeError:
+                raise ValueError(f"{rep.method}: takes no lights option") from None
         if white not in WHITE_MODES:
             raise ValueError(f"unknown white {white!r}; valid: {', '.join(WHITE_MODES)}")
         dtype = None if dtype is None else compute_dtype(dtype)  # None: keep the inputs'
@@ -701,6 +759,8 @@ def evaluate(
     product: str = "samples",
     wavelengths=None,
     dtype: str | None = None,
+    lights: str | None = None,
+    warp=None,
     **options,
 ):
     """ΔE00 (len(illuminants), K) of ``method``-``samples`` against the dense reference.
@@ -715,6 +775,11 @@ def evaluate(
     ``filter`` may carry ``"weights": "integrated"`` or be ``{"illuminants": F1,
     "reflectances": F2}`` (separate filters, SPEC §4); ``wavelengths`` (N,) places the PS
     samples (strictly increasing in [380, 780] nm; traced values allowed).
+
+    ``lights``: ``"sampled"`` (the thesis: lights go through the method too) or
+    ``"dense"`` (lights stay on the 5 nm grid, only the reflectances are represented; SPEC
+    §3); ``None`` is the method's default (``"sampled"``; MESE and SIGMOID: ``"dense"``).
+    ``warp`` (9,): MESE's phases at the knots 380, 430, …, 780 nm (traced; default linear).
 
     Precision: the Python API computes in JAX's default float — float32 unless the program
     enabled x64 (``jax.config.update("jax_enable_x64", True)``), while the CLI runs in
@@ -734,6 +799,12 @@ def evaluate(
             raise ValueError(f"a filter applies to point sampling (PS) only, not {method!r}")
         if product != "samples":
             raise ValueError(f"product {product!r} applies to point sampling (PS) only")
+    if lights is not None:
+        options = {**options, "lights": lights}
+    if warp is not None:
+        if str(method).upper() != "MESE":
+            raise ValueError(f"warp applies to MESE only, not {method!r}")
+        params = {**params, "warp": check_warp(warp)}
     rep = representation(method, samples, **options)
     _, illum = resolve_illuminants(illuminants)
     _, refl = resolve_reflectances(reflectances)

@@ -78,6 +78,21 @@ class Representation:
     def product_xyz(self, a: Coefficients, b: Coefficients, state: Any = None) -> jax.Array:
         return self.to_xyz(self.multiply(a, b, state), state)
 
+    # -- lights dense (SPEC §3) ----------------------------------------------------------
+    def reconstruct(self, coeffs: Coefficients, state: Any = None) -> jax.Array:
+        """The dense reconstruction R̂ (..., 81) of stored spectra on the 5 nm grid."""
+        raise NotImplementedError(f"{self.method} has no dense reconstruction")
+
+    def dense_light_xyz(self, lights: ArrayLike, coeffs: Coefficients, state: Any = None):
+        """Un-normalised Σ_λ S(λ)·R̂(λ)·[x̄ȳz̄](λ) for dense lights (I, 81) and stored
+        reflectances (K, …) → (I, K, 3): the colour with lights kept dense (SPEC §3,
+        ``lights: dense``). PS with ``product="interpolants"`` overrides it with the exact
+        integral of lin₅(S)·lin(R̂)·lin₅(x̄ȳz̄)."""
+        recon = self.reconstruct(coeffs, state)
+        lights = jnp.asarray(lights, recon.dtype)
+        weighted = lights[:, :, None] * cmfs_like(recon)[None]  # (I, 81, 3)
+        return jnp.einsum("kl,ilc->ikc", recon, weighted)
+
     # -- cost ----------------------------------------------------------------------------
     @property
     def ops_multiply(self) -> int:

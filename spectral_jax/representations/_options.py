@@ -19,6 +19,10 @@ from ..filters._spec import EDGE_MODES, INDEXED, MAX_RADIUS, WEIGHT_MODES, filte
 #: PS colour of a product: the samples' product reconstructed, or the interpolants' exact
 #: integral (SPEC §3).
 PRODUCT_MODES = ("samples", "interpolants")
+#: How the lights reach the colour (SPEC §3): through the method like the reflectances
+#: (``sampled``, the thesis) or kept on the dense 5 nm grid (``dense``: only the reflectance
+#: goes through the method, the colour is the dense sum with its reconstruction).
+LIGHTS_MODES = ("sampled", "dense")
 #: CS smooth series (SPEC §3, :mod:`.composite`).
 BASES = ("cosine", "fourier")
 #: LIN basis fitted to the scene (illuminants and reflectances) or the reflectances alone.
@@ -30,6 +34,12 @@ MAX_SPIKE_WIDTH = 3
 MIN_HEIGHT = 0.05
 MIN_ENERGY = 0.01
 MIN_ABS = 0.01
+
+
+def check_lights(lights: str, method: str) -> None:
+    """``lights`` is one of :data:`LIGHTS_MODES`."""
+    if lights not in LIGHTS_MODES:
+        raise ValueError(f"{method}: unknown lights {lights!r}; valid: {', '.join(LIGHTS_MODES)}")
 
 
 def check_riemann_bins(n: int) -> None:
@@ -69,11 +79,13 @@ class PointSamplingOptions:
     max_radius: float = MAX_RADIUS
     weights: str = "sampled"
     separate: tuple | None = None
+    lights: str = "sampled"
     method: ClassVar[str] = "PS"
 
     def __post_init__(self):
         if self.samples < 2:
             raise ValueError(f"point sampling needs at least 2 samples, got {self.samples}")
+        check_lights(self.lights, "PS")
         check_filter(self.filter, self.weights, "PS")
         if self.separate is not None:
             if self.filter is not None:
@@ -98,10 +110,12 @@ class RiemannSumOptions:
     """RS-N options: the number of bins."""
 
     samples: int = 16
+    lights: str = "sampled"
     method: ClassVar[str] = "RS"
 
     def __post_init__(self):
         check_riemann_bins(self.samples)
+        check_lights(self.lights, "RS")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,10 +137,12 @@ class CompositeOptions(SpikeOptions):
     samples: int = 7
     basis: str = "cosine"
     threshold: float = 0.3
+    lights: str = "sampled"
     method: ClassVar[str] = "CS"
 
     def __post_init__(self):
         check_series(self.samples, self.basis)
+        check_lights(self.lights, "CS")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,10 +151,12 @@ class EnhancedRiemannOptions(SpikeOptions):
 
     samples: int = 16
     threshold: float = 0.2
+    lights: str = "sampled"
     method: ClassVar[str] = "RE"
 
     def __post_init__(self):
         check_riemann_bins(self.samples)
+        check_lights(self.lights, "RE")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,9 +165,11 @@ class LinearBasisOptions:
 
     samples: int = 8
     fit: str = "scene"
+    lights: str = "sampled"
     method: ClassVar[str] = "LIN"
 
     def __post_init__(self):
+        check_lights(self.lights, "LIN")
         if self.fit not in FITS:
             raise ValueError(f"unknown fit {self.fit!r}; valid: {', '.join(FITS)}")
         if not 1 <= self.samples <= 81:

@@ -58,6 +58,11 @@ class SpikedRepresentation(SpikeOptions, Representation):
         smooth, spk = coeffs
         return dense_to_xyz(smooth + spk)
 
+    def reconstruct(self, coeffs: tuple[jax.Array, jax.Array], state: Any = None) -> jax.Array:
+        """Smooth part plus the exact spikes, on the dense grid."""
+        smooth, spk = coeffs
+        return smooth + spk
+
     def stored_size(self, spectra: ArrayLike) -> jax.Array:
         return self.n + 2 * jnp.sum(self.mask(spectra), axis=-1)
 

@@ -64,6 +64,9 @@ class LinearBasis(LinearBasisOptions, Representation):
     def decode(self, coeffs: jax.Array, state: Any) -> jax.Array:
         return coeffs @ state["basis"].T
 
+    def reconstruct(self, coeffs: jax.Array, state: Any = None) -> jax.Array:
+        return self.decode(coeffs, state)
+
     def multiply(self, a: jax.Array, b: jax.Array, state: Any = None) -> jax.Array:
         return (self.decode(a, state) * self.decode(b, state)) @ state["basis"]
 

@@ -32,6 +32,7 @@ import numpy as np
 from .._grid import WAVELENGTHS
 from ..colorimetry import (
     bilinear_xyz,
+    hat_functions,
     hat_matrix,
     interpolant_tensor,
     interpolant_tensor_at,
@@ -56,6 +57,35 @@ def _reconstruction_xyz(n: int) -> np.ndarray:
     m = hat_matrix(sample_wavelengths(n), WAVELENGTHS).T @ cmfs()
     m.setflags(write=False)
     return m
+
+
+@functools.cache
+def _reconstruction_hat(n: int) -> np.ndarray:
+    """(81, N): linear interpolation of the PS-N samples onto the dense grid."""
+    m = hat_matrix(sample_wavelengths(n), WAVELENGTHS)
+    m.setflags(write=False)
+    return m
+
+
+def mixed_interpolant_tensor(nodes) -> jax.Array:
+    """``T[j, n, :] = ∫ h₅_j(λ)·φ_n(λ)·lin₅(x̄ȳz̄)(λ) dλ`` over 380–780 nm, (81, N, 3): the
+    exact integral of a dense light (hats h₅ of the 5 nm nodes) times a PS reflectance (hats
+    φ of ``nodes``, zero outside [nodes[0], nodes[-1]]) times the CMFs — lights dense with
+    ``product="interpolants"``. The integrand is a cubic between consecutive breakpoints of
+    both node sets, so 3-point Gauss–Legendre is exact; traceable in ``nodes``."""
+    nodes = jnp.asarray(nodes)
+    dtype = jnp.result_type(nodes, jnp.float32)
+    nodes = nodes.astype(dtype)
+    grid = jnp.asarray(WAVELENGTHS, dtype)
+    breaks = jnp.sort(jnp.concatenate([grid, nodes]))
+    gx, gw = (jnp.asarray(v, dtype)[None, :] for v in np.polynomial.legendre.leggauss(3))
+    a, b = breaks[:-1, None], breaks[1:, None]
+    x = ((a + b) / 2 + (b - a) / 2 * gx).ravel()
+    w = ((b - a) / 2 * gw).ravel()
+    h5 = hat_functions(grid, x)
+    phi = hat_functions(nodes, x)
+    cmf = h5 @ jnp.asarray(cmfs(), dtype)
+    return jnp.einsum("q,qj,qn,qc->jnc", w, h5, phi, cmf)
 
 
 def fold_xyz(a, ks, recon, reflectances):
@@ -105,6 +135,8 @@ class PointSampling(PointSamplingOptions, Representation):
         bucket = sample_bucket(self.samples)
         unfiltered = self.filter is None and self.separate is None
         if not (core.filter == INDEXED or unfiltered) or self.product != "samples" or not bucket:
+            return self
+        if self.lights == "dense":
             return self
         return PaddedPointSampling(
             bucket[1], core.filter, self.edge, self.product, self.max_radius, self.weights
@@ -194,6 +226,11 @@ class PointSampling(PointSamplingOptions, Representation):
         if w is None:
             return state
         w = jnp.asarray(w)
+        if self.lights == "dense":
+            if self.product == "interpolants":
+                return {"mixed": mixed_interpolant_tensor(w)}
+            dtype = jnp.result_type(w, jnp.float32)
+            return {"hat": hat_functions(w.astype(dtype), jnp.asarray(WAVELENGTHS, dtype))}
         if self.product == "interpolants":
             return {"tensor": interpolant_tensor_at(w)}
         return {"recon": reconstruction_xyz_at(w)}
@@ -220,6 +257,27 @@ class PointSampling(PointSamplingOptions, Representation):
         dtype = jnp.result_type(ks, reflectances)
         a = self.sampling_matrix(params, dtype, "reflectances", state)
         return fold_xyz(a, ks, self.reconstruction_matrix(state, dtype), reflectances)
+
+    def reconstruct(self, coeffs, state=None):
+        """Linear interpolation of the samples onto the dense grid (..., 81) (zero outside
+        [λ_1, λ_N] for learned positions with free ends)."""
+        if isinstance(state, dict) and "hat" in state:
+            hat = state["hat"].astype(coeffs.dtype)
+        else:
+            hat = jnp.asarray(_reconstruction_hat(self.samples), coeffs.dtype)
+        return coeffs @ hat.T
+
+    def dense_light_xyz(self, lights, coeffs, state=None):
+        """Lights dense: Σ S·R̂·x̄ȳz̄ on the 5 nm grid, or with ``product="interpolants"``
+        the exact integral of lin₅(S)·lin(R̂)·lin₅(x̄ȳz̄) (:func:`mixed_interpolant_tensor`)."""
+        if self.product != "interpolants":
+            return super().dense_light_xyz(lights, coeffs, state)
+        if isinstance(state, dict) and "mixed" in state:
+            tensor = state["mixed"]
+        else:
+            tensor = mixed_interpolant_tensor(sample_wavelengths(self.samples))
+        dtype = jnp.result_type(lights, coeffs, jnp.float32)
+        return jnp.einsum("il,kn,lnc->ikc", lights, coeffs, tensor.astype(dtype))
 
     def product_xyz(self, a, b, state=None):
         if self.product == "interpolants":

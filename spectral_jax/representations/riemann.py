@@ -56,6 +56,9 @@ class RiemannSum(RiemannSumOptions, Representation):
         """Piecewise-constant reconstruction on the dense grid (..., 81)."""
         return coeffs @ jnp.asarray(riemann_matrices(self.samples)[1], coeffs.dtype).T
 
+    def reconstruct(self, coeffs: jax.Array, state: Any = None) -> jax.Array:
+        return self.decode(coeffs)
+
     def to_xyz(self, coeffs: jax.Array, state: Any = None) -> jax.Array:
         w = riemann_matrices(self.samples)[1].T @ cmfs()
         return coeffs @ jnp.asarray(w, coeffs.dtype)
