@@ -24,6 +24,7 @@ _NAMES = {
     "series_basis": "composite",
     "EnhancedRiemann": "enhanced",
     "LinearBasis": "linear",
+    "BoundedMese": "mese",
     "PointSampling": "point",
     "RiemannSum": "riemann",
     "riemann_matrices": "riemann",

@@ -176,6 +176,61 @@ class LinearBasisOptions:
             raise ValueError(f"LIN needs 1…81 components, got {self.samples}")
 
 
+def check_dense_only(lights: str, method: str) -> None:
+    """MESE and SIGMOID represent reflectances only: their lights stay dense."""
+    check_lights(lights, method)
+    if lights != "dense":
+        raise ValueError(
+            f"{method}: lights {lights!r} is not offered (it represents reflectances only; "
+            "lights stay dense: lights='dense')"
+        )
+
+
+@dataclasses.dataclass(frozen=True)
+class MeseOptions:
+    """MESE-n options: n stored moments (1…81); the warp is a parameter (``warp``)."""
+
+    samples: int = 6
+    lights: str = "dense"
+    method: ClassVar[str] = "MESE"
+
+    def __post_init__(self):
+        if not 1 <= self.samples <= WAVELENGTHS.size:
+            raise ValueError(f"MESE needs 1…{WAVELENGTHS.size} moments, got {self.samples}")
+        check_dense_only(self.lights, "MESE")
+
+
+#: SIGMOID: the white the fit matches CIELAB under, and the fit's fixed effort.
+SIGMOID_FIT_ILLUMINANTS = ("D65",)
+
+
+@dataclasses.dataclass(frozen=True)
+class SigmoidOptions:
+    """SIGMOID-3 options: the fit's illuminant (CIELAB matched under it), starts and
+    iterations of the vmapped Levenberg–Marquardt fit."""
+
+    samples: int = 3
+    lights: str = "dense"
+    fit: str = "D65"
+    starts: int = 4
+    iterations: int = 60
+    method: ClassVar[str] = "SIGMOID"
+
+    def __post_init__(self):
+        if self.samples != 3:
+            raise ValueError(f"SIGMOID has 3 coefficients, got samples={self.samples}")
+        check_dense_only(self.lights, "SIGMOID")
+        if self.fit not in SIGMOID_FIT_ILLUMINANTS:
+            raise ValueError(
+                f"SIGMOID: unknown fit {self.fit!r}; valid: {', '.join(SIGMOID_FIT_ILLUMINANTS)}"
+            )
+        if not (1 <= int(self.starts) <= 64 and 1 <= int(self.iterations) <= 1000):
+            raise ValueError(
+                f"SIGMOID: starts must be 1…64 and iterations 1…1000, got {self.starts}, "
+                f"{self.iterations}"
+            )
+
+
 #: method name → its options (the order of ``REPRESENTATION_METHODS``).
 METHOD_OPTIONS: dict[str, type] = {
     c.method: c
@@ -185,6 +240,7 @@ METHOD_OPTIONS: dict[str, type] = {
         CompositeOptions,
         EnhancedRiemannOptions,
         LinearBasisOptions,
+        MeseOptions,
     )
 }
 

@@ -9,6 +9,7 @@ from ._options import METHOD_OPTIONS, method_key
 from .composite import Composite
 from .enhanced import EnhancedRiemann
 from .linear import LinearBasis
+from .mese import BoundedMese
 from .point import PointSampling
 from .riemann import RiemannSum
 
@@ -17,7 +18,7 @@ from .riemann import RiemannSum
 REPRESENTATION_METHODS: dict[str, type[Representation]] = {
     cls.method: cls
     for cls in sorted(
-        (PointSampling, RiemannSum, Composite, EnhancedRiemann, LinearBasis),
+        (PointSampling, RiemannSum, Composite, EnhancedRiemann, LinearBasis, BoundedMese),
         key=lambda c: list(METHOD_OPTIONS).index(c.method),
     )
 }
