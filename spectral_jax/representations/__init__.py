@@ -25,6 +25,8 @@ _NAMES = {
     "EnhancedRiemann": "enhanced",
     "LinearBasis": "linear",
     "BoundedMese": "mese",
+    "SigmoidQuadratic": "sigmoid",
+    "fit_sigmoid": "sigmoid",
     "PointSampling": "point",
     "RiemannSum": "riemann",
     "riemann_matrices": "riemann",

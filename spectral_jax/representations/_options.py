@@ -241,6 +241,7 @@ METHOD_OPTIONS: dict[str, type] = {
         EnhancedRiemannOptions,
         LinearBasisOptions,
         MeseOptions,
+        SigmoidOptions,
     )
 }
 

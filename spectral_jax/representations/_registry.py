@@ -12,13 +12,22 @@ from .linear import LinearBasis
 from .mese import BoundedMese
 from .point import PointSampling
 from .riemann import RiemannSum
+from .sigmoid import SigmoidQuadratic
 
 #: method name → representation class, in :data:`~._options.METHOD_OPTIONS` order (each
 #: class takes its options from there: ``PointSampling.method == "PS"``).
 REPRESENTATION_METHODS: dict[str, type[Representation]] = {
     cls.method: cls
     for cls in sorted(
-        (PointSampling, RiemannSum, Composite, EnhancedRiemann, LinearBasis, BoundedMese),
+        (
+            PointSampling,
+            RiemannSum,
+            Composite,
+            EnhancedRiemann,
+            LinearBasis,
+            BoundedMese,
+            SigmoidQuadratic,
+        ),
         key=lambda c: list(METHOD_OPTIONS).index(c.method),
     )
 }
