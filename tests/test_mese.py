@@ -136,23 +136,33 @@ def test_builtin_table_lights_dense():
         np.testing.assert_allclose(got, want, rtol=0, atol=2e-3, err_msg=f"MESE-{n}")
 
 
-def test_warp_is_traced_and_differentiable():
-    """A new warp reuses the compiled program; the gradient w.r.t. the knots is finite and
-    nonzero; the linear default equals the explicit linear warp."""
+def test_warp_is_traced():
+    """A new warp reuses the compiled program; the linear default equals the explicit
+    linear warp; evaluate(warp=...) equals the Evaluator's."""
     ev = sj.Evaluator(representation("MESE", 4), ["FL2"], "ohta24")
     base = ev.delta_e({"warp": LINEAR})
-    np.testing.assert_allclose(ev.delta_e({}), base, rtol=0, atol=1e-12)
     before = sj.evaluation.delta_e_traces()
-    ev.delta_e({"warp": BENT})
+    bent = ev.delta_e({"warp": BENT})
     assert sj.evaluation.delta_e_traces() == before
-    g = jax.grad(lambda w: ev.mean({"warp": w}))(jnp.asarray(BENT))
-    assert bool(jnp.all(jnp.isfinite(g))) and float(jnp.abs(g[1:-1]).max()) > 0
+    assert float(jnp.abs(bent - base).max()) > 1e-3
+    np.testing.assert_allclose(ev.delta_e({}), base, rtol=0, atol=1e-12)
     np.testing.assert_allclose(
-        sj.evaluate("MESE", 4, ["FL2"], "ohta24", warp=BENT),
-        ev.delta_e({"warp": BENT}),
-        rtol=0,
-        atol=1e-12,
+        sj.evaluate("MESE", 4, ["FL2"], "ohta24", warp=BENT), bent, rtol=0, atol=1e-12
     )
+
+
+@pytest.mark.slow
+def test_warp_gradient_matches_finite_differences():
+    """d mean ΔE / d knot phase against central differences (float64)."""
+    ev = sj.Evaluator(representation("MESE", 4), ["FL2"], "ohta24")
+    g = np.asarray(jax.jit(jax.grad(lambda w: ev.mean({"warp": w})))(jnp.asarray(BENT)))
+    h = 1e-6
+    for i in (2, 5):
+        up, down = BENT.copy(), BENT.copy()
+        up[i] += h
+        down[i] -= h
+        fd = (float(ev.mean({"warp": up})) - float(ev.mean({"warp": down}))) / (2 * h)
+        np.testing.assert_allclose(g[i], fd, rtol=1e-5, atol=1e-8)
 
 
 @pytest.mark.parametrize(

@@ -334,3 +334,56 @@ def test_random_spectra_finite_nonnegative(refl):
     d = np.asarray(de(jnp.asarray(refl)))
     assert np.all(np.isfinite(d)) and np.all(d >= 0)
     assert np.all(np.isfinite(np.asarray(grad(jnp.asarray(refl)))))
+
+
+# -- the reflectance-only methods (issue 23): MESE and SIGMOID, lights dense ---------------
+#: zeros, ones, constant ½, a 0→1 step at 580 nm, a narrow band (one node at 580 nm), and
+#: values outside [0, 1] (MESE clips them; SIGMOID cannot reach them and keeps a residual)
+NEW_SPECTRA = ("zeros", "ones", "0.5", "step", "band", "-0.5", "5.0")
+NEW_METHODS = (("MESE", 1), ("MESE", 4), ("MESE", 16), ("SIGMOID", 3))
+
+
+def _new_spectra():
+    refl = np.zeros((len(NEW_SPECTRA), 81))
+    refl[1] = 1.0
+    refl[2] = 0.5
+    refl[3, 40:] = 1.0
+    refl[4, 40] = 1.0
+    refl[5] = -0.5
+    refl[6] = 5.0
+    return refl
+
+
+@functools.partial(jax.jit, static_argnames="dtype")
+def _new_methods_values_and_grads(illum, refl, warp, dtype):
+    """ΔE (methods, I, K) and the gradients of each method's mean ΔE w.r.t. the
+    reflectances (and the MESE warp), through ``sj.evaluate`` with lights dense."""
+
+    def one(method, n):
+        def f(refl, warp):
+            extra = {"warp": warp} if method == "MESE" else {}
+            de = sj.evaluate(method, n, illum, refl, dtype=dtype, lights="dense", **extra)
+            return jnp.mean(de), de
+
+        (_, de), grads = jax.value_and_grad(f, argnums=(0, 1), has_aux=True)(refl, warp)
+        return de, grads
+
+    return [one(*m) for m in NEW_METHODS]
+
+
+@pytest.mark.parametrize("dtype_name", ["float32", pytest.param("float64", marks=pytest.mark.slow)])
+def test_mese_sigmoid_values_and_gradients_finite(dtype_name):
+    illum, _ = _spectra()
+    refl = _new_spectra()
+    warp = np.pi * (np.linspace(380, 780, 9) - 380) / 400 - np.pi
+    dt = np.dtype(dtype_name)
+    out = _new_methods_values_and_grads(
+        illum.astype(dt), refl.astype(dt), warp.astype(dt), dtype_name
+    )
+    for (method, n), (de, (g_refl, g_warp)) in zip(NEW_METHODS, out, strict=True):
+        for name, x in (("ΔE", de), ("dΔE/dR", g_refl), ("dΔE/dwarp", g_warp)):
+            bad = ~np.isfinite(np.asarray(x))
+            assert not bad.any(), f"{method}{n} {dtype_name}: non-finite {name} {np.argwhere(bad)}"
+        if method == "MESE":
+            # g ≡ 0 and g ≡ 1 are reproduced exactly (the degenerate moments' constant)
+            np.testing.assert_allclose(np.asarray(de)[:, :2], 0.0, atol=1e-3)

@@ -14,9 +14,12 @@ complex arrays, so values and gradients are traced (the warp is a parameter: a l
 never recompiles).
 
 Degenerate moments: g ≡ 0 or g ≡ 1 lies on the boundary of the moment space (T₀₀ = 0, the
-estimate is the constant itself); a near-singular recursion step (|ε| → 1, a sharp 0/1
-step) is held inside the unit disc. Both are guarded with the double-``where`` pattern, so
-values and gradients stay finite.
+estimate is the constant itself; within √eps of it the higher moments are rounding noise);
+a numerically singular recursion order (prediction error Π(1 − |ε|²) ≤ √eps/10: a narrow
+band, a sharp 0/1 step; below it the solution keeps less than half the working digits) ends
+the recursion at the last sound order. Both are guarded with the double-``where`` pattern,
+so values and gradients stay finite. Neither occurs on the built-in sets (their prediction
+errors stay above 0.2 at n = 16).
 
 References
 ----------
@@ -106,22 +109,37 @@ def _exponential_moments(c: jax.Array) -> jax.Array:
     return jax.lax.fori_loop(1, n, step, gamma)
 
 
-def _levinson(t: jax.Array, floor) -> jax.Array:
+def _levinson(t: jax.Array, floor, bound) -> jax.Array:
     """q (n,) with T q = e₀ for the Hermitian Toeplitz T of first column ``t`` (t₀ real > 0,
     guarded by the caller): q ← (q̃ − ε·J q̃*)/(1 − |ε|²) per order, ε = Σ_c t_{j−c} q_c.
-    ``1 − |ε|²`` is held ≥ ``floor`` (a numerically singular order of a 0/1 step)."""
+
+    P_j = Π (1 − |ε_i|²) is the order-j prediction error relative to t₀ (1/P bounds T's
+    condition from below). An order with P_j ≤ ``floor`` — T numerically singular: the
+    moments of a narrow band or a sharp 0/1 step lie on the boundary of the moment space to
+    working precision, and the solution's rounding error grows as eps/P — or whose solution
+    would exceed ``bound`` (its autocorrelation would overflow) ends the recursion: q stays
+    the solution of the last sound order, and the estimate is that order's MESE (it matches
+    the moments up to that order)."""
     n = t.shape[0]
     idx = jnp.arange(n)
+    real = jnp.real(t).dtype
     q = jnp.zeros(n, t.dtype).at[0].set(1.0 / t[0])
 
-    def step(j, q):
+    def step(j, carry):
+        q, error, alive = carry
         lag = jnp.clip(j - idx, 0, n - 1)
         eps = jnp.sum(jnp.where(idx < j, t[lag] * q, 0.0))
         flipped = jnp.where((idx >= 1) & (idx <= j), jnp.conj(q[lag]), 0.0)
-        denom = jnp.maximum(1.0 - jnp.abs(eps) ** 2, floor)
-        return (q - eps * flipped) / denom
+        denom = 1.0 - jnp.real(eps * jnp.conj(eps))
+        new_error = error * denom
+        sound = new_error > floor  # P ≤ 1, so denom > floor too
+        new = (q - eps * flipped) / jnp.where(sound, denom, 1.0)
+        sound = alive & sound & (jnp.max(jnp.abs(new)) < bound)
+        return jnp.where(sound, new, q), jnp.where(sound, new_error, error), sound
 
-    return jax.lax.fori_loop(1, n, step, q)
+    init = (q, jnp.ones((), real), jnp.asarray(True))
+    q, _, _ = jax.lax.fori_loop(1, n, step, init)
+    return q
 
 
 def lagrange_multipliers(c: ArrayLike) -> tuple[jax.Array, jax.Array]:
@@ -134,18 +152,23 @@ def lagrange_multipliers(c: ArrayLike) -> tuple[jax.Array, jax.Array]:
     batch = c.shape[:-1]
     flat = c.reshape(-1, c.shape[-1])
     eps = jnp.finfo(c.dtype).eps
-    # T₀₀ = sin(π c₀)/(4π²) for c₀ ∈ [0, 1]; below ~eps·(1/4π) the recursion is noise
-    tau_floor = eps / (4 * jnp.pi**2)
+    # T₀₀ = sin(π c₀)/(4π²): within √eps of c₀ = 0 or 1 the higher moments are rounding
+    # noise of the same order as T₀₀, and the estimate is the constant c₀
+    tol = float(np.sqrt(eps))
+    tau_floor = np.sin(np.pi * tol) / (4 * np.pi**2)
+    # |q|² enters the autocorrelation: keep it well inside the dtype's range
+    bound = float(jnp.finfo(c.dtype).max) ** 0.25
 
     def one(cv):
         n = cv.shape[0]
         gamma = _exponential_moments(cv)
         tau = gamma / (2 * jnp.pi)
         t0, ok = _guard(2 * jnp.real(tau[0]), tau_floor)
+        ok = ok & (cv[0] > tol) & (cv[0] < 1.0 - tol)
         # a degenerate spectrum runs on the moments of g ≡ ½ (finite, discarded)
         tau = jnp.where(ok, tau.at[0].set(t0.astype(tau.dtype)), jnp.zeros_like(tau).at[0].set(0.5))
         gamma = jnp.where(ok, gamma, jnp.zeros_like(gamma).at[0].set(1 / (4 * jnp.pi)))
-        q = _levinson(tau, eps)
+        q = _levinson(tau, tol / 10, bound)
         idx = jnp.arange(n)
         # a_k = Σ_j conj(q_{j+k}) q_j
         shift = idx[None, :] + idx[:, None]  # [k, j] → j + k
