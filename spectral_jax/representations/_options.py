@@ -211,7 +211,7 @@ class SigmoidOptions:
 
     samples: int = 3
     lights: str = "dense"
-    fit: str = "D65"
+    fit_illuminant: str = "D65"
     starts: int = 4
     iterations: int = 60
     method: ClassVar[str] = "SIGMOID"
@@ -220,9 +220,10 @@ class SigmoidOptions:
         if self.samples != 3:
             raise ValueError(f"SIGMOID has 3 coefficients, got samples={self.samples}")
         check_dense_only(self.lights, "SIGMOID")
-        if self.fit not in SIGMOID_FIT_ILLUMINANTS:
+        if self.fit_illuminant not in SIGMOID_FIT_ILLUMINANTS:
             raise ValueError(
-                f"SIGMOID: unknown fit {self.fit!r}; valid: {', '.join(SIGMOID_FIT_ILLUMINANTS)}"
+                f"SIGMOID: unknown fit_illuminant {self.fit_illuminant!r}; valid: "
+                f"{', '.join(SIGMOID_FIT_ILLUMINANTS)}"
             )
         if not (1 <= int(self.starts) <= 64 and 1 <= int(self.iterations) <= 1000):
             raise ValueError(

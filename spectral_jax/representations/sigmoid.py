@@ -173,8 +173,8 @@ class SigmoidQuadratic(SigmoidOptions, Representation):
     """SIGMOID-3 (see the module docstring): lights stay dense (``lights="dense"``)."""
 
     def fit_spectra(self, spectra: ArrayLike) -> tuple[jax.Array, jax.Array]:
-        """(coefficients (..., 3), fit residual ΔE00 under :attr:`fit` (...))."""
-        return fit_sigmoid(spectra, self.fit, int(self.starts), int(self.iterations))
+        """(coefficients (..., 3), fit residual ΔE00 under :attr:`fit_illuminant` (...))."""
+        return fit_sigmoid(spectra, self.fit_illuminant, int(self.starts), int(self.iterations))
 
     def encode(
         self, spectra: ArrayLike, params: dict | None = None, state: Any = None
