@@ -8,11 +8,13 @@ from ._jaxopt import jaxopt_lbfgsb
 from ._objective import (
     TAIL_KINDS,
     Objective,
+    logits_from_warp,
     lse_tail,
     objective_traces,
     reduce_delta_e,
     smooth_quantile,
     validate_tail,
+    warp_from_logits,
 )
 from ._optimistix import optimistix_bfgs, optimistix_lbfgs
 from ._result import ON_BOUND_FRACTION, TuneResult, halton, make_starts, on_bound
@@ -43,4 +45,6 @@ __all__ = [
     "smooth_quantile",
     "tune",
     "validate_tail",
+    "logits_from_warp",
+    "warp_from_logits",
 ]

@@ -159,6 +159,30 @@ def logits_from_wavelengths(wavelengths, free_ends: bool = False) -> np.ndarray:
     return np.log(g[:-1]) - np.log(g[-1])
 
 
+#: Free-parameter name of a learned MESE warp: the 9 knot phases from −π to 0 (ends fixed),
+#: their 8 gaps π · softmax([z, 0]) (7 logits): ordered for every finite z, z = 0 linear.
+WARP_NAMES = ("warp",)
+WARP_LOGITS = 7
+
+
+def warp_from_logits(z):
+    """Logits (7,) → the 9 knot phases of a MESE warp, −π … 0 strictly increasing
+    (traceable); z = 0 is the linear warp."""
+    z = jnp.asarray(z)
+    gaps = jax.nn.softmax(jnp.concatenate([z, jnp.zeros((1,), z.dtype)]))
+    inner = -jnp.pi + jnp.pi * jnp.cumsum(gaps)[:-1]
+    ends = jnp.asarray([-jnp.pi, 0.0], z.dtype)
+    return jnp.concatenate([ends[:1], inner, ends[1:]])
+
+
+def logits_from_warp(warp) -> np.ndarray:
+    """Inverse of :func:`warp_from_logits` (NumPy)."""
+    g = np.diff(np.asarray(warp, float))
+    if g.size != WARP_LOGITS + 1 or np.any(g <= 0):
+        raise ValueError("warp: 9 strictly increasing knot phases from -pi to 0")
+    return np.log(g[:-1]) - np.log(g[-1])
+
+
 def nest_params(flat: Mapping[str, Any]) -> dict[str, Any]:
     """``{"illuminants.radius": r, ...}`` → ``{"illuminants": {"radius": r}, ...}``."""
     out: dict[str, Any] = {}
@@ -195,7 +219,10 @@ def objective_params(static, theta, data) -> dict[str, Any]:
     out = {k: data["fixed"][i] for i, k in enumerate(fixed_names)}
     i = 0
     for name in free:
-        if name in WAVELENGTH_NAMES:
+        if name in WARP_NAMES:
+            out["warp"] = warp_from_logits(theta[i : i + WARP_LOGITS])
+            i += WARP_LOGITS
+        elif name in WAVELENGTH_NAMES:
             m = wavelength_logits(rep.samples, name)
             out["wavelengths"] = wavelengths_from_logits(
                 theta[i : i + m], rep.samples, name == "wavelengths+ends"
@@ -284,12 +311,23 @@ class Objective:
 
     def __post_init__(self):
         rep = self.evaluator.rep
-        if not hasattr(rep, "filter_of"):
-            raise ValueError("Objective needs an evaluator of a PS-N representation")
-        self.kind = None if getattr(rep, "separate", None) is not None else rep.filter
-        defaults = rep_parameters(rep)
-        names = (*defaults, *WAVELENGTH_NAMES)
         self.free = tuple(self.free)
+        if rep.method == "MESE":
+            if self.free != WARP_NAMES or self.fixed or self.wavelengths is not None:
+                raise ValueError(
+                    f"MESE{rep.samples}: the free parameter is the warp (free: ['warp']), "
+                    f"got {list(self.free)}"
+                )
+        elif not hasattr(rep, "filter_of"):
+            raise ValueError(
+                "Objective needs an evaluator of a PS-N representation (or MESE-n for a warp)"
+            )
+        # the shared filter's kind (None: separate filters, or a MESE warp)
+        self.kind = getattr(rep, "filter", None)
+        if getattr(rep, "separate", None) is not None:
+            self.kind = None
+        defaults = rep_parameters(rep)
+        names = (*defaults, *WAVELENGTH_NAMES) if rep.method != "MESE" else WARP_NAMES
         if not self.free:
             raise ValueError("Objective: no free parameters")
         for name in (*self.free, *self.fixed):
@@ -324,14 +362,20 @@ class Objective:
                     f"Objective: bounds of {name!r} must be > 0 (the kernel's domain), got "
                     f"[{a:g}, {b:g}]"
                 )
-            m = wavelength_logits(rep.samples, name) if name in WAVELENGTH_NAMES else 1
+            m = (
+                wavelength_logits(rep.samples, name)
+                if name in WAVELENGTH_NAMES
+                else WARP_LOGITS
+                if name in WARP_NAMES
+                else 1
+            )
             if m < 1:
                 raise ValueError(f"Objective: PS{rep.samples} has no inner wavelengths to learn")
             lo += [a] * m
             hi += [b] * m
             coords += (
                 [name]
-                if m == 1 and name not in WAVELENGTH_NAMES
+                if m == 1 and name not in (*WAVELENGTH_NAMES, *WARP_NAMES)
                 else [f"{name}[{j}]" for j in range(m)]
             )
         self.bounds = {n: (float(self.bounds[n][0]), float(self.bounds[n][1])) for n in self.free}
@@ -431,7 +475,9 @@ class Objective:
         if self.wavelengths is not None:
             out["wavelengths"] = list(self.wavelengths)
         for name in self.free:
-            if name in WAVELENGTH_NAMES:
+            if name in WARP_NAMES:
+                out["warp"] = [float(x) for x in np.asarray(flat["warp"])]
+            elif name in WAVELENGTH_NAMES:
                 out["wavelengths"] = [float(x) for x in np.asarray(flat["wavelengths"])]
             elif "." in name:
                 role, key = name.split(".", 1)
@@ -452,6 +498,8 @@ class Objective:
         (an unfiltered side is null), plus ``"wavelengths": [...]`` when learned."""
         rep = self.evaluator.rep
         p = jax.tree.map(lambda v: np.asarray(v).tolist(), self.evaluator_params(theta))
+        if rep.method == "MESE":
+            return {"warp": p["warp"]}
         wavelengths = p.pop("wavelengths", None)
         if rep.separate is None:
             out = dict(p)
