@@ -176,3 +176,39 @@ def test_warp_gradient_matches_finite_differences():
 def test_bad_input(kwargs, match):
     with pytest.raises(ValueError, match=match):
         sj.evaluate("MESE", 4, ["FL2"], "ohta24", **kwargs)
+
+
+def test_warp_logits_round_trip_and_order():
+    from spectral_jax.solvers import logits_from_warp, warp_from_logits
+
+    np.testing.assert_allclose(warp_from_logits(np.zeros(7)), LINEAR, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(warp_from_logits(logits_from_warp(BENT)), BENT, atol=1e-13)
+    w = np.asarray(warp_from_logits(np.array([8.0, -8, 3, 0, -3, 5, -5])))
+    assert w[0] == -np.pi and w[-1] == 0.0 and np.all(np.diff(w) > 0)
+
+
+def test_objective_takes_only_the_warp_for_mese():
+    from spectral_jax.solvers import Objective
+
+    ev = sj.Evaluator(representation("MESE", 4), ["FL2"], "ohta24")
+    with pytest.raises(ValueError, match="warp"):
+        Objective(ev, ["radius"], {"radius": (0.5, 2.0)})
+    obj = Objective(ev, ["warp"], {"warp": (-4.0, 4.0)})
+    assert obj.dim == 7
+    assert obj.spec_params(np.zeros(7)) == {"warp": pytest.approx(list(LINEAR), abs=1e-15)}
+
+
+@pytest.mark.slow
+def test_learned_warp_generalises():
+    """Issue 23: trained on aces190 under F by gradient, scored on held-out cie2017, the
+    learned warp is ≥ 3× better than the linear one at 4 stored values."""
+    from spectral_jax.solvers import Objective, tune
+
+    rep = representation("MESE", 4)
+    obj = Objective(
+        sj.Evaluator(rep, ["FL2", "FL7", "FL11"], "aces190"), ["warp"], {"warp": (-4.0, 4.0)}
+    )
+    res = tune(obj, "optimistix-bfgs", starts=2, max_steps=100)
+    test = sj.Evaluator(rep, ["FL2", "FL7", "FL11"], "cie2017")
+    linear, learned = float(test.mean({})), float(test.mean({"warp": res.params["warp"]}))
+    assert linear / learned >= 3.0, (linear, learned)
