@@ -170,7 +170,7 @@ def test_warp_gradient_matches_finite_differences():
     [
         ({"warp": LINEAR[::-1]}, "warp"),
         ({"warp": LINEAR[:5]}, "warp"),
-        ({"lights": "sampled"}, "lights"),
+        ({"lights": "spectral"}, "lights"),
     ],
 )
 def test_bad_input(kwargs, match):
@@ -212,3 +212,40 @@ def test_learned_warp_generalises():
     test = sj.Evaluator(rep, ["FL2", "FL7", "FL11"], "cie2017")
     linear, learned = float(test.mean({})), float(test.mean({"warp": res.params["warp"]}))
     assert linear / learned >= 3.0, (linear, learned)
+
+
+def ref_unbounded(c, phi):
+    """Burg's MESE q₀/|Σ q_k e^{ikφ}|², T q = e₀ solved densely (T_jk = c_{|j−k|}, real)."""
+    n = len(c)
+    t = np.array([[c[abs(r - k)] for k in range(n)] for r in range(n)])
+    e0 = np.zeros(n)
+    e0[0] = 1.0
+    q = np.linalg.solve(t, e0)
+    a = sum(q[k] * np.exp(1j * k * phi) for k in range(n))
+    return q[0] / np.abs(a) ** 2
+
+
+@functools.partial(jax.jit, static_argnums=0)
+def _lights(rep, lights, phi):
+    (c,) = rep.encode_illuminants(lights)
+    from spectral_jax.representations.mese import unbounded_mese
+
+    return c, rep.reconstruct_light((c,), rep.bind({})), unbounded_mese(c, phi)
+
+
+def test_unbounded_mese_for_lights():
+    """Lights sampled: the unbounded MESE matches a dense-solve NumPy reference at the
+    dense phases, is positive, and reproduces the lights' moments (periodic rule)."""
+    from spectral_jax.datasets import illuminant
+
+    lights = np.stack([np.asarray(illuminant(n)) for n in ("A", "D65", "FL2", "FL11")])
+    phases = np.interp(GRID, KNOTS, LINEAR)
+    phi = np.linspace(-np.pi, np.pi, 1 << 14, endpoint=False)
+    c, recon, fine = (np.asarray(x) for x in _lights(representation("MESE", 8), lights, phi))
+    for s, cs, rs in zip(lights, c, recon, strict=True):
+        np.testing.assert_allclose(cs, ref_moments(s, phases, 8), rtol=1e-12, atol=1e-10)
+        want = ref_unbounded(cs, phases)
+        np.testing.assert_allclose(rs, want, rtol=1e-9, atol=1e-9 * np.max(want))
+    assert np.all(recon > 0)
+    moments = fine @ np.cos(np.arange(8)[None, :] * phi[:, None]) / phi.size
+    np.testing.assert_allclose(moments, c, rtol=0, atol=1e-9 * np.abs(c).max())

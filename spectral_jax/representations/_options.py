@@ -188,7 +188,8 @@ def check_dense_only(lights: str, method: str) -> None:
 
 @dataclasses.dataclass(frozen=True)
 class MeseOptions:
-    """MESE-n options: n stored moments (1…81); the warp is a parameter (``warp``)."""
+    """MESE-n options: n stored moments (1…81); ``lights``: ``dense`` (default) or
+    ``sampled`` (lights as n moments too, unbounded MESE); the warp is a parameter."""
 
     samples: int = 6
     lights: str = "dense"
@@ -197,7 +198,7 @@ class MeseOptions:
     def __post_init__(self):
         if not 1 <= self.samples <= WAVELENGTHS.size:
             raise ValueError(f"MESE needs 1…{WAVELENGTHS.size} moments, got {self.samples}")
-        check_dense_only(self.lights, "MESE")
+        check_lights(self.lights, "MESE")
 
 
 #: SIGMOID: the white the fit matches CIELAB under, and the fit's fixed effort.

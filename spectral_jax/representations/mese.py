@@ -198,10 +198,46 @@ def evaluate_mese(lam: ArrayLike, ok: ArrayLike, c0: ArrayLike, phases: ArrayLik
     return jnp.where(jnp.asarray(ok)[..., None], g, constant)
 
 
+def unbounded_mese(c: ArrayLike, phases: ArrayLike) -> jax.Array:
+    """The unbounded MESE (Burg's maximum-entropy density; Peters et al. 2019 §3) of
+    non-negative signals from their moments c (..., n) — the same ``c_j = (1/π)∫₋π⁰ g
+    cos(jφ) dφ`` of :func:`trigonometric_moments` — at ``phases`` (P,) → (..., P):
+    ``ĝ(φ) = q₀ / |Σ_k q_k e^{ikφ}|²`` with T q = e₀ for the Toeplitz matrix of c (Levinson,
+    ended at the last sound order as for the bounded estimate). ĝ > 0 and reproduces c.
+    A zero signal (c₀ ≈ 0) reconstructs as 0."""
+    c = jnp.asarray(c)
+    c = c.astype(jnp.result_type(c, jnp.float32))
+    real = c.dtype
+    batch = c.shape[:-1]
+    flat = c.reshape(-1, c.shape[-1])
+    eps = jnp.finfo(real).eps
+    bound = float(jnp.finfo(real).max) ** 0.25
+    cdt = _complex_dtype(real)
+    phases = jnp.asarray(phases, real)
+
+    def one(cv):
+        scale = jnp.abs(cv[0])
+        safe, ok = _guard(scale, jnp.finfo(real).tiny / eps)
+        # normalised to c₀ = 1 (the estimate is homogeneous of degree 1 in c)
+        t = jnp.where(ok, cv / safe, jnp.zeros_like(cv).at[0].set(1.0)).astype(cdt)
+        q = _levinson(t, float(np.sqrt(eps)) / 10, bound)
+        k = jnp.arange(cv.shape[0], dtype=real)
+        poly = jnp.exp(1j * k[:, None] * phases[None, :]).astype(cdt)  # (n, P)
+        a = q @ poly
+        mag = jnp.real(a * jnp.conj(a))
+        safe_mag, pos = _guard(mag, jnp.finfo(real).tiny)
+        g = jnp.where(pos, jnp.real(q[0]) / safe_mag, 0.0)
+        return jnp.where(ok, g * safe, 0.0)
+
+    return jax.vmap(one)(flat).reshape(*batch, phases.shape[0])
+
+
 @dataclasses.dataclass(frozen=True)
 class BoundedMese(MeseOptions, Representation):
     """MESE-n (see the module docstring). ``params["warp"]``: the 9 knot phases (traced;
-    default :func:`linear_warp`). Lights stay dense (``lights="dense"``, the only mode)."""
+    default :func:`linear_warp`). Lights dense (default) or, with ``lights="sampled"``,
+    stored as n moments of their own and reconstructed by the unbounded MESE
+    (:func:`unbounded_mese`); the product is formed on the dense grid."""
 
     def warp(self, params: dict | None, dtype) -> jax.Array:
         w = (params or {}).get("warp")
@@ -212,27 +248,59 @@ class BoundedMese(MeseOptions, Representation):
         dtype = jnp.result_type(*leaves, jnp.float32) if leaves else jnp.result_type(float)
         return {"phases": node_phases(self.warp(params, dtype))}
 
+    def _phases(self, params, state, dtype):
+        if state:
+            return state["phases"].astype(dtype)
+        return node_phases(self.warp(params, dtype))
+
     def encode(
         self, spectra: ArrayLike, params: dict | None = None, state: Any = None
     ) -> jax.Array:
+        """Moments of the reflectances clipped to [0, 1]."""
         spectra = jnp.asarray(spectra)
         dtype = jnp.result_type(spectra, jnp.float32)
-        phases = state["phases"] if state else node_phases(self.warp(params, dtype))
         g = jnp.clip(spectra.astype(dtype), 0.0, 1.0)
-        return trigonometric_moments(g, phases.astype(dtype), self.samples)
+        return trigonometric_moments(g, self._phases(params, state, dtype), self.samples)
+
+    def encode_illuminants(
+        self, spectra: ArrayLike, params: dict | None = None, state: Any = None
+    ) -> tuple[jax.Array]:
+        """Lights sampled: the moments of the (non-negative part of the) lights, tagged as
+        a 1-tuple so products know which estimate each side takes."""
+        spectra = jnp.asarray(spectra)
+        dtype = jnp.result_type(spectra, jnp.float32)
+        g = jnp.maximum(spectra.astype(dtype), 0.0)
+        return (trigonometric_moments(g, self._phases(params, state, dtype), self.samples),)
 
     def reconstruct(self, coeffs: jax.Array, state: Any = None) -> jax.Array:
-        phases = state["phases"] if state else node_phases(linear_warp(), coeffs.dtype)
+        """Bounded MESE of reflectance moments at the dense nodes' phases."""
+        phases = self._phases(None, state, coeffs.dtype)
         lam, ok = lagrange_multipliers(coeffs)
         return evaluate_mese(lam, ok, coeffs[..., 0], phases).astype(coeffs.dtype)
 
-    def to_xyz(self, coeffs: jax.Array, state: Any = None) -> jax.Array:
+    def reconstruct_light(self, coeffs: tuple[jax.Array], state: Any = None) -> jax.Array:
+        """Unbounded MESE of light moments at the dense nodes' phases."""
+        (c,) = coeffs
+        return unbounded_mese(c, self._phases(None, state, c.dtype)).astype(c.dtype)
+
+    def _dense(self, coeffs, state):
+        if isinstance(coeffs, tuple):
+            return self.reconstruct_light(coeffs, state)
+        return self.reconstruct(coeffs, state)
+
+    def to_xyz(self, coeffs, state: Any = None) -> jax.Array:
         from ._base import dense_to_xyz
 
-        return dense_to_xyz(self.reconstruct(coeffs, state))
+        return dense_to_xyz(self._dense(coeffs, state))
+
+    def product_xyz(self, a, b, state: Any = None) -> jax.Array:
+        """Σ Ŝ·R̂·x̄ȳz̄ on the dense grid of the two reconstructions (broadcasting)."""
+        from ._base import dense_to_xyz
+
+        return dense_to_xyz(self._dense(a, state) * self._dense(b, state))
 
     def multiply(self, a, b, state=None):
-        raise NotImplementedError("MESE keeps the lights dense: products are formed densely")
+        raise NotImplementedError("MESE forms products on the dense grid (product_xyz)")
 
     @property
     def ops_to_xyz(self) -> int:
