@@ -88,6 +88,7 @@ def test_dense_builtin_numbers_and_default_untouched():
     np.testing.assert_array_equal(explicit, sj.evaluate("PS", 16, F))
 
 
+@pytest.mark.slow
 def test_dense_learned_wavelengths_and_gradients():
     """Non-uniform PS positions with lights dense match NumPy; gradients of a filter radius
     and of the positions are finite; Evaluator(lights=...) equals evaluate(lights=...)."""
@@ -116,3 +117,11 @@ def test_dense_learned_wavelengths_and_gradients():
 def test_bad_lights_is_value_error(bad):
     with pytest.raises(ValueError, match="lights"):
         sj.evaluate("PS", 16, F, lights=bad)
+
+
+def test_represented_white_with_dense_lights():
+    """White through the method: for unfiltered PS the reconstruction of 1 is 1, so the
+    represented white equals the reference white."""
+    ref = sj.evaluate("PS", 8, F, "ohta24", lights="dense")
+    rep = sj.evaluate("PS", 8, F, "ohta24", lights="dense", white="represented")
+    np.testing.assert_allclose(rep, ref, rtol=0, atol=1e-10)

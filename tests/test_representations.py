@@ -182,16 +182,21 @@ def test_lin_full_rank_reproduces_fitted_spectra(builtin):
 # -- interface ---------------------------------------------------------------------------------
 @pytest.mark.parametrize("method", list(REPRESENTATION_METHODS))
 def test_interface(method):
-    rep = representation(method, 8)
+    n = 3 if method == "SIGMOID" else 8  # SIGMOID has exactly 3 coefficients
+    rep = representation(method, n)
     assert isinstance(rep, REPRESENTATION_METHODS[method])
-    for attr in ("encode", "multiply", "to_xyz", "product_xyz", "stored_size"):
+    for attr in ("encode", "multiply", "to_xyz", "product_xyz", "stored_size", "reconstruct"):
         assert callable(getattr(rep, attr))
-    assert rep.n == 8 and rep.label == f"{method}8"
+    assert rep.n == n and rep.label == f"{method}{n}"
     assert isinstance(rep.ops_multiply, int) and rep.ops_multiply > 0
     assert isinstance(rep.ops_to_xyz, int) and rep.ops_to_xyz > 0
     # hashable, equal by value: a static jit argument
-    assert hash(rep) == hash(representation(method, 8)) and rep == representation(method, 8)
-    assert rep != representation(method, 9)
+    assert hash(rep) == hash(representation(method, n)) and rep == representation(method, n)
+    other = representation(method, 3, starts=5) if method == "SIGMOID" else None
+    assert rep != (other or representation(method, 9))
+    if method != "SIGMOID":  # its lights stay dense
+        flipped = "sampled" if rep.lights == "dense" else "dense"
+        assert rep != representation(method, n, lights=flipped)
 
 
 def test_unknown_method_and_options():
@@ -229,7 +234,8 @@ def test_options_are_the_representations_fields_and_checks():
 
     from spectral_jax.representations import METHOD_OPTIONS, REPRESENTATION_METHODS, check_options
 
-    assert list(METHOD_OPTIONS) == list(REPRESENTATION_METHODS) == ["PS", "RS", "CS", "RE", "LIN"]
+    methods = ["PS", "RS", "CS", "RE", "LIN", "MESE", "SIGMOID"]
+    assert list(METHOD_OPTIONS) == list(REPRESENTATION_METHODS) == methods
     for method, cls in REPRESENTATION_METHODS.items():
         opts = METHOD_OPTIONS[method]
         assert cls.method == opts.method == method and issubclass(cls, opts)
@@ -247,6 +253,11 @@ def test_options_are_the_representations_fields_and_checks():
         (("PS", 8), {"filter": "mitchel"}),
         (("PS", 8), {"edge": "wrap"}),
         (("XX", 8), {}),
+        (("MESE", 0), {}),
+        (("MESE", 4), {"lights": "spectral"}),
+        (("SIGMOID", 4), {}),
+        (("SIGMOID", 3), {"lights": "sampled"}),
+        (("PS", 8), {"lights": "Dense"}),
     ]:
         with pytest.raises(ValueError) as built:
             sj.representation(*args, **kwargs)

@@ -354,36 +354,41 @@ def _new_spectra():
     return refl
 
 
-@functools.partial(jax.jit, static_argnames="dtype")
-def _new_methods_values_and_grads(illum, refl, warp, dtype):
-    """ΔE (methods, I, K) and the gradients of each method's mean ΔE w.r.t. the
-    reflectances (and the MESE warp), through ``sj.evaluate`` with lights dense."""
+@functools.partial(jax.jit, static_argnames=("method", "n", "dtype"))
+def _new_method_values_and_grads(illum, refl, warp, method, n, dtype):
+    """ΔE (I, K) and the gradients of the mean ΔE w.r.t. the reflectances and the MESE
+    warp, through ``sj.evaluate`` with lights dense."""
 
-    def one(method, n):
-        def f(refl, warp):
-            extra = {"warp": warp} if method == "MESE" else {}
-            de = sj.evaluate(method, n, illum, refl, dtype=dtype, lights="dense", **extra)
-            return jnp.mean(de), de
+    def f(refl, warp):
+        extra = {"warp": warp} if method == "MESE" else {}
+        de = sj.evaluate(method, n, illum, refl, dtype=dtype, lights="dense", **extra)
+        return jnp.mean(de), de
 
-        (_, de), grads = jax.value_and_grad(f, argnums=(0, 1), has_aux=True)(refl, warp)
-        return de, grads
-
-    return [one(*m) for m in NEW_METHODS]
+    (_, de), grads = jax.value_and_grad(f, argnums=(0, 1), has_aux=True)(refl, warp)
+    return de, grads
 
 
-@pytest.mark.parametrize("dtype_name", ["float32", pytest.param("float64", marks=pytest.mark.slow)])
-def test_mese_sigmoid_values_and_gradients_finite(dtype_name):
+#: float32 (the harder case) for the largest MESE and SIGMOID in the default run; the
+#: rest of the matrix (float64, MESE-1 and MESE-4) is compile-heavy: slow
+NEW_CASES = [
+    pytest.param(dt, m, n, marks=() if (dt == "float32" and n in (3, 16)) else pytest.mark.slow)
+    for dt in ("float32", "float64")
+    for m, n in NEW_METHODS
+]
+
+
+@pytest.mark.parametrize(("dtype_name", "method", "n"), NEW_CASES)
+def test_mese_sigmoid_values_and_gradients_finite(dtype_name, method, n):
     illum, _ = _spectra()
     refl = _new_spectra()
     warp = np.pi * (np.linspace(380, 780, 9) - 380) / 400 - np.pi
     dt = np.dtype(dtype_name)
-    out = _new_methods_values_and_grads(
-        illum.astype(dt), refl.astype(dt), warp.astype(dt), dtype_name
+    de, (g_refl, g_warp) = _new_method_values_and_grads(
+        illum.astype(dt), refl.astype(dt), warp.astype(dt), method, n, dtype_name
     )
-    for (method, n), (de, (g_refl, g_warp)) in zip(NEW_METHODS, out, strict=True):
-        for name, x in (("ΔE", de), ("dΔE/dR", g_refl), ("dΔE/dwarp", g_warp)):
-            bad = ~np.isfinite(np.asarray(x))
-            assert not bad.any(), f"{method}{n} {dtype_name}: non-finite {name} {np.argwhere(bad)}"
-        if method == "MESE":
-            # g ≡ 0 and g ≡ 1 are reproduced exactly (the degenerate moments' constant)
-            np.testing.assert_allclose(np.asarray(de)[:, :2], 0.0, atol=1e-3)
+    for name, x in (("ΔE", de), ("dΔE/dR", g_refl), ("dΔE/dwarp", g_warp)):
+        bad = ~np.isfinite(np.asarray(x))
+        assert not bad.any(), f"{method}{n} {dtype_name}: non-finite {name} {np.argwhere(bad)}"
+    if method == "MESE":
+        # g ≡ 0 and g ≡ 1 are reproduced exactly (the degenerate moments' constant)
+        np.testing.assert_allclose(np.asarray(de)[:, :2], 0.0, atol=1e-3)
