@@ -154,8 +154,10 @@ def test_grad_through_evaluate(builtin, evaluators):
     assert g_refl.shape == refl.shape and bool(jnp.all(jnp.isfinite(g_refl)))
     assert bool(jnp.any(g_refl != 0))
     _, ref = evaluators("mitchell").value_and_grad(p0)
+    # two differently fused programs (the reflectances are traced here): float64 rounding
+    # differs between them in the last few bits, so 1e-12 relative is too tight
     for k in p0:
-        np.testing.assert_allclose(float(g_p[k]), float(ref[k]), rtol=1e-12)
+        np.testing.assert_allclose(float(g_p[k]), float(ref[k]), rtol=1e-10)
 
 
 # -- retracing and batching ------------------------------------------------------------------------
