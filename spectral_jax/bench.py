@@ -100,10 +100,9 @@ def _machine() -> dict:
 
 def _numpy_mitchell_matrix(n: int, radius: float, b: float, c: float) -> np.ndarray:
     """The (n, 81) PS-n Mitchell weights, in numpy (edge ``zero``, sampled weights)."""
-    from .filters import MAX_RADIUS
-    from .filters._resample import _offsets
+    from .filters import MAX_RADIUS, kernel_offsets
 
-    x, inside = _offsets(n, float(MAX_RADIUS))
+    x, inside = kernel_offsets(n, float(MAX_RADIUS))
     t = np.abs(2.0 * x / radius)
     t2, t3 = t * t, t * t * t
     near = (12 - 9 * b - 6 * c) * t3 + (-18 + 12 * b + 6 * c) * t2 + (6 - 2 * b)
@@ -119,7 +118,7 @@ class NumpyWay:
         import colour
 
         from .datasets import cmfs
-        from .representations.point import _reconstruction_xyz
+        from .representations.point import reconstruction_xyz
 
         self.colour = colour
         self.n = n
@@ -131,7 +130,7 @@ class NumpyWay:
         xyz = self.k[:, None, None] * ((self.S[:, None, :] * self.R[None]) @ c)
         self.xy = colour.XYZ_to_xy(self.white / 100.0)[:, None, :]
         self.lab_ref = colour.XYZ_to_Lab(xyz / 100.0, self.xy)
-        self.recon = _reconstruction_xyz(n)
+        self.recon = reconstruction_xyz(n)
 
     def __call__(self, radius: float, b: float, c: float) -> np.ndarray:
         w = _numpy_mitchell_matrix(self.n, radius, b, c)
@@ -261,13 +260,13 @@ def _stages_one(refl, ill, sizes: dict, dtype) -> dict:
     from .colorimetry import ciede2000, xyz_to_lab
     from .evaluation import Evaluator, delta_e_from
     from .representations import representation
-    from .representations.point import _reconstruction_xyz, fold_xyz
+    from .representations.point import fold_xyz, reconstruction_xyz
 
     rep = representation("PS", 16, filter="mitchell")
     ev = Evaluator(rep, jnp.asarray(ill, dtype), jnp.asarray(refl, dtype))
     p = sizes["P_stage"]
     params = _params(p, dtype)
-    recon = jnp.asarray(_reconstruction_xyz(16), dtype)
+    recon = jnp.asarray(reconstruction_xyz(16), dtype)
 
     def weights(q):
         return jax.vmap(lambda one: rep.sampling_matrix(one, dtype))(q)

@@ -168,8 +168,12 @@ def _choose(args: argparse.Namespace) -> int:
     _setup_jax(args)
     import numpy as np
 
-    from .evaluation import cheapest_representation, resolve_illuminants, resolve_reflectances
-    from .evaluation._choose import DEFAULT_CANDIDATES
+    from .evaluation import (
+        DEFAULT_CANDIDATES,
+        cheapest_representation,
+        resolve_illuminants,
+        resolve_reflectances,
+    )
 
     skipped: list[tuple[str, str]] = []
     try:

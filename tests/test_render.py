@@ -204,8 +204,8 @@ def test_render_spectra_checks_before_rendering(mi):
 def test_render_section_runs_in_a_study(mi, tmp_path):
     import csv
 
-    from spectral_jax.render._study import RENDER_COLUMNS
     from spectral_jax.study import run_study
+    from spectral_jax.study._render import RENDER_COLUMNS
 
     cfg = _cfg(
         {

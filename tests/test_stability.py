@@ -35,7 +35,7 @@ from spectral_jax.evaluation import Prepared, delta_e_from
 from spectral_jax.evaluation._evaluate import _scaled_product_xyz
 from spectral_jax.filters import FILTER_KERNELS
 from spectral_jax.representations import representation
-from spectral_jax.representations.point import _reconstruction_xyz
+from spectral_jax.representations.point import reconstruction_xyz
 
 MAX_R = float(DEFAULT_LIMITS["max_radius"])
 RADII = (1e-6, 0.01, 0.5, 12.0, MAX_R)
@@ -88,10 +88,10 @@ def _support_ok(kind, n, col):
     """Mirror of the resampling matrix's support rule for many cases (traceable): every
     target sample's kernel reaches a dense node and does not cancel."""
     from spectral_jax.filters import kernel
-    from spectral_jax.filters._resample import _offsets, support_thresholds
+    from spectral_jax.filters._resample import kernel_offsets, support_thresholds
 
     def one(c):
-        x, _ = _offsets(n, MAX_R)
+        x, _ = kernel_offsets(n, MAX_R)
         radius = c.pop("radius")
         k = kernel(kind, jnp.asarray(x, radius.dtype), radius, **c)
         probe = jnp.linspace(-1.0, 1.0, 65, dtype=radius.dtype) * radius
@@ -142,7 +142,7 @@ def _matrix_run(dtype_name: str, ns=NS):
         g: {k: jnp.asarray([p[k] for p in valid[g]], dtype) for k in valid[g][0]} for g in groups
     }
     w_pad = {
-        n: jnp.zeros((81, 3), dtype).at[:n].set(jnp.asarray(_reconstruction_xyz(n), dtype))
+        n: jnp.zeros((81, 3), dtype).at[:n].set(jnp.asarray(reconstruction_xyz(n), dtype))
         for n in ns
     }
 
@@ -245,7 +245,7 @@ def test_padded_pipeline_equals_evaluator():
     ):
         rep = representation("PS", n, filter=kind)
         m = jnp.zeros((81, 81)).at[:n].set(rep.sampling_matrix(p, jnp.float64))
-        w = jnp.zeros((81, 3)).at[:n].set(jnp.asarray(_reconstruction_xyz(n)))
+        w = jnp.zeros((81, 3)).at[:n].set(jnp.asarray(reconstruction_xyz(n)))
         got = jax.jit(_delta_e_from_matrix)(m, w, illum, refl)
         want = sj.Evaluator(rep, illum, refl).delta_e(p)
         np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=1e-10, atol=1e-12)

@@ -2,6 +2,7 @@
 
 from ._ciede2000 import ciede2000
 from ._lab import xyz_to_lab
+from ._quadrature import QUADRATURE_WEIGHTS, gauss_wavelengths
 from ._xyz import (
     bilinear_xyz,
     hat_functions,
@@ -17,6 +18,8 @@ from ._xyz import (
 )
 
 __all__ = [
+    "QUADRATURE_WEIGHTS",
+    "gauss_wavelengths",
     "bilinear_xyz",
     "ciede2000",
     "hat_functions",

@@ -11,16 +11,19 @@ from .._lazy import lazy_exports
 _NAMES = {
     "WHITE_MODES": "_modes",
     "Candidate": "_choose",
+    "DEFAULT_CANDIDATES": "_choose",
     "cheapest_representation": "_choose",
     "rank_representations": "_choose",
     "STAT_NAMES": "_stats",
     "summary_statistics": "_stats",
+    "summary_statistics_batch": "_stats",
     **dict.fromkeys(
         (
             "Evaluator",
             "Prepared",
             "check_wavelengths",
             "compute_dtype",
+            "core_representation",
             "delta_e_from",
             "delta_e_program",
             "delta_e_traces",

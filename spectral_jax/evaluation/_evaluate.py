@@ -22,9 +22,15 @@ from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
-from ..filters import INDEXED, MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
-from ..filters._kernels import check_filter_params
-from ..filters._resample import collect_filter_violations
+from ..filters import (
+    INDEXED,
+    MAX_RADIUS,
+    check_filter_params,
+    collect_filter_violations,
+    extent_to_radius,
+    filter_defaults,
+    indexed_params,
+)
 from ..representations import Representation, representation
 from ._modes import WHITE_MODES
 
@@ -326,7 +332,7 @@ def resolve_filter(filter: Mapping | None, *args) -> tuple[dict, dict]:
       side is None) → ``{"separate": ((kind1, w1), (kind2, w2))}`` and params
       ``{"illuminants": p1, "reflectances": p2}``.
     """
-    from ..filters._integrated import WEIGHT_MODES
+    from ..filters import WEIGHT_MODES
 
     def one(f, where):
         if f is None:

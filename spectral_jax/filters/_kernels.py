@@ -141,15 +141,21 @@ def kernel_hamming(x, r):
 # -- the registry ------------------------------------------------------------------------
 # Every fact about a filter kind lives in :mod:`._spec` (jax-free); re-exported here.
 
+#: kind → its kernel function: the registry's ``function`` names one function of this module
+#: (a name the registry gives that is not defined here fails at import).
+_FUNCTIONS: dict[str, Callable[..., Any]] = {
+    k: globals()[s.function] for k, s in FILTER_SPECS.items()
+}
+
 #: kind → (kernel, default shape parameters): a view of the registry.
 FILTER_KERNELS: dict[str, tuple[Callable[..., Any], dict[str, float]]] = {
-    k: (s.fn, dict(s.defaults)) for k, s in FILTER_SPECS.items()
+    k: (_FUNCTIONS[k], dict(s.defaults)) for k, s in FILTER_SPECS.items()
 }
 
 
 def _entry(kind: str):
     spec = filter_spec(kind)
-    return spec.fn, spec.defaults
+    return FILTER_KERNELS[kind][0], spec.defaults
 
 
 def kernel(kind: str, x, radius, **params):
@@ -231,16 +237,17 @@ def named_params(index: int, shape) -> tuple[str, dict[str, float]]:
     return kind, {n: float(values[j]) for j, n in enumerate(FILTER_SPECS[kind].defaults)}
 
 
-def _branch(spec: KernelSpec):
+def _branch(kind: str, spec: KernelSpec):
     names = tuple(spec.defaults)
+    fn = _FUNCTIONS[kind]
 
     def call(x, r, shape):
-        return spec.fn(x, r, **{n: shape[j] for j, n in enumerate(names)})
+        return fn(x, r, **{n: shape[j] for j, n in enumerate(names)})
 
     return call
 
 
-_BRANCHES = tuple(_branch(s) for s in FILTER_SPECS.values())
+_BRANCHES = tuple(_branch(k, s) for k, s in FILTER_SPECS.items())
 
 
 def kernel_indexed(index, x, radius, shape):

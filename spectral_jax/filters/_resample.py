@@ -78,7 +78,7 @@ def extended_grid(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 @functools.cache
-def _offsets(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
+def kernel_offsets(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Kernel arguments on the extended grid (n, E) and the in-range mask (E,)."""
     ext, inside = extended_grid(n, max_radius)
     lam = np.linspace(WAVELENGTH_MIN, WAVELENGTH_MAX, n)
@@ -101,7 +101,7 @@ def _reach(n: int, max_radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarra
     """PS-``n``'s (row, extended-grid column) pairs a kernel of radius <= ``max_radius`` can
     reach (|x| <= max_radius plus half a node: every kernel is 0 beyond its radius), row by
     row, with their kernel arguments x: (rows, columns, x)."""
-    x, _ = _offsets(n, max_radius)
+    x, _ = kernel_offsets(n, max_radius)
     half = 0.5 * WAVELENGTH_STEP / target_spacing(n)
     rows, cols = np.nonzero(np.abs(x) <= max_radius + half)
     return rows, cols, x[rows, cols]
@@ -218,7 +218,7 @@ def resampling_matrix(
         node, row = geometry["node"], geometry["row"]
         fallback = jnp.asarray(geometry["fallback"], dtype)
     elif wavelengths is None:
-        x, inside = _offsets(n, float(max_radius))
+        x, inside = kernel_offsets(n, float(max_radius))
         x = jnp.asarray(x, dtype)
         fallback = jnp.asarray(linear_sampling_matrix(n), dtype)
     else:

@@ -5,7 +5,7 @@ domains, tuning bounds, thesis grids, continuity) and of the grid facts of SPEC 
 config needs (edge and weight modes, :data:`MAX_RADIUS`, the extent ↔ radius map, the
 smallest usable radius). It imports NumPy only, so validating a study config (and
 answering a misspelt key) does not pay for importing JAX; :class:`KernelSpec` names its
-kernel function, which :attr:`KernelSpec.fn` imports from :mod:`._kernels` on first use.
+kernel function, which :mod:`._kernels` (JAX) binds when it is imported.
 """
 
 from __future__ import annotations
@@ -13,8 +13,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import sys
-from collections.abc import Callable, Mapping
-from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -64,13 +63,6 @@ class KernelSpec:
     thesis_grid: Mapping[str, tuple[float, float, float]]
     continuous: bool
     polynomial: bool = False
-
-    @functools.cached_property
-    def fn(self) -> Callable[..., Any]:
-        """The kernel function (imports :mod:`._kernels`, and so JAX, on first use)."""
-        import importlib
-
-        return getattr(importlib.import_module(f"{__package__}._kernels"), self.function)
 
 
 _BC_DOMAIN = (-SHAPE_CAP, SHAPE_CAP)

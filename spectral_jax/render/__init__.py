@@ -2,8 +2,10 @@
 
 :mod:`._scene` builds plain scene dictionaries from explicit ``(wavelength, value)`` pairs
 (no Mitsuba needed); :mod:`._render` renders 1×1-pixel patches and normalises them by a
-white render; :mod:`._study` is the ``render:`` section of a study config (render.csv and
-the rendered ColorChecker figures). Install Mitsuba with ``pip install -e '.[render]'``.
+white render. The ``render:`` section of a study config (render.csv and the rendered
+ColorChecker figures) is part of the study (:mod:`spectral_jax.study._render`), which calls
+this package; this package knows nothing of studies.
+Install Mitsuba with ``pip install -e '.[render]'``.
 """
 
 from __future__ import annotations

@@ -159,8 +159,7 @@ def represented_spectra(
     the other methods their reconstruction on the dense 5 nm grid — RS/RE/CS/LIN have no
     point samples to hand over.
     """
-    from ..representations import PointSampling
-    from ..representations._spiked import SpikedRepresentation
+    from ..representations import PointSampling, SpikedRepresentation
 
     spectra = np.asarray(spectra, dtype=np.float64).reshape(-1, WAVELENGTHS.size)
     if isinstance(rep, PointSampling):

@@ -12,11 +12,15 @@ from .._lazy import lazy_exports
 
 #: public name → the submodule that defines it
 _NAMES = {
+    "BASES": "_options",
+    "FITS": "_options",
     "METHOD_OPTIONS": "_options",
+    "PRODUCT_MODES": "_options",
     "check_options": "_options",
     "REPRESENTATION_METHODS": "_registry",
     "representation": "_registry",
     "Representation": "_base",
+    "SpikedRepresentation": "_spiked",
     "segment_spikes": "_segmentation",
     "spike_mask": "_segmentation",
     "split_spikes": "_segmentation",

@@ -14,7 +14,7 @@ import difflib
 from typing import Any, ClassVar
 
 from .._grid import WAVELENGTHS
-from ..filters._spec import EDGE_MODES, INDEXED, MAX_RADIUS, WEIGHT_MODES, filter_defaults
+from ..filters import EDGE_MODES, INDEXED, MAX_RADIUS, WEIGHT_MODES, filter_defaults
 
 #: PS colour of a product: the samples' product reconstructed, or the interpolants' exact
 #: integral (SPEC §3).

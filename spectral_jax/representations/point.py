@@ -39,11 +39,13 @@ from ..colorimetry import (
     sample_wavelengths,
 )
 from ..datasets import cmfs
-from ..filters import INDEXED, filter_defaults, resampling_matrix
-from ..filters._resample import (
+from ..filters import (
+    INDEXED,
+    filter_defaults,
     linear_sampling_at,
     linear_sampling_matrix,
     padded_geometry,
+    resampling_matrix,
     sample_bucket,
 )
 from ._base import Representation
@@ -51,7 +53,7 @@ from ._options import PRODUCT_MODES, ROLES, PointSamplingOptions  # noqa: F401 -
 
 
 @functools.cache
-def _reconstruction_xyz(n: int) -> np.ndarray:
+def reconstruction_xyz(n: int) -> np.ndarray:
     """(N, 3): Σ_λ lin_N(λ)·cmf(λ) per sample — reconstruction then sum."""
     m = hat_matrix(sample_wavelengths(n), WAVELENGTHS).T @ cmfs()
     m.setflags(write=False)
@@ -117,7 +119,7 @@ class PointSampling(PointSamplingOptions, Representation):
         geometry = dict(padded_geometry(self.samples, float(self.max_radius)))
         bucket = geometry["row"].size
         recon = np.zeros((bucket, 3))
-        recon[: self.samples] = _reconstruction_xyz(self.samples)
+        recon[: self.samples] = reconstruction_xyz(self.samples)
         for k in ("x", "rows", "fallback"):
             geometry[k] = geometry[k].astype(dtype)
         return {"geometry": geometry, "recon": recon.astype(dtype)}
@@ -202,7 +204,7 @@ class PointSampling(PointSamplingOptions, Representation):
         """(N, 3): the to-XYZ matrix of the samples (``state["recon"]`` when bound)."""
         if isinstance(state, dict) and "recon" in state:
             return state["recon"].astype(dtype)
-        return jnp.asarray(_reconstruction_xyz(self.samples), dtype)
+        return jnp.asarray(reconstruction_xyz(self.samples), dtype)
 
     def to_xyz(self, coeffs, state=None):
         return coeffs @ self.reconstruction_matrix(state, coeffs.dtype)

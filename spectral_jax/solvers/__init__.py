@@ -3,7 +3,15 @@ scipy and from jaxopt) against the thesis's grid search, all behind :func:`tune`
 :class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream) stays behind
 :mod:`._jaxopt`."""
 
-from ._grid import THESIS_GRID, grid_axes, grid_points, grid_search
+from ._grid import (
+    AUTO_FLOAT32_POINTS,
+    THESIS_GRID,
+    grid_axes,
+    grid_in_bounds,
+    grid_points,
+    grid_search,
+    sweep_objective,
+)
 from ._jaxopt import jaxopt_lbfgsb
 from ._objective import (
     TAIL_KINDS,
@@ -20,6 +28,7 @@ from ._scipy import scipy_lbfgsb
 from ._tune import SOLVERS, solver_options, tune
 
 __all__ = [
+    "AUTO_FLOAT32_POINTS",
     "ON_BOUND_FRACTION",
     "SOLVERS",
     "TAIL_KINDS",
@@ -27,6 +36,7 @@ __all__ = [
     "Objective",
     "TuneResult",
     "grid_axes",
+    "grid_in_bounds",
     "grid_points",
     "grid_search",
     "halton",
@@ -39,6 +49,7 @@ __all__ = [
     "optimistix_lbfgs",
     "scipy_lbfgsb",
     "solver_options",
+    "sweep_objective",
     "reduce_delta_e",
     "smooth_quantile",
     "tune",

@@ -15,8 +15,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..filters import extent_to_radius
-from ..filters._spec import THESIS_GRID  # noqa: F401 - the thesis's resolution, re-exported
+from ..filters import (
+    THESIS_GRID,  # noqa: F401 - the thesis's resolution, re-exported
+    extent_to_radius,
+)
 from ._objective import Objective
 from ._result import TuneResult, compile_clock, finish
 

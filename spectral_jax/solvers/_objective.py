@@ -41,7 +41,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..evaluation import Evaluator, delta_e_from
+from .._compiled import compiled
+from ..evaluation import Evaluator, check_wavelengths, delta_e_from
 from ..filters import (
     FILTER_SPECS,
     collect_filter_violations,
@@ -355,8 +356,6 @@ class Objective:
         if self.wavelengths is not None:
             if set(self.free) & set(WAVELENGTH_NAMES):
                 raise ValueError("Objective: wavelengths are either learned or fixed, not both")
-            from ..evaluation import check_wavelengths
-
             w = np.asarray(check_wavelengths(self.wavelengths, rep.samples), float)
             self.wavelengths = tuple(float(x) for x in w)
             self.data["wavelengths"] = jnp.asarray(w)
@@ -400,8 +399,6 @@ class Objective:
 
     def _vg_executable(self, theta):
         """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
-        from ._result import compiled
-
         # full LLVM optimisation: solvers call it hundreds of times (1.3 against 3.1 ms a
         # call at level 0). XLA:CPU's older loop emitters instead of its fusion emitters:
         # 1.6 against 1.9 s to compile, the same 1.25–1.3 ms a call (PS16 Mitchell, 2-core

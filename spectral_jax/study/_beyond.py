@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..filters._spec import FILTER_SPECS, WEIGHT_MODES, check_tuning_domain, filter_parameter_names
+from ..filters import FILTER_SPECS, WEIGHT_MODES, check_tuning_domain, filter_parameter_names
 from ._errors import ConfigError, check_keys
 from ._io import save_png
 from ._schema import TUNED_FILTER_KEYS, BeyondEntry
@@ -41,7 +41,7 @@ ENDPOINT_MODES = ("fixed", "free")
 def wavelength_modes() -> tuple[str, ...]:
     """``uniform``, ``learned`` and ``meyer-<weight>`` for each quadrature weight of
     :mod:`spectral_jax.colorimetry._quadrature` (imported here: the package imports JAX)."""
-    from ..colorimetry._quadrature import QUADRATURE_WEIGHTS
+    from ..colorimetry import QUADRATURE_WEIGHTS
 
     return (*_PLAIN_MODES, *(f"meyer-{w}" for w in QUADRATURE_WEIGHTS))
 
@@ -187,7 +187,7 @@ def representation_for(entry: BeyondEntry, n: int, edge: str, product: str):
 def fixed_wavelengths(entry: BeyondEntry, n: int) -> tuple[float, ...] | None:
     """Meyer's quadrature nodes for ``meyer-*`` entries, else None."""
     if entry.wavelengths.startswith("meyer-"):
-        from ..colorimetry._quadrature import gauss_wavelengths
+        from ..colorimetry import gauss_wavelengths
 
         return gauss_wavelengths(n, entry.wavelengths.split("-", 1)[1])
     return None

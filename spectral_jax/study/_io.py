@@ -20,6 +20,11 @@ from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
 
+#: The painter (:class:`~._painter.Painter`) that :func:`save_png` and :func:`write_csv`
+#: hand their work to (None: write in-process); set by :func:`~._painter.painting`.
+PAINTER: contextvars.ContextVar[Any] = contextvars.ContextVar("spectral_jax_painter", default=None)
+
+
 #: Called with every path about to be written (set by the runner to its manifest's
 #: ``claim``, which refuses to replace a file the run directory's manifest does not list).
 WRITE_GUARD: contextvars.ContextVar[Callable[[Path], None] | None] = contextvars.ContextVar(
@@ -82,8 +87,6 @@ def save_png(fig, path: str | Path, dpi: int = 110) -> Path:
     by the painter's worker process (wait for it before relying on the file)."""
     import matplotlib.pyplot as plt
 
-    from ._painter import PAINTER
-
     painter = PAINTER.get()
     if painter is not None:
         _guard(Path(path))
@@ -99,12 +102,10 @@ def write_csv(path: str | Path, rows: list, columns: Sequence[str]) -> Path:
     """:func:`csv_text` written atomically to ``path``; inside :func:`~._painter.painting`
     the path is claimed here and the text formatted and written by a worker process (a
     sweep's 10⁵ rows: ~1.5 s that the run spends on its JSON and report meanwhile)."""
-    from ._painter import PAINTER, write_text_file
-
     painter = PAINTER.get()
     if painter is not None:
         _guard(Path(path))
-        if painter.submit_call(write_text_file, (str(path), csv_text, rows, columns), path):
+        if painter.submit_text(path, csv_text, rows, columns):
             return Path(path)
     atomic_write_text(path, csv_text(rows, columns))
     return Path(path)

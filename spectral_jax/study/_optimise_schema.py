@@ -13,7 +13,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..datasets import REFLECTANCE_SETS, is_csv_path
-from ..filters._spec import (
+from ..filters import (
     EDGE_MODES,
     FILTER_SPECS,
     MAX_RADIUS,
@@ -25,7 +25,7 @@ from ..filters._spec import (
     filter_spec,
     min_radius,
 )
-from ..representations._options import PRODUCT_MODES
+from ..representations import PRODUCT_MODES
 from . import _beyond
 from ._errors import ConfigError, check_keys, expect_type
 from ._schema import (

@@ -18,7 +18,9 @@ from pathlib import Path
 
 from ..filters import THESIS_GRID, extent_to_radius, radius_to_extent
 from . import _beyond
+from ._optimise_schema import default_radius_bounds
 from ._schema import OptimiseSection
+from ._thesis import DATA, EXTENTS, filters_table, illuminant_class, number_text
 
 
 def _fmt_value(v) -> str:
@@ -71,8 +73,6 @@ def _extent_text(radius: float, n: int) -> str:
 def _thesis_cell(cfg: OptimiseSection, kind: str, n: int, illums: list[str]) -> dict | None:
     """The thesis's printed best setting (Table A.1/A.2) for this target, or None when the
     target has no counterpart (not the thesis's NF/F illuminant set, another product)."""
-    from ._thesis import filters_table, illuminant_class
-
     klass = illuminant_class(illums)
     if klass is None or cfg.product != "samples":
         return None
@@ -82,9 +82,6 @@ def _thesis_cell(cfg: OptimiseSection, kind: str, n: int, illums: list[str]) -> 
 def side_by_side_table(cfg: OptimiseSection, kind: str, n: int, items) -> str:
     """Per target three rows: the thesis's printed best (NCS), the thesis grid evaluated on
     our data, and the best gradient optimum, each with the thesis's mean and our/thesis."""
-    from ._thesis import DATA, EXTENTS, number_text
-    from .optimise import default_radius_bounds  # the schema's defaults (imports this module)
-
     thesis_grid = {**THESIS_GRID, **cfg.grid_spec()} == THESIS_GRID
     grid_name = "thesis grid, our data" if thesis_grid else "configured grid, our data"
     bounds = getattr(cfg.filters.get(kind), "bounds", None)

@@ -16,17 +16,12 @@ instead: the same file either way.
 from __future__ import annotations
 
 import contextlib
-import contextvars
 import os
 import pickle
 from collections.abc import Iterator
 from pathlib import Path
 
-#: The painter :func:`~._io.save_png` hands figures to (None: save in-process).
-PAINTER: contextvars.ContextVar[Painter | None] = contextvars.ContextVar(
-    "spectral_jax_painter", default=None
-)
-
+from ._io import PAINTER, atomic_write_text, atomic_write_with
 
 #: Worker processes: figures are independent, and at the end the run only waits for them
 #: (quickstart with a warm cache, four A/B pairs on 2 cores: 19.7 s mean with two workers,
@@ -72,8 +67,6 @@ def save_pickled(blob: bytes, path: str, dpi: int) -> str:
     """Unpickle a figure and save it as PNG atomically (what the worker runs)."""
     import matplotlib.pyplot as plt
 
-    from ._io import atomic_write_with
-
     fig = pickle.loads(blob)
     try:
         atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
@@ -84,8 +77,6 @@ def save_pickled(blob: bytes, path: str, dpi: int) -> str:
 
 def write_text_file(path: str, render, *args) -> str:
     """``atomic_write_text(path, render(*args))`` (what the worker runs for a text file)."""
-    from ._io import atomic_write_text
-
     atomic_write_text(path, render(*args))
     return path
 
@@ -122,6 +113,10 @@ class Painter:
         except Exception:  # an artist holding a closure…: in-process
             return False
         return self.submit_call(save_pickled, (blob, str(path), dpi), path)
+
+    def submit_text(self, path: Path | str, render, *args) -> bool:
+        """Queue ``atomic_write_text(path, render(*args))``; False when no worker takes it."""
+        return self.submit_call(write_text_file, (str(path), render, *args), path)
 
     def submit_call(self, fn, args: tuple, path: Path | str) -> bool:
         """Queue ``fn(*args)`` (module-level, picklable arguments), which writes ``path``

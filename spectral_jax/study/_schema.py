@@ -105,7 +105,7 @@ class FilterEntry:
     def radii(self, samples: int) -> tuple[float, ...]:
         """The radii at PS-``samples``: ``radius`` as given, or ``r = 2.5·e/Δ_N`` (SPEC §4)."""
         if "extent" in self.params:
-            from ..filters._spec import extent_to_radius
+            from ..filters import extent_to_radius
 
             return tuple(float(extent_to_radius(e, samples)) for e in self.params["extent"])
         return tuple(self.params["radius"])
@@ -305,7 +305,7 @@ class StudyConfig:
     """A whole validated study config (:func:`~.config.validate_config`).
 
     ``render`` is the resolved ``render:`` section (frozen JSON; :func:`thaw` gives the dict
-    :func:`spectral_jax.render._study.run_render` reads), ``limits`` the caps in force (an
+    :func:`spectral_jax.study._render.run_render` reads), ``limits`` the caps in force (an
     execution key, not hashed)."""
 
     name: str

@@ -28,8 +28,8 @@ import yaml
 
 from .._limits import check_limit, current_limits, limit, override_limits, validate_limits
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
-from ..evaluation._modes import WHITE_MODES
-from ..filters._spec import (
+from ..evaluation import WHITE_MODES
+from ..filters import (
     EDGE_MODES,
     FILTER_SPECS,
     MAX_RADIUS,
@@ -39,7 +39,7 @@ from ..filters._spec import (
     min_radius,
     radius_to_extent,
 )
-from ..representations._options import BASES, FITS, METHOD_OPTIONS, PRODUCT_MODES
+from ..representations import BASES, FITS, METHOD_OPTIONS, PRODUCT_MODES
 from ._errors import ConfigError, check_keys, expect_type
 from ._schema import FilterEntry, FrozenDict, ReflectanceSource, ScenarioEntry, StudyConfig, freeze
 from ._values import is_number, unique, value_list
@@ -408,7 +408,7 @@ def _validate_config(raw: Any, base_dir: str | Path) -> StudyConfig:
         _optimise(raw["optimise"], Path(base_dir)) if raw.get("optimise") is not None else None
     )
     if raw.get("render") is not None:
-        from ..render._study import check_render_keys
+        from ._render import check_render_keys
 
         check_render_keys(raw["render"])
     chunk = _positive_int(raw.get("chunk", DEFAULT_CHUNK), "chunk")
@@ -418,7 +418,7 @@ def _validate_config(raw: Any, base_dir: str | Path) -> StudyConfig:
     illuminants = _illuminants(raw["illuminants"])
     render = None
     if raw.get("render") is not None:  # only when present: other configs keep their hash
-        from ..render._study import validate_render
+        from ._render import validate_render
 
         groups = {k: list(v) for k, v in illuminants.items()}
         render = freeze(validate_render(raw["render"], groups, Path(base_dir)))

@@ -283,8 +283,7 @@ def mitchell_heatmap(
     """
     from matplotlib.colors import LogNorm
 
-    from ..solvers import grid_axes
-    from ..solvers._grid import AUTO_FLOAT32_POINTS, sweep_objective
+    from ..solvers import AUTO_FLOAT32_POINTS, grid_axes, sweep_objective
 
     panels = heatmap_panels(results, objective.free)
     (b_lo, b_hi), (c_lo, c_hi) = objective.bounds["b"], objective.bounds["c"]

@@ -192,7 +192,7 @@ def compile_ahead(
     grids' float32 sweep programs (one per distinct objective key), for a runner to run in
     worker threads while it sweeps; the tunes then find them compiled
     (``solvers._result.compiled`` is thread-safe; jit caches are shared)."""
-    from ..solvers._grid import AUTO_FLOAT32_POINTS, grid_in_bounds, sweep_objective
+    from ..solvers import AUTO_FLOAT32_POINTS, grid_in_bounds, sweep_objective
 
     cfg = as_section(section)
     gradient = any(s != "grid" for s in cfg.solvers)
@@ -314,7 +314,7 @@ def run_optimise(
 def _meyer_means(cfg, done, train, white) -> dict[tuple[int, str], tuple[float, float]]:
     """Unfiltered PS-N means at Meyer's Gauss wavelengths (weight x̄+ȳ+z̄, weight ȳ) for each
     (N, target) of :func:`~._optimise_tables.meyer_targets`: the beyond table's baselines."""
-    from ..colorimetry._quadrature import gauss_wavelengths
+    from ..colorimetry import gauss_wavelengths
 
     out = {}
     for (n, target), illums in meyer_targets(done).items():
@@ -367,7 +367,7 @@ def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, fi
     )
     best = min(results, key=lambda r: r.mean)
     if spec.wavelengths != "uniform":
-        from ..colorimetry._quadrature import gauss_wavelengths
+        from ..colorimetry import gauss_wavelengths
 
         rows = [
             (f"{spec.wavelengths} ({best.mean:.3f})", best.params["wavelengths"]),

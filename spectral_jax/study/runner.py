@@ -30,13 +30,12 @@ import numpy as np
 from .._limits import override_limits
 from ..evaluation import (
     Evaluator,
+    core_representation,
     resolve_illuminants,
     resolve_reflectances,
+    summary_statistics_batch,
 )
-from ..evaluation._evaluate import core_representation
-from ..evaluation._stats import summary_statistics_batch
-from ..filters._resample import empty_support_message
-from ..filters._spec import check_filter_params
+from ..filters import check_filter_params, empty_support_message
 from ._columns import OPTIMISE_COLUMNS, RESULT_COLUMNS
 from ._errors import ConfigError
 from ._io import (
@@ -763,7 +762,7 @@ def _write_outputs(
         seg = segmentation_counts(scenarios, ctx["data"].reflectances, ctx["data"].illuminants)
     report = render_report(ctx["config"], meta, rows, figures, opt, out, seg)
     report += _skipped_markdown(ctx.get("skipped", []))
-    if ctx.get("render") is not None:  # the render: section (spectral_jax.render._study)
+    if ctx.get("render") is not None:  # the render: section (spectral_jax.study._render)
         report += "\n" + ctx["render"]["markdown"] + "\n"
     atomic_write_text(out / "report.md", report)
 
@@ -876,7 +875,7 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
             meta["sweep_float32"] = _reevaluate_sweeps(groups, ctx, done, ahead64)
         opt = _run_optimise(ctx, progress)  # its programs compiled ahead by the same pool
     if cfg.render is not None:
-        from ..render._study import run_render
+        from ._render import run_render
 
         ctx["render"] = run_render(thaw(cfg.render), out, progress)
     rows = _ordered_rows(scenarios, cfg, done)

@@ -21,8 +21,8 @@ import itertools
 from collections.abc import Iterator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
-from ..filters._spec import filter_defaults
-from ..representations._options import METHOD_OPTIONS, check_options
+from ..filters import filter_defaults
+from ..representations import METHOD_OPTIONS, check_options
 from ._errors import ConfigError
 from ._schema import FilterEntry, ScenarioEntry, StudyConfig
 from ._values import format_number

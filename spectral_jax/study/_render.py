@@ -4,7 +4,7 @@ Validation (:func:`validate_render`) returns a resolved, JSON-able section (part
 config hash); :func:`run_render` renders every patch dense and through every representation
 under every illuminant, and writes ``render.csv`` (:data:`RENDER_COLUMNS`, one row per patch
 × illuminant × representation × product), ``render_xyz.npz`` and the figures of
-:mod:`._figures`. ``de_render`` is ΔE00 between the dense render and the representation's
+:mod:`._render_figures`. ``de_render`` is ΔE00 between the dense render and the representation's
 render, both scaled by the dense white render (Y = 100, SPEC §1 ``white: reference``);
 ``de_predicted`` is ``sj.evaluate`` for the same pair and product. Mitsuba computes the
 ``interpolants`` product, so that column should agree with ``de_render`` to render noise.
@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from .._grid import WAVELENGTHS
-from ._scene import DEFAULT_SEEDS, DEFAULT_SPP
+from ..render import DEFAULT_SEEDS, DEFAULT_SPP
+from ._errors import ConfigError, check_keys
 
 RENDER_KEYS = (
     "reflectances",
@@ -50,8 +51,6 @@ PRODUCTS = ("interpolants", "samples")
 
 
 def _error(msg: str):
-    from ..study._errors import ConfigError
-
     return ConfigError(msg)
 
 
@@ -160,8 +159,7 @@ def check_render_keys(spec: Any, where: str = "render") -> None:
     colour-science: a misspelt key is answered at once (ConfigError with a did-you-mean)."""
     import dataclasses
 
-    from ..representations._options import METHOD_OPTIONS
-    from ..study._errors import check_keys
+    from ..representations import METHOD_OPTIONS
 
     if not isinstance(spec, Mapping):
         raise _error(f"{where}: expected a mapping (see docs/config.md)")
@@ -257,10 +255,10 @@ def render_section(section: Mapping, progress: bool = False) -> dict[str, Any]:
     Returns ``rows`` (dicts with :data:`RENDER_COLUMNS`), ``xyz`` (name → (I, K, 3) XYZ on
     the dense-white scale, ``"dense"`` included), ``white`` (I, 3), ``labels``, ``wall_s``.
     """
-    from .. import evaluate
     from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
     from ..datasets import illuminant, reflectances
-    from ._render import render_raw_patches, represented_spectra
+    from ..evaluation import evaluate
+    from ..render import render_raw_patches, represented_spectra
 
     t0 = time.perf_counter()
     spp, seeds = section["spp"], section["seeds"]
@@ -427,7 +425,7 @@ def table(header: list[str], body: list[list]) -> str:
 
 
 def _mitsuba_version() -> str:
-    from ._render import mitsuba
+    from ..render import mitsuba
 
     return str(mitsuba().__version__)
 
@@ -435,8 +433,8 @@ def _mitsuba_version() -> str:
 def run_render(section: Mapping, out_dir: str | Path, progress: bool = False) -> dict[str, Any]:
     """Run a resolved ``render:`` section and write render.csv, render_xyz.npz and figures
     into ``out_dir``. Returns ``rows``, ``summary``, ``markdown``, ``figures``, ``wall_s``."""
-    from ..study._io import atomic_write_text, atomic_write_with, csv_text
-    from ._figures import write_render_figures
+    from ._io import atomic_write_text, atomic_write_with, csv_text
+    from ._render_figures import write_render_figures
 
     out = Path(out_dir)
     result = render_section(section, progress)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..study._io import save_png
+from ._io import save_png
 
 
 def xyz_to_display_srgb(xyz, white) -> np.ndarray:
