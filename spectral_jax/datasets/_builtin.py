@@ -12,6 +12,7 @@ read-only).
 
 from __future__ import annotations
 
+import difflib
 import functools
 import os
 import warnings
@@ -20,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .._grid import WAVELENGTHS
+from ._csv import read_spectra_csv
 
 CMFS_NAME = "CIE 1931 2 Degree Standard Observer"
 
@@ -98,8 +100,6 @@ def _reflectances(name: str) -> tuple[tuple[str, ...], np.ndarray]:
 def _read_csv_cached(path: str, key: tuple) -> tuple[tuple[str, ...], np.ndarray]:
     """A CSV parsed once per ``key`` = (absolute path, modification time, size): config
     validation and the run that follows read the same file. Errors name ``path`` as given."""
-    from ._csv import read_spectra_csv
-
     labels, arr = read_spectra_csv(path)
     return tuple(labels), _readonly(arr)
 
@@ -123,8 +123,6 @@ def reflectances(name: str = "builtin") -> tuple[list[str], np.ndarray]:
         try:
             st = os.stat(name)
         except OSError:
-            from ._csv import read_spectra_csv
-
             return read_spectra_csv(name)  # raises its one-line error naming the file
         key = (os.path.abspath(name), st.st_mtime_ns, st.st_size)
         labels, arr = _read_csv_cached(name, key)
@@ -156,7 +154,6 @@ def illuminant(name: str) -> np.ndarray:
         alias = _illuminant_aliases().get(_canonical(name)) if isinstance(name, str) else None
         if alias is not None:
             return _illuminant(alias)
-        import difflib
 
         close = difflib.get_close_matches(str(name), illuminant_names(), n=3)
         hint = f" (did you mean {', '.join(close)}?)" if close else ""

@@ -6,12 +6,15 @@ import csv
 import gzip
 import io
 import os
+import warnings
+import zlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from spectral_jax._grid import WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WAVELENGTHS
+from spectral_jax._limits import limit
 
 __all__ = ["read_spectra_csv", "spectra_from_colour"]
 
@@ -26,8 +29,6 @@ def _read_text(path: str | os.PathLike, name: str) -> str:
     """The file's text; gzip (by magic bytes) is decompressed in a stream. The file on disk
     and its decompressed data may each hold at most ``limits.file_bytes`` (a gzip bomb stops
     at the cap, never fills memory); corrupt data of any kind is a ValueError naming it."""
-    from spectral_jax._limits import limit
-
     cap = int(limit("file_bytes"))
     try:
         size = os.stat(path).st_size
@@ -50,8 +51,6 @@ def _read_text(path: str | os.PathLike, name: str) -> str:
 
 def _gunzip(raw: bytes, name: str, cap: int) -> bytes:
     """Decompress (all members) without ever holding more than ``cap`` + one chunk."""
-    import zlib
-
     out = bytearray()
     try:
         with gzip.GzipFile(fileobj=io.BytesIO(raw)) as fh:
@@ -241,7 +240,6 @@ def _warn_extension(short: list[tuple[str, tuple[float, float]]], total: int) ->
     measured range (its default extrapolator repeats the end values: constant extension)."""
     if not short:
         return
-    import warnings
 
     name, (lo, hi) = short[0]
     more = f" and {len(short) - 1} more of {total}" if len(short) > 1 else ""

@@ -25,6 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._grid import N_DENSE, WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WAVELENGTHS
+from ..colorimetry import hat_matrix
 from ._integrated import WEIGHT_MODES, integrated_weights
 from ._kernels import (
     INDEXED,
@@ -167,8 +168,6 @@ def linear_sampling_at(wavelengths, dtype=None):
 @functools.cache
 def linear_sampling_matrix(n: int) -> np.ndarray:
     """PS-N without a filter: linear interpolation of the dense spectrum, (n, 81)."""
-    from ..colorimetry import hat_matrix
-
     return hat_matrix(WAVELENGTHS, np.linspace(WAVELENGTH_MIN, WAVELENGTH_MAX, n))
 
 

@@ -21,6 +21,7 @@ import jax
 import numpy as np
 
 from .._grid import WAVELENGTHS
+from ..representations import PointSampling, SpikedRepresentation
 from ._scene import DEFAULT_SEEDS, DEFAULT_SPP, patch_scene, spectrum_dict, spectrum_pairs_checked
 
 VARIANT = "scalar_spectral"
@@ -159,8 +160,6 @@ def represented_spectra(
     the other methods their reconstruction on the dense 5 nm grid — RS/RE/CS/LIN have no
     point samples to hand over.
     """
-    from ..representations import PointSampling, SpikedRepresentation
-
     spectra = np.asarray(spectra, dtype=np.float64).reshape(-1, WAVELENGTHS.size)
     if isinstance(rep, PointSampling):
         values = _encode(rep, role, spectra, dict(params or {}), state)

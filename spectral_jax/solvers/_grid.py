@@ -13,6 +13,8 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 from ..filters import (
@@ -99,8 +101,6 @@ AUTO_FLOAT32_POINTS = 4096
 def sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
     """``objective`` on a float32 copy of its evaluator when asked and the evaluator is
     float64 (cached on the objective), else ``objective`` itself."""
-    import jax.numpy as jnp
-
     ev = objective.evaluator
     if sweep_dtype not in ("auto", "float32", None):
         raise ValueError(
@@ -127,8 +127,6 @@ def _timed_batch_all_processes(objective: Objective, points: np.ndarray, chunk: 
     point from ``process_index``), the values gathered from all processes (multi-host runs
     after ``jax.distributed.initialize()``); with one process simply :func:`timed_batch`.
     Within a process, ``Evaluator.batch`` shards the points over the local devices."""
-    import jax
-
     count, index = jax.process_count(), jax.process_index()
     if count == 1:
         return timed_batch(objective, points, chunk, block)

@@ -12,6 +12,8 @@ import functools
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+import numpy as np
+
 from ..filters import SHAPE_PARAMETERS, radius_to_extent
 from ..representations import REPRESENTATION_METHODS
 from . import _thesis
@@ -279,8 +281,6 @@ def segmentation_counts(scenarios, reflectances: Mapping, illuminants: Mapping) 
     One row per (method, spike options) and reflectance subset (``set:`` label prefix) or
     illuminant group: ``{"rule", "data", "spectra", "segmented"}``.
     """
-    import numpy as np
-
     rules = {}
     for s in scenarios:
         if s.method in ("CS", "RE"):

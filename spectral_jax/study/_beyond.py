@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from .._grid import WAVELENGTHS
 from ..filters import FILTER_SPECS, WEIGHT_MODES, check_tuning_domain, filter_parameter_names
 from ._errors import ConfigError, check_keys
 from ._io import save_png
@@ -237,8 +238,6 @@ def wavelength_figure(names, spectra, rows, path: pathlib.Path, title: str) -> p
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from .._grid import WAVELENGTHS
 
     fig, ax = plt.subplots(figsize=(8, 4.2))
     for name, s in zip(names, np.asarray(spectra), strict=True):

@@ -12,13 +12,17 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import csv
+import hashlib
 import io
 import json
 import os
+import re
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
+
+import orjson
 
 #: The painter (:class:`~._painter.Painter`) that :func:`save_png` and :func:`write_csv`
 #: hand their work to (None: write in-process); set by :func:`~._painter.painting`.
@@ -115,9 +119,6 @@ def safe_file_stem(text: str, max_len: int = 60) -> str:
     """A file-name-safe stem for a label: ``[A-Za-z0-9_.-]`` kept, the rest ``_``; when that
     changes the text or it is longer than ``max_len``, a hash of the label is appended (so two
     labels never share a file), and the whole stays under ``max_len + 9`` characters."""
-    import hashlib
-    import re
-
     slug = re.sub(r"[^A-Za-z0-9_.+-]+", "_", text).strip("._") or "label"
     if slug == text and len(slug) <= max_len:
         return slug
@@ -170,8 +171,6 @@ def json_lines(
     encoder's ``NaN``/``Infinity``, which every reader here parses back. Only a record whose
     orjson text holds ``null`` is scanned for such values; ``finite=True``: the caller has
     checked that none is (numpy over its columns), and no record is scanned."""
-    import orjson
-
     dumps, opts, error = orjson.dumps, orjson.OPT_NON_STR_KEYS, orjson.JSONEncodeError
 
     def line(r: Mapping[str, Any]) -> bytes:

@@ -12,6 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .._limits import check_limit
 from ..datasets import REFLECTANCE_SETS, is_csv_path
 from ..filters import (
     EDGE_MODES,
@@ -337,8 +338,6 @@ def validate_optimise(section: Mapping, where: str = "optimise") -> OptimiseSect
 def _check_budgets_and_domains(out: OptimiseSection, where: str) -> None:
     """Sizes against :mod:`spectral_jax._limits` and parameters against the kernels' domains
     (``filters.FILTER_DOMAINS``; PS-N's smallest usable radius), before anything runs."""
-    from .._limits import check_limit
-
     check_limit("samples", max(out.samples), f"{where}.samples", ConfigError)
     if out.heatmap:
         res = out.heatmap

@@ -16,9 +16,14 @@ instead: the same file either way.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
 import pickle
+import signal
+import threading
 from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from ._io import PAINTER, atomic_write_text, atomic_write_with
@@ -33,10 +38,6 @@ def _warm() -> None:
     """Worker start-up: import matplotlib while the run is still evaluating. Ctrl-C is the
     run's to handle (the worker would print a traceback of its idle wait), and the worker
     exits when the run's process is gone, even SIGKILLed (else it waits for work forever)."""
-    import multiprocessing
-    import signal
-    import threading
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     parent = multiprocessing.parent_process()
     if parent is not None:
@@ -98,9 +99,6 @@ class Painter:
 
     def _started(self):
         if self._pool is None:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-
             self._pool = ProcessPoolExecutor(
                 WORKERS, mp_context=multiprocessing.get_context("spawn"), initializer=_warm
             )
@@ -134,8 +132,6 @@ class Painter:
         be written) is raised here; a figure the worker could not take (its process died,
         or it could not unpickle the figure) is saved in-process, and a killed worker's temp
         file removed."""
-        from concurrent.futures.process import BrokenProcessPool
-
         jobs, self._jobs = self._jobs, []
         for fn, args, path, future in jobs:
             try:

@@ -12,8 +12,10 @@ render, both scaled by the dense white render (Y = 100, SPEC §1 ``white: refere
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import json
+import os
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -22,8 +24,12 @@ from typing import Any
 import numpy as np
 
 from .._grid import WAVELENGTHS
+from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
 from ..render import DEFAULT_SEEDS, DEFAULT_SPP
+from ..representations import METHOD_OPTIONS
 from ._errors import ConfigError, check_keys
+from ._io import atomic_write_text, atomic_write_with, csv_text
+from ._render_figures import write_render_figures
 
 RENDER_KEYS = (
     "reflectances",
@@ -157,10 +163,6 @@ def check_render_keys(spec: Any, where: str = "render") -> None:
     """The section's keys and each representation entry's keys (its method's options,
     :data:`spectral_jax.representations.METHOD_OPTIONS`), checked without JAX or
     colour-science: a misspelt key is answered at once (ConfigError with a did-you-mean)."""
-    import dataclasses
-
-    from ..representations import METHOD_OPTIONS
-
     if not isinstance(spec, Mapping):
         raise _error(f"{where}: expected a mapping (see docs/config.md)")
     check_keys(spec, RENDER_KEYS, where)
@@ -188,8 +190,6 @@ def _power_of_two(spec: Any, where: str) -> int:
 def validate_render(spec: Any, groups: Mapping[str, list[str]], base_dir: Path) -> dict:
     """Resolve a ``render:`` section. ``groups`` are the config's illuminant groups (the
     default illuminants: all of them, in order); CSV paths are relative to ``base_dir``."""
-    from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
-
     where = "render"
     check_render_keys(spec, where)
     refl = spec.get("reflectances", DEFAULT_REFLECTANCES)
@@ -363,8 +363,6 @@ def summary(rows: list[Mapping]) -> list[dict]:
 
 def markdown(result: Mapping, section: Mapping, figures: list[tuple[str, Path]], base: Path):
     """The report section: what was rendered, the agreement table, the figures."""
-    import os
-
     lines = [
         "## Renderer in the loop (Mitsuba 3)",
         "",
@@ -433,9 +431,6 @@ def _mitsuba_version() -> str:
 def run_render(section: Mapping, out_dir: str | Path, progress: bool = False) -> dict[str, Any]:
     """Run a resolved ``render:`` section and write render.csv, render_xyz.npz and figures
     into ``out_dir``. Returns ``rows``, ``summary``, ``markdown``, ``figures``, ``wall_s``."""
-    from ._io import atomic_write_text, atomic_write_with, csv_text
-    from ._render_figures import write_render_figures
-
     out = Path(out_dir)
     result = render_section(section, progress)
     atomic_write_text(out / "render.csv", csv_text(result["rows"], RENDER_COLUMNS))

@@ -8,6 +8,7 @@ same conversion, so what differs between them is the representation alone.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -115,7 +116,6 @@ def checker_figure(result: Mapping, section: Mapping, path: Path) -> Path:
         )
         + ". sRGB: CAT02 from the scene white to D65."
     )
-    import textwrap
 
     fig.text(
         0.5, 0.005, "\n".join(textwrap.wrap(caption, 150)), ha="center", va="bottom", fontsize=8

@@ -14,8 +14,11 @@ This module imports no JAX (nor NumPy).
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Iterator, Mapping
 from typing import Any
+
+from ..filters import extent_to_radius
 
 #: The keys of an ``optimise.filters`` entry in the thesis schema (:class:`TunedFilter`);
 #: entries beyond it (:mod:`._beyond`) add theirs.
@@ -105,8 +108,6 @@ class FilterEntry:
     def radii(self, samples: int) -> tuple[float, ...]:
         """The radii at PS-``samples``: ``radius`` as given, or ``r = 2.5·e/Δ_N`` (SPEC §4)."""
         if "extent" in self.params:
-            from ..filters import extent_to_radius
-
             return tuple(float(extent_to_radius(e, samples)) for e in self.params["extent"])
         return tuple(self.params["radius"])
 
@@ -212,7 +213,6 @@ class GridAxis:
         """Number of values, without building them."""
         if self.form != "range":
             return len(self.values)
-        import math
 
         start, stop, step = self.values
         ratio = (stop - start) / step

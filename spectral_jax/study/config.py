@@ -27,7 +27,7 @@ from typing import Any
 import yaml
 
 from .._limits import check_limit, current_limits, limit, override_limits, validate_limits
-from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
+from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
 from ..evaluation import WHITE_MODES
 from ..filters import (
     EDGE_MODES,
@@ -135,7 +135,6 @@ def _reflectance_source(spec: Any, where: str, base_dir: Path) -> ReflectanceSou
     path = (base_dir / spec).resolve()
     if not path.is_file():
         raise ConfigError(f"{where}: CSV file not found: {path}")
-    from ..datasets import reflectances
 
     try:
         reflectances(str(path))

@@ -58,10 +58,18 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..colorimetry import gauss_wavelengths
 from ..datasets import reflectances as load_reflectances
 from ..evaluation import Evaluator, resolve_illuminants
 from ..representations import PointSampling
-from ..solvers import Objective, TuneResult, tune
+from ..solvers import (
+    AUTO_FLOAT32_POINTS,
+    Objective,
+    TuneResult,
+    grid_in_bounds,
+    sweep_objective,
+    tune,
+)
 from . import _beyond
 from ._columns import OPTIMISE_COLUMNS
 from ._io import safe_file_stem
@@ -192,8 +200,6 @@ def compile_ahead(
     grids' float32 sweep programs (one per distinct objective key), for a runner to run in
     worker threads while it sweeps; the tunes then find them compiled
     (``solvers._result.compiled`` is thread-safe; jit caches are shared)."""
-    from ..solvers import AUTO_FLOAT32_POINTS, grid_in_bounds, sweep_objective
-
     cfg = as_section(section)
     gradient = any(s != "grid" for s in cfg.solvers)
     gen = cfg.generalise
@@ -314,8 +320,6 @@ def run_optimise(
 def _meyer_means(cfg, done, train, white) -> dict[tuple[int, str], tuple[float, float]]:
     """Unfiltered PS-N means at Meyer's Gauss wavelengths (weight x̄+ȳ+z̄, weight ȳ) for each
     (N, target) of :func:`~._optimise_tables.meyer_targets`: the beyond table's baselines."""
-    from ..colorimetry import gauss_wavelengths
-
     out = {}
     for (n, target), illums in meyer_targets(done).items():
         _, s = resolve_illuminants(illums)
@@ -367,8 +371,6 @@ def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, fi
     )
     best = min(results, key=lambda r: r.mean)
     if spec.wavelengths != "uniform":
-        from ..colorimetry import gauss_wavelengths
-
         rows = [
             (f"{spec.wavelengths} ({best.mean:.3f})", best.params["wavelengths"]),
             ("uniform", list(np.linspace(380, 780, n))),
