@@ -1,4 +1,4 @@
-# What `make demo` runs (measured wall time: README.md, the table of configs): the study's
+# What `make demo` runs (its wall time: docs/timings.md): the study's
 # key result in small.
 # Unfiltered point sampling is fine under smooth (NF) light and poor under fluorescent (F)
 # light; a good resampling filter (e.g. Mitchell, b = -1, c = 0.5, radius 2.5 at PS16) recovers
@@ -45,8 +45,8 @@ scenarios:
 # Gradient tuning (optimistix BFGS; L-BFGS-B from scipy, driven on the objective's compiled
 # value-and-gradient) against the thesis-resolution grid search, PS16 Mitchell and Lanczos,
 # per illuminant class: the solver beats the best grid point with a few percent of its
-# evaluations. (jaxopt-lbfgsb is the same algorithm compiled whole: ~40 s of compilation
-# per filter on 2 cores, so the quick look leaves it to optimise_per_illuminant.yaml.)
+# evaluations. (jaxopt-lbfgsb is the same algorithm compiled whole: slow to compile on CPU,
+# so the quick look leaves it to optimise_per_illuminant.yaml.)
 optimise:
   samples: 16
   filters:

@@ -1,7 +1,7 @@
 # Renderer in the loop (issue #11): Mitsuba 3 renders the 24 ColorChecker patches dense and
 # through each representation; render.csv compares the rendered ΔE00 with sj.evaluate's
 # prediction for both products (Mitsuba computes `interpolants`). Needs the `render` extra
-# (mitsuba==3.9.1, installed by `make`). About 30 s on 2 CPU cores.
+# (mitsuba==3.9.1, installed by `make`). Its wall time: docs/timings.md.
 name: render_checker
 description: >-
   ColorChecker (ohta24) rendered in Mitsuba 3 under FL2, FL7, FL11 and A: dense, PS16

@@ -130,6 +130,99 @@ def machine() -> str:
     return f"{os.cpu_count()} CPU cores ({cpu}), Python {platform.python_version()}"
 
 
+#: The mechanisms whose reason is a speed-up, and what measures each. The code's comments say
+#: why a mechanism exists; the figures belong here, written by a command, not in the code.
+MECHANISMS_INTRO = """\
+## Mechanisms kept for speed, and what measures them
+
+Each row is a mechanism whose comment in the code says only why it exists. The wall times
+above are what `experiments/timings.py` measures; the per-program costs are what
+`spectral-jax bench` measures and writes to `runs/bench/report.md` (`make bench`). A row
+without a command here has none in the repository yet: measure it before relying on it.
+
+"""
+
+#: (mechanism, where, what measures it)
+_MECHANISM_ROWS = (
+    (
+        "figures laid out and saved by worker processes (`Painter`, `WORKERS`)",
+        "`study/_painter.py`",
+        "quickstart warm / thesis_filters cold above, with `WORKERS = 1` against the default",
+    ),
+    (
+        "programs compiled ahead in threads (`_evaluators_ahead`)",
+        "`study/runner.py`",
+        "quickstart cold above",
+    ),
+    (
+        "throttled fsync of `results.partial.jsonl` (`SYNC_INTERVAL_S`)",
+        "`study/runner.py`",
+        "thesis_filters cold above",
+    ),
+    (
+        "float32 sweeps from `AUTO_FLOAT32_POINTS` points, re-checked in float64",
+        "`solvers/_grid.py`, `study/runner.py`",
+        "`spectral-jax bench` (float32 against float64 per parameter set, and the gap)",
+    ),
+    (
+        "XLA level 0 for programs asked a few times (`ONCE_COMPILER_OPTIONS`, "
+        "`SOLVER_COMPILER_OPTIONS`)",
+        "`evaluation/_evaluate.py`, `solvers/_result.py`",
+        "first BFGS `tune` above",
+    ),
+    (
+        "the value-and-gradient program specialised on the filter kind, loop emitters "
+        "(`VG_OPTIONS`)",
+        "`solvers/_objective.py`",
+        "first BFGS `tune` above (compile)",
+    ),
+    (
+        "objective through a host callback, not compiled into the optimistix loop",
+        "`solvers/_optimistix.py`",
+        "first BFGS `tune` above; `inline=True` for the other way",
+    ),
+    (
+        "512-bit vectors on CPU (`CLI_XLA_FLAGS`)",
+        "`cli.py`",
+        "`spectral-jax bench` run with and without `XLA_FLAGS=--xla_cpu_prefer_vector_width=256`",
+    ),
+    (
+        "the data snapshot `builtin.npz` instead of colour-science at start-up",
+        "`datasets/_builtin.py`",
+        "`--help` and the config-error rows above (no colour-science import)",
+    ),
+    (
+        "`ml_dtypes<0.7` (its 0.7 extension imports slowly)",
+        "`pyproject.toml`",
+        '`python -X importtime -c "import ml_dtypes"`',
+    ),
+    (
+        "scipy and jaxopt imported on first use",
+        "`solvers/_scipy.py`, `solvers/_jaxopt.py`",
+        '`python -X importtime -c "import scipy.optimize"`',
+    ),
+    (
+        "XLA level 0 in the test suite",
+        "`tests/conftest.py`",
+        "`make test` with and without the flag",
+    ),
+    (
+        "cube root and atan2 written out (`_cbrt_positive`, `_atan2`)",
+        "`colorimetry/`",
+        "`spectral-jax bench` (per-stage time and the transcendental bound)",
+    ),
+)
+MECHANISMS = "\n".join(
+    [
+        MECHANISMS_INTRO,
+        "| mechanism | where | measured by |",
+        "| --- | --- | --- |",
+        *(f"| {m} | {w} | {c} |" for m, w, c in _MECHANISM_ROWS),
+        "",
+    ]
+)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="write docs/timings.md")
@@ -159,6 +252,7 @@ def main() -> int:
         "| --- | --- | --- |",
         *[_row(same) for same in zip(*rounds, strict=True)],
         "",
+        MECHANISMS,
     ]
     text = "\n".join(lines)
     print(text)

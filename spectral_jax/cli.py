@@ -99,10 +99,8 @@ def _add_x64_flag(p: argparse.ArgumentParser) -> None:
 
 
 #: XLA flags the CLI adds unless ``XLA_FLAGS`` already sets them. 512-bit vectors on CPU:
-#: where AVX-512 exists (the project's 2-core Xeon) the batched evaluator runs ~10–20 %
-#: faster (PS16 Mitchell, F, K = 342, best of 15 calls, 4 alternating process pairs on
-#: 2026-12-15: float32 65–93 → 52–56 µs per set, float64 121–137 → 104–142 µs); on other
-#: CPUs LLVM keeps the widest vectors they have.
+#: where AVX-512 exists the batched evaluator runs faster with them (docs/timings.md says
+#: what measures it); on other CPUs LLVM keeps the widest vectors they have.
 CLI_XLA_FLAGS = {"xla_cpu_prefer_vector_width": "512"}
 
 

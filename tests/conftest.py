@@ -11,10 +11,10 @@
 
 import os
 
-# Tests compile far more than they compute: XLA's LLVM backend at optimisation level 0
-# halves compile time (measured on the 2-core CPU: the suite 349 s → 279 s, CPU 11.4 →
-# 8.4 min). Semantics and HLO fusion are unchanged; only code generation is less
-# optimised. The library's own defaults are untouched (set before JAX starts its backend).
+# Tests compile far more than they compute: XLA's LLVM backend at optimisation level 0 cuts compile
+# time, and so the suite's wall time (docs/timings.md). Semantics and HLO fusion are unchanged; only
+# code generation is less optimised. The library's own defaults are untouched (set before JAX starts
+# its backend).
 os.environ["XLA_FLAGS"] = (
     os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
 ).strip()

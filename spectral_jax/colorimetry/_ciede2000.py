@@ -68,8 +68,8 @@ def _const(value: float, like) -> jax.Array:
 def _atan2(y, x):
     """atan2(y, x) in radians, (−π, π], for (x, y) != (0, 0), from the Cephes rational atan.
 
-    XLA's CPU atan2 costs ~26–28 ns per element here in float32 and float64; this costs
-    ~1–2.5 ns (two divisions and a few FMAs) and agrees with it to ~4e-16 rad in float64.
+    XLA's CPU atan2 is a slow elementwise operation; this is two divisions and a few FMAs
+    and agrees with it to ~4e-16 rad in float64.
     Reduction: t = min/max ∈ [0, 1] (t > 0.66 → (t − 1) / (t + 1), offset π/4), then the
     octant and quadrant by symmetry. The sign follows y (copysign, so −0 → −π like atan2).
     """

@@ -20,10 +20,10 @@ _T_MAX_FRACTION = 1e-13
 def _cbrt_positive(t):
     """Cube root of t > 0 as exp(log(t) / 3) refined by one Newton step.
 
-    XLA's ``cbrt`` costs about as much as an atan2 on CPU (~23 ns in float64, ~13 ns in
-    float32 here); exp + log + one Newton step y ← (2 y + t / y²) / 3 cost ~10 / ~2 ns and
-    give the cube root to rounding (the step squares the ~1e-16 relative error of the
-    exp-log estimate). Autodiff through it gives d/dt = 1 / (3 y²) at y³ = t.
+    XLA's ``cbrt`` costs about as much as an atan2 on CPU; exp + log + one Newton step
+    y ← (2 y + t / y²) / 3 cost less and give the cube root to rounding (the step squares
+    the ~1e-16 relative error of the exp-log estimate). Autodiff through it gives
+    d/dt = 1 / (3 y²) at y³ = t.
     """
     y = jnp.exp(jnp.log(t) * (1.0 / 3.0))
     return (2.0 * y + t / (y * y)) * (1.0 / 3.0)

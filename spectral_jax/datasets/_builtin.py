@@ -4,7 +4,7 @@ SPEC §1: built-in datasets are aligned with ``SpectralDistribution.align`` defa
 380–780 nm at 5 nm. The aligned arrays ship as a snapshot, ``builtin.npz`` next to this
 file, written by ``make data-snapshot`` (:func:`write_snapshot`) from the installed
 colour-science (its version is stored in the file): importing colour-science and aligning
-the 342 spectra cost ~1 s of every run's start, and config validation needs the
+the 342 spectra would be a noticeable part of every run's start, and config validation needs the
 illuminant names before anything else loads. ``tests/test_datasets_builtin.py`` checks the
 snapshot against colour-science itself. Results are cached per name (the arrays are
 read-only).

@@ -125,8 +125,7 @@ _delta_e = jax.jit(delta_e_program, static_argnums=(0, 1))
 
 
 #: XLA options of :meth:`Evaluator.delta_e_once` (CPU): LLVM optimisation level 0 compiles
-#: PS16 Mitchell's single-set program in 0.73 s instead of 1.21 s and runs it in 1.25 ms
-#: instead of 0.47 (2-core CPU, F, 342 reflectances): the better trade for a program asked a
+#: the single-set program faster and runs it slower: the better trade for a program asked a
 #: handful of times (a float32 sweep's float64 re-evaluations, a group of one set).
 ONCE_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
 
@@ -525,7 +524,7 @@ class Evaluator(eqx.Module):
 
     def delta_e_once(self, params: Mapping | None = None):
         """:meth:`delta_e` from a program compiled for a few calls (:data:`ONCE_COMPILER_OPTIONS`
-        on CPU: ~40 % less compile time, ~2.5× the run time), shared across threads; equal
+        on CPU: less compile time, more run time), shared across threads; equal
         to :meth:`delta_e` to ~1e-15 relative in float64 (another compilation of the same
         arithmetic). Traced parameters go to :meth:`delta_e`."""
         from .._compiled import compiled

@@ -20,7 +20,7 @@ def summary_statistics_batch(delta_e) -> dict[str, list]:
     ``delta_e`` is (P, ...) — e.g. a batch's (P, I, K) ΔE — and each row is pooled over its
     trailing axes. Returns ``{name: list of P Python numbers}`` (column form, ready for
     records and CSV rows): one vectorised numpy pass per statistic instead of a Python loop
-    over rows (the quantiles from one sort of each row, ~5× faster than ``np.quantile``'s
+    over rows (the quantiles from one sort of each row, cheaper than ``np.quantile``'s
     partitions). Equal to the per-row function, and to ``np.quantile``'s default (linear)
     method bit for bit.
     """

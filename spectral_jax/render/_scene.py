@@ -15,7 +15,7 @@ large diffuse rectangle under a ``constant`` environment emitter, integrated by 
 cosine-weighted BSDF sampling has zero directional variance (every sample's weight is the
 albedo at its wavelength), so the only noise left is the 1-D wavelength integral, which the
 ``ldsampler`` stratifies; emitter sampling (uniform on the sphere) would add Monte Carlo
-noise ~100× larger at the same sample count (measured, see docs/config.md).
+noise, much larger at the same sample count (docs/config.md).
 """
 
 from __future__ import annotations

@@ -93,8 +93,8 @@ def timed_batch(
     return np.concatenate(values), total - compile_s, compile_s
 
 
-#: Grid size from which ``sweep_dtype="auto"`` sweeps in float32 (PS16 under F: ~0.08 ms
-#: per point saved against ~2 s to compile the float32 program).
+#: Grid size from which ``sweep_dtype="auto"`` sweeps in float32: where the time saved per
+#: point outweighs compiling the float32 program.
 AUTO_FLOAT32_POINTS = 4096
 
 
@@ -170,12 +170,12 @@ def grid_search(
     """Evaluate the objective on the grid (``grid_axes`` spec) and return the best point.
 
     float32 sweeps, float64 answers: with ``sweep_dtype="float32"`` and a float64 evaluator
-    the grid is swept by a float32 copy of the evaluator (1.5–1.9× faster, half the memory)
+    the grid is swept by a float32 copy of the evaluator (faster, half the memory)
     and the ``refine`` best points are re-evaluated in float64; the best of those is the
     answer, and ``result.sweep_gap`` is the largest |f32 − f64| objective difference
     measured at them (``None`` for a float64 sweep). ``"auto"`` (the default) does so for
     grids of at least :data:`AUTO_FLOAT32_POINTS` points and sweeps smaller ones in float64:
-    the float32 program costs a compilation (~2 s here) that a small grid does not earn back.
+    the float32 program costs a compilation that a small grid does not earn back.
     ``sweep_dtype=None`` sweeps in the evaluator's own dtype. ``evaluations`` counts the grid
     points (the float64 re-evaluations, like :func:`finish`'s, are not counted).
     """

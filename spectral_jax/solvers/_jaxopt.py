@@ -42,7 +42,7 @@ def _programs(static, max_steps: int, gtol: float):
     with warnings.catch_warnings():
         # jaxopt is unmaintained (its own warning says so); it stays behind this one module
         # so it can be swapped (e.g. for optax's L-BFGS with projection) without touching
-        # callers. Imported on first use: it costs ~0.3 s (scipy.optimize and more).
+        # callers. Imported on first use: it imports scipy.optimize and more.
         warnings.simplefilter("ignore", DeprecationWarning)
         import jaxopt
 

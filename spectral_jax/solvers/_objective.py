@@ -342,8 +342,8 @@ class Objective:
         ev = self.evaluator
         # The value and value-and-gradient programs specialise on the kind (ev.rep, not the
         # kind-as-data ev.core_rep): with every kernel as a lax.switch branch, forward and
-        # backward, the value-and-gradient program compiled in 3.8 s instead of 2.5 s
-        # (PS16 Mitchell, 2-core CPU) — what a first tune waits for. Objectives of one kind
+        # backward, the value-and-gradient program would compile markedly longer — what a
+        # first tune waits for. Objectives of one kind
         # and shapes share them; batches (grid, screening) still run through the
         # evaluator's kind-as-data program (value_batch).
         self.static = (ev.rep, ev.white, self.free, tuple(self.fixed), _tail_key(self.tail))
@@ -399,10 +399,10 @@ class Objective:
 
     def _vg_executable(self, theta):
         """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
-        # full LLVM optimisation: solvers call it hundreds of times (1.3 against 3.1 ms a
-        # call at level 0). XLA:CPU's older loop emitters instead of its fusion emitters:
-        # 1.6 against 1.9 s to compile, the same 1.25–1.3 ms a call (PS16 Mitchell, 2-core
-        # CPU); the batched sweep programs keep the fusion emitters (they run 7–30 % faster)
+        # full LLVM optimisation: solvers call it hundreds of times, so its run time is what
+        # counts. XLA:CPU's older loop emitters instead of its fusion emitters: quicker to
+        # compile at the same cost a call; the batched sweep programs keep the fusion
+        # emitters (they run faster with them)
         options = VG_OPTIONS if jax.default_backend() == "cpu" else {}
         return compiled(
             ("value_and_grad", self.static), self._vg_jit, theta, self.data, options=options

@@ -9,8 +9,8 @@ Objective on the host (default): the compiled loop holds optimistix's own algebr
 few (d, d) matrices) and calls the objective through a host callback to the objective's
 compiled value-and-gradient program — the program ``scipy-lbfgsb`` and the final
 re-evaluation run anyway — so a first tune compiles that one program plus a small loop,
-the two at once (PS16 Mitchell, 2-core CPU: the loop with the objective compiled in took
-4.5 s to compile and 3.1 s to trace, on top of the value-and-gradient's 2.5 s). Starts run
+the two at once (a loop with the objective compiled in takes longer to trace and compile
+than the value-and-gradient program and the small loop together). Starts run
 one after another through the same compiled loop, each to its own stop. ``inline=True``
 compiles the objective into the loop instead and runs all starts in one program
 (``jax.vmap`` over starts; a finished start is frozen while others continue): no host

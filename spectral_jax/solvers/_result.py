@@ -77,8 +77,8 @@ def halton(n: int, dim: int, skip: int = 0) -> np.ndarray:
     point i is the radical inverse of i in the j-th prime base (the digits of i mirrored
     about the radix point; :class:`scipy.stats.qmc.Halton` with ``scramble=False`` gives the
     same points). Index 1, the point 0.5 in the first dimension, is skipped: it repeats the
-    box centre that starts use first. Written here because importing ``scipy.stats`` costs
-    ~1 s of every run's start."""
+    box centre that starts use first. Written here because importing ``scipy.stats`` would be
+    a noticeable part of every run's start."""
     if n < 1:
         return np.empty((0, dim))
     index = np.arange(skip + 2, skip + n + 2, dtype=np.int64)
@@ -230,12 +230,10 @@ def finish_starts(
     )
 
 
-#: XLA options of the programs that compile far longer than they run — a compiled-in solver
-#: loop (``inline=True``, jaxopt): LLVM optimisation level 0 roughly halves their compile
-#: time on CPU for 2–5× their run time (measured on the 2-core CPU, PS16 Mitchell under F,
-#: 6 starts: BFGS loop 17.7 → 9.6 s to compile, 0.13 → 0.65 s to run; a loaded machine).
-#: The objective's value-and-gradient, which the host-driven solvers call hundreds of
-#: times, and the batched evaluator keep XLA's default level.
+#: XLA options of the programs that compile far longer than they run — a compiled-in solver loop
+#: (``inline=True``, jaxopt): LLVM optimisation level 0 cuts their compile time on CPU by more than
+#: it adds to their (short) run time. The objective's value-and-gradient, which the host-driven
+#: solvers call hundreds of times, and the batched evaluator keep XLA's default level.
 SOLVER_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
 
 

@@ -1,13 +1,13 @@
 """Multi-start L-BFGS-B (``scipy.optimize.minimize``, method ``"L-BFGS-B"``) driven from the
 host by the objective's own compiled value-and-gradient.
 
-Why host-driven: a whole L-BFGS-B loop compiled by XLA (:mod:`._jaxopt`) takes ~40 s to
-compile on 2 CPU cores for a 0.5 s solve; here the only compiled program is the objective's
+Why host-driven: a whole L-BFGS-B loop compiled by XLA (:mod:`._jaxopt`) compiles far
+longer than the solve runs; here the only compiled program is the objective's
 value-and-gradient, which every solver shares (it is also what :func:`._result.finish`
 re-evaluates the best point with), so this solver adds no compilation at all. The box is
 scipy's true bounds, on the unit box z = (θ − lo)/(hi − lo) (parameters of different ranges
 equally scaled). Starts run one after another (each evaluation is one call of the compiled
-program, ~1–2 ms for 3 illuminants × 342 reflectances on 2 cores).
+program).
 
 Stop rule (per start): scipy's — the projected gradient's max-norm in z ≤ ``gtol``, or the
 relative decrease of f ≤ ``ftol``, or ``max_steps`` iterations.
@@ -36,7 +36,7 @@ def scipy_lbfgsb(
     record_path: bool = True,
 ) -> TuneResult:
     """Multi-start L-BFGS-B from ``starts`` (S, d); see the module docstring."""
-    from scipy.optimize import minimize  # on first use: ~0.3 s to import
+    from scipy.optimize import minimize  # on first use: a slow import that most runs skip
 
     lo, hi = objective.lower, objective.upper
     span = hi - lo

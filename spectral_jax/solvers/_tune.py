@@ -31,7 +31,7 @@ from ._scipy import scipy_lbfgsb
 
 #: solver name → function(objective, starts (S, d), <its options>) -> TuneResult.
 #: ``optimistix-bfgs``/``-lbfgs`` and ``jaxopt-lbfgsb`` compile their whole loop (jaxopt's
-#: takes ~40 s to compile on 2 cores); ``scipy-lbfgsb`` runs on the host on the objective's
+#: is slow to compile on CPU); ``scipy-lbfgsb`` runs on the host on the objective's
 #: shared compiled value-and-gradient (no compilation of its own).
 SOLVERS: dict[str, Callable[..., TuneResult]] = {
     "optimistix-bfgs": optimistix_bfgs,

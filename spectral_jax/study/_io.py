@@ -105,7 +105,8 @@ def save_png(fig, path: str | Path, dpi: int = 110) -> Path:
 def write_csv(path: str | Path, rows: list, columns: Sequence[str]) -> Path:
     """:func:`csv_text` written atomically to ``path``; inside :func:`~._painter.painting`
     the path is claimed here and the text formatted and written by a worker process (a
-    sweep's 10⁵ rows: ~1.5 s that the run spends on its JSON and report meanwhile)."""
+    sweep's many rows take a while to format, time the run spends on its JSON and report
+    meanwhile)."""
     painter = PAINTER.get()
     if painter is not None:
         _guard(Path(path))
@@ -165,7 +166,7 @@ def json_lines(
 ) -> bytes:
     """Each record as one compact JSON text, joined by ``sep`` (UTF-8).
 
-    orjson (8× faster than the standard library on a sweep's 10⁵ rows), except for a record
+    orjson (much faster than the standard library on a sweep's many rows), except for a record
     that it refuses (a numpy float or array, an integer beyond 64 bits) or that holds a NaN
     or an infinity, which orjson writes as ``null``: that record takes the standard
     encoder's ``NaN``/``Infinity``, which every reader here parses back. Only a record whose

@@ -1,10 +1,9 @@
 """Figures saved by worker processes while the run goes on.
 
 Laying out and rasterising a PNG (matplotlib's ``tight_layout`` and Agg ``savefig``) is
-two thirds of a figure's cost and holds the GIL: ``thesis_filters.yaml`` spent 3.8 s of
-its outputs on six figures, one core, while the other core idled. A :class:`Painter`
-takes each figure as built (its artists, pickled: a few ms) and spawned worker processes
-lay it out and save it, so the run writes its CSV, JSON and report meanwhile.
+most of a figure's cost and holds the GIL, so on one core it keeps the others idle. A
+:class:`Painter` takes each figure as built (its artists, pickled: cheap) and spawned
+worker processes lay it out and save it, so the run writes its CSV, JSON and report meanwhile.
 
 The run directory's bookkeeping stays in the run's process: :func:`~._io.save_png` claims
 the path (the manifest's write guard) before the figure goes to the worker, and the run
@@ -29,8 +28,7 @@ from pathlib import Path
 from ._io import PAINTER, atomic_write_text, atomic_write_with
 
 #: Worker processes: figures are independent, and at the end the run only waits for them
-#: (quickstart with a warm cache, four A/B pairs on 2 cores: 19.7 s mean with two workers,
-#: 21.0 s with one; thesis_filters cold 28.7 against 28.9 s).
+#: (docs/timings.md says what measures the gain).
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 

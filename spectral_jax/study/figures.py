@@ -51,7 +51,7 @@ def _pyplot():
 
 
 def import_pyplot() -> None:
-    """Import matplotlib's pyplot (Agg) now: ~0.5 s that a runner spends in its
+    """Import matplotlib's pyplot (Agg) now: a slow import that a runner does in its
     compile-ahead pool while the sweeps run, rather than when the figures are due."""
     _pyplot()
 
@@ -121,7 +121,7 @@ def _curve(kind: str, radius: float, params: Mapping) -> tuple[np.ndarray, np.nd
 
 def warm_filter_shapes() -> None:
     """Compile the kernel-curve program of :func:`filter_shapes` now (a runner does so in its
-    compile-ahead pool, so the figures do not wait ~0.5 s for it)."""
+    compile-ahead pool, so the figures do not wait for it)."""
     _curve("tent", 1.0, {})
 
 

@@ -63,7 +63,7 @@ OPTIMISE_PARTIAL = "optimise.partial.json"
 #: bigger ones keep it only for the lowest-mean setting of each batch (so for the best).
 PAIRS_LIMIT = 50
 #: A sweep's appends to :data:`PARTIAL` are fsync'd at most this often (and at the end of
-#: every group): 313 fsyncs of ~1.8 ms each were 0.55 s of thesis_filters' main thread.
+#: every group): an fsync per append would hold the main thread of a long sweep.
 SYNC_INTERVAL_S = 1.0
 
 
@@ -225,7 +225,7 @@ def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, p
     for p in (p for p, f in zip(batch, flagged, strict=True) if f):
         params = dict(p)
         radius = params.pop("radius")
-        try:  # host-side (an eager resampling matrix compiles ~1 s of small programs)
+        try:  # host-side (an eager resampling matrix would compile many small programs)
             check_filter_params(rep.filter, {"radius": radius, **params}, "filter", rep.max_radius)
         except ValueError as e:  # a config error, not a degenerate kernel
             raise ConfigError(f"{g.scenarios[0].name}: {e}") from None
@@ -414,8 +414,8 @@ def _optimise_compiles(ctx: dict) -> list:
 def _evaluators_ahead(groups: list[Group], ctx: dict, done: dict):
     """Futures of each group's evaluator (None: nothing to do), prepared and compiled ahead
     in worker threads, one compilation per distinct program. XLA compiles without holding
-    the GIL, so on 2 cores two programs compile at once and the main thread evaluates one
-    group while the next ones compile (quickstart: the compiler kept one core busy)."""
+    the GIL, so programs compile on other cores while the main thread evaluates one group
+    (docs/timings.md says what measures the gain)."""
     from concurrent.futures import ThreadPoolExecutor
 
     pool = ThreadPoolExecutor(max(1, min(4, os.cpu_count() or 1)), "spectral-jax-compile")
@@ -491,7 +491,7 @@ def _run_group(g: Group, ctx: dict, done: dict, bar, ev: Evaluator | None = None
 
 def _append_partial(ctx: dict, records: list, finite: bool) -> None:
     """Append to :data:`PARTIAL`, fsync'd if :data:`SYNC_INTERVAL_S` has passed since the
-    last fsync (else left to a later append or :func:`_sync_partial`: ~2 ms each here)."""
+    last fsync (else left to a later append or :func:`_sync_partial`)."""
     sync = time.monotonic() - ctx.get("synced_at", -SYNC_INTERVAL_S) >= SYNC_INTERVAL_S
     append_jsonl(ctx["out"] / PARTIAL, records, finite=finite, sync=sync)
     if sync:
