@@ -242,7 +242,7 @@ def _run(args: argparse.Namespace) -> int:
     except (ConfigError, ValueError, OSError) as e:
         return _error(e)
     _setup_jax(args)
-    from .study import run_study
+    from .study import run_study, run_summary
 
     previous = _signals_raise_interrupt()
     try:
@@ -265,10 +265,7 @@ def _run(args: argparse.Namespace) -> int:
         return 130
     finally:
         _restore_signals(previous)
-    print(
-        f"{len(result.rows)} rows ({result.evaluated} evaluated, {result.resumed} resumed) "
-        f"→ {result.out_dir}/results.csv, report.md"
-    )
+    print(run_summary(result))
     return 0
 
 

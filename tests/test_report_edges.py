@@ -202,3 +202,149 @@ def test_variant_memo_keeps_option_types_and_unhashable_values():
     assert variant(row(edge="zero")) == ""  # PS's default edge
     assert variant(row(wavelengths=[400.0, 500.0])) == "wavelengths=[400.0, 500.0]"
     assert variant({**row(edge="clamp"), "white": "represented"}, ["edge"]) == "white=represented"
+
+
+# -- reports contain only the sections the run produced (issue 22) ------------------------
+
+_TUNE_ROW = {
+    "method": "PS",
+    "samples": 8,
+    "label": "F",
+    "illuminants": "FL2",
+    "filter": "mitchell",
+    "solver": "scipy-lbfgsb",
+    "params": {"radius": 2.0},
+    "mean": 1.5,
+    "evaluations": 3,
+    "wall_s": 0.1,
+    "compile_s": 0.05,
+    "on_bound": False,
+}
+_EMPTY = (
+    "No filtered PS scenarios",
+    "## Figures",
+    "None (no data",
+    "scenarios: 0",
+    "rows: 0",
+    "not testable",
+    "## The thesis's conclusions",
+    "ΔE00 statistics over all",
+)
+
+
+def test_optimise_only_run_reports_no_empty_section(tmp_path, monkeypatch):
+    """An optimise_beyond-like config (no scenarios, an optimise section) on two reflectance
+    sets: the report has no empty scenario, figure or conclusion section, and each set's
+    tuning section is headed by its set (the runner hands run_optimise the set's name)."""
+    from spectral_jax.study import optimise, run_study, run_summary
+    from spectral_jax.study._optimise_tables import optimise_markdown
+
+    seen = []
+
+    def run_optimise(section, reflectances, groups, white, out_dir, progress, tag=""):
+        seen.append((tag, len(reflectances[0])))
+        text = optimise_markdown(section, {}, [], [], out_dir, (), tag)
+        return {"rows": [dict(_TUNE_ROW)], "markdown": text, "figures": []}
+
+    monkeypatch.setattr(optimise, "run_optimise", run_optimise)
+    cfg = {
+        "name": "tune only",
+        "reflectances": ["ohta24", "tcs1995"],
+        "illuminants": {"F": ["FL2"]},
+        "scenarios": [],
+        "optimise": {
+            "samples": 8,
+            "filters": {"mitchell": {"tune": ["radius"]}},
+            "solvers": ["scipy-lbfgsb"],
+        },
+    }
+    result = run_study(cfg, tmp_path, progress=False)
+    assert [tag for tag, _ in seen] == ["ohta24", "tcs1995"]
+    text = (tmp_path / "report.md").read_text(encoding="utf-8")
+    for empty in _EMPTY:
+        assert empty not in text, empty
+    headings = [line for line in text.splitlines() if line.startswith("## Filter tuning")]
+    assert len(headings) == 2
+    assert "`ohta24`" in headings[0] and "`tcs1995`" in headings[1]
+    assert "- reflectances: `ohta24`, `tcs1995`" in text  # what the tuning ran on
+    line = run_summary(result)
+    assert "0 rows" not in line and "results.csv" not in line
+    assert "2 tuned → optimise.csv" in line and line.endswith(f"{tmp_path}/report.md")
+
+
+def test_one_set_keeps_the_plain_heading(tmp_path):
+    from spectral_jax.study._optimise_schema import validate_optimise
+    from spectral_jax.study._optimise_tables import beyond_markdown, optimise_markdown
+
+    section = validate_optimise({"samples": 8, "filters": {"mitchell": None}})
+    plain = optimise_markdown(section, {}, [], [], tmp_path)
+    assert plain.startswith("## Filter tuning: gradient solvers vs the thesis's grid search\n")
+    named = optimise_markdown(section, {}, [], [], tmp_path, (), "data/mine.csv")
+    assert named.startswith("## Filter tuning: gradient solvers vs the thesis's grid search — ")
+    assert "reflectances `mine.csv`" in named.splitlines()[0]
+    assert "reflectances `ohta24`" in beyond_markdown(section, {}, {}, [], {}, "ohta24")
+
+
+def test_render_only_report_names_what_it_rendered(tmp_path):
+    """A render-only config (no scenarios): the header does not claim the default `builtin`
+    set or 0 scenarios, and the CLI line does not say "0 rows"."""
+    from spectral_jax.study import run_summary
+
+    config = validate_config(
+        {
+            "name": "render only",
+            "illuminants": {"F": ["FL2"]},
+            "scenarios": [],
+            "render": {
+                "reflectances": "ohta24",
+                "representations": [{"name": "PS16", "method": "PS", "samples": 16}],
+            },
+        }
+    )
+    meta = {"scenarios": 0, "rows": 0, "evaluated_rows": 0, "resumed_rows": 0, "x64": True}
+    text = render_report(config, meta, [], [], None, tmp_path)
+    assert "builtin" not in text and "illuminant groups" not in text
+    for empty in _EMPTY:
+        assert empty not in text, empty
+    result = SimpleNamespace(
+        out_dir=tmp_path, config=config, rows=[], evaluated=0, resumed=0, optimise=None
+    )
+    line = run_summary(result)
+    assert "rows" not in line and "render → render.csv" in line
+    # a run with rows keeps its count
+    rows = SimpleNamespace(**{**vars(result), "rows": [{}] * 3, "evaluated": 3})
+    assert run_summary(rows).startswith("3 rows (3 evaluated, 0 resumed) → results.csv")
+
+
+def test_a_conclusion_is_ticked_only_when_every_check_ran():
+    from spectral_jax.study._conclusions import Conclusion, Part, conclusions_markdown
+
+    def conclusion(*oks):
+        return Conclusion(2, "claim", tuple(Part(f"check {i}", ok, "") for i, ok in enumerate(oks)))
+
+    assert conclusion(True, True, True).status == "✓"
+    partly = conclusion(True, None, None)
+    assert partly.status == "partly tested" and "✓" not in partly.mark
+    assert "1 of 3 checks" in partly.mark
+    assert conclusion(True, False, None).status == "✗"
+    assert conclusion(None, None).status == "not testable"
+    text = conclusions_markdown([partly])
+    assert "✓ reproduced" not in text and "holds where tested (1 of 3" in text
+
+
+def test_no_conclusions_section_without_thesis_shaped_rows(tmp_path):
+    """Rows with no thesis counterpart (a D65 label): no list of five "not testable"."""
+    config = validate_config(
+        {
+            "name": "mine",
+            "illuminants": {"day": ["D65"]},
+            "scenarios": [{"name": "p", "method": "PS", "samples": 16}],
+        }
+    )
+    row = {**_row(16, 1.0), "illuminants": "D65", "label": "day"}
+    text = render_report(config, {"scenarios": 1, "rows": 1}, [row], [], None, tmp_path)
+    assert "conclusions" not in text and "not testable" not in text
+    # thesis-shaped rows keep the section
+    assert "## The thesis's conclusions" in render_report(
+        config, {"scenarios": 1, "rows": 1}, _sweep(), [], None, tmp_path
+    )

@@ -231,13 +231,15 @@ def test_conclusions_reproduced_on_the_thesis_own_numbers():
     conclusion 4's "tent the best one-parameter filter", which its Table A.2 contradicts
     (box 2.424 < tent 2.598 at PS16 under F)."""
     c = check_conclusions(thesis_rows("NF") + thesis_rows("F"))
-    assert [x.status for x in c] == ["✓", "✓", "✓", "✗", "✓"]
+    # conclusion 5's solver part needs optimise rows: it holds where tested, not ✓
+    assert [x.status for x in c] == ["✓", "✓", "✓", "✗", "partly tested"]
     failing = [p for p in c[3].parts if p.ok is False]
     assert [p.claim for p in failing] == ["tent the best one-parameter filter"]
     assert "box 2.424" in failing[0].figures
     assert c[4].parts[1].ok is None  # no optimise rows: the solver part is not testable
     text = conclusions_markdown(c)
-    assert text.count("✓ reproduced") == 4 and "✗ differs" in text
+    assert text.count("✓ reproduced") == 3 and "✗ differs" in text
+    assert "5. **holds where tested (1 of 2 checks could run)**" in text
     assert "not testable in this run" in text
 
 

@@ -25,6 +25,7 @@ _NAMES = {
     "RunDirError": "runner",
     "RunResult": "runner",
     "run_study": "runner",
+    "run_summary": "report",
     "Scenario": "scenarios",
     "expand_scenarios": "scenarios",
     "plan_groups": "scenarios",
@@ -50,5 +51,6 @@ __all__ = [
     "load_config",
     "plan_groups",
     "run_study",
+    "run_summary",
     "validate_config",
 ]

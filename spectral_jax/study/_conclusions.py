@@ -4,8 +4,9 @@ Every check takes results rows (``results.csv`` rows with ``params`` as a dict) 
 solver part of conclusion 5, optimise rows; it returns a :class:`Conclusion` whose status is
 ``"✓"`` (reproduced), ``"✗"`` (differs: the parts that fail name the deciding figures) or
 ``"not testable"`` (the run has no rows of the kind the claim is about). A conclusion is split
-into parts (one per sub-claim); it is ✗ if one testable part fails, ✓ if every testable part
-holds, and not testable if no part is. Only rows with a thesis counterpart count: the thesis's
+into parts (one per sub-claim); it is ✗ if one testable part fails, ✓ only if every part was
+tested and holds, ``"partly tested"`` if the tested parts hold but some could not be tested,
+and not testable if no part is. Only rows with a thesis counterpart count: the thesis's
 illuminant sets (NF = A, B, C; F = F2, F7, F11) and set-up (reference white, ``product:
 samples``, CS with the periodic Fourier basis), see :func:`._analysis.is_thesis_variant`.
 """
@@ -51,10 +52,15 @@ class Conclusion:
         tested = [p.ok for p in self.parts if p.ok is not None]
         if not tested:
             return "not testable"
-        return "✓" if all(tested) else "✗"
+        if not all(tested):
+            return "✗"
+        return "✓" if len(tested) == len(self.parts) else "partly tested"
 
     @property
     def mark(self) -> str:
+        if self.status == "partly tested":
+            tested = sum(p.ok is not None for p in self.parts)
+            return f"holds where tested ({tested} of {len(self.parts)} checks could run)"
         return {"✓": "✓ reproduced", "✗": "✗ differs"}.get(self.status, "not testable in this run")
 
 

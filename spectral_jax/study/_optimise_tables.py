@@ -163,19 +163,30 @@ def meyer_targets(done: Mapping) -> dict[tuple[int, str], list[str]]:
     return out
 
 
+def _on_set(set_name: str) -> str:
+    """`` on `ohta24` `` for a heading, or nothing without a set name."""
+    return f" — reflectances `{Path(set_name).name}`" if set_name else ""
+
+
 def beyond_markdown(
     cfg: OptimiseSection,
     done: Mapping,
     unfiltered: Mapping,
     skipped: list[str],
     meyer: Mapping[tuple[int, str], tuple[float, float]],
+    set_name: str = "",
 ) -> str:
     """Side-by-side summary of the beyond entries: every entry's best mean per (N, target)
     beside the uniform unfiltered PS-N and Meyer's Gauss wavelengths unfiltered, and the
     flags explained. ``unfiltered`` maps (N, illuminant names) to the unfiltered mean,
     ``meyer`` maps :func:`meyer_targets`' keys to the unfiltered means at Meyer's
-    wavelengths (weight x̄+ȳ+z̄, weight ȳ), ``skipped`` names the targets without a grid."""
-    parts = ["", "## Beyond the thesis: integrated weights, separate filters, learned wavelengths"]
+    wavelengths (weight x̄+ȳ+z̄, weight ȳ), ``skipped`` names the targets without a grid;
+    ``set_name`` (a run with several reflectance sets) goes into the heading."""
+    parts = [
+        "",
+        "## Beyond the thesis: integrated weights, separate filters, learned wavelengths"
+        + _on_set(set_name),
+    ]
     parts += [
         "",
         "Every tuned mean beside its baselines: PS-N unfiltered at uniform wavelengths, "
@@ -254,10 +265,15 @@ def optimise_markdown(
     figures: list[Path],
     out_dir: Path,
     heatmaps: Sequence[Path] = (),
+    set_name: str = "",
 ) -> str:
     """The section's markdown; ``figures`` and ``heatmaps`` (the Mitchell (b, c) slices, a
-    subset of ``figures``) are linked relative to ``out_dir``."""
-    parts = ["## Filter tuning: gradient solvers vs the thesis's grid search", ""]
+    subset of ``figures``) are linked relative to ``out_dir``; ``set_name`` (a run with
+    several reflectance sets, each tuned on its own) goes into the heading."""
+    parts = [
+        "## Filter tuning: gradient solvers vs the thesis's grid search" + _on_set(set_name),
+        "",
+    ]
     tail = cfg.tail_dict()
     parts.append(
         f"Objective: {'mean ΔE00' if tail is None else 'mean ΔE00 + tail ' + json.dumps(tail)}"

@@ -310,10 +310,10 @@ def run_optimise(
                 )
             )
             figures.append(heatmaps[-1])
-    markdown = optimise_markdown(cfg, done, gen_rows, figures, out_dir, heatmaps)
+    markdown = optimise_markdown(cfg, done, gen_rows, figures, out_dir, heatmaps, tag)
     if cfg.beyond:
         meyer = _meyer_means(cfg, done, train, white)
-        markdown += beyond_markdown(cfg, done, unfiltered, skipped, meyer)
+        markdown += beyond_markdown(cfg, done, unfiltered, skipped, meyer, tag)
     return {"rows": rows, "markdown": markdown, "figures": figures}
 
 

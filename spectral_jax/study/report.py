@@ -138,24 +138,37 @@ def _dtype_text(meta: Mapping) -> str:
 def _header(config: StudyConfig, meta: Mapping) -> str:
     sets = ", ".join(f"`{name}`" for name in config.set_names)
     groups = "; ".join(f"{k}: {', '.join(v)}" for k, v in config.illuminants.items())
-    lines = [
-        f"# {config.name}",
-        "",
-        config.description or "",
-        "",
-        f"- reflectances: {sets}; illuminant groups (all pairs of a group pooled): {groups}",
-        f"- white: {config.white}; scenarios: {meta.get('scenarios')}, rows: "
-        f"{meta.get('rows')} (evaluated now {meta.get('evaluated_rows')}, resumed "
-        f"{meta.get('resumed_rows')})",
+    # only what this run used: a render-only config evaluates neither the config's
+    # reflectance sets nor its illuminant groups (its section names what it rendered)
+    scenarios = bool(meta.get("scenarios")) or bool(meta.get("rows"))
+    evaluated = scenarios or config.optimise is not None
+    lines = [f"# {config.name}", "", config.description or "", ""]
+    if evaluated:
+        lines.append(
+            f"- reflectances: {sets}; illuminant groups (all pairs of a group pooled): {groups}"
+        )
+    if scenarios:
+        lines.append(
+            f"- white: {config.white}; scenarios: {meta.get('scenarios')}, rows: "
+            f"{meta.get('rows')} (evaluated now {meta.get('evaluated_rows')}, resumed "
+            f"{meta.get('resumed_rows')})"
+        )
+    elif evaluated:
+        lines.append(f"- white: {config.white}")
+    lines += [
         f"- spectral_jax {meta.get('spectral_jax')} (git {meta.get('git_commit') or 'n/a'}), "
         f"jax {meta.get('jax')} on {meta.get('device')}, {_dtype_text(meta)}, "
         f"python {meta.get('python')}",
         f"- started {meta.get('started')}, evaluated in {_f(meta.get('eval_wall_s'), 1)} s "
         f"(wall, this invocation); config hash `{str(meta.get('config_hash'))[:16]}`",
-        f"- {DATA_NOTE}",
-        "- ΔE00 statistics over all (illuminant, reflectance) pairs of a label; σ is the "
-        "population standard deviation; full data in `results.csv`.",
     ]
+    if evaluated:
+        lines.append(f"- {DATA_NOTE}")
+    if scenarios:
+        lines.append(
+            "- ΔE00 statistics over all (illuminant, reflectance) pairs of a label; σ is the "
+            "population standard deviation; full data in `results.csv`."
+        )
     sweep = _sweep_text(meta)
     if sweep:
         lines.append(sweep)
@@ -331,8 +344,8 @@ def best_filter_tables(rows: list[Mapping]) -> str:
     footnote naming the parameter and its grid."""
     best = best_per_filter(rows)
     out = ["## Best parameters per filter (Tables A.1/A.2)"]
-    if not best:
-        return out[0] + "\n\nNo filtered PS scenarios in this config."
+    if not best:  # no filtered PS scenario: no section
+        return ""
     ranges = sweep_ranges(rows)
     edges = grid_edges(best, ranges)
     classes = label_classes(rows)
@@ -436,8 +449,8 @@ def improvement_table(rows: list[Mapping]) -> str:
     thesis's unfiltered and best-filter means where it has them."""
     title = "## Improvement from filtering (Table 7.1)"
     has_filtered = any(r["method"] == "PS" and r["filter"] for r in rows)
-    if not has_filtered:
-        return f"{title}\n\nNo filtered PS scenarios in this config."
+    if not has_filtered:  # no section
+        return ""
     items = improvements(rows)
     if not items:
         return (
@@ -576,8 +589,8 @@ def table_7_1_layout(rows: list[Mapping]) -> str:
 
 
 def _figures_md(figures: list[tuple[str, Path]], base: Path) -> str:
-    if not figures:
-        return "## Figures\n\nNone (no data of the kinds plotted)."
+    if not figures:  # no section
+        return ""
     parts = ["## Figures"]
     for caption, path in figures:
         rel = os.path.relpath(path, base)
@@ -595,6 +608,22 @@ def segmentation_table(counts: list[Mapping]) -> str:
         "at least one spike (guards in `spectral_jax/representations/_segmentation.py`).\n\n"
         + table(["rule (threshold)", "data", "spectra", "segmented"], body)
     )
+
+
+def run_summary(result) -> str:
+    """The line the command line prints after a run: what it wrote, and where (only the files
+    this run produced: no "0 rows" after a render-only run)."""
+    out, parts = result.out_dir, []
+    if result.rows or not (result.optimise is not None or result.config.render is not None):
+        parts.append(
+            f"{len(result.rows)} rows ({result.evaluated} evaluated, {result.resumed} resumed) "
+            "→ results.csv"
+        )
+    if result.optimise is not None:
+        parts.append(f"{len(result.optimise.get('rows') or [])} tuned → optimise.csv")
+    if result.config.render is not None:
+        parts.append("render → render.csv")
+    return f"{'; '.join(parts)}; report → {out}/report.md"
 
 
 def render_report(
@@ -621,5 +650,7 @@ def render_report(
         md = str(optimise.get("markdown") or "").strip()
         sections.append(md if md.startswith("#") else f"## Optimisation\n\n{md or '(none)'}")
     opt_rows = list(optimise.get("rows") or []) if optimise is not None else []
-    sections.append(conclusions_markdown(check_conclusions(rows, opt_rows)))
+    conclusions = check_conclusions(rows, opt_rows)
+    if any(c.status != "not testable" for c in conclusions):  # else the run has no thesis shape
+        sections.append(conclusions_markdown(conclusions))
     return "\n\n".join(s for s in sections if s) + "\n"
