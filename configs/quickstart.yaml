@@ -8,7 +8,7 @@ name: quickstart
 description: >-
   Quick look at the study: PS8/PS16 unfiltered against a few resampling filters over small
   parameter grids, and RS/RE/CS at 16 values, under non-fluorescent (A, B, C) and
-  fluorescent (F2, F7, F11) illuminants, on the 342 built-in reflectances.
+  fluorescent (FL2, FL7, FL11) illuminants, on the 342 built-in reflectances.
 reflectances: builtin
 illuminants:
   NF: [A, B, C]

@@ -1,6 +1,6 @@
 """Measure the wall times the README quotes, in one run, with the machine they ran on.
 
-    python experiments/timings.py [--write] [--skip-thesis] [--rounds N]
+    python experiments/timings.py [--write] [--skip-thesis] [--rounds N] [--configs NAME ...]
 
 Each figure is a fresh process (what a user waits for):
 
@@ -11,7 +11,8 @@ Each figure is a fresh process (what a user waits for):
 - ``thesis_filters cold``: ``configs/thesis_filters.yaml --no-cache``;
 - ``first tune``: ``import spectral_jax`` → one BFGS ``tune`` (6 starts, PS16 Mitchell, F,
   342 reflectances, float64), compile included, no persistent cache;
-- ``--help`` and a config with a misspelt key (exit 2).
+- ``--help`` and a config with a misspelt key (exit 2);
+- with ``--configs NAME ...``: each ``configs/NAME.yaml`` cold (``--no-cache``).
 
 ``--write`` stores the table in ``docs/timings.md`` (the README points there). The load
 average before and after each run is printed: figures from a shared machine are inflated.
@@ -68,7 +69,7 @@ def _run(config: str, out: Path, *extra: str, env=None):
     return wall, load
 
 
-def measure(skip_thesis: bool) -> list[tuple[str, float, str, str]]:
+def measure(skip_thesis: bool, configs: list[str] = ()) -> list[tuple[str, float, str, str]]:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -81,6 +82,9 @@ def measure(skip_thesis: bool) -> list[tuple[str, float, str, str]]:
         if not skip_thesis:
             w, load = _run("configs/thesis_filters.yaml", tmp / "t-cold", "--no-cache")
             rows.append(("thesis_filters cold (`--no-cache`)", w, f"{w:.1f} s", load))
+        for name in configs:  # further shipped configs, cold
+            w, load = _run(f"configs/{name}.yaml", tmp / f"c-{name}", "--no-cache")
+            rows.append((f"{name} cold (`--no-cache`)", w, f"{w:.1f} s", load))
         wall, load, out = _timed([sys.executable, "-c", FIRST_TUNE])
         tune_s, compile_s, solve_s, mean, setup_s = out.split()
         rows.append(
@@ -228,13 +232,25 @@ def main() -> int:
     ap.add_argument("--write", action="store_true", help="write docs/timings.md")
     ap.add_argument("--skip-thesis", action="store_true", help="leave out thesis_filters")
     ap.add_argument(
+        "--configs",
+        nargs="*",
+        default=[],
+        metavar="NAME",
+        help="also run these shipped configs cold (configs/NAME.yaml), e.g. thesis_methods",
+    )
+    ap.add_argument(
         "--rounds", type=int, default=1, help="measure everything this many times (noisy VMs)"
     )
     args = ap.parse_args()
-    rounds = [measure(args.skip_thesis) for _ in range(max(1, args.rounds))]
+    for name in args.configs:
+        if not (ROOT / "configs" / f"{name}.yaml").is_file():
+            ap.error(f"--configs: no configs/{name}.yaml")
+    rounds = [measure(args.skip_thesis, args.configs) for _ in range(max(1, args.rounds))]
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    command = "python experiments/timings.py --write" + (
-        f" --rounds {len(rounds)}" if len(rounds) > 1 else ""
+    command = (
+        "python experiments/timings.py --write"
+        + (f" --rounds {len(rounds)}" if len(rounds) > 1 else "")
+        + (f" --configs {' '.join(args.configs)}" if args.configs else "")
     )
     lines = [
         "# Measured wall times",

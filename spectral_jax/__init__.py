@@ -1,8 +1,10 @@
 """spectral_jax: choose and tune spectral representations and resampling filters, in JAX.
 
-Architecture (data flows top to bottom): ``datasets`` (data in) → ``filters`` and
-``representations`` (kernels) → ``colorimetry`` → ``evaluation`` → ``solvers`` →
-``study`` (configs, runs, reports) and ``cli``. Conventions: SPEC.md (docs/).
+Layers, bottom to top (each imports only those below it, by their public names; checked by
+tests/test_layering.py): ``datasets`` (data in) → ``colorimetry`` → ``filters`` →
+``representations`` → ``evaluation`` → ``solvers`` — the library — then ``render`` (the
+Mitsuba bridge), ``study`` (configs, runs, reports), ``bench`` and ``cli``. Conventions:
+SPEC.md (docs/).
 
 Submodules and the names below are imported on first use (PEP 562), so ``import
 spectral_jax`` and ``spectral-jax --help`` do not pay for importing JAX.

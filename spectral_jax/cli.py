@@ -33,7 +33,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _add_cache_flag(run)
-    _add_x64_flag(run)
+    _add_x64_flag(run, "; run.json and report.md record which")
     run.add_argument(
         "--limit",
         action="append",
@@ -54,7 +54,7 @@ def _parser() -> argparse.ArgumentParser:
         help="comma-separated, e.g. PS8,PS16,RS16,CS7,LIN8 (default: a wide built-in list)",
     )
     _add_cache_flag(ch)
-    _add_x64_flag(ch)
+    _add_x64_flag(ch, "")
     be = sub.add_parser(
         "bench", help="measure speed and accuracy (report.md, frontier.png, bench.json)"
     )
@@ -88,13 +88,15 @@ def _add_cache_flag(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_x64_flag(p: argparse.ArgumentParser) -> None:
+def _add_x64_flag(p: argparse.ArgumentParser, recorded: str) -> None:
+    """``--x64/--no-x64``; ``recorded`` says where the command records the choice (only
+    ``run`` writes files that do)."""
     p.add_argument(
         "--x64",
         action=argparse.BooleanOptionalAction,
         default=True,
         help="compute in float64 (default); --no-x64 computes in float32 (faster; the "
-        "measured gap is in README 'float32 accuracy'); run.json and report.md record which",
+        f"measured gap is in README 'float32 accuracy'){recorded}",
     )
 
 

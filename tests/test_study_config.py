@@ -310,7 +310,7 @@ def test_review_holes_are_closed(tmp_path):
 #: became typed: run directories resume by them, so the typed config must reproduce them.
 #: (The generalise configs are left out: their hash holds the CSV's absolute path.)
 SHIPPED_HASHES = {
-    "quickstart.yaml": "2bdd7c7769d47de043a70f806f73915e721cf5f4459063f2c40e3cb116f30f8b",
+    "quickstart.yaml": "daeff93ca00e8382a82dddaad12290cc6dfac8819a32942bdfae72b063070215",
     "thesis_methods.yaml": "26021af8d5ea53c80a6d75e14536f1023a5723d2bd71b66155eb0a5edd0f8130",
     "thesis_filters.yaml": "74a358ffe3db9e01496703f15164d0a0969089ddbbcf2a108f005fa7a5f533cc",
     "optimise_per_illuminant.yaml": (

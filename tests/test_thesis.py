@@ -86,9 +86,14 @@ def md():
 
 
 def test_docs_copy_of_the_tables_is_the_shared_one():
+    """Every table and section verbatim; only the introduction differs, where the shared copy
+    still gives the radius of an old extent mapping (r = e / 2; ours is r = 2.5·e/Δ_N)."""
     if not SHARED_TABLES_MD.is_file():
         pytest.skip(f"{SHARED_TABLES_MD} not present (a clean clone outside the workspace)")
-    assert TABLES_MD.read_text(encoding="utf-8") == SHARED_TABLES_MD.read_text(encoding="utf-8")
+    ours = TABLES_MD.read_text(encoding="utf-8")
+    shared = SHARED_TABLES_MD.read_text(encoding="utf-8")
+    assert ours.split("\n## ")[1:] == shared.split("\n## ")[1:]
+    assert "r = 2.5·e/Δ_N" in ours.split("\n## ")[0] and "r = e / 2" not in ours
 
 
 def _num(text: str):

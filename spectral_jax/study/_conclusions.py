@@ -143,7 +143,7 @@ def conclusion_2(rows: Sequence[Mapping]) -> Conclusion:
     f, nf = method_rows(rows, "F"), method_rows(rows, "NF")
     claim = _thesis.THESIS_CONCLUSIONS[1]
     if not f:
-        return Conclusion(2, claim, (Part("F methods", None, "no method rows under F2/F7/F11"),))
+        return Conclusion(2, claim, (Part("F methods", None, "no method rows under FL2/FL7/FL11"),))
     ranked = sorted(f.values(), key=lambda r: r["mean"])
     best = ranked[0]
     composite = Part(
@@ -358,7 +358,7 @@ def conclusions_markdown(conclusions: Sequence[Conclusion]) -> str:
         "## The thesis's conclusions, checked on this run",
         "",
         f"The five conclusions of {_thesis.SHORT_CITATION} ({_thesis.DATA}), each evaluated "
-        "from this run's rows with a thesis counterpart (illuminants A, B, C / F2, F7, F11; "
+        "from this run's rows with a thesis counterpart (illuminants A, B, C / FL2, FL7, FL11; "
         "reference white; `product: samples`; CS with the Fourier basis).",
     ]
     for c in conclusions:

@@ -5,10 +5,10 @@ synthesis", Diplomarbeit, Fakultät für Informatik, Technische Universität Wie
 (:data:`CITATION`). The thesis measured every method on the NCS atlas (1,927 colours, not
 public; :data:`DATA`) under CIE A, B, C (NF) and F2, F7, F11 (F), CIEDE2000 with the
 reference white of the dense illuminant. The figures below are transcribed from the
-project's shared copy of its tables (``shared/thesis_tables.md``, copied verbatim to
-``docs/thesis_tables.md``; tests compare every value with that file). A cell that is not
-legible there is ``None`` (never guessed); a grid-point key (``extent``, ``alpha``, ``tau``,
-``b``, ``c``) is absent where the cell prints none.
+project's shared copy of its tables (``shared/thesis_tables.md``, copied to
+``docs/thesis_tables.md`` with every table verbatim; tests compare every value with that
+file). A cell that is not legible there is ``None`` (never guessed); a grid-point key
+(``extent``, ``alpha``, ``tau``, ``b``, ``c``) is absent where the cell prints none.
 
 Conventions
 -----------
