@@ -37,12 +37,15 @@ _NAMES = {
     "summary_statistics": "evaluation",
     "REPRESENTATION_METHODS": "representations",
     "representation": "representations",
+    "Objective": "solvers",
+    "tune": "solvers",
 }
 
 __all__ = sorted(
     [
         "REPRESENTATION_METHODS",
         "Evaluator",
+        "Objective",
         "cheapest_representation",
         "ciede2000",
         "colorimetry",
@@ -55,6 +58,7 @@ __all__ = sorted(
         "resolve_illuminants",
         "resolve_reflectances",
         "summary_statistics",
+        "tune",
         "xyz_to_lab",
     ]
 )

@@ -294,3 +294,36 @@ def test_undefined_filter_is_a_penalty_for_solvers_and_an_error_elsewhere(refl):
     thetas = np.stack([sets["radius"], sets["b"], sets["c"]], axis=1)
     values = obj.value_batch(thetas)
     assert np.all(values[flags] == DEGENERATE_PENALTY) and np.all(values[~flags] < 50)
+
+
+def test_bounds_default_to_the_registry(evaluator, refl):
+    """A free parameter without bounds takes the registry's box: the radius's per-N default
+    and the kind's FILTER_SPECS bounds (for each role of separate filters too); given bounds
+    win; a parameter the registry has no box for (learned wavelengths) is named."""
+    from spectral_jax.filters import FILTER_SPECS, default_radius_bounds
+
+    ob = Objective(evaluator, ("radius", "b", "c"), {"c": (-1.0, 1.0)})
+    assert ob.bounds == {
+        "radius": default_radius_bounds(8),
+        "b": tuple(FILTER_SPECS["mitchell"].bounds["b"]),
+        "c": (-1.0, 1.0),
+    }
+    assert default_radius_bounds(8)[0] < 0.5  # PS8's e = 3 radius, below the 0.5 floor
+    np.testing.assert_array_equal(ob.lower, [default_radius_bounds(8)[0], -3.0, -1.0])
+    _, s = resolve_illuminants(["FL2"])
+    rep = PointSampling.with_filters(8, ("lanczos", "sampled"), ("gaussian", "sampled"))
+    sep = Objective(
+        Evaluator(rep, s, refl),
+        ("illuminants.tau", "reflectances.alpha"),
+        None,
+        {
+            "illuminants.radius": 2.0,
+            "reflectances.radius": 2.0,
+        },
+    )
+    assert sep.bounds == {
+        "illuminants.tau": tuple(FILTER_SPECS["lanczos"].bounds["tau"]),
+        "reflectances.alpha": tuple(FILTER_SPECS["gaussian"].bounds["alpha"]),
+    }
+    with pytest.raises(ValueError, match="no bounds for free parameter 'wavelengths'"):
+        Objective(evaluator, ("radius", "wavelengths"))

@@ -15,6 +15,7 @@ from .._lazy import lazy_exports
 _NAMES = {
     **dict.fromkeys(
         (
+            "DEFAULT_RADIUS_MAX",
             "EDGE_MODES",
             "FILTER_DOMAINS",
             "FILTER_SPECS",
@@ -30,6 +31,7 @@ _NAMES = {
             "KernelSpec",
             "check_filter_params",
             "check_tuning_domain",
+            "default_radius_bounds",
             "extent_to_radius",
             "filter_defaults",
             "filter_parameter_names",

@@ -16,6 +16,7 @@ from ._jaxopt import jaxopt_lbfgsb
 from ._objective import (
     TAIL_KINDS,
     Objective,
+    default_bounds,
     lse_tail,
     objective_traces,
     reduce_delta_e,
@@ -43,6 +44,7 @@ __all__ = [
     "jaxopt_lbfgsb",
     "lse_tail",
     "make_starts",
+    "default_bounds",
     "objective_traces",
     "on_bound",
     "optimistix_bfgs",

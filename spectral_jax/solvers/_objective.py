@@ -46,6 +46,7 @@ from ..evaluation import Evaluator, check_wavelengths, delta_e_from
 from ..filters import (
     FILTER_SPECS,
     collect_filter_violations,
+    default_radius_bounds,
     filter_defaults,
 )
 
@@ -55,6 +56,19 @@ POSITIVE_PARAMETERS = (
     "radius",
     *(n for s in FILTER_SPECS.values() for n, (lo, _) in s.domain.items() if lo > 0),
 )
+
+
+def default_bounds(rep, name: str) -> tuple[float, float] | None:
+    """The registry's tuning box of parameter ``name`` of PS representation ``rep``: a
+    radius's :func:`~spectral_jax.filters.default_radius_bounds` at its N, a shape
+    parameter's ``FILTER_SPECS[kind].bounds`` (``illuminants.b`` is the illuminant filter's
+    ``b``); None where the registry has none (learned wavelengths)."""
+    role, _, param = name.rpartition(".")
+    if param == "radius":
+        return default_radius_bounds(rep.samples)
+    kind = rep.filter_of(role)[0] if role else getattr(rep, "filter", None)
+    box = FILTER_SPECS[kind].bounds.get(param) if kind in FILTER_SPECS else None
+    return None if box is None else (float(box[0]), float(box[1]))
 
 
 def objective_traces() -> int:
@@ -268,14 +282,16 @@ def _programs(static):
 class Objective:
     """ΔE00 objective of a filtered PS-N evaluator over the free parameters ``free``.
 
-    ``bounds[name] = (lo, hi)`` for every free parameter (lo < hi, finite); ``fixed`` gives
+    ``bounds[name] = (lo, hi)`` for the free parameters (lo < hi, finite); a free parameter
+    without bounds takes the registry's tuning box (:func:`default_bounds`: the radius's
+    per-N default, a shape parameter's ``FILTER_SPECS`` bounds); ``fixed`` gives
     values for the other parameters of the kind (missing shape parameters take the kind's
     defaults; ``radius`` must be free or fixed). ``tail``: see the module docstring.
     """
 
     evaluator: Evaluator
     free: Sequence[str]
-    bounds: Mapping[str, Sequence[float]]
+    bounds: Mapping[str, Sequence[float]] | None = None
     fixed: Mapping[str, float] = dataclasses.field(default_factory=dict)
     tail: Mapping | None = None
     counts: dict = dataclasses.field(default_factory=lambda: {"value": 0, "gradient": 0})
@@ -313,10 +329,18 @@ class Objective:
         for key in (k for k in defaults if k.endswith("radius")):
             if key not in self.free and key not in self.fixed:
                 raise ValueError(f"Objective: {key!r} must be free or fixed")
+        given = dict(self.bounds or {})
+        for name in self.free:
+            if name not in given and (box := default_bounds(rep, name)) is not None:
+                given[name] = box
+        self.bounds = given
         lo, hi, coords = [], [], []
         for name in self.free:
             if name not in self.bounds:
-                raise ValueError(f"Objective: no bounds for free parameter {name!r}")
+                raise ValueError(
+                    f"Objective: no bounds for free parameter {name!r} (the registry has no "
+                    f"default for it: pass bounds={{{name!r}: (lo, hi)}})"
+                )
             a, b = (float(x) for x in self.bounds[name])
             if not (np.isfinite(a) and np.isfinite(b) and a < b):
                 raise ValueError(f"Objective: bounds of {name!r} must be finite with lo < hi")

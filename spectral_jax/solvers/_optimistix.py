@@ -217,7 +217,11 @@ def _minimise(
     wall_s = time.perf_counter() - t0
     u, f, steps, accepted, ok, paths, n_path = out
     lo, hi = objective.lower, objective.upper
-    thetas = lo + (hi - lo) / (1.0 + np.exp(-u))  # to_theta on the host (no eager program)
+    # to_theta on the host (no eager program); a start that ran far towards a bound has
+    # u ≪ 0, where exp(−u) overflows to inf and the fraction is exactly 0 (θ = lo): the
+    # right limit, so numpy's overflow warning is silenced, not the value changed
+    with np.errstate(over="ignore"):
+        thetas = lo + (hi - lo) / (1.0 + np.exp(-u))
     result, best = finish_starts(
         objective, name, starts, thetas, f, steps, accepted, ok, wall_s, compile_s
     )

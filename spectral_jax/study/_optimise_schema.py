@@ -21,7 +21,7 @@ from ..filters import (
     SHAPE_PARAMETERS,
     THESIS_GRID,
     check_tuning_domain,
-    extent_to_radius,
+    default_radius_bounds,
     filter_parameter_names,
     filter_spec,
     min_radius,
@@ -68,19 +68,6 @@ SECTION_KEYS = (
     "generalise",
 )
 FILTER_KEYS = TUNED_FILTER_KEYS
-#: Upper end of the default radius bounds (target spacings).
-DEFAULT_RADIUS_MAX = 10.5
-
-
-def default_radius_bounds(samples: int) -> tuple[float, float]:
-    """Default radius bounds at PS-``samples``: from the thesis grid's narrowest radius
-    (extent e = 3, r = 2.5·3/Δ_N) or 0.5 if that is smaller, to 10.5 target spacings. They
-    contain the whole thesis grid (e = 3…21 is r = 0.06…0.39 at PS4, 0.28…1.97 at PS16) and
-    the continuous optima, several of which lie beyond e = 21. Not lower: at e = 2 a target
-    sample on a dense node sees that node alone (its neighbours sit on the support's edge),
-    so Mitchell at its bound b = 3 (k(0) = 0) would have no weights at all."""
-    return (min(0.5, float(extent_to_radius(3, samples))), DEFAULT_RADIUS_MAX)
-
 
 PER_VALUES = ("label", "illuminant")
 GRID_KEYS = ("extent", "radius", *SHAPE_PARAMETERS)

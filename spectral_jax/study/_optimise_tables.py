@@ -16,9 +16,8 @@ import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..filters import THESIS_GRID, extent_to_radius, radius_to_extent
+from ..filters import THESIS_GRID, default_radius_bounds, extent_to_radius, radius_to_extent
 from . import _beyond
-from ._optimise_schema import default_radius_bounds
 from ._schema import OptimiseSection
 from ._thesis import DATA, EXTENTS, filters_table, illuminant_class, number_text
 

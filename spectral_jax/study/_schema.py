@@ -142,7 +142,7 @@ class ScenarioEntry:
 class TunedFilter:
     """A thesis-schema ``optimise.filters.<kind>`` entry: what is tuned, in which box, from
     where, and the values of the parameters not tuned. A tuned radius without ``bounds``
-    takes :func:`~._optimise_schema.default_radius_bounds` per N (it is not in ``bounds``)."""
+    takes :func:`spectral_jax.filters.default_radius_bounds` per N (it is not in ``bounds``)."""
 
     kind: str
     tune: tuple[str, ...]

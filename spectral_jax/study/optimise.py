@@ -61,6 +61,7 @@ import numpy as np
 from ..colorimetry import gauss_wavelengths
 from ..datasets import reflectances as load_reflectances
 from ..evaluation import Evaluator, resolve_illuminants
+from ..filters import DEFAULT_RADIUS_MAX, default_radius_bounds  # noqa: F401 - re-exported
 from ..representations import PointSampling
 from ..solvers import (
     AUTO_FLOAT32_POINTS,
@@ -75,13 +76,11 @@ from ._columns import OPTIMISE_COLUMNS
 from ._io import safe_file_stem
 from ._optimise_schema import (  # noqa: F401 - the schema, re-exported under its old home
     DEFAULT_BOUNDS,
-    DEFAULT_RADIUS_MAX,
     FILTER_KEYS,
     GRID_KEYS,
     PER_VALUES,
     SECTION_KEYS,
     SOLVER_NAMES,
-    default_radius_bounds,
     validate_optimise,
 )
 from ._optimise_tables import (
