@@ -4,7 +4,8 @@
 docs/config.md. Modules: :mod:`.config` (validation, jax-free → the frozen typed config of
 :mod:`._schema`, and its hash; the optimise section's schema in :mod:`._optimise_schema`),
 :mod:`.scenarios` (expansion and grouping), :mod:`.runner` (evaluation, durability),
-:mod:`.report` and :mod:`.figures` (what a person reads).
+:mod:`.optimise` (the optimise section), :mod:`._render` (the ``render:`` section, on
+:mod:`spectral_jax.render`), :mod:`.report` and :mod:`.figures` (what a person reads).
 """
 
 from .._lazy import lazy_exports
