@@ -221,6 +221,8 @@ _TUNE_ROW = {
     "on_bound": False,
 }
 _EMPTY = (
+    "## Results per scenario",
+    "No thesis counterpart",
     "No filtered PS scenarios",
     "## Figures",
     "None (no data",

@@ -198,6 +198,8 @@ def _sweep_text(meta: Mapping) -> str:
 def scenario_tables(rows: list[Mapping]) -> str:
     """Per label: statistics of each scenario outside parameter sweeps and of the best
     setting of each sweep (Tables 6.1/6.2), with the thesis's mean where it has one."""
+    if not rows:  # a run without scenarios (optimise or render only): no section
+        return ""
     out = [
         "## Results per scenario (Tables 6.1/6.2)",
         "\nScenarios outside parameter sweeps, and the best setting of each sweep.",
