@@ -22,9 +22,15 @@ from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
-from ..filters import INDEXED, MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
-from ..filters._kernels import check_filter_params
-from ..filters._resample import collect_filter_violations
+from ..filters import (
+    INDEXED,
+    MAX_RADIUS,
+    check_filter_params,
+    collect_filter_violations,
+    extent_to_radius,
+    filter_defaults,
+    indexed_params,
+)
 from ..representations import Representation, representation
 from ._modes import WHITE_MODES
 
@@ -119,8 +125,7 @@ _delta_e = jax.jit(delta_e_program, static_argnums=(0, 1))
 
 
 #: XLA options of :meth:`Evaluator.delta_e_once` (CPU): LLVM optimisation level 0 compiles
-#: PS16 Mitchell's single-set program in 0.73 s instead of 1.21 s and runs it in 1.25 ms
-#: instead of 0.47 (2-core CPU, F, 342 reflectances): the better trade for a program asked a
+#: the single-set program faster and runs it slower: the better trade for a program asked a
 #: handful of times (a float32 sweep's float64 re-evaluations, a group of one set).
 ONCE_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
 
@@ -326,7 +331,7 @@ def resolve_filter(filter: Mapping | None, *args) -> tuple[dict, dict]:
       side is None) → ``{"separate": ((kind1, w1), (kind2, w2))}`` and params
       ``{"illuminants": p1, "reflectances": p2}``.
     """
-    from ..filters._integrated import WEIGHT_MODES
+    from ..filters import WEIGHT_MODES
 
     def one(f, where):
         if f is None:
@@ -519,7 +524,7 @@ class Evaluator(eqx.Module):
 
     def delta_e_once(self, params: Mapping | None = None):
         """:meth:`delta_e` from a program compiled for a few calls (:data:`ONCE_COMPILER_OPTIONS`
-        on CPU: ~40 % less compile time, ~2.5× the run time), shared across threads; equal
+        on CPU: less compile time, more run time), shared across threads; equal
         to :meth:`delta_e` to ~1e-15 relative in float64 (another compilation of the same
         arithmetic). Traced parameters go to :meth:`delta_e`."""
         from .._compiled import compiled

@@ -15,6 +15,7 @@ from .._lazy import lazy_exports
 _NAMES = {
     **dict.fromkeys(
         (
+            "DEFAULT_RADIUS_MAX",
             "EDGE_MODES",
             "FILTER_DOMAINS",
             "FILTER_SPECS",
@@ -23,11 +24,14 @@ _NAMES = {
             "MAX_RADIUS",
             "SHAPE_PARAMETERS",
             "SHAPE_SLOTS",
+            "SHAPE_TAKERS",
             "THESIS_EXTENTS",
             "THESIS_GRID",
             "WEIGHT_MODES",
             "KernelSpec",
             "check_filter_params",
+            "check_tuning_domain",
+            "default_radius_bounds",
             "extent_to_radius",
             "filter_defaults",
             "filter_parameter_names",
@@ -61,9 +65,14 @@ _NAMES = {
     **dict.fromkeys(
         (
             "collect_filter_violations",
+            "empty_support_message",
+            "kernel_offsets",
+            "linear_sampling_at",
             "linear_sampling_matrix",
+            "padded_geometry",
             "resample",
             "resampling_matrix",
+            "sample_bucket",
         ),
         "_resample",
     ),

@@ -13,10 +13,14 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
-from ..filters import extent_to_radius
-from ..filters._spec import THESIS_GRID  # noqa: F401 - the thesis's resolution, re-exported
+from ..filters import (
+    THESIS_GRID,  # noqa: F401 - the thesis's resolution, re-exported
+    extent_to_radius,
+)
 from ._objective import Objective
 from ._result import TuneResult, compile_clock, finish
 
@@ -89,16 +93,14 @@ def timed_batch(
     return np.concatenate(values), total - compile_s, compile_s
 
 
-#: Grid size from which ``sweep_dtype="auto"`` sweeps in float32 (PS16 under F: ~0.08 ms
-#: per point saved against ~2 s to compile the float32 program).
+#: Grid size from which ``sweep_dtype="auto"`` sweeps in float32: where the time saved per
+#: point outweighs compiling the float32 program.
 AUTO_FLOAT32_POINTS = 4096
 
 
 def sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
     """``objective`` on a float32 copy of its evaluator when asked and the evaluator is
     float64 (cached on the objective), else ``objective`` itself."""
-    import jax.numpy as jnp
-
     ev = objective.evaluator
     if sweep_dtype not in ("auto", "float32", None):
         raise ValueError(
@@ -125,8 +127,6 @@ def _timed_batch_all_processes(objective: Objective, points: np.ndarray, chunk: 
     point from ``process_index``), the values gathered from all processes (multi-host runs
     after ``jax.distributed.initialize()``); with one process simply :func:`timed_batch`.
     Within a process, ``Evaluator.batch`` shards the points over the local devices."""
-    import jax
-
     count, index = jax.process_count(), jax.process_index()
     if count == 1:
         return timed_batch(objective, points, chunk, block)
@@ -170,12 +170,12 @@ def grid_search(
     """Evaluate the objective on the grid (``grid_axes`` spec) and return the best point.
 
     float32 sweeps, float64 answers: with ``sweep_dtype="float32"`` and a float64 evaluator
-    the grid is swept by a float32 copy of the evaluator (1.5–1.9× faster, half the memory)
+    the grid is swept by a float32 copy of the evaluator (faster, half the memory)
     and the ``refine`` best points are re-evaluated in float64; the best of those is the
     answer, and ``result.sweep_gap`` is the largest |f32 − f64| objective difference
     measured at them (``None`` for a float64 sweep). ``"auto"`` (the default) does so for
     grids of at least :data:`AUTO_FLOAT32_POINTS` points and sweeps smaller ones in float64:
-    the float32 program costs a compilation (~2 s here) that a small grid does not earn back.
+    the float32 program costs a compilation that a small grid does not earn back.
     ``sweep_dtype=None`` sweeps in the evaluator's own dtype. ``evaluations`` counts the grid
     points (the float64 re-evaluations, like :func:`finish`'s, are not counted).
     """

@@ -16,9 +16,10 @@ import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..filters import THESIS_GRID, extent_to_radius, radius_to_extent
+from ..filters import THESIS_GRID, default_radius_bounds, extent_to_radius, radius_to_extent
 from . import _beyond
 from ._schema import OptimiseSection
+from ._thesis import DATA, EXTENTS, filters_table, illuminant_class, number_text
 
 
 def _fmt_value(v) -> str:
@@ -71,8 +72,6 @@ def _extent_text(radius: float, n: int) -> str:
 def _thesis_cell(cfg: OptimiseSection, kind: str, n: int, illums: list[str]) -> dict | None:
     """The thesis's printed best setting (Table A.1/A.2) for this target, or None when the
     target has no counterpart (not the thesis's NF/F illuminant set, another product)."""
-    from ._thesis import filters_table, illuminant_class
-
     klass = illuminant_class(illums)
     if klass is None or cfg.product != "samples":
         return None
@@ -82,9 +81,6 @@ def _thesis_cell(cfg: OptimiseSection, kind: str, n: int, illums: list[str]) -> 
 def side_by_side_table(cfg: OptimiseSection, kind: str, n: int, items) -> str:
     """Per target three rows: the thesis's printed best (NCS), the thesis grid evaluated on
     our data, and the best gradient optimum, each with the thesis's mean and our/thesis."""
-    from ._thesis import DATA, EXTENTS, number_text
-    from .optimise import default_radius_bounds  # the schema's defaults (imports this module)
-
     thesis_grid = {**THESIS_GRID, **cfg.grid_spec()} == THESIS_GRID
     grid_name = "thesis grid, our data" if thesis_grid else "configured grid, our data"
     bounds = getattr(cfg.filters.get(kind), "bounds", None)
@@ -166,19 +162,30 @@ def meyer_targets(done: Mapping) -> dict[tuple[int, str], list[str]]:
     return out
 
 
+def _on_set(set_name: str) -> str:
+    """`` on `ohta24` `` for a heading, or nothing without a set name."""
+    return f" — reflectances `{Path(set_name).name}`" if set_name else ""
+
+
 def beyond_markdown(
     cfg: OptimiseSection,
     done: Mapping,
     unfiltered: Mapping,
     skipped: list[str],
     meyer: Mapping[tuple[int, str], tuple[float, float]],
+    set_name: str = "",
 ) -> str:
     """Side-by-side summary of the beyond entries: every entry's best mean per (N, target)
     beside the uniform unfiltered PS-N and Meyer's Gauss wavelengths unfiltered, and the
     flags explained. ``unfiltered`` maps (N, illuminant names) to the unfiltered mean,
     ``meyer`` maps :func:`meyer_targets`' keys to the unfiltered means at Meyer's
-    wavelengths (weight x̄+ȳ+z̄, weight ȳ), ``skipped`` names the targets without a grid."""
-    parts = ["", "## Beyond the thesis: integrated weights, separate filters, learned wavelengths"]
+    wavelengths (weight x̄+ȳ+z̄, weight ȳ), ``skipped`` names the targets without a grid;
+    ``set_name`` (a run with several reflectance sets) goes into the heading."""
+    parts = [
+        "",
+        "## Beyond the thesis: integrated weights, separate filters, learned wavelengths"
+        + _on_set(set_name),
+    ]
     parts += [
         "",
         "Every tuned mean beside its baselines: PS-N unfiltered at uniform wavelengths, "
@@ -257,10 +264,15 @@ def optimise_markdown(
     figures: list[Path],
     out_dir: Path,
     heatmaps: Sequence[Path] = (),
+    set_name: str = "",
 ) -> str:
     """The section's markdown; ``figures`` and ``heatmaps`` (the Mitchell (b, c) slices, a
-    subset of ``figures``) are linked relative to ``out_dir``."""
-    parts = ["## Filter tuning: gradient solvers vs the thesis's grid search", ""]
+    subset of ``figures``) are linked relative to ``out_dir``; ``set_name`` (a run with
+    several reflectance sets, each tuned on its own) goes into the heading."""
+    parts = [
+        "## Filter tuning: gradient solvers vs the thesis's grid search" + _on_set(set_name),
+        "",
+    ]
     tail = cfg.tail_dict()
     parts.append(
         f"Objective: {'mean ΔE00' if tail is None else 'mean ΔE00 + tail ' + json.dumps(tail)}"

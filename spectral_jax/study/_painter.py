@@ -1,10 +1,9 @@
 """Figures saved by worker processes while the run goes on.
 
 Laying out and rasterising a PNG (matplotlib's ``tight_layout`` and Agg ``savefig``) is
-two thirds of a figure's cost and holds the GIL: ``thesis_filters.yaml`` spent 3.8 s of
-its outputs on six figures, one core, while the other core idled. A :class:`Painter`
-takes each figure as built (its artists, pickled: a few ms) and spawned worker processes
-lay it out and save it, so the run writes its CSV, JSON and report meanwhile.
+most of a figure's cost and holds the GIL, so on one core it keeps the others idle. A
+:class:`Painter` takes each figure as built (its artists, pickled: cheap) and spawned
+worker processes lay it out and save it, so the run writes its CSV, JSON and report meanwhile.
 
 The run directory's bookkeeping stays in the run's process: :func:`~._io.save_png` claims
 the path (the manifest's write guard) before the figure goes to the worker, and the run
@@ -16,21 +15,20 @@ instead: the same file either way.
 from __future__ import annotations
 
 import contextlib
-import contextvars
+import multiprocessing
 import os
 import pickle
+import signal
+import threading
 from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-#: The painter :func:`~._io.save_png` hands figures to (None: save in-process).
-PAINTER: contextvars.ContextVar[Painter | None] = contextvars.ContextVar(
-    "spectral_jax_painter", default=None
-)
-
+from ._io import PAINTER, atomic_write_text, atomic_write_with
 
 #: Worker processes: figures are independent, and at the end the run only waits for them
-#: (quickstart with a warm cache, four A/B pairs on 2 cores: 19.7 s mean with two workers,
-#: 21.0 s with one; thesis_filters cold 28.7 against 28.9 s).
+#: (docs/timings.md says what measures the gain).
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 
@@ -38,10 +36,6 @@ def _warm() -> None:
     """Worker start-up: import matplotlib while the run is still evaluating. Ctrl-C is the
     run's to handle (the worker would print a traceback of its idle wait), and the worker
     exits when the run's process is gone, even SIGKILLed (else it waits for work forever)."""
-    import multiprocessing
-    import signal
-    import threading
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     parent = multiprocessing.parent_process()
     if parent is not None:
@@ -72,8 +66,6 @@ def save_pickled(blob: bytes, path: str, dpi: int) -> str:
     """Unpickle a figure and save it as PNG atomically (what the worker runs)."""
     import matplotlib.pyplot as plt
 
-    from ._io import atomic_write_with
-
     fig = pickle.loads(blob)
     try:
         atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
@@ -84,8 +76,6 @@ def save_pickled(blob: bytes, path: str, dpi: int) -> str:
 
 def write_text_file(path: str, render, *args) -> str:
     """``atomic_write_text(path, render(*args))`` (what the worker runs for a text file)."""
-    from ._io import atomic_write_text
-
     atomic_write_text(path, render(*args))
     return path
 
@@ -107,9 +97,6 @@ class Painter:
 
     def _started(self):
         if self._pool is None:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-
             self._pool = ProcessPoolExecutor(
                 WORKERS, mp_context=multiprocessing.get_context("spawn"), initializer=_warm
             )
@@ -122,6 +109,10 @@ class Painter:
         except Exception:  # an artist holding a closure…: in-process
             return False
         return self.submit_call(save_pickled, (blob, str(path), dpi), path)
+
+    def submit_text(self, path: Path | str, render, *args) -> bool:
+        """Queue ``atomic_write_text(path, render(*args))``; False when no worker takes it."""
+        return self.submit_call(write_text_file, (str(path), render, *args), path)
 
     def submit_call(self, fn, args: tuple, path: Path | str) -> bool:
         """Queue ``fn(*args)`` (module-level, picklable arguments), which writes ``path``
@@ -139,8 +130,6 @@ class Painter:
         be written) is raised here; a figure the worker could not take (its process died,
         or it could not unpickle the figure) is saved in-process, and a killed worker's temp
         file removed."""
-        from concurrent.futures.process import BrokenProcessPool
-
         jobs, self._jobs = self._jobs, []
         for fn, args, path, future in jobs:
             try:

@@ -14,8 +14,11 @@ This module imports no JAX (nor NumPy).
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Iterator, Mapping
 from typing import Any
+
+from ..filters import extent_to_radius
 
 #: The keys of an ``optimise.filters`` entry in the thesis schema (:class:`TunedFilter`);
 #: entries beyond it (:mod:`._beyond`) add theirs.
@@ -105,8 +108,6 @@ class FilterEntry:
     def radii(self, samples: int) -> tuple[float, ...]:
         """The radii at PS-``samples``: ``radius`` as given, or ``r = 2.5·e/Δ_N`` (SPEC §4)."""
         if "extent" in self.params:
-            from ..filters._spec import extent_to_radius
-
             return tuple(float(extent_to_radius(e, samples)) for e in self.params["extent"])
         return tuple(self.params["radius"])
 
@@ -141,7 +142,7 @@ class ScenarioEntry:
 class TunedFilter:
     """A thesis-schema ``optimise.filters.<kind>`` entry: what is tuned, in which box, from
     where, and the values of the parameters not tuned. A tuned radius without ``bounds``
-    takes :func:`~._optimise_schema.default_radius_bounds` per N (it is not in ``bounds``)."""
+    takes :func:`spectral_jax.filters.default_radius_bounds` per N (it is not in ``bounds``)."""
 
     kind: str
     tune: tuple[str, ...]
@@ -212,7 +213,6 @@ class GridAxis:
         """Number of values, without building them."""
         if self.form != "range":
             return len(self.values)
-        import math
 
         start, stop, step = self.values
         ratio = (stop - start) / step
@@ -305,7 +305,7 @@ class StudyConfig:
     """A whole validated study config (:func:`~.config.validate_config`).
 
     ``render`` is the resolved ``render:`` section (frozen JSON; :func:`thaw` gives the dict
-    :func:`spectral_jax.render._study.run_render` reads), ``limits`` the caps in force (an
+    :func:`spectral_jax.study._render.run_render` reads), ``limits`` the caps in force (an
     execution key, not hashed)."""
 
     name: str
