@@ -22,7 +22,15 @@ from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
-from ..filters import INDEXED, MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
+from ..filters import (
+    FREE,
+    INDEXED,
+    MAX_RADIUS,
+    extent_to_radius,
+    filter_defaults,
+    free_params,
+    indexed_params,
+)
 from ..filters._kernels import check_filter_params
 from ..filters._resample import collect_filter_violations
 from ..representations import Representation, representation
@@ -258,6 +266,8 @@ def split_filter(filter: Mapping | None, samples: int | None = None) -> tuple[st
     if not isinstance(filter, Mapping) or "kind" not in filter:
         raise ValueError(f"filter must be None or a mapping with a 'kind' key, got {filter!r}")
     kind = filter["kind"]
+    if kind == FREE:  # the (N, 81) matrix itself (SPEC §4)
+        return FREE, free_params(filter, samples)
     defaults = filter_defaults(kind)
     params = {k: v for k, v in filter.items() if k != "kind"}
     if "extent" in params:
@@ -333,6 +343,8 @@ def resolve_filter(filter: Mapping | None, *args) -> tuple[dict, dict]:
             return (None, "sampled"), {}
         if not isinstance(f, Mapping):
             raise ValueError(f"{where} must be None or a filter mapping, got {f!r}")
+        if f.get("kind") == FREE:  # its "weights" is the matrix, not a weight mode
+            return (FREE, "sampled"), free_params(f, *args[:1], where=where)
         weights = f.get("weights", "sampled")
         if weights not in WEIGHT_MODES:
             raise ValueError(
@@ -493,6 +505,9 @@ class Evaluator(eqx.Module):
         compiled program."""
         dtype = jnp.result_type(self.reflectances.dtype, jnp.float32)
         params = dict(params)
+        checked = getattr(self.rep, "checked_params", None)
+        if checked is not None:  # e.g. a free filter's (N, 81) weights
+            params = checked(params)
         if self.padded and "wavelengths" in params:
             raise ValueError("an Evaluator with pad_samples=True takes no 'wavelengths'")
         indexed = getattr(self.core_rep, "filter", None) == INDEXED

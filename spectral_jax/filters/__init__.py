@@ -18,6 +18,7 @@ _NAMES = {
             "EDGE_MODES",
             "FILTER_DOMAINS",
             "FILTER_SPECS",
+            "FREE",
             "INDEXED",
             "KINDS",
             "MAX_RADIUS",
@@ -58,6 +59,16 @@ _NAMES = {
         "_kernels",
     ),
     "integrated_weights": "_integrated",
+    **dict.fromkeys(
+        (
+            "check_free_weights",
+            "free_filter",
+            "free_matrix",
+            "free_params",
+            "free_weights_from",
+        ),
+        "_free",
+    ),
     **dict.fromkeys(
         (
             "collect_filter_violations",

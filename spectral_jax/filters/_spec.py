@@ -132,6 +132,9 @@ THESIS_GRID: dict[str, tuple[float, float, float]] = {
 }
 #: Pseudo-kind of a filter whose kind is data (see :mod:`._kernels`).
 INDEXED = "indexed"
+#: Kind of the free-form prefilter: the (N, 81) weight matrix itself is the parameter
+#: (SPEC §4, :mod:`._free`); no kernel, so not in :data:`FILTER_SPECS`.
+FREE = "free"
 KINDS: tuple[str, ...] = tuple(FILTER_SPECS)
 #: Shape-parameter slots of the kind-as-data form (the most any kind has).
 SHAPE_SLOTS = max(len(s.defaults) for s in FILTER_SPECS.values())

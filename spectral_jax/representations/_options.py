@@ -14,7 +14,7 @@ import difflib
 from typing import Any, ClassVar
 
 from .._grid import WAVELENGTHS
-from ..filters._spec import EDGE_MODES, INDEXED, MAX_RADIUS, WEIGHT_MODES, filter_defaults
+from ..filters._spec import EDGE_MODES, FREE, INDEXED, MAX_RADIUS, WEIGHT_MODES, filter_defaults
 
 #: PS colour of a product: the samples' product reconstructed, or the interpolants' exact
 #: integral (SPEC §3).
@@ -47,10 +47,14 @@ def check_series(m: int, basis: str) -> None:
 
 
 def check_filter(kind, weights, where: str) -> None:
-    """A PS filter kind (or None, or :data:`~spectral_jax.filters.INDEXED`) and its weights."""
+    """A PS filter kind (or None, :data:`~spectral_jax.filters.INDEXED` or
+    :data:`~spectral_jax.filters.FREE`) and its weights."""
     if kind == INDEXED:
         if weights != "sampled":
             raise ValueError(f"{where}: the kind as data (filters.INDEXED) has sampled weights")
+    elif kind == FREE:
+        if weights != "sampled":
+            raise ValueError(f"{where}: the free filter's weights are its matrix (no {weights!r})")
     elif kind is not None:
         filter_defaults(kind)  # validates the kind
     if weights not in WEIGHT_MODES:

@@ -13,7 +13,8 @@ Parameters (the ``params`` pytree):
 - one shared filter: ``{"radius": r, <shape parameters>}``;
 - separate filters (``separate=((kind_S, weights_S), (kind_R, weights_R))``, a kind may be
   None): ``{"illuminants": {...}, "reflectances": {...}}`` (an unfiltered side takes ``{}``);
-- either may add ``"wavelengths"``: (N,) strictly increasing positions in [380, 780] nm.
+- either may add ``"wavelengths"``: (N,) strictly increasing positions in [380, 780] nm;
+- a free-form filter (kind ``"free"``, SPEC §4) takes ``{"weights": W}``, W (N, 81) traced.
 
 Renderer bridge: :meth:`PointSampling.sample_wavelengths` gives the N positions and
 :meth:`PointSampling.encode_illuminants` / :meth:`encode_reflectances` the sampled values a
@@ -39,7 +40,8 @@ from ..colorimetry import (
     sample_wavelengths,
 )
 from ..datasets import cmfs
-from ..filters import INDEXED, filter_defaults, resampling_matrix
+from ..filters import FREE, INDEXED, check_free_weights, filter_defaults, resampling_matrix
+from ..filters import free_matrix as _free_matrix
 from ..filters._resample import (
     linear_sampling_at,
     linear_sampling_matrix,
@@ -88,7 +90,7 @@ class PointSampling(PointSamplingOptions, Representation):
         """This representation with a shared, sampled-weights filter's kind made data
         (:data:`~spectral_jax.filters.INDEXED`), so every kind runs one compiled program;
         itself when there is no such filter."""
-        if self.separate is not None or self.filter in (None, INDEXED):
+        if self.separate is not None or self.filter in (None, INDEXED, FREE):
             return self
         if self.weights != "sampled":
             return self
@@ -141,6 +143,25 @@ class PointSampling(PointSamplingOptions, Representation):
             return params
         return dict(params.get(role) or {})
 
+    def checked_params(self, params: dict | None) -> dict:
+        """``params`` with each free filter's weights checked (one-line ValueError: last
+        axes (N, 81), leading axes being a batch's sets; finite when concrete) and, given
+        as nested lists (JSON), made one array: one pytree leaf, one compiled program."""
+        out = dict(params or {})
+        for role in ROLES:
+            if self.filter_of(role)[0] != FREE:
+                continue
+            where = "filter" if self.separate is None else f"filter.{role}"
+            side = dict(out if self.separate is None else out.get(role) or {})
+            if side.get("weights") is None:
+                raise ValueError(f"{where}: the free filter needs 'weights' (N, 81)")
+            side["weights"] = check_free_weights(side["weights"], self.samples, where)
+            if self.separate is None:
+                out = side
+            else:
+                out[role] = side
+        return out
+
     def sample_wavelengths(self, params: dict | None = None):
         """The N sample positions (nm): ``params["wavelengths"]`` if given, else
         ``linspace(380, 780, N)``. What a renderer samples at."""
@@ -160,6 +181,8 @@ class PointSampling(PointSamplingOptions, Representation):
             if wavelengths is None:
                 return jnp.asarray(linear_sampling_matrix(self.samples), dtype)
             return linear_sampling_at(wavelengths, dtype)
+        if kind == FREE:
+            return _free_matrix(self.filter_params(params, role)["weights"], self.samples, dtype)
         defaults = {} if kind == INDEXED else filter_defaults(kind)
         p = {**defaults, **self.filter_params(params, role)}
         radius = p.pop("radius")
