@@ -3,6 +3,7 @@ scipy and from jaxopt) against the thesis's grid search, all behind :func:`tune`
 :class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream) stays behind
 :mod:`._jaxopt`."""
 
+from ._free import FreeTuneResult, free_filter_mapping, tune_free
 from ._grid import THESIS_GRID, grid_axes, grid_points, grid_search
 from ._jaxopt import jaxopt_lbfgsb
 from ._objective import (
@@ -20,6 +21,7 @@ from ._scipy import scipy_lbfgsb
 from ._tune import SOLVERS, solver_options, tune
 
 __all__ = [
+    "FreeTuneResult",
     "ON_BOUND_FRACTION",
     "SOLVERS",
     "TAIL_KINDS",
@@ -42,5 +44,7 @@ __all__ = [
     "reduce_delta_e",
     "smooth_quantile",
     "tune",
+    "tune_free",
+    "free_filter_mapping",
     "validate_tail",
 ]
