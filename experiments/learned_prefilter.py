@@ -14,7 +14,7 @@ when ``../shared/datasets`` has it). Steps, PS-N (``--samples``, default 16), pr
 3. both scored on the test lights and materials, per light; plus the free filter at 3× the
    early-stopping iteration (the nearest check at or after it), to show what stopping saves.
 
-Run: ``.venv/bin/python experiments/learned_prefilter.py [--samples 16] [--max-steps 900]``.
+Run: ``.venv/bin/python experiments/learned_prefilter.py [--samples 16] [--max-steps 1500]``.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ def per_light(ev: Evaluator, params) -> np.ndarray:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--samples", type=int, default=16)
-    ap.add_argument("--max-steps", type=int, default=900)
+    ap.add_argument("--max-steps", type=int, default=1500)
     ap.add_argument("--validate-every", type=int, default=10)
     ap.add_argument("--starts", type=int, default=6)
     ap.add_argument("--smoothness", type=float, default=0.0)
