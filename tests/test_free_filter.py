@@ -140,3 +140,13 @@ def test_bad_weights_are_one_line_errors(refl, free_ev):
     with pytest.raises(ValueError, match=r"free filter's weights are its matrix"):
         PointSampling(16, filter="free", weights="integrated")
     assert sj.evaluation.delta_e_traces() == traces
+
+
+def test_batch_of_matrices_is_each_matrix(free_ev):
+    base = sj.filters.free_weights_from("lanczos", 16, {"radius": 1.5, "tau": 2.0})
+    ws = np.stack([base, 0.9 * base, base + 0.002])
+    means = np.asarray(free_ev.batch({"weights": ws}))
+    one = [float(free_ev.delta_e({"weights": w}).mean()) for w in ws]
+    np.testing.assert_allclose(means, one, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match=r"tune_free"):
+        sj.solvers.Objective(free_ev, ("radius",), {"radius": (0.5, 2.0)})

@@ -44,6 +44,7 @@ import numpy as np
 from ..evaluation import Evaluator, delta_e_from
 from ..filters import (
     FILTER_SPECS,
+    FREE,
     collect_filter_violations,
     filter_defaults,
 )
@@ -174,7 +175,14 @@ def nest_params(flat: Mapping[str, Any]) -> dict[str, Any]:
 def rep_parameters(rep) -> dict[str, float]:
     """Scalar filter parameters of a PS representation and their defaults: the shared
     filter's (``radius``, shape) or, for separate filters, ``illuminants.<name>`` and
-    ``reflectances.<name>``. Radius has no default (NaN)."""
+    ``reflectances.<name>``. Radius has no default (NaN). A free filter (``kind: free``)
+    has no scalar parameters: its matrix is tuned by :func:`~._free.tune_free`."""
+    kinds = [getattr(rep, "filter", None), *(k for k, _ in getattr(rep, "separate", None) or ())]
+    if FREE in kinds:
+        raise ValueError(
+            "a free filter's (N, 81) matrix is tuned with spectral_jax.solvers.tune_free, "
+            "not an Objective over scalar parameters"
+        )
     if getattr(rep, "separate", None) is None:
         kind = getattr(rep, "filter", None)
         if kind is None:
