@@ -14,12 +14,19 @@ when ``../shared/datasets`` has it). Steps, PS-N (``--samples``, default 16), pr
 3. both scored on the test lights and materials, per light; plus the free filter at 3× the
    early-stopping iteration (the nearest check at or after it), to show what stopping saves.
 
-Run: ``.venv/bin/python experiments/learned_prefilter.py [--samples 16] [--max-steps 1500]``.
+With ``--out DIR``: ``curve.png`` (train and validation ΔE00 against iterations, the
+stopping point marked), ``rows.png`` (the learned rows beside the Mitchell weights they
+started from) and ``learned.json`` (the split, the tuned Mitchell, the learned matrix, the
+curve and the per-light tables).
+
+Run: ``.venv/bin/python experiments/learned_prefilter.py [--samples 16] [--max-steps 1500]
+[--smoothness 0] [--rows none|penalty|sum] [--out DIR]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -54,6 +61,7 @@ def main() -> None:
     ap.add_argument("--starts", type=int, default=6)
     ap.add_argument("--smoothness", type=float, default=0.0)
     ap.add_argument("--rows", choices=("none", "penalty", "sum"), default="none")
+    ap.add_argument("--out", type=Path, default=None, help="write figures and JSON here")
     args = ap.parse_args()
     n = args.samples
     t_all = time.perf_counter()
@@ -112,6 +120,7 @@ def main() -> None:
 
     # 3. per light, per material set
     cols = ("Mitchell", "learned", f"learned @{late_it}")
+    tables = {}
     for split, lights, sets in (
         ("train", TRAIN, {"aces190": aces}),
         ("validation", VALID, {"aces190": aces}),
@@ -121,6 +130,10 @@ def main() -> None:
             kern = per_light(Evaluator(mitchell_rep, lights, refl), mp)
             free_ev = Evaluator(free_rep, lights, refl)
             free, free_late = per_light(free_ev, r.params), per_light(free_ev, late)
+            tables[f"{split} × {set_name}"] = {
+                light: dict(zip(cols, map(float, v), strict=True))
+                for light, v in zip(lights, zip(kern, free, free_late, strict=True), strict=True)
+            }
             print(f"\n{split} lights × {set_name} (PS{n}, mean ΔE00):")
             print(f"  {'light':8s} " + " ".join(f"{c:>15s}" for c in cols) + "   ratio")
             for i, light in enumerate(lights):
@@ -139,7 +152,58 @@ def main() -> None:
             if split == "test":
                 below = int(np.sum(free < kern))
                 print(f"  learned below Mitchell under {below} of {len(lights)} test lights")
+    if args.out is not None:
+        write_outputs(args.out, n, mp, w0, r, late_it, tables, vars(args))
     print(f"\nwall time {time.perf_counter() - t_all:.1f} s")
+
+
+def write_outputs(out: Path, n: int, mitchell, w0, r, late_it, tables, args) -> None:
+    """curve.png, rows.png and learned.json in ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    its = [c["iteration"] for c in r.curve]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    ax.plot(its, [c["train"] for c in r.curve], label="train (13 lights × aces190)")
+    ax.plot(its, [c["validation"] for c in r.curve], label="validation (4 lights × aces190)")
+    ax.axvline(r.best_iteration, color="k", ls="--", lw=0.8, label="early stop")
+    ax.axvline(late_it, color="grey", ls=":", lw=0.8, label="3× early stop")
+    ax.set(xlabel="L-BFGS iteration", ylabel="mean ΔE00", yscale="log", title=f"PS{n} learned")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "curve.png", dpi=120)
+    plt.close(fig)
+    lam = np.arange(380, 781, 5)
+    w = np.asarray(r.params["weights"])
+    fig, axes = plt.subplots(4, int(np.ceil(n / 4)), figsize=(12, 7), sharex=True, sharey=True)
+    for i, ax in enumerate(axes.flat):
+        if i >= n:
+            ax.axis("off")
+            continue
+        ax.plot(lam, w0[i], color="grey", lw=1, label="Mitchell (start)")
+        ax.plot(lam, w[i], color="C3", lw=1, label="learned")
+        ax.set_title(f"sample {i} ({380 + i * 400 / (n - 1):.0f} nm)", fontsize=8)
+    axes.flat[0].legend(fontsize=7)
+    fig.supxlabel("dense wavelength (nm)")
+    fig.supylabel("weight")
+    fig.tight_layout()
+    fig.savefig(out / "rows.png", dpi=110)
+    plt.close(fig)
+    doc = {
+        "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in args.items()},
+        "split": {"train": TRAIN, "validation": VALID, "test": TEST},
+        "mitchell": mitchell,
+        "best_iteration": r.best_iteration,
+        "late_iteration": late_it,
+        "iterations": r.iterations,
+        "weights": w.tolist(),
+        "curve": r.curve,
+        "tables": tables,
+    }
+    (out / "learned.json").write_text(json.dumps(doc, indent=1))
 
 
 if __name__ == "__main__":
