@@ -126,6 +126,8 @@ def test_tune_free_errors(scene, refl):
         tune_free(train, {"weights": w0}, smoothness=-1.0)
     with pytest.raises(ValueError, match=r"filter\.weights: expected shape \(16, 81\)"):
         tune_free(train, {"weights": w0[:4]})
+    with pytest.raises(ValueError, match=r"bandwidth 1 nm leaves sample 1 \(406.7 nm\)"):
+        tune_free(train, {"weights": w0}, bandwidth=1.0)
     other = sj.Evaluator(PointSampling(8, filter="free"), ["FL2"], refl[:4])
     with pytest.raises(ValueError, match=r"training representation"):
         tune_free(train, {"weights": w0}, other)

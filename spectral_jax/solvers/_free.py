@@ -102,7 +102,15 @@ def band_mask(samples: int, bandwidth: float | None) -> np.ndarray:
     if not np.isfinite(bandwidth) or bandwidth < 0:
         raise ValueError(f"tune_free: bandwidth must be a finite number ≥ 0 nm, got {bandwidth!r}")
     lam = np.linspace(WAVELENGTHS[0], WAVELENGTHS[-1], int(samples))
-    return (np.abs(WAVELENGTHS[None, :] - lam[:, None]) <= bandwidth + 1e-9).astype(float)
+    mask = np.abs(WAVELENGTHS[None, :] - lam[:, None]) <= bandwidth + 1e-9
+    empty = np.flatnonzero(~mask.any(axis=1))
+    if empty.size:
+        i = int(empty[0])
+        raise ValueError(
+            f"tune_free: bandwidth {bandwidth:g} nm leaves sample {i} ({lam[i]:.4g} nm) no "
+            "dense 5 nm node; widen it"
+        )
+    return mask.astype(float)
 
 
 def constrained(v, mask, rows: str | None):
