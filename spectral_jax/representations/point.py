@@ -40,8 +40,14 @@ from ..colorimetry import (
     sample_wavelengths,
 )
 from ..datasets import cmfs
-from ..filters import FREE, INDEXED, check_free_weights, filter_defaults, resampling_matrix
-from ..filters import free_matrix as _free_matrix
+from ..filters import (
+    FREE,
+    INDEXED,
+    check_free_weights,
+    filter_defaults,
+    free_matrix,
+    resampling_matrix,
+)
 from ..filters._resample import (
     linear_sampling_at,
     linear_sampling_matrix,
@@ -182,7 +188,7 @@ class PointSampling(PointSamplingOptions, Representation):
                 return jnp.asarray(linear_sampling_matrix(self.samples), dtype)
             return linear_sampling_at(wavelengths, dtype)
         if kind == FREE:
-            return _free_matrix(self.filter_params(params, role)["weights"], self.samples, dtype)
+            return free_matrix(self.filter_params(params, role)["weights"], self.samples, dtype)
         defaults = {} if kind == INDEXED else filter_defaults(kind)
         p = {**defaults, **self.filter_params(params, role)}
         radius = p.pop("radius")
