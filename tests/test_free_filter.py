@@ -101,6 +101,15 @@ def test_gradient_matches_finite_differences_and_one_trace(free_ev):
         fd = (float(loss(up)) - float(loss(down))) / (2 * h)
         assert abs(fd - grad[i, j]) <= 1e-6 + 1e-5 * abs(grad[i, j]), (i, j, fd, grad[i, j])
     assert np.abs(grad[[e[0] for e in entries], [e[1] for e in entries]]).max() > 1e-3
+    # through sj.evaluate (the SPEC §6 form) the same gradient
+    refl = free_ev.reflectances
+
+    def via_evaluate(w):
+        return jnp.mean(sj.evaluate("PS", 16, LIGHTS, refl, {"kind": "free", "weights": w}))
+
+    np.testing.assert_allclose(
+        np.asarray(jax.grad(via_evaluate)(jnp.asarray(w0))), grad, atol=1e-12
+    )
     # 12 new values of W, the nested-list form and a gradient elsewhere: no new trace
     loss(w0.tolist())
     jax.grad(loss)(jnp.asarray(w0) * 1.01)
