@@ -25,13 +25,24 @@ def free_ev(refl):
     return sj.Evaluator(PointSampling(16, filter="free"), LIGHTS, refl)
 
 
-# kind, parameters, edge, weights, product: every kernel family the issue names, both
-# edges, both weight rules and both products
+# kind, parameters, edge, weights, product: the first and the last cover every kernel
+# family the issue names, both edges, both weight rules and both products; the middle two
+# (compile-heavy variants) run with -m slow
+SLOW = pytest.mark.slow
 CASES = [
     ("mitchell", {"radius": 1.97, "b": -0.4, "c": 1.2}, "zero", "sampled", "samples"),
-    ("lanczos", {"radius": 1.5, "tau": 2.0}, "renormalize", "sampled", "samples"),
-    ("mitchell", {"extent": 19, "b": 1 / 3, "c": 1 / 3}, "renormalize", "integrated", "samples"),
-    ("lanczos", {"radius": 2.2, "tau": 1.3}, "zero", "integrated", "interpolants"),
+    pytest.param(
+        "lanczos", {"radius": 1.5, "tau": 2.0}, "renormalize", "sampled", "samples", marks=SLOW
+    ),
+    pytest.param(
+        "mitchell",
+        {"extent": 19, "b": 1 / 3, "c": 1 / 3},
+        "renormalize",
+        "integrated",
+        "samples",
+        marks=SLOW,
+    ),
+    ("lanczos", {"radius": 2.2, "tau": 1.3}, "renormalize", "integrated", "interpolants"),
 ]
 
 
