@@ -3,6 +3,7 @@ scipy and from jaxopt) against the thesis's grid search, all behind :func:`tune`
 :class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream) stays behind
 :mod:`._jaxopt`."""
 
+from ._free import FreeTuneResult, free_filter_mapping, tune_free
 from ._grid import (
     AUTO_FLOAT32_POINTS,
     THESIS_GRID,
@@ -30,6 +31,7 @@ from ._tune import SOLVERS, solver_options, tune
 
 __all__ = [
     "AUTO_FLOAT32_POINTS",
+    "FreeTuneResult",
     "ON_BOUND_FRACTION",
     "SOLVERS",
     "TAIL_KINDS",
@@ -55,5 +57,7 @@ __all__ = [
     "reduce_delta_e",
     "smooth_quantile",
     "tune",
+    "tune_free",
+    "free_filter_mapping",
     "validate_tail",
 ]
