@@ -33,7 +33,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _add_cache_flag(run)
-    _add_x64_flag(run)
+    _add_x64_flag(run, "; run.json and report.md record which")
     run.add_argument(
         "--limit",
         action="append",
@@ -54,7 +54,7 @@ def _parser() -> argparse.ArgumentParser:
         help="comma-separated, e.g. PS8,PS16,RS16,CS7,LIN8 (default: a wide built-in list)",
     )
     _add_cache_flag(ch)
-    _add_x64_flag(ch)
+    _add_x64_flag(ch, "")
     be = sub.add_parser(
         "bench", help="measure speed and accuracy (report.md, frontier.png, bench.json)"
     )
@@ -88,21 +88,21 @@ def _add_cache_flag(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_x64_flag(p: argparse.ArgumentParser) -> None:
+def _add_x64_flag(p: argparse.ArgumentParser, recorded: str) -> None:
+    """``--x64/--no-x64``; ``recorded`` says where the command records the choice (only
+    ``run`` writes files that do)."""
     p.add_argument(
         "--x64",
         action=argparse.BooleanOptionalAction,
         default=True,
         help="compute in float64 (default); --no-x64 computes in float32 (faster; the "
-        "measured gap is in README 'float32 accuracy'); run.json and report.md record which",
+        f"measured gap is in README 'float32 accuracy'){recorded}",
     )
 
 
 #: XLA flags the CLI adds unless ``XLA_FLAGS`` already sets them. 512-bit vectors on CPU:
-#: where AVX-512 exists (the project's 2-core Xeon) the batched evaluator runs ~10–20 %
-#: faster (PS16 Mitchell, F, K = 342, best of 15 calls, 4 alternating process pairs on
-#: 2026-12-15: float32 65–93 → 52–56 µs per set, float64 121–137 → 104–142 µs); on other
-#: CPUs LLVM keeps the widest vectors they have.
+#: where AVX-512 exists the batched evaluator runs faster with them (docs/timings.md says
+#: what measures it); on other CPUs LLVM keeps the widest vectors they have.
 CLI_XLA_FLAGS = {"xla_cpu_prefer_vector_width": "512"}
 
 
@@ -168,8 +168,12 @@ def _choose(args: argparse.Namespace) -> int:
     _setup_jax(args)
     import numpy as np
 
-    from .evaluation import cheapest_representation, resolve_illuminants, resolve_reflectances
-    from .evaluation._choose import DEFAULT_CANDIDATES
+    from .evaluation import (
+        DEFAULT_CANDIDATES,
+        cheapest_representation,
+        resolve_illuminants,
+        resolve_reflectances,
+    )
 
     skipped: list[tuple[str, str]] = []
     try:
@@ -240,7 +244,7 @@ def _run(args: argparse.Namespace) -> int:
     except (ConfigError, ValueError, OSError) as e:
         return _error(e)
     _setup_jax(args)
-    from .study import run_study
+    from .study import run_study, run_summary
 
     previous = _signals_raise_interrupt()
     try:
@@ -263,10 +267,7 @@ def _run(args: argparse.Namespace) -> int:
         return 130
     finally:
         _restore_signals(previous)
-    print(
-        f"{len(result.rows)} rows ({result.evaluated} evaluated, {result.resumed} resumed) "
-        f"→ {result.out_dir}/results.csv, report.md"
-    )
+    print(run_summary(result))
     return 0
 
 

@@ -86,9 +86,14 @@ def md():
 
 
 def test_docs_copy_of_the_tables_is_the_shared_one():
+    """Every table and section verbatim; only the introduction differs, where the shared copy
+    still gives the radius of an old extent mapping (r = e / 2; ours is r = 2.5·e/Δ_N)."""
     if not SHARED_TABLES_MD.is_file():
         pytest.skip(f"{SHARED_TABLES_MD} not present (a clean clone outside the workspace)")
-    assert TABLES_MD.read_text(encoding="utf-8") == SHARED_TABLES_MD.read_text(encoding="utf-8")
+    ours = TABLES_MD.read_text(encoding="utf-8")
+    shared = SHARED_TABLES_MD.read_text(encoding="utf-8")
+    assert ours.split("\n## ")[1:] == shared.split("\n## ")[1:]
+    assert "r = 2.5·e/Δ_N" in ours.split("\n## ")[0] and "r = e / 2" not in ours
 
 
 def _num(text: str):
@@ -231,13 +236,15 @@ def test_conclusions_reproduced_on_the_thesis_own_numbers():
     conclusion 4's "tent the best one-parameter filter", which its Table A.2 contradicts
     (box 2.424 < tent 2.598 at PS16 under F)."""
     c = check_conclusions(thesis_rows("NF") + thesis_rows("F"))
-    assert [x.status for x in c] == ["✓", "✓", "✓", "✗", "✓"]
+    # conclusion 5's solver part needs optimise rows: it holds where tested, not ✓
+    assert [x.status for x in c] == ["✓", "✓", "✓", "✗", "partly tested"]
     failing = [p for p in c[3].parts if p.ok is False]
     assert [p.claim for p in failing] == ["tent the best one-parameter filter"]
     assert "box 2.424" in failing[0].figures
     assert c[4].parts[1].ok is None  # no optimise rows: the solver part is not testable
     text = conclusions_markdown(c)
-    assert text.count("✓ reproduced") == 4 and "✗ differs" in text
+    assert text.count("✓ reproduced") == 3 and "✗ differs" in text
+    assert "5. **holds where tested (1 of 2 checks could run)**" in text
     assert "not testable in this run" in text
 
 

@@ -23,9 +23,17 @@ from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
-from ..filters import INDEXED, MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
-from ..filters._kernels import check_filter_params
-from ..filters._resample import collect_filter_violations
+from ..filters import (
+    FREE,
+    INDEXED,
+    MAX_RADIUS,
+    check_filter_params,
+    collect_filter_violations,
+    extent_to_radius,
+    filter_defaults,
+    free_params,
+    indexed_params,
+)
 from ..representations import Representation, representation
 from ._modes import WHITE_MODES
 
@@ -145,8 +153,7 @@ _delta_e = jax.jit(delta_e_program, static_argnums=(0, 1))
 
 
 #: XLA options of :meth:`Evaluator.delta_e_once` (CPU): LLVM optimisation level 0 compiles
-#: PS16 Mitchell's single-set program in 0.73 s instead of 1.21 s and runs it in 1.25 ms
-#: instead of 0.47 (2-core CPU, F, 342 reflectances): the better trade for a program asked a
+#: the single-set program faster and runs it slower: the better trade for a program asked a
 #: handful of times (a float32 sweep's float64 re-evaluations, a group of one set).
 ONCE_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
 
@@ -284,6 +291,8 @@ def split_filter(filter: Mapping | None, samples: int | None = None) -> tuple[st
     if not isinstance(filter, Mapping) or "kind" not in filter:
         raise ValueError(f"filter must be None or a mapping with a 'kind' key, got {filter!r}")
     kind = filter["kind"]
+    if kind == FREE:  # the (N, 81) matrix itself (SPEC §4)
+        return FREE, free_params(filter, samples)
     defaults = filter_defaults(kind)
     params = {k: v for k, v in filter.items() if k != "kind"}
     if "extent" in params:
@@ -352,13 +361,15 @@ def resolve_filter(filter: Mapping | None, *args) -> tuple[dict, dict]:
       side is None) → ``{"separate": ((kind1, w1), (kind2, w2))}`` and params
       ``{"illuminants": p1, "reflectances": p2}``.
     """
-    from ..filters._integrated import WEIGHT_MODES
+    from ..filters import WEIGHT_MODES
 
     def one(f, where):
         if f is None:
             return (None, "sampled"), {}
         if not isinstance(f, Mapping):
             raise ValueError(f"{where} must be None or a filter mapping, got {f!r}")
+        if f.get("kind") == FREE:  # its "weights" is the matrix, not a weight mode
+            return (FREE, "sampled"), free_params(f, *args[:1], where=where)
         weights = f.get("weights", "sampled")
         if weights not in WEIGHT_MODES:
             raise ValueError(
@@ -551,6 +562,9 @@ class Evaluator(eqx.Module):
         compiled program."""
         dtype = jnp.result_type(self.reflectances.dtype, jnp.float32)
         params = dict(params)
+        checked = getattr(self.rep, "checked_params", None)
+        if checked is not None:  # e.g. a free filter's (N, 81) weights
+            params = checked(params)
         if self.padded and "wavelengths" in params:
             raise ValueError("an Evaluator with pad_samples=True takes no 'wavelengths'")
         indexed = getattr(self.core_rep, "filter", None) == INDEXED
@@ -577,7 +591,7 @@ class Evaluator(eqx.Module):
 
     def delta_e_once(self, params: Mapping | None = None):
         """:meth:`delta_e` from a program compiled for a few calls (:data:`ONCE_COMPILER_OPTIONS`
-        on CPU: ~40 % less compile time, ~2.5× the run time), shared across threads; equal
+        on CPU: less compile time, more run time), shared across threads; equal
         to :meth:`delta_e` to ~1e-15 relative in float64 (another compilation of the same
         arithmetic). Traced parameters go to :meth:`delta_e`."""
         from .._compiled import compiled

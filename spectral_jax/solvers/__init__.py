@@ -3,11 +3,21 @@ scipy and from jaxopt) against the thesis's grid search, all behind :func:`tune`
 :class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream) stays behind
 :mod:`._jaxopt`."""
 
-from ._grid import THESIS_GRID, grid_axes, grid_points, grid_search
+from ._free import FreeTuneResult, free_filter_mapping, tune_free
+from ._grid import (
+    AUTO_FLOAT32_POINTS,
+    THESIS_GRID,
+    grid_axes,
+    grid_in_bounds,
+    grid_points,
+    grid_search,
+    sweep_objective,
+)
 from ._jaxopt import jaxopt_lbfgsb
 from ._objective import (
     TAIL_KINDS,
     Objective,
+    default_bounds,
     logits_from_warp,
     lse_tail,
     objective_traces,
@@ -22,6 +32,8 @@ from ._scipy import scipy_lbfgsb
 from ._tune import SOLVERS, solver_options, tune
 
 __all__ = [
+    "AUTO_FLOAT32_POINTS",
+    "FreeTuneResult",
     "ON_BOUND_FRACTION",
     "SOLVERS",
     "TAIL_KINDS",
@@ -29,21 +41,26 @@ __all__ = [
     "Objective",
     "TuneResult",
     "grid_axes",
+    "grid_in_bounds",
     "grid_points",
     "grid_search",
     "halton",
     "jaxopt_lbfgsb",
     "lse_tail",
     "make_starts",
+    "default_bounds",
     "objective_traces",
     "on_bound",
     "optimistix_bfgs",
     "optimistix_lbfgs",
     "scipy_lbfgsb",
     "solver_options",
+    "sweep_objective",
     "reduce_delta_e",
     "smooth_quantile",
     "tune",
+    "tune_free",
+    "free_filter_mapping",
     "validate_tail",
     "logits_from_warp",
     "warp_from_logits",

@@ -41,10 +41,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..evaluation import Evaluator, delta_e_from
+from .._compiled import compiled
+from ..evaluation import Evaluator, check_wavelengths, delta_e_from
 from ..filters import (
     FILTER_SPECS,
+    FREE,
     collect_filter_violations,
+    default_radius_bounds,
     filter_defaults,
 )
 
@@ -54,6 +57,19 @@ POSITIVE_PARAMETERS = (
     "radius",
     *(n for s in FILTER_SPECS.values() for n, (lo, _) in s.domain.items() if lo > 0),
 )
+
+
+def default_bounds(rep, name: str) -> tuple[float, float] | None:
+    """The registry's tuning box of parameter ``name`` of PS representation ``rep``: a
+    radius's :func:`~spectral_jax.filters.default_radius_bounds` at its N, a shape
+    parameter's ``FILTER_SPECS[kind].bounds`` (``illuminants.b`` is the illuminant filter's
+    ``b``); None where the registry has none (learned wavelengths)."""
+    role, _, param = name.rpartition(".")
+    if param == "radius":
+        return default_radius_bounds(rep.samples)
+    kind = rep.filter_of(role)[0] if role else getattr(rep, "filter", None)
+    box = FILTER_SPECS[kind].bounds.get(param) if kind in FILTER_SPECS else None
+    return None if box is None else (float(box[0]), float(box[1]))
 
 
 def objective_traces() -> int:
@@ -198,7 +214,14 @@ def nest_params(flat: Mapping[str, Any]) -> dict[str, Any]:
 def rep_parameters(rep) -> dict[str, float]:
     """Scalar filter parameters of a PS representation and their defaults: the shared
     filter's (``radius``, shape) or, for separate filters, ``illuminants.<name>`` and
-    ``reflectances.<name>``. Radius has no default (NaN)."""
+    ``reflectances.<name>``. Radius has no default (NaN). A free filter (``kind: free``)
+    has no scalar parameters: its matrix is tuned by :func:`~._free.tune_free`."""
+    kinds = [getattr(rep, "filter", None), *(k for k, _ in getattr(rep, "separate", None) or ())]
+    if FREE in kinds:
+        raise ValueError(
+            "a free filter's (N, 81) matrix is tuned with spectral_jax.solvers.tune_free, "
+            "not an Objective over scalar parameters"
+        )
     if getattr(rep, "separate", None) is None:
         kind = getattr(rep, "filter", None)
         if kind is None:
@@ -294,14 +317,16 @@ def _programs(static):
 class Objective:
     """ΔE00 objective of a filtered PS-N evaluator over the free parameters ``free``.
 
-    ``bounds[name] = (lo, hi)`` for every free parameter (lo < hi, finite); ``fixed`` gives
+    ``bounds[name] = (lo, hi)`` for the free parameters (lo < hi, finite); a free parameter
+    without bounds takes the registry's tuning box (:func:`default_bounds`: the radius's
+    per-N default, a shape parameter's ``FILTER_SPECS`` bounds); ``fixed`` gives
     values for the other parameters of the kind (missing shape parameters take the kind's
     defaults; ``radius`` must be free or fixed). ``tail``: see the module docstring.
     """
 
     evaluator: Evaluator
     free: Sequence[str]
-    bounds: Mapping[str, Sequence[float]]
+    bounds: Mapping[str, Sequence[float]] | None = None
     fixed: Mapping[str, float] = dataclasses.field(default_factory=dict)
     tail: Mapping | None = None
     counts: dict = dataclasses.field(default_factory=lambda: {"value": 0, "gradient": 0})
@@ -350,10 +375,18 @@ class Objective:
         for key in (k for k in defaults if k.endswith("radius")):
             if key not in self.free and key not in self.fixed:
                 raise ValueError(f"Objective: {key!r} must be free or fixed")
+        given = dict(self.bounds or {})
+        for name in self.free:
+            if name not in given and (box := default_bounds(rep, name)) is not None:
+                given[name] = box
+        self.bounds = given
         lo, hi, coords = [], [], []
         for name in self.free:
             if name not in self.bounds:
-                raise ValueError(f"Objective: no bounds for free parameter {name!r}")
+                raise ValueError(
+                    f"Objective: no bounds for free parameter {name!r} (the registry has no "
+                    f"default for it: pass bounds={{{name!r}: (lo, hi)}})"
+                )
             a, b = (float(x) for x in self.bounds[name])
             if not (np.isfinite(a) and np.isfinite(b) and a < b):
                 raise ValueError(f"Objective: bounds of {name!r} must be finite with lo < hi")
@@ -385,8 +418,8 @@ class Objective:
         ev = self.evaluator
         # The value and value-and-gradient programs specialise on the kind (ev.rep, not the
         # kind-as-data ev.core_rep): with every kernel as a lax.switch branch, forward and
-        # backward, the value-and-gradient program compiled in 3.8 s instead of 2.5 s
-        # (PS16 Mitchell, 2-core CPU) — what a first tune waits for. Objectives of one kind
+        # backward, the value-and-gradient program would compile markedly longer — what a
+        # first tune waits for. Objectives of one kind
         # and shapes share them; batches (grid, screening) still run through the
         # evaluator's kind-as-data program (value_batch).
         self.static = (ev.rep, ev.white, self.free, tuple(self.fixed), _tail_key(self.tail))
@@ -399,8 +432,6 @@ class Objective:
         if self.wavelengths is not None:
             if set(self.free) & set(WAVELENGTH_NAMES):
                 raise ValueError("Objective: wavelengths are either learned or fixed, not both")
-            from ..evaluation import check_wavelengths
-
             w = np.asarray(check_wavelengths(self.wavelengths, rep.samples), float)
             self.wavelengths = tuple(float(x) for x in w)
             self.data["wavelengths"] = jnp.asarray(w)
@@ -444,12 +475,10 @@ class Objective:
 
     def _vg_executable(self, theta):
         """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
-        from ._result import compiled
-
-        # full LLVM optimisation: solvers call it hundreds of times (1.3 against 3.1 ms a
-        # call at level 0). XLA:CPU's older loop emitters instead of its fusion emitters:
-        # 1.6 against 1.9 s to compile, the same 1.25–1.3 ms a call (PS16 Mitchell, 2-core
-        # CPU); the batched sweep programs keep the fusion emitters (they run 7–30 % faster)
+        # full LLVM optimisation: solvers call it hundreds of times, so its run time is what
+        # counts. XLA:CPU's older loop emitters instead of its fusion emitters: quicker to
+        # compile at the same cost a call; the batched sweep programs keep the fusion
+        # emitters (they run faster with them)
         options = VG_OPTIONS if jax.default_backend() == "cpu" else {}
         return compiled(
             ("value_and_grad", self.static), self._vg_jit, theta, self.data, options=options

@@ -12,13 +12,22 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import csv
+import hashlib
 import io
 import json
 import os
+import re
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
+
+import orjson
+
+#: The painter (:class:`~._painter.Painter`) that :func:`save_png` and :func:`write_csv`
+#: hand their work to (None: write in-process); set by :func:`~._painter.painting`.
+PAINTER: contextvars.ContextVar[Any] = contextvars.ContextVar("spectral_jax_painter", default=None)
+
 
 #: Called with every path about to be written (set by the runner to its manifest's
 #: ``claim``, which refuses to replace a file the run directory's manifest does not list).
@@ -82,8 +91,6 @@ def save_png(fig, path: str | Path, dpi: int = 110) -> Path:
     by the painter's worker process (wait for it before relying on the file)."""
     import matplotlib.pyplot as plt
 
-    from ._painter import PAINTER
-
     painter = PAINTER.get()
     if painter is not None:
         _guard(Path(path))
@@ -98,13 +105,12 @@ def save_png(fig, path: str | Path, dpi: int = 110) -> Path:
 def write_csv(path: str | Path, rows: list, columns: Sequence[str]) -> Path:
     """:func:`csv_text` written atomically to ``path``; inside :func:`~._painter.painting`
     the path is claimed here and the text formatted and written by a worker process (a
-    sweep's 10⁵ rows: ~1.5 s that the run spends on its JSON and report meanwhile)."""
-    from ._painter import PAINTER, write_text_file
-
+    sweep's many rows take a while to format, time the run spends on its JSON and report
+    meanwhile)."""
     painter = PAINTER.get()
     if painter is not None:
         _guard(Path(path))
-        if painter.submit_call(write_text_file, (str(path), csv_text, rows, columns), path):
+        if painter.submit_text(path, csv_text, rows, columns):
             return Path(path)
     atomic_write_text(path, csv_text(rows, columns))
     return Path(path)
@@ -114,9 +120,6 @@ def safe_file_stem(text: str, max_len: int = 60) -> str:
     """A file-name-safe stem for a label: ``[A-Za-z0-9_.-]`` kept, the rest ``_``; when that
     changes the text or it is longer than ``max_len``, a hash of the label is appended (so two
     labels never share a file), and the whole stays under ``max_len + 9`` characters."""
-    import hashlib
-    import re
-
     slug = re.sub(r"[^A-Za-z0-9_.+-]+", "_", text).strip("._") or "label"
     if slug == text and len(slug) <= max_len:
         return slug
@@ -163,14 +166,12 @@ def json_lines(
 ) -> bytes:
     """Each record as one compact JSON text, joined by ``sep`` (UTF-8).
 
-    orjson (8× faster than the standard library on a sweep's 10⁵ rows), except for a record
+    orjson (much faster than the standard library on a sweep's many rows), except for a record
     that it refuses (a numpy float or array, an integer beyond 64 bits) or that holds a NaN
     or an infinity, which orjson writes as ``null``: that record takes the standard
     encoder's ``NaN``/``Infinity``, which every reader here parses back. Only a record whose
     orjson text holds ``null`` is scanned for such values; ``finite=True``: the caller has
     checked that none is (numpy over its columns), and no record is scanned."""
-    import orjson
-
     dumps, opts, error = orjson.dumps, orjson.OPT_NON_STR_KEYS, orjson.JSONEncodeError
 
     def line(r: Mapping[str, Any]) -> bytes:
