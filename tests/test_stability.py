@@ -35,7 +35,7 @@ from spectral_jax.evaluation import Prepared, delta_e_from
 from spectral_jax.evaluation._evaluate import _scaled_product_xyz
 from spectral_jax.filters import FILTER_KERNELS
 from spectral_jax.representations import representation
-from spectral_jax.representations.point import _reconstruction_xyz
+from spectral_jax.representations.point import reconstruction_xyz
 
 MAX_R = float(DEFAULT_LIMITS["max_radius"])
 RADII = (1e-6, 0.01, 0.5, 12.0, MAX_R)
@@ -88,10 +88,10 @@ def _support_ok(kind, n, col):
     """Mirror of the resampling matrix's support rule for many cases (traceable): every
     target sample's kernel reaches a dense node and does not cancel."""
     from spectral_jax.filters import kernel
-    from spectral_jax.filters._resample import _offsets, support_thresholds
+    from spectral_jax.filters._resample import kernel_offsets, support_thresholds
 
     def one(c):
-        x, _ = _offsets(n, MAX_R)
+        x, _ = kernel_offsets(n, MAX_R)
         radius = c.pop("radius")
         k = kernel(kind, jnp.asarray(x, radius.dtype), radius, **c)
         probe = jnp.linspace(-1.0, 1.0, 65, dtype=radius.dtype) * radius
@@ -142,7 +142,7 @@ def _matrix_run(dtype_name: str, ns=NS):
         g: {k: jnp.asarray([p[k] for p in valid[g]], dtype) for k in valid[g][0]} for g in groups
     }
     w_pad = {
-        n: jnp.zeros((81, 3), dtype).at[:n].set(jnp.asarray(_reconstruction_xyz(n), dtype))
+        n: jnp.zeros((81, 3), dtype).at[:n].set(jnp.asarray(reconstruction_xyz(n), dtype))
         for n in ns
     }
 
@@ -245,7 +245,7 @@ def test_padded_pipeline_equals_evaluator():
     ):
         rep = representation("PS", n, filter=kind)
         m = jnp.zeros((81, 81)).at[:n].set(rep.sampling_matrix(p, jnp.float64))
-        w = jnp.zeros((81, 3)).at[:n].set(jnp.asarray(_reconstruction_xyz(n)))
+        w = jnp.zeros((81, 3)).at[:n].set(jnp.asarray(reconstruction_xyz(n)))
         got = jax.jit(_delta_e_from_matrix)(m, w, illum, refl)
         want = sj.Evaluator(rep, illum, refl).delta_e(p)
         np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=1e-10, atol=1e-12)
@@ -334,3 +334,61 @@ def test_random_spectra_finite_nonnegative(refl):
     d = np.asarray(de(jnp.asarray(refl)))
     assert np.all(np.isfinite(d)) and np.all(d >= 0)
     assert np.all(np.isfinite(np.asarray(grad(jnp.asarray(refl)))))
+
+
+# -- the reflectance-only methods (issue 23): MESE and SIGMOID, lights dense ---------------
+#: zeros, ones, constant ½, a 0→1 step at 580 nm, a narrow band (one node at 580 nm), and
+#: values outside [0, 1] (MESE clips them; SIGMOID cannot reach them and keeps a residual)
+NEW_SPECTRA = ("zeros", "ones", "0.5", "step", "band", "-0.5", "5.0")
+NEW_METHODS = (("MESE", 1), ("MESE", 4), ("MESE", 16), ("SIGMOID", 3))
+
+
+def _new_spectra():
+    refl = np.zeros((len(NEW_SPECTRA), 81))
+    refl[1] = 1.0
+    refl[2] = 0.5
+    refl[3, 40:] = 1.0
+    refl[4, 40] = 1.0
+    refl[5] = -0.5
+    refl[6] = 5.0
+    return refl
+
+
+@functools.partial(jax.jit, static_argnames=("method", "n", "dtype"))
+def _new_method_values_and_grads(illum, refl, warp, method, n, dtype):
+    """ΔE (I, K) and the gradients of the mean ΔE w.r.t. the reflectances and the MESE
+    warp, through ``sj.evaluate`` with lights dense."""
+
+    def f(refl, warp):
+        extra = {"warp": warp} if method == "MESE" else {}
+        de = sj.evaluate(method, n, illum, refl, dtype=dtype, lights="dense", **extra)
+        return jnp.mean(de), de
+
+    (_, de), grads = jax.value_and_grad(f, argnums=(0, 1), has_aux=True)(refl, warp)
+    return de, grads
+
+
+#: float32 (the harder case) for the largest MESE and SIGMOID in the default run; the
+#: rest of the matrix (float64, MESE-1 and MESE-4) is compile-heavy: slow
+NEW_CASES = [
+    pytest.param(dt, m, n, marks=() if (dt == "float32" and n in (3, 16)) else pytest.mark.slow)
+    for dt in ("float32", "float64")
+    for m, n in NEW_METHODS
+]
+
+
+@pytest.mark.parametrize(("dtype_name", "method", "n"), NEW_CASES)
+def test_mese_sigmoid_values_and_gradients_finite(dtype_name, method, n):
+    illum, _ = _spectra()
+    refl = _new_spectra()
+    warp = np.pi * (np.linspace(380, 780, 9) - 380) / 400 - np.pi
+    dt = np.dtype(dtype_name)
+    de, (g_refl, g_warp) = _new_method_values_and_grads(
+        illum.astype(dt), refl.astype(dt), warp.astype(dt), method, n, dtype_name
+    )
+    for name, x in (("ΔE", de), ("dΔE/dR", g_refl), ("dΔE/dwarp", g_warp)):
+        bad = ~np.isfinite(np.asarray(x))
+        assert not bad.any(), f"{method}{n} {dtype_name}: non-finite {name} {np.argwhere(bad)}"
+    if method == "MESE":
+        # g ≡ 0 and g ≡ 1 are reproduced exactly (the degenerate moments' constant)
+        np.testing.assert_allclose(np.asarray(de)[:, :2], 0.0, atol=1e-3)

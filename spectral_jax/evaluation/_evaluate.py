@@ -9,6 +9,7 @@ many parameter sets with ``vmap`` inside ``lax.map`` over fixed-size chunks (bou
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
@@ -23,9 +24,17 @@ from ..colorimetry import ciede2000, reference_xyz, xyz_to_lab
 from ..datasets import illuminant as _illuminant
 from ..datasets import reflectances as _reflectances
 from ..datasets import spectra_from_colour
-from ..filters import INDEXED, MAX_RADIUS, extent_to_radius, filter_defaults, indexed_params
-from ..filters._kernels import check_filter_params
-from ..filters._resample import collect_filter_violations
+from ..filters import (
+    FREE,
+    INDEXED,
+    MAX_RADIUS,
+    check_filter_params,
+    collect_filter_violations,
+    extent_to_radius,
+    filter_defaults,
+    free_params,
+    indexed_params,
+)
 from ..representations import Representation, representation
 from ._modes import WHITE_MODES
 
@@ -34,6 +43,8 @@ _INT = jnp.int32
 
 #: Methods whose colour is a bilinear form of two coefficient arrays (illuminant, reflectance).
 _BILINEAR = ("PS", "RS", "LIN")
+#: Methods whose stored values are linear in the spectrum (a scale passes through encode).
+_LINEAR = ("PS", "RS", "LIN")
 
 
 def _row_scale(r):
@@ -69,7 +80,30 @@ def _folded_product_xyz(rep: Representation, ks, refl, params, state):
     return jnp.moveaxis(sigma[None, None, :, 0] * xyz, 0, -1)
 
 
+def _dense_lights_lab(rep: Representation, white: str, params, illum, refl, white_ref, k, state):
+    """Test Lab (I, K, 3) with the lights kept dense (SPEC §3, ``lights: dense``): only the
+    reflectances go through ``rep``; the colour is k·Σ S·R̂·x̄ȳz̄ (PS ``interpolants``: the
+    exact integral). A linear method runs on R/σ (σ = max|R| per reflectance, gradient-free)
+    and scales back, as the sampled path does, so float32 does not overflow early."""
+    state = rep.bind(params, state)
+    ks = k[:, None] * illum
+    if rep.method in _LINEAR:
+        sigma = _row_scale(refl)
+        r = rep.encode_reflectances(refl / sigma, params, state)
+        xyz = sigma[None, :, :] * rep.dense_light_xyz(ks, r, state)
+    else:
+        xyz = rep.dense_light_xyz(ks, rep.encode_reflectances(refl, params, state), state)
+    if white == "represented":
+        ones = rep.encode_reflectances(jnp.ones_like(illum[:1]), params, state)
+        w = rep.dense_light_xyz(ks, ones, state)[:, 0]
+    else:
+        w = white_ref
+    return xyz_to_lab(xyz, w[:, None, :])
+
+
 def _test_lab(rep: Representation, white: str, params, illum, refl, white_ref, k, state):
+    if getattr(rep, "lights", "sampled") == "dense":
+        return _dense_lights_lab(rep, white, params, illum, refl, white_ref, k, state)
     state = rep.bind(params, state)
     s = rep.encode_illuminants(illum, params, state)
     xyz = None
@@ -120,8 +154,7 @@ _delta_e = jax.jit(delta_e_program, static_argnums=(0, 1))
 
 
 #: XLA options of :meth:`Evaluator.delta_e_once` (CPU): LLVM optimisation level 0 compiles
-#: PS16 Mitchell's single-set program in 0.73 s instead of 1.21 s and runs it in 1.25 ms
-#: instead of 0.47 (2-core CPU, F, 342 reflectances): the better trade for a program asked a
+#: the single-set program faster and runs it slower: the better trade for a program asked a
 #: handful of times (a float32 sweep's float64 re-evaluations, a group of one set).
 ONCE_COMPILER_OPTIONS: dict[str, object] = {"xla_backend_optimization_level": 0}
 
@@ -320,6 +353,8 @@ def split_filter(filter: Mapping | None, samples: int | None = None) -> tuple[st
     if not isinstance(filter, Mapping) or "kind" not in filter:
         raise ValueError(f"filter must be None or a mapping with a 'kind' key, got {filter!r}")
     kind = filter["kind"]
+    if kind == FREE:  # the (N, 81) matrix itself (SPEC §4)
+        return FREE, free_params(filter, samples)
     defaults = filter_defaults(kind)
     params = {k: v for k, v in filter.items() if k != "kind"}
     if "extent" in params:
@@ -388,13 +423,15 @@ def resolve_filter(filter: Mapping | None, *args) -> tuple[dict, dict]:
       side is None) → ``{"separate": ((kind1, w1), (kind2, w2))}`` and params
       ``{"illuminants": p1, "reflectances": p2}``.
     """
-    from ..filters._integrated import WEIGHT_MODES
+    from ..filters import WEIGHT_MODES
 
     def one(f, where):
         if f is None:
             return (None, "sampled"), {}
         if not isinstance(f, Mapping):
             raise ValueError(f"{where} must be None or a filter mapping, got {f!r}")
+        if f.get("kind") == FREE:  # its "weights" is the matrix, not a weight mode
+            return (FREE, "sampled"), free_params(f, *args[:1], where=where)
         weights = f.get("weights", "sampled")
         if weights not in WEIGHT_MODES:
             raise ValueError(
@@ -442,6 +479,31 @@ def check_wavelengths(wavelengths, samples: int):
     return w
 
 
+def check_warp(warp):
+    """MESE's warp: 9 knot phases, φ(380) = −π, φ(780) = 0, strictly increasing (concrete
+    values are checked; traced ones pass). Returns the array."""
+    w = jnp.asarray(warp)
+    if w.ndim != 1 or w.shape[0] != 9:
+        raise ValueError(
+            f"warp: expected 9 knot phases (380, 430, …, 780 nm), got shape {tuple(w.shape)}"
+        )
+    if _is_concrete(w):
+        a = np.asarray(w, dtype=float)
+        if not np.all(np.isfinite(a)):
+            raise ValueError("warp: contains NaN or inf")
+        if abs(a[0] + np.pi) > 1e-6 or abs(a[-1]) > 1e-6:
+            raise ValueError(
+                f"warp: must run from -pi at 380 nm to 0 at 780 nm, got {a[0]:g}…{a[-1]:g}"
+            )
+        bad = np.flatnonzero(np.diff(a) <= 0)
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(
+                f"warp: must be strictly increasing; knot {i + 1} ({a[i + 1]:g}) follows {a[i]:g}"
+            )
+    return w
+
+
 def core_representation(rep: Representation, pad_samples: bool = False) -> Representation:
     """What an Evaluator of ``rep`` compiles: ``rep`` with a shared, sampled filter's kind
     made data (``with_kind_as_data``), and with ``pad_samples`` PS-N as its sample bucket's
@@ -468,6 +530,7 @@ class Evaluator(eqx.Module):
     sample bucket's program (``PointSampling.with_samples_as_data``: PS4…PS16 share one),
     its ΔE equal to its own to rounding (≤ ~1e-12 in float64: the kernel sums run in another
     order); it takes no ``wavelengths``.
+    ``lights``: None keeps ``rep``'s own; ``"sampled"``/``"dense"`` replaces it (SPEC §3).
 
     An ``equinox.Module``: a frozen pytree whose leaves are the prepared arrays
     (:attr:`arrays`) and whose static part is the representation, the white convention, the
@@ -496,7 +559,13 @@ class Evaluator(eqx.Module):
         dtype: str | None = None,
         devices: int | None = None,
         pad_samples: bool = False,
+        lights: str | None = None,
     ):
+        if lights is not None and lights != getattr(rep, "lights", None):
+            try:
+                rep = dataclasses.replace(rep, lights=lights)
+            except TypeError:
+                raise ValueError(f"{rep.method}: takes no lights option") from None
         if white not in WHITE_MODES:
             raise ValueError(f"unknown white {white!r}; valid: {', '.join(WHITE_MODES)}")
         dtype = None if dtype is None else compute_dtype(dtype)  # None: keep the inputs'
@@ -555,6 +624,9 @@ class Evaluator(eqx.Module):
         compiled program."""
         dtype = jnp.result_type(self.reflectances.dtype, jnp.float32)
         params = dict(params)
+        checked = getattr(self.rep, "checked_params", None)
+        if checked is not None:  # e.g. a free filter's (N, 81) weights
+            params = checked(params)
         if self.padded and "wavelengths" in params:
             raise ValueError("an Evaluator with pad_samples=True takes no 'wavelengths'")
         indexed = getattr(self.core_rep, "filter", None) == INDEXED
@@ -581,7 +653,7 @@ class Evaluator(eqx.Module):
 
     def delta_e_once(self, params: Mapping | None = None):
         """:meth:`delta_e` from a program compiled for a few calls (:data:`ONCE_COMPILER_OPTIONS`
-        on CPU: ~40 % less compile time, ~2.5× the run time), shared across threads; equal
+        on CPU: less compile time, more run time), shared across threads; equal
         to :meth:`delta_e` to ~1e-15 relative in float64 (another compilation of the same
         arithmetic). Traced parameters go to :meth:`delta_e`."""
         from .._compiled import compiled
@@ -765,6 +837,8 @@ def evaluate(
     product: str = "samples",
     wavelengths=None,
     dtype: str | None = None,
+    lights: str | None = None,
+    warp=None,
     **options,
 ):
     """ΔE00 (len(illuminants), K) of ``method``-``samples`` against the dense reference.
@@ -779,6 +853,11 @@ def evaluate(
     ``filter`` may carry ``"weights": "integrated"`` or be ``{"illuminants": F1,
     "reflectances": F2}`` (separate filters, SPEC §4); ``wavelengths`` (N,) places the PS
     samples (strictly increasing in [380, 780] nm; traced values allowed).
+
+    ``lights``: ``"sampled"`` (the thesis: lights go through the method too) or
+    ``"dense"`` (lights stay on the 5 nm grid, only the reflectances are represented; SPEC
+    §3); ``None`` is the method's default (``"sampled"``; MESE and SIGMOID: ``"dense"``).
+    ``warp`` (9,): MESE's phases at the knots 380, 430, …, 780 nm (traced; default linear).
 
     Precision: the Python API computes in JAX's default float — float32 unless the program
     enabled x64 (``jax.config.update("jax_enable_x64", True)``), while the CLI runs in
@@ -798,6 +877,12 @@ def evaluate(
             raise ValueError(f"a filter applies to point sampling (PS) only, not {method!r}")
         if product != "samples":
             raise ValueError(f"product {product!r} applies to point sampling (PS) only")
+    if lights is not None:
+        options = {**options, "lights": lights}
+    if warp is not None:
+        if str(method).upper() != "MESE":
+            raise ValueError(f"warp applies to MESE only, not {method!r}")
+        params = {**params, "warp": check_warp(warp)}
     rep = representation(method, samples, **options)
     _, illum = resolve_illuminants(illuminants)
     _, refl = resolve_reflectances(reflectances)

@@ -165,15 +165,27 @@ def kernel_hamming(x, r):
 # -- the registry ------------------------------------------------------------------------
 # Every fact about a filter kind lives in :mod:`._spec` (jax-free); re-exported here.
 
+#: kind → its kernel function: the registry's ``function`` names one function of this module
+#: (a name the registry gives that is not defined here fails at import).
+_FUNCTIONS: dict[str, Callable[..., Any]] = {
+    k: globals()[s.function] for k, s in FILTER_SPECS.items()
+}
+
+#: kind → what its resampling weights normalise (the registry's ``weight_function``, else
+#: the kernel itself).
+_WEIGHT_FUNCTIONS: dict[str, Callable[..., Any]] = {
+    k: globals()[s.weight_function or s.function] for k, s in FILTER_SPECS.items()
+}
+
 #: kind → (kernel, default shape parameters): a view of the registry.
 FILTER_KERNELS: dict[str, tuple[Callable[..., Any], dict[str, float]]] = {
-    k: (s.fn, dict(s.defaults)) for k, s in FILTER_SPECS.items()
+    k: (_FUNCTIONS[k], dict(s.defaults)) for k, s in FILTER_SPECS.items()
 }
 
 
 def _entry(kind: str):
     spec = filter_spec(kind)
-    return spec.fn, spec.defaults
+    return FILTER_KERNELS[kind][0], spec.defaults
 
 
 def kernel(kind: str, x, radius, **params):
@@ -255,18 +267,18 @@ def named_params(index: int, shape) -> tuple[str, dict[str, float]]:
     return kind, {n: float(values[j]) for j, n in enumerate(FILTER_SPECS[kind].defaults)}
 
 
-def _branch(spec: KernelSpec, weights: bool = False):
+def _branch(kind: str, spec: KernelSpec, weights: bool = False):
     names = tuple(spec.defaults)
+    fn = (_WEIGHT_FUNCTIONS if weights else _FUNCTIONS)[kind]
 
     def call(x, r, shape):
-        fn = spec.weight_fn if weights else spec.fn
         return fn(x, r, **{n: shape[j] for j, n in enumerate(names)})
 
     return call
 
 
-_BRANCHES = tuple(_branch(s) for s in FILTER_SPECS.values())
-_WEIGHT_BRANCHES = tuple(_branch(s, weights=True) for s in FILTER_SPECS.values())
+_BRANCHES = tuple(_branch(k, s) for k, s in FILTER_SPECS.items())
+_WEIGHT_BRANCHES = tuple(_branch(k, s, weights=True) for k, s in FILTER_SPECS.items())
 
 
 def weight_kernel(kind: str, x, radius, **params):
@@ -280,7 +292,8 @@ def weight_kernel(kind: str, x, radius, **params):
             f"filter {kind!r} takes parameters {sorted(spec.defaults) or 'none'} besides "
             f"radius; got unknown {sorted(unknown)}"
         )
-    return spec.weight_fn(jnp.asarray(x), jnp.asarray(radius), **{**spec.defaults, **params})
+    fn = _WEIGHT_FUNCTIONS[kind]
+    return fn(jnp.asarray(x), jnp.asarray(radius), **{**spec.defaults, **params})
 
 
 def weight_kernel_indexed(index, x, radius, shape):

@@ -5,7 +5,7 @@ domains, tuning bounds, thesis grids, continuity) and of the grid facts of SPEC 
 config needs (edge and weight modes, :data:`MAX_RADIUS`, the extent ↔ radius map, the
 smallest usable radius). It imports NumPy only, so validating a study config (and
 answering a misspelt key) does not pay for importing JAX; :class:`KernelSpec` names its
-kernel function, which :attr:`KernelSpec.fn` imports from :mod:`._kernels` on first use.
+kernel function, which :mod:`._kernels` (JAX) binds when it is imported.
 """
 
 from __future__ import annotations
@@ -13,8 +13,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import sys
-from collections.abc import Callable, Mapping
-from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -59,7 +58,7 @@ class KernelSpec:
         parameters alone, so the normalised weights are the same) whose parameter
         derivatives do not cancel in the weights' quotient rule; None: the kernel itself.
         The Gaussian's kernel is ≈ α·(r² − x²) at small α: normalising it divides two
-        numbers ~1/α apart in d/dα, which float32 cannot (−0.49 for −1.83 at α = 1e-6).
+        numbers ~1/α apart in d/dα, which float32 cannot resolve at small α.
     """
 
     function: str
@@ -70,21 +69,6 @@ class KernelSpec:
     continuous: bool
     polynomial: bool = False
     weight_function: str | None = None
-
-    @functools.cached_property
-    def fn(self) -> Callable[..., Any]:
-        """The kernel function (imports :mod:`._kernels`, and so JAX, on first use)."""
-        import importlib
-
-        return getattr(importlib.import_module(f"{__package__}._kernels"), self.function)
-
-    @functools.cached_property
-    def weight_fn(self) -> Callable[..., Any]:
-        """The function the resampling weights normalise (:attr:`weight_function`)."""
-        import importlib
-
-        name = self.weight_function or self.function
-        return getattr(importlib.import_module(f"{__package__}._kernels"), name)
 
 
 _BC_DOMAIN = (-SHAPE_CAP, SHAPE_CAP)
@@ -147,6 +131,9 @@ THESIS_GRID: dict[str, tuple[float, float, float]] = {
 }
 #: Pseudo-kind of a filter whose kind is data (see :mod:`._kernels`).
 INDEXED = "indexed"
+#: Kind of the free-form prefilter: the (N, 81) weight matrix itself is the parameter
+#: (SPEC §4, :mod:`._free`); no kernel, so not in :data:`FILTER_SPECS`.
+FREE = "free"
 KINDS: tuple[str, ...] = tuple(FILTER_SPECS)
 #: Shape-parameter slots of the kind-as-data form (the most any kind has).
 SHAPE_SLOTS = max(len(s.defaults) for s in FILTER_SPECS.values())
@@ -266,6 +253,20 @@ def radius_to_extent(radius, n: int):
     if int(n) < 2:
         raise ValueError(f"radius_to_extent: PS-N needs N ≥ 2, got {n}")
     return radius * (WAVELENGTH_MAX - WAVELENGTH_MIN) / ((int(n) - 1) * (WAVELENGTH_STEP / 2))
+
+
+#: Upper end of the default radius bounds (target spacings).
+DEFAULT_RADIUS_MAX = 10.5
+
+
+def default_radius_bounds(samples: int) -> tuple[float, float]:
+    """Default radius bounds at PS-``samples``: from the thesis grid's narrowest radius
+    (extent e = 3, r = 2.5·3/Δ_N) or 0.5 if that is smaller, to 10.5 target spacings. They
+    contain the whole thesis grid (e = 3…21 is r = 0.06…0.39 at PS4, 0.28…1.97 at PS16) and
+    the continuous optima, several of which lie beyond e = 21. Not lower: at e = 2 a target
+    sample on a dense node sees that node alone (its neighbours sit on the support's edge),
+    so Mitchell at its bound b = 3 (k(0) = 0) would have no weights at all."""
+    return (min(0.5, float(extent_to_radius(3, samples))), DEFAULT_RADIUS_MAX)
 
 
 @functools.cache

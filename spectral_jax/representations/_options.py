@@ -12,14 +12,20 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import difflib
+import math
 from typing import Any, ClassVar
 
 from .._grid import WAVELENGTHS
-from ..filters._spec import EDGE_MODES, INDEXED, MAX_RADIUS, WEIGHT_MODES, filter_defaults
+from .._limits import check_limit
+from ..filters import EDGE_MODES, FREE, INDEXED, MAX_RADIUS, WEIGHT_MODES, filter_defaults
 
 #: PS colour of a product: the samples' product reconstructed, or the interpolants' exact
 #: integral (SPEC §3).
 PRODUCT_MODES = ("samples", "interpolants")
+#: How the lights reach the colour (SPEC §3): through the method like the reflectances
+#: (``sampled``, the thesis) or kept on the dense 5 nm grid (``dense``: only the reflectance
+#: goes through the method, the colour is the dense sum with its reconstruction).
+LIGHTS_MODES = ("sampled", "dense")
 #: CS smooth series (SPEC §3, :mod:`.composite`).
 BASES = ("cosine", "fourier")
 #: LIN basis fitted to the scene (illuminants and reflectances) or the reflectances alone.
@@ -31,6 +37,12 @@ MAX_SPIKE_WIDTH = 3
 MIN_HEIGHT = 0.05
 MIN_ENERGY = 0.01
 MIN_ABS = 0.01
+
+
+def check_lights(lights: str, method: str) -> None:
+    """``lights`` is one of :data:`LIGHTS_MODES`."""
+    if lights not in LIGHTS_MODES:
+        raise ValueError(f"{method}: unknown lights {lights!r}; valid: {', '.join(LIGHTS_MODES)}")
 
 
 def check_riemann_bins(n: int) -> None:
@@ -48,10 +60,14 @@ def check_series(m: int, basis: str) -> None:
 
 
 def check_filter(kind, weights, where: str) -> None:
-    """A PS filter kind (or None, or :data:`~spectral_jax.filters.INDEXED`) and its weights."""
+    """A PS filter kind (or None, :data:`~spectral_jax.filters.INDEXED` or
+    :data:`~spectral_jax.filters.FREE`) and its weights."""
     if kind == INDEXED:
         if weights != "sampled":
             raise ValueError(f"{where}: the kind as data (filters.INDEXED) has sampled weights")
+    elif kind == FREE:
+        if weights != "sampled":
+            raise ValueError(f"{where}: the free filter's weights are its matrix (no {weights!r})")
     elif kind is not None:
         filter_defaults(kind)  # validates the kind
     if weights not in WEIGHT_MODES:
@@ -70,12 +86,14 @@ class PointSamplingOptions:
     max_radius: float = MAX_RADIUS
     weights: str = "sampled"
     separate: tuple | None = None
+    lights: str = "sampled"
     method: ClassVar[str] = "PS"
 
     def __post_init__(self):
         check_samples(self.samples, "PS")
         if self.samples < 2:
             raise ValueError(f"point sampling needs at least 2 samples, got {self.samples}")
+        check_lights(self.lights, "PS")
         check_filter(self.filter, self.weights, "PS")
         if self.separate is not None:
             if self.filter is not None:
@@ -100,11 +118,13 @@ class RiemannSumOptions:
     """RS-N options: the number of bins."""
 
     samples: int = 16
+    lights: str = "sampled"
     method: ClassVar[str] = "RS"
 
     def __post_init__(self):
         check_samples(self.samples, self.method)
         check_riemann_bins(self.samples)
+        check_lights(self.lights, "RS")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,11 +146,13 @@ class CompositeOptions(SpikeOptions):
     samples: int = 7
     basis: str = "cosine"
     threshold: float = 0.3
+    lights: str = "sampled"
     method: ClassVar[str] = "CS"
 
     def __post_init__(self):
         check_samples(self.samples, "CS")
         check_series(self.samples, self.basis)
+        check_lights(self.lights, "CS")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,11 +161,13 @@ class EnhancedRiemannOptions(SpikeOptions):
 
     samples: int = 16
     threshold: float = 0.2
+    lights: str = "sampled"
     method: ClassVar[str] = "RE"
 
     def __post_init__(self):
         check_samples(self.samples, self.method)
         check_riemann_bins(self.samples)
+        check_lights(self.lights, "RE")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -152,14 +176,75 @@ class LinearBasisOptions:
 
     samples: int = 8
     fit: str = "scene"
+    lights: str = "sampled"
     method: ClassVar[str] = "LIN"
 
     def __post_init__(self):
         check_samples(self.samples, "LIN")
+        check_lights(self.lights, "LIN")
         if self.fit not in FITS:
             raise ValueError(f"unknown fit {self.fit!r}; valid: {', '.join(FITS)}")
         if not 1 <= self.samples <= 81:
             raise ValueError(f"LIN needs 1…81 components, got {self.samples}")
+
+
+def check_dense_only(lights: str, method: str) -> None:
+    """MESE and SIGMOID represent reflectances only: their lights stay dense."""
+    check_lights(lights, method)
+    if lights != "dense":
+        raise ValueError(
+            f"{method}: lights {lights!r} is not offered (it represents reflectances only; "
+            "lights stay dense: lights='dense')"
+        )
+
+
+@dataclasses.dataclass(frozen=True)
+class MeseOptions:
+    """MESE-n options: n stored moments (1…81); ``lights``: ``dense`` (default) or
+    ``sampled`` (lights as n moments too, unbounded MESE); the warp is a parameter."""
+
+    samples: int = 6
+    lights: str = "dense"
+    method: ClassVar[str] = "MESE"
+
+    def __post_init__(self):
+        check_samples(self.samples, "MESE")
+        if not 1 <= self.samples <= WAVELENGTHS.size:
+            raise ValueError(f"MESE needs 1…{WAVELENGTHS.size} moments, got {self.samples}")
+        check_lights(self.lights, "MESE")
+
+
+#: SIGMOID: the white the fit matches CIELAB under, and the fit's fixed effort.
+SIGMOID_FIT_ILLUMINANTS = ("D65",)
+
+
+@dataclasses.dataclass(frozen=True)
+class SigmoidOptions:
+    """SIGMOID-3 options: the fit's illuminant (CIELAB matched under it), starts and
+    iterations of the vmapped Levenberg–Marquardt fit."""
+
+    samples: int = 3
+    lights: str = "dense"
+    fit_illuminant: str = "D65"
+    starts: int = 4
+    iterations: int = 60
+    method: ClassVar[str] = "SIGMOID"
+
+    def __post_init__(self):
+        check_samples(self.samples, "SIGMOID")
+        if self.samples != 3:
+            raise ValueError(f"SIGMOID has 3 coefficients, got samples={self.samples}")
+        check_dense_only(self.lights, "SIGMOID")
+        if self.fit_illuminant not in SIGMOID_FIT_ILLUMINANTS:
+            raise ValueError(
+                f"SIGMOID: unknown fit_illuminant {self.fit_illuminant!r}; valid: "
+                f"{', '.join(SIGMOID_FIT_ILLUMINANTS)}"
+            )
+        if not (1 <= int(self.starts) <= 64 and 1 <= int(self.iterations) <= 1000):
+            raise ValueError(
+                f"SIGMOID: starts must be 1…64 and iterations 1…1000, got {self.starts}, "
+                f"{self.iterations}"
+            )
 
 
 #: method name → its options (the order of ``REPRESENTATION_METHODS``).
@@ -171,6 +256,8 @@ METHOD_OPTIONS: dict[str, type] = {
         CompositeOptions,
         EnhancedRiemannOptions,
         LinearBasisOptions,
+        MeseOptions,
+        SigmoidOptions,
     )
 }
 
@@ -179,10 +266,6 @@ def check_samples(samples: Any, method: str) -> None:
     """``samples`` is an integer (an integral float is accepted) within the ``samples`` cap
     of :mod:`spectral_jax._limits` (4,096 by default): checked before anything is sized by
     it, in the config schema, the render section, ``choose`` and the Python API alike."""
-    import math
-
-    from .._limits import check_limit
-
     ok = isinstance(samples, int | float) and not isinstance(samples, bool)
     if not ok:
         with contextlib.suppress(TypeError, ValueError):  # numpy integers

@@ -9,15 +9,25 @@ from ._options import METHOD_OPTIONS, method_key
 from .composite import Composite
 from .enhanced import EnhancedRiemann
 from .linear import LinearBasis
+from .mese import BoundedMese
 from .point import PointSampling
 from .riemann import RiemannSum
+from .sigmoid import SigmoidQuadratic
 
 #: method name → representation class, in :data:`~._options.METHOD_OPTIONS` order (each
 #: class takes its options from there: ``PointSampling.method == "PS"``).
 REPRESENTATION_METHODS: dict[str, type[Representation]] = {
     cls.method: cls
     for cls in sorted(
-        (PointSampling, RiemannSum, Composite, EnhancedRiemann, LinearBasis),
+        (
+            PointSampling,
+            RiemannSum,
+            Composite,
+            EnhancedRiemann,
+            LinearBasis,
+            BoundedMese,
+            SigmoidQuadratic,
+        ),
         key=lambda c: list(METHOD_OPTIONS).index(c.method),
     )
 }

@@ -13,7 +13,8 @@ Parameters (the ``params`` pytree):
 - one shared filter: ``{"radius": r, <shape parameters>}``;
 - separate filters (``separate=((kind_S, weights_S), (kind_R, weights_R))``, a kind may be
   None): ``{"illuminants": {...}, "reflectances": {...}}`` (an unfiltered side takes ``{}``);
-- either may add ``"wavelengths"``: (N,) strictly increasing positions in [380, 780] nm.
+- either may add ``"wavelengths"``: (N,) strictly increasing positions in [380, 780] nm;
+- a free-form filter (kind ``"free"``, SPEC §4) takes ``{"weights": W}``, W (N, 81) traced.
 
 Renderer bridge: :meth:`PointSampling.sample_wavelengths` gives the N positions and
 :meth:`PointSampling.encode_illuminants` / :meth:`encode_reflectances` the sampled values a
@@ -32,6 +33,7 @@ import numpy as np
 from .._grid import WAVELENGTHS
 from ..colorimetry import (
     bilinear_xyz,
+    hat_functions,
     hat_matrix,
     interpolant_tensor,
     interpolant_tensor_at,
@@ -39,11 +41,16 @@ from ..colorimetry import (
     sample_wavelengths,
 )
 from ..datasets import cmfs
-from ..filters import INDEXED, filter_defaults, resampling_matrix
-from ..filters._resample import (
+from ..filters import (
+    FREE,
+    INDEXED,
+    check_free_weights,
+    filter_defaults,
+    free_matrix,
     linear_sampling_at,
     linear_sampling_matrix,
     padded_geometry,
+    resampling_matrix,
     sample_bucket,
 )
 from ._base import Representation
@@ -51,11 +58,40 @@ from ._options import PRODUCT_MODES, ROLES, PointSamplingOptions  # noqa: F401 -
 
 
 @functools.cache
-def _reconstruction_xyz(n: int) -> np.ndarray:
+def reconstruction_xyz(n: int) -> np.ndarray:
     """(N, 3): Σ_λ lin_N(λ)·cmf(λ) per sample — reconstruction then sum."""
     m = hat_matrix(sample_wavelengths(n), WAVELENGTHS).T @ cmfs()
     m.setflags(write=False)
     return m
+
+
+@functools.cache
+def _reconstruction_hat(n: int) -> np.ndarray:
+    """(81, N): linear interpolation of the PS-N samples onto the dense grid."""
+    m = hat_matrix(sample_wavelengths(n), WAVELENGTHS)
+    m.setflags(write=False)
+    return m
+
+
+def mixed_interpolant_tensor(nodes) -> jax.Array:
+    """``T[j, n, :] = ∫ h₅_j(λ)·φ_n(λ)·lin₅(x̄ȳz̄)(λ) dλ`` over 380–780 nm, (81, N, 3): the
+    exact integral of a dense light (hats h₅ of the 5 nm nodes) times a PS reflectance (hats
+    φ of ``nodes``, zero outside [nodes[0], nodes[-1]]) times the CMFs — lights dense with
+    ``product="interpolants"``. The integrand is a cubic between consecutive breakpoints of
+    both node sets, so 3-point Gauss–Legendre is exact; traceable in ``nodes``."""
+    nodes = jnp.asarray(nodes)
+    dtype = jnp.result_type(nodes, jnp.float32)
+    nodes = nodes.astype(dtype)
+    grid = jnp.asarray(WAVELENGTHS, dtype)
+    breaks = jnp.sort(jnp.concatenate([grid, nodes]))
+    gx, gw = (jnp.asarray(v, dtype)[None, :] for v in np.polynomial.legendre.leggauss(3))
+    a, b = breaks[:-1, None], breaks[1:, None]
+    x = ((a + b) / 2 + (b - a) / 2 * gx).ravel()
+    w = ((b - a) / 2 * gw).ravel()
+    h5 = hat_functions(grid, x)
+    phi = hat_functions(nodes, x)
+    cmf = h5 @ jnp.asarray(cmfs(), dtype)
+    return jnp.einsum("q,qj,qn,qc->jnc", w, h5, phi, cmf)
 
 
 def fold_xyz(a, ks, recon, reflectances):
@@ -88,7 +124,7 @@ class PointSampling(PointSamplingOptions, Representation):
         """This representation with a shared, sampled-weights filter's kind made data
         (:data:`~spectral_jax.filters.INDEXED`), so every kind runs one compiled program;
         itself when there is no such filter."""
-        if self.separate is not None or self.filter in (None, INDEXED):
+        if self.separate is not None or self.filter in (None, INDEXED, FREE):
             return self
         if self.weights != "sampled":
             return self
@@ -106,6 +142,8 @@ class PointSampling(PointSamplingOptions, Representation):
         unfiltered = self.filter is None and self.separate is None
         if not (core.filter == INDEXED or unfiltered) or self.product != "samples" or not bucket:
             return self
+        if self.lights == "dense":
+            return self
         return PaddedPointSampling(
             bucket[1], core.filter, self.edge, self.product, self.max_radius, self.weights
         )
@@ -117,7 +155,7 @@ class PointSampling(PointSamplingOptions, Representation):
         geometry = dict(padded_geometry(self.samples, float(self.max_radius)))
         bucket = geometry["row"].size
         recon = np.zeros((bucket, 3))
-        recon[: self.samples] = _reconstruction_xyz(self.samples)
+        recon[: self.samples] = reconstruction_xyz(self.samples)
         for k in ("x", "rows", "fallback"):
             geometry[k] = geometry[k].astype(dtype)
         return {"geometry": geometry, "recon": recon.astype(dtype)}
@@ -141,6 +179,25 @@ class PointSampling(PointSamplingOptions, Representation):
             return params
         return dict(params.get(role) or {})
 
+    def checked_params(self, params: dict | None) -> dict:
+        """``params`` with each free filter's weights checked (one-line ValueError: last
+        axes (N, 81), leading axes being a batch's sets; finite when concrete) and, given
+        as nested lists (JSON), made one array: one pytree leaf, one compiled program."""
+        out = dict(params or {})
+        for role in ROLES:
+            if self.filter_of(role)[0] != FREE:
+                continue
+            where = "filter" if self.separate is None else f"filter.{role}"
+            side = dict(out if self.separate is None else out.get(role) or {})
+            if side.get("weights") is None:
+                raise ValueError(f"{where}: the free filter needs 'weights' (N, 81)")
+            side["weights"] = check_free_weights(side["weights"], self.samples, where)
+            if self.separate is None:
+                out = side
+            else:
+                out[role] = side
+        return out
+
     def sample_wavelengths(self, params: dict | None = None):
         """The N sample positions (nm): ``params["wavelengths"]`` if given, else
         ``linspace(380, 780, N)``. What a renderer samples at."""
@@ -160,6 +217,8 @@ class PointSampling(PointSamplingOptions, Representation):
             if wavelengths is None:
                 return jnp.asarray(linear_sampling_matrix(self.samples), dtype)
             return linear_sampling_at(wavelengths, dtype)
+        if kind == FREE:
+            return free_matrix(self.filter_params(params, role)["weights"], self.samples, dtype)
         defaults = {} if kind == INDEXED else filter_defaults(kind)
         p = {**defaults, **self.filter_params(params, role)}
         radius = p.pop("radius")
@@ -194,6 +253,11 @@ class PointSampling(PointSamplingOptions, Representation):
         if w is None:
             return state
         w = jnp.asarray(w)
+        if self.lights == "dense":
+            if self.product == "interpolants":
+                return {"mixed": mixed_interpolant_tensor(w)}
+            dtype = jnp.result_type(w, jnp.float32)
+            return {"hat": hat_functions(w.astype(dtype), jnp.asarray(WAVELENGTHS, dtype))}
         if self.product == "interpolants":
             return {"tensor": interpolant_tensor_at(w)}
         return {"recon": reconstruction_xyz_at(w)}
@@ -202,7 +266,7 @@ class PointSampling(PointSamplingOptions, Representation):
         """(N, 3): the to-XYZ matrix of the samples (``state["recon"]`` when bound)."""
         if isinstance(state, dict) and "recon" in state:
             return state["recon"].astype(dtype)
-        return jnp.asarray(_reconstruction_xyz(self.samples), dtype)
+        return jnp.asarray(reconstruction_xyz(self.samples), dtype)
 
     def to_xyz(self, coeffs, state=None):
         return coeffs @ self.reconstruction_matrix(state, coeffs.dtype)
@@ -220,6 +284,27 @@ class PointSampling(PointSamplingOptions, Representation):
         dtype = jnp.result_type(ks, reflectances)
         a = self.sampling_matrix(params, dtype, "reflectances", state)
         return fold_xyz(a, ks, self.reconstruction_matrix(state, dtype), reflectances)
+
+    def reconstruct(self, coeffs, state=None):
+        """Linear interpolation of the samples onto the dense grid (..., 81) (zero outside
+        [λ_1, λ_N] for learned positions with free ends)."""
+        if isinstance(state, dict) and "hat" in state:
+            hat = state["hat"].astype(coeffs.dtype)
+        else:
+            hat = jnp.asarray(_reconstruction_hat(self.samples), coeffs.dtype)
+        return coeffs @ hat.T
+
+    def dense_light_xyz(self, lights, coeffs, state=None):
+        """Lights dense: Σ S·R̂·x̄ȳz̄ on the 5 nm grid, or with ``product="interpolants"``
+        the exact integral of lin₅(S)·lin(R̂)·lin₅(x̄ȳz̄) (:func:`mixed_interpolant_tensor`)."""
+        if self.product != "interpolants":
+            return super().dense_light_xyz(lights, coeffs, state)
+        if isinstance(state, dict) and "mixed" in state:
+            tensor = state["mixed"]
+        else:
+            tensor = mixed_interpolant_tensor(sample_wavelengths(self.samples))
+        dtype = jnp.result_type(lights, coeffs, jnp.float32)
+        return jnp.einsum("il,kn,lnc->ikc", lights, coeffs, tensor.astype(dtype))
 
     def product_xyz(self, a, b, state=None):
         if self.product == "interpolants":

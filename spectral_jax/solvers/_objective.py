@@ -41,10 +41,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..evaluation import Evaluator, delta_e_from
+from .._compiled import compiled
+from ..evaluation import Evaluator, check_wavelengths, delta_e_from
 from ..filters import (
     FILTER_SPECS,
+    FREE,
     collect_filter_violations,
+    default_radius_bounds,
     filter_defaults,
 )
 
@@ -54,6 +57,19 @@ POSITIVE_PARAMETERS = (
     "radius",
     *(n for s in FILTER_SPECS.values() for n, (lo, _) in s.domain.items() if lo > 0),
 )
+
+
+def default_bounds(rep, name: str) -> tuple[float, float] | None:
+    """The registry's tuning box of parameter ``name`` of PS representation ``rep``: a
+    radius's :func:`~spectral_jax.filters.default_radius_bounds` at its N, a shape
+    parameter's ``FILTER_SPECS[kind].bounds`` (``illuminants.b`` is the illuminant filter's
+    ``b``); None where the registry has none (learned wavelengths)."""
+    role, _, param = name.rpartition(".")
+    if param == "radius":
+        return default_radius_bounds(rep.samples)
+    kind = rep.filter_of(role)[0] if role else getattr(rep, "filter", None)
+    box = FILTER_SPECS[kind].bounds.get(param) if kind in FILTER_SPECS else None
+    return None if box is None else (float(box[0]), float(box[1]))
 
 
 def objective_traces() -> int:
@@ -159,6 +175,30 @@ def logits_from_wavelengths(wavelengths, free_ends: bool = False) -> np.ndarray:
     return np.log(g[:-1]) - np.log(g[-1])
 
 
+#: Free-parameter name of a learned MESE warp: the 9 knot phases from −π to 0 (ends fixed),
+#: their 8 gaps π · softmax([z, 0]) (7 logits): ordered for every finite z, z = 0 linear.
+WARP_NAMES = ("warp",)
+WARP_LOGITS = 7
+
+
+def warp_from_logits(z):
+    """Logits (7,) → the 9 knot phases of a MESE warp, −π … 0 strictly increasing
+    (traceable); z = 0 is the linear warp."""
+    z = jnp.asarray(z)
+    gaps = jax.nn.softmax(jnp.concatenate([z, jnp.zeros((1,), z.dtype)]))
+    inner = -jnp.pi + jnp.pi * jnp.cumsum(gaps)[:-1]
+    ends = jnp.asarray([-jnp.pi, 0.0], z.dtype)
+    return jnp.concatenate([ends[:1], inner, ends[1:]])
+
+
+def logits_from_warp(warp) -> np.ndarray:
+    """Inverse of :func:`warp_from_logits` (NumPy)."""
+    g = np.diff(np.asarray(warp, float))
+    if g.size != WARP_LOGITS + 1 or np.any(g <= 0):
+        raise ValueError("warp: 9 strictly increasing knot phases from -pi to 0")
+    return np.log(g[:-1]) - np.log(g[-1])
+
+
 def nest_params(flat: Mapping[str, Any]) -> dict[str, Any]:
     """``{"illuminants.radius": r, ...}`` → ``{"illuminants": {"radius": r}, ...}``."""
     out: dict[str, Any] = {}
@@ -174,7 +214,14 @@ def nest_params(flat: Mapping[str, Any]) -> dict[str, Any]:
 def rep_parameters(rep) -> dict[str, float]:
     """Scalar filter parameters of a PS representation and their defaults: the shared
     filter's (``radius``, shape) or, for separate filters, ``illuminants.<name>`` and
-    ``reflectances.<name>``. Radius has no default (NaN)."""
+    ``reflectances.<name>``. Radius has no default (NaN). A free filter (``kind: free``)
+    has no scalar parameters: its matrix is tuned by :func:`~._free.tune_free`."""
+    kinds = [getattr(rep, "filter", None), *(k for k, _ in getattr(rep, "separate", None) or ())]
+    if FREE in kinds:
+        raise ValueError(
+            "a free filter's (N, 81) matrix is tuned with spectral_jax.solvers.tune_free, "
+            "not an Objective over scalar parameters"
+        )
     if getattr(rep, "separate", None) is None:
         kind = getattr(rep, "filter", None)
         if kind is None:
@@ -195,7 +242,10 @@ def objective_params(static, theta, data) -> dict[str, Any]:
     out = {k: data["fixed"][i] for i, k in enumerate(fixed_names)}
     i = 0
     for name in free:
-        if name in WAVELENGTH_NAMES:
+        if name in WARP_NAMES:
+            out["warp"] = warp_from_logits(theta[i : i + WARP_LOGITS])
+            i += WARP_LOGITS
+        elif name in WAVELENGTH_NAMES:
             m = wavelength_logits(rep.samples, name)
             out["wavelengths"] = wavelengths_from_logits(
                 theta[i : i + m], rep.samples, name == "wavelengths+ends"
@@ -267,14 +317,16 @@ def _programs(static):
 class Objective:
     """ΔE00 objective of a filtered PS-N evaluator over the free parameters ``free``.
 
-    ``bounds[name] = (lo, hi)`` for every free parameter (lo < hi, finite); ``fixed`` gives
+    ``bounds[name] = (lo, hi)`` for the free parameters (lo < hi, finite); a free parameter
+    without bounds takes the registry's tuning box (:func:`default_bounds`: the radius's
+    per-N default, a shape parameter's ``FILTER_SPECS`` bounds); ``fixed`` gives
     values for the other parameters of the kind (missing shape parameters take the kind's
     defaults; ``radius`` must be free or fixed). ``tail``: see the module docstring.
     """
 
     evaluator: Evaluator
     free: Sequence[str]
-    bounds: Mapping[str, Sequence[float]]
+    bounds: Mapping[str, Sequence[float]] | None = None
     fixed: Mapping[str, float] = dataclasses.field(default_factory=dict)
     tail: Mapping | None = None
     counts: dict = dataclasses.field(default_factory=lambda: {"value": 0, "gradient": 0})
@@ -284,12 +336,23 @@ class Objective:
 
     def __post_init__(self):
         rep = self.evaluator.rep
-        if not hasattr(rep, "filter_of"):
-            raise ValueError("Objective needs an evaluator of a PS-N representation")
-        self.kind = None if getattr(rep, "separate", None) is not None else rep.filter
-        defaults = rep_parameters(rep)
-        names = (*defaults, *WAVELENGTH_NAMES)
         self.free = tuple(self.free)
+        if rep.method == "MESE":
+            if self.free != WARP_NAMES or self.fixed or self.wavelengths is not None:
+                raise ValueError(
+                    f"MESE{rep.samples}: the free parameter is the warp (free: ['warp']), "
+                    f"got {list(self.free)}"
+                )
+        elif not hasattr(rep, "filter_of"):
+            raise ValueError(
+                "Objective needs an evaluator of a PS-N representation (or MESE-n for a warp)"
+            )
+        # the shared filter's kind (None: separate filters, or a MESE warp)
+        self.kind = getattr(rep, "filter", None)
+        if getattr(rep, "separate", None) is not None:
+            self.kind = None
+        defaults = rep_parameters(rep)
+        names = (*defaults, *WAVELENGTH_NAMES) if rep.method != "MESE" else WARP_NAMES
         if not self.free:
             raise ValueError("Objective: no free parameters")
         for name in (*self.free, *self.fixed):
@@ -312,10 +375,18 @@ class Objective:
         for key in (k for k in defaults if k.endswith("radius")):
             if key not in self.free and key not in self.fixed:
                 raise ValueError(f"Objective: {key!r} must be free or fixed")
+        given = dict(self.bounds or {})
+        for name in self.free:
+            if name not in given and (box := default_bounds(rep, name)) is not None:
+                given[name] = box
+        self.bounds = given
         lo, hi, coords = [], [], []
         for name in self.free:
             if name not in self.bounds:
-                raise ValueError(f"Objective: no bounds for free parameter {name!r}")
+                raise ValueError(
+                    f"Objective: no bounds for free parameter {name!r} (the registry has no "
+                    f"default for it: pass bounds={{{name!r}: (lo, hi)}})"
+                )
             a, b = (float(x) for x in self.bounds[name])
             if not (np.isfinite(a) and np.isfinite(b) and a < b):
                 raise ValueError(f"Objective: bounds of {name!r} must be finite with lo < hi")
@@ -324,14 +395,20 @@ class Objective:
                     f"Objective: bounds of {name!r} must be > 0 (the kernel's domain), got "
                     f"[{a:g}, {b:g}]"
                 )
-            m = wavelength_logits(rep.samples, name) if name in WAVELENGTH_NAMES else 1
+            m = (
+                wavelength_logits(rep.samples, name)
+                if name in WAVELENGTH_NAMES
+                else WARP_LOGITS
+                if name in WARP_NAMES
+                else 1
+            )
             if m < 1:
                 raise ValueError(f"Objective: PS{rep.samples} has no inner wavelengths to learn")
             lo += [a] * m
             hi += [b] * m
             coords += (
                 [name]
-                if m == 1 and name not in WAVELENGTH_NAMES
+                if m == 1 and name not in (*WAVELENGTH_NAMES, *WARP_NAMES)
                 else [f"{name}[{j}]" for j in range(m)]
             )
         self.bounds = {n: (float(self.bounds[n][0]), float(self.bounds[n][1])) for n in self.free}
@@ -341,8 +418,8 @@ class Objective:
         ev = self.evaluator
         # The value and value-and-gradient programs specialise on the kind (ev.rep, not the
         # kind-as-data ev.core_rep): with every kernel as a lax.switch branch, forward and
-        # backward, the value-and-gradient program compiled in 3.8 s instead of 2.5 s
-        # (PS16 Mitchell, 2-core CPU) — what a first tune waits for. Objectives of one kind
+        # backward, the value-and-gradient program would compile markedly longer — what a
+        # first tune waits for. Objectives of one kind
         # and shapes share them; batches (grid, screening) still run through the
         # evaluator's kind-as-data program (value_batch).
         self.static = (ev.rep, ev.white, self.free, tuple(self.fixed), _tail_key(self.tail))
@@ -355,8 +432,6 @@ class Objective:
         if self.wavelengths is not None:
             if set(self.free) & set(WAVELENGTH_NAMES):
                 raise ValueError("Objective: wavelengths are either learned or fixed, not both")
-            from ..evaluation import check_wavelengths
-
             w = np.asarray(check_wavelengths(self.wavelengths, rep.samples), float)
             self.wavelengths = tuple(float(x) for x in w)
             self.data["wavelengths"] = jnp.asarray(w)
@@ -400,12 +475,10 @@ class Objective:
 
     def _vg_executable(self, theta):
         """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
-        from ._result import compiled
-
-        # full LLVM optimisation: solvers call it hundreds of times (1.3 against 3.1 ms a
-        # call at level 0). XLA:CPU's older loop emitters instead of its fusion emitters:
-        # 1.6 against 1.9 s to compile, the same 1.25–1.3 ms a call (PS16 Mitchell, 2-core
-        # CPU); the batched sweep programs keep the fusion emitters (they run 7–30 % faster)
+        # full LLVM optimisation: solvers call it hundreds of times, so its run time is what
+        # counts. XLA:CPU's older loop emitters instead of its fusion emitters: quicker to
+        # compile at the same cost a call; the batched sweep programs keep the fusion
+        # emitters (they run faster with them)
         options = VG_OPTIONS if jax.default_backend() == "cpu" else {}
         return compiled(
             ("value_and_grad", self.static), self._vg_jit, theta, self.data, options=options
@@ -431,7 +504,9 @@ class Objective:
         if self.wavelengths is not None:
             out["wavelengths"] = list(self.wavelengths)
         for name in self.free:
-            if name in WAVELENGTH_NAMES:
+            if name in WARP_NAMES:
+                out["warp"] = [float(x) for x in np.asarray(flat["warp"])]
+            elif name in WAVELENGTH_NAMES:
                 out["wavelengths"] = [float(x) for x in np.asarray(flat["wavelengths"])]
             elif "." in name:
                 role, key = name.split(".", 1)
@@ -452,6 +527,8 @@ class Objective:
         (an unfiltered side is null), plus ``"wavelengths": [...]`` when learned."""
         rep = self.evaluator.rep
         p = jax.tree.map(lambda v: np.asarray(v).tolist(), self.evaluator_params(theta))
+        if rep.method == "MESE":
+            return {"warp": p["warp"]}
         wavelengths = p.pop("wavelengths", None)
         if rep.separate is None:
             out = dict(p)

@@ -12,21 +12,21 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._limits import check_count, check_seed
+from .._limits import check_count, check_limit, check_seed
 from ..datasets import REFLECTANCE_SETS, is_csv_path
-from ..filters._spec import (
+from ..filters import (
     EDGE_MODES,
     FILTER_SPECS,
     MAX_RADIUS,
     SHAPE_PARAMETERS,
     THESIS_GRID,
     check_tuning_domain,
-    extent_to_radius,
+    default_radius_bounds,
     filter_parameter_names,
     filter_spec,
     min_radius,
 )
-from ..representations._options import PRODUCT_MODES
+from ..representations import PRODUCT_MODES
 from . import _beyond
 from ._errors import ConfigError, check_keys, expect_type
 from ._schema import (
@@ -68,19 +68,6 @@ SECTION_KEYS = (
     "generalise",
 )
 FILTER_KEYS = TUNED_FILTER_KEYS
-#: Upper end of the default radius bounds (target spacings).
-DEFAULT_RADIUS_MAX = 10.5
-
-
-def default_radius_bounds(samples: int) -> tuple[float, float]:
-    """Default radius bounds at PS-``samples``: from the thesis grid's narrowest radius
-    (extent e = 3, r = 2.5·3/Δ_N) or 0.5 if that is smaller, to 10.5 target spacings. They
-    contain the whole thesis grid (e = 3…21 is r = 0.06…0.39 at PS4, 0.28…1.97 at PS16) and
-    the continuous optima, several of which lie beyond e = 21. Not lower: at e = 2 a target
-    sample on a dense node sees that node alone (its neighbours sit on the support's edge),
-    so Mitchell at its bound b = 3 (k(0) = 0) would have no weights at all."""
-    return (min(0.5, float(extent_to_radius(3, samples))), DEFAULT_RADIUS_MAX)
-
 
 PER_VALUES = ("label", "illuminant")
 GRID_KEYS = ("extent", "radius", *SHAPE_PARAMETERS)
@@ -338,8 +325,6 @@ def validate_optimise(section: Mapping, where: str = "optimise") -> OptimiseSect
 def _check_budgets_and_domains(out: OptimiseSection, where: str) -> None:
     """Sizes against :mod:`spectral_jax._limits` and parameters against the kernels' domains
     (``filters.FILTER_DOMAINS``; PS-N's smallest usable radius), before anything runs."""
-    from .._limits import check_limit
-
     check_limit("samples", max(out.samples), f"{where}.samples", ConfigError)
     if out.heatmap:
         res = out.heatmap

@@ -37,9 +37,9 @@ from .._limits import (
     read_input_file,
     validate_limits,
 )
-from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
-from ..evaluation._modes import WHITE_MODES
-from ..filters._spec import (
+from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
+from ..evaluation import WHITE_MODES
+from ..filters import (
     EDGE_MODES,
     FILTER_SPECS,
     MAX_RADIUS,
@@ -49,7 +49,7 @@ from ..filters._spec import (
     min_radius,
     radius_to_extent,
 )
-from ..representations._options import BASES, FITS, METHOD_OPTIONS, PRODUCT_MODES
+from ..representations import BASES, FITS, METHOD_OPTIONS, PRODUCT_MODES
 from ._errors import ConfigError, check_keys, expect_type
 from ._schema import FilterEntry, FrozenDict, ReflectanceSource, ScenarioEntry, StudyConfig, freeze
 from ._values import is_number, unique, value_list
@@ -147,7 +147,6 @@ def _reflectance_source(spec: Any, where: str, base_dir: Path) -> ReflectanceSou
     path = Path(os.path.abspath(base_dir / spec))
     if not os.path.lexists(path):
         raise ConfigError(f"{where}: CSV file not found: {path}")
-    from ..datasets import reflectances
 
     try:
         reflectances(str(path))
@@ -420,7 +419,7 @@ def _validate_config(raw: Any, base_dir: str | Path) -> StudyConfig:
         _optimise(raw["optimise"], Path(base_dir)) if raw.get("optimise") is not None else None
     )
     if raw.get("render") is not None:
-        from ..render._study import check_render_keys
+        from ._render import check_render_keys
 
         check_render_keys(raw["render"])
     chunk = check_count("chunk", raw.get("chunk", DEFAULT_CHUNK), "chunk", ConfigError)
@@ -430,7 +429,7 @@ def _validate_config(raw: Any, base_dir: str | Path) -> StudyConfig:
     illuminants = _illuminants(raw["illuminants"])
     render = None
     if raw.get("render") is not None:  # only when present: other configs keep their hash
-        from ..render._study import validate_render
+        from ._render import validate_render
 
         groups = {k: list(v) for k, v in illuminants.items()}
         render = freeze(validate_render(raw["render"], groups, Path(base_dir)))
