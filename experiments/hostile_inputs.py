@@ -657,11 +657,28 @@ def issue26(work: Path) -> None:
         "1e300 float64 reflectances": "sj.evaluate('PS', 8, ['A'], np.full((2, 81), 1e300))",
         "complex reflectances": "sj.evaluate('PS', 8, ['A'], np.ones((2, 81), complex))",
         "`['A', np.ones(81)]` as illuminants": "sj.evaluate('PS', 8, ['A', np.ones(81)], 'ohta24')",
+        "string `b: '0.3'`": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'mitchell', 'radius': 2.0, 'b': '0.3'})",
+        "string `radius: '2.0'`": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': '2.0'})",
+        "complex radius": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': 2 + 1j})",
+        "object-array radius": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': np.array(2.0, dtype=object)})",
+        "2-D radius": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': np.ones((2, 2))})",
+        "`Evaluator.batch` with a string array": "sj.Evaluator(sj.representation('PS', 8, filter='tent'), ['FL2'], 'ohta24').batch({'radius': np.array(['2.0'])})",
     }.items():
         api_case(
             case,
             api
             + f"try:\n    {code_text}\n    print('ACCEPTED')\nexcept ValueError as e:\n    print('ValueError:', e)\n",
+        )
+    for case, wrap in (
+        ("`jax.grad` of `sj.evaluate` at radius −1", "jax.grad(f)"),
+        ("`jax.jit` of `sj.evaluate` at radius −1 (documented: runtime error)", "jax.jit(f)"),
+    ):
+        api_case(
+            case,
+            api + "import jax, jax.numpy as jnp\n"
+            "f = lambda r: jnp.mean(sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': r}))\n"
+            f"try:\n    {wrap}(-1.0)\n    print('ACCEPTED')\nexcept Exception as e:\n"
+            "    print(type(e).__name__ + ':', str(e).splitlines()[0])\n",
         )
     api_case(
         "Gaussian r = 2, PS16, FL2, ohta24: d/dα at α = 1e-6, float32 vs float64",

@@ -297,8 +297,39 @@ def _check_values(arr, what: str) -> None:
         )
 
 
-#: Batched parameters with a trailing axis of their own: (P, N) wavelengths, (P, slots) shape.
-_MATRIX_PARAMS = ("wavelengths", "shape")
+#: Batched parameters with trailing axes of their own: (P, N) wavelengths, (P, slots) shape,
+#: (P, N, 81) free-filter weights; their dimensions in a batch.
+_MATRIX_PARAMS = {"wavelengths": 2, "shape": 2, "weights": 3}
+
+
+def check_real(value, where: str, ndim: int | None = 0) -> None:
+    """A concrete filter parameter is a real number (int or float, NumPy or JAX; never a
+    string, bool, complex or object) with ``ndim`` dimensions (None: any), else a one-line
+    ValueError naming ``where``. Tracers pass (their dtype is JAX's, their shape the
+    caller's). Numeric strings are refused too: YAML and JSON give numbers already, and
+    accepting ``"0.3"`` for one parameter but not another was the inconsistency."""
+    if not _is_concrete(value):
+        return
+    if isinstance(value, (str, bytes, bool, np.bool_)) or value is None:
+        raise ValueError(f"{where}: expected a real number, got {value!r}")
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        if ndim not in (None, 0):
+            raise ValueError(f"{where}: expected {ndim} dimension(s), got a scalar {value!r}")
+        return
+    try:
+        kind = np.asarray(value).dtype.kind
+    except (TypeError, ValueError):  # ragged lists and the like
+        kind = "O"
+    if kind not in "iuf":
+        what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
+        got = what.get(kind, f"{type(value).__name__} of dtype {'object' if kind == 'O' else kind}")
+        raise ValueError(f"{where}: expected real numbers, got {got}")
+    shape = np.shape(value)
+    if ndim is not None and len(shape) != ndim:
+        raise ValueError(
+            f"{where}: expected {'a scalar' if ndim == 0 else f'{ndim} dimension(s)'}, "
+            f"got shape {tuple(shape)}"
+        )
 
 
 def _check_batch_shapes(params: Mapping) -> None:
@@ -307,15 +338,22 @@ def _check_batch_shapes(params: Mapping) -> None:
     if not params:
         raise ValueError("batch: no parameters given (use delta_e({}) for none)")
     sizes = {}
-    for k, v in params.items():
-        want = 2 if k in _MATRIX_PARAMS else 1
-        for leaf in jax.tree.leaves(v):
-            if jnp.ndim(leaf) != want:
-                raise ValueError(
-                    f"batch: parameter {k!r} must have {want} dimension(s) (one value per "
-                    f"set{', each a row' if want == 2 else ''}), got shape {tuple(jnp.shape(leaf))}"
-                )
-            sizes[k] = int(jnp.shape(leaf)[0])
+    leaves = [  # in the caller's order: the first bad one is the one the caller gave
+        ((key, *path), leaf)
+        for key, value in params.items()
+        for path, leaf in jax.tree_util.tree_leaves_with_path(value)
+    ]
+    for path, leaf in leaves:
+        k = ".".join(str(getattr(p, "key", p)) for p in path)
+        name = str(getattr(path[-1], "key", path[-1]))  # a separate filter's role.name
+        want = _MATRIX_PARAMS.get(name, 1)
+        if jnp.ndim(leaf) != want:
+            each = {2: ", each a row", 3: ", each a matrix"}.get(want, "")
+            raise ValueError(
+                f"batch: parameter {k!r} must have {want} dimension(s) (one value per "
+                f"set{each}), got shape {tuple(jnp.shape(leaf))}"
+            )
+        sizes[k] = int(jnp.shape(leaf)[0])
     if len(set(sizes.values())) > 1:
         raise ValueError(f"batch: parameters of different lengths {sizes}")
     if not min(sizes.values(), default=0):
@@ -371,12 +409,29 @@ def split_filter(filter: Mapping | None, samples: int | None = None) -> tuple[st
             "thesis's extent e in dense 5 nm samples)"
         )
     for name, v in params.items():
+        check_real(v, f"filter {kind!r}: parameter {name}")
         if _is_concrete(v) and not np.all(np.isfinite(np.asarray(v, dtype=float))):
             raise ValueError(f"filter {kind!r}: parameter {name}={v!r} is not finite")
     # the domains declared with the kernels (filters.FILTER_DOMAINS; traced values are
     # checked inside the resampling matrix by equinox.error_if)
     check_filter_params(kind, params, "filter", MAX_RADIUS)
     return kind, {**defaults, **params}
+
+
+def _host_values(params: Mapping) -> dict | None:
+    """``params`` with every leaf as its concrete value: a tracer of ``jax.grad`` outside
+    ``jit`` holds one (``Tracer.to_concrete_value``); None when any leaf is abstract (under
+    ``jit`` or ``vmap``)."""
+    leaves, tree = jax.tree.flatten(params)
+    values = []
+    for leaf in leaves:
+        if isinstance(leaf, jax.core.Tracer):
+            to_value = getattr(leaf, "to_concrete_value", None)
+            leaf = to_value() if to_value is not None else None
+            if leaf is None:
+                return None
+        values.append(leaf)
+    return jax.tree.unflatten(tree, values)
 
 
 def _extent_radius(kind: str, params: dict, samples: int | None):
@@ -388,6 +443,7 @@ def _extent_radius(kind: str, params: dict, samples: int | None):
             f"filter {kind!r}: 'extent' needs the number of PS samples N (r = 2.5·e/Δ_N)"
         )
     e = params.pop("extent")
+    check_real(e, f"filter {kind!r}: parameter extent")
     if _is_concrete(e) and not np.all(np.asarray(e, dtype=float) > 0):
         raise ValueError(f"filter {kind!r}: extent must be > 0 (dense 5 nm samples), got {e!r}")
     return extent_to_radius(e, int(samples))
@@ -642,6 +698,7 @@ class Evaluator(eqx.Module):
             want = _INT if k == "kind_index" else dtype
             if isinstance(v, jax.core.Tracer):
                 return jnp.asarray(v, want)
+            check_real(v, f"parameter {k!r}", ndim=None)  # "0.3" would cast silently
             return jnp.asarray(np.asarray(v, want))  # cast on the host: no eager program
 
         return {k: jax.tree.map(lambda v, k=k: cast(v, k), v) for k, v in params.items()}
@@ -859,6 +916,11 @@ def evaluate(
     §3); ``None`` is the method's default (``"sampled"``; MESE and SIGMOID: ``"dense"``).
     ``warp`` (9,): MESE's phases at the knots 380, 430, …, 780 nm (traced; default linear).
 
+    Bad input is a one-line ValueError: names, shapes, kinds (real numbers only, no
+    strings), filter domains and supports — also under ``jax.grad``, whose tracers carry
+    their values. Under ``jax.jit``/``jax.vmap`` a filter value outside its domain is caught
+    inside the program (``equinox.error_if``: a ``JaxRuntimeError`` holding the reason).
+
     Precision: the Python API computes in JAX's default float — float32 unless the program
     enabled x64 (``jax.config.update("jax_enable_x64", True)``), while the CLI runs in
     float64 (``--no-x64`` for float32). ``dtype="float32"``/``"float64"`` chooses per call
@@ -887,6 +949,10 @@ def evaluate(
     _, illum = resolve_illuminants(illuminants)
     _, refl = resolve_reflectances(reflectances)
     dt = compute_dtype(dtype)
-    if kind is not None and all(_is_concrete(v) for v in params.values()):
-        rep.sampling_matrix(params, dt)
+    host = _host_values(params)
+    if kind is not None and host is not None:
+        # on the host, before any program runs: a domain or support violation is then one
+        # ValueError line, also under jax.grad (its tracers carry their values); under jit
+        # or vmap the values are abstract and the program's equinox.error_if reports it
+        rep.sampling_matrix(host, dt)
     return Evaluator(rep, illum, refl, white, dtype=dtype).delta_e(params)
