@@ -641,6 +641,21 @@ def issue26(work: Path) -> None:
         "5,000-deep block sequence": BASE + "description:\n  " + "- " * 5000 + "x\n",
         "`? [a, b]` as a key": BASE + "? [a, b]\n: 1\n",
         "`samples: 1.0e+300`": BASE.replace("samples: 16", "samples: 1.0e+300"),
+        "`samples: 1e300`": BASE.replace("samples: 16", "samples: 1e300"),
+        "`samples: -10**300` (an int)": BASE.replace("samples: 16", "samples: -1" + "0" * 300),
+        "`optimise.seed: 10**300` (an int)": opt + "  seed: 1" + "0" * 300 + "\n",
+        "`bounds: {b: [0, 10**300]}` (an int)": BASE
+        + "optimise:\n  filters: {mitchell: {tune: [b], bounds: {b: [0, 1"
+        + "0" * 300
+        + "]}}}\n",
+        "`chunk:` a 5,000-digit integer": BASE + "chunk: " + "9" * 5000 + "\n",
+        "`radius: True` (scenario)": BASE.replace("radius: [1.0, 2.0]", "radius: True"),
+        "`radius: True` (render)": render.replace(
+            "samples: 16}", "samples: 16, filter: {kind: tent, radius: True}}"
+        ),
+        "`radius: 1_0`": BASE.replace("radius: [1.0, 2.0]", "radius: 1_0"),
+        "`samples: 1_6`": BASE.replace("samples: 16", "samples: 1_6"),
+        "`radius: 1:30` (YAML 1.1 sexagesimal)": BASE.replace("radius: [1.0, 2.0]", "radius: 1:30"),
     }
     for i, (case, text) in enumerate(caps.items()):
         run_case(work, f"i26_cap{i}", case, text)

@@ -71,10 +71,12 @@ def validate_limits(spec: Mapping | None, where: str = "limits") -> dict[str, fl
                 f"{where}: unknown key {key!r} (valid keys: {', '.join(DEFAULT_LIMITS)})"
             )
         ok = isinstance(value, int | float) and not isinstance(value, bool)
-        if not ok or not math.isfinite(value) or value <= 0:
-            raise ValueError(f"{where}.{key}: expected a positive finite number, got {value!r}")
+        if not ok or not finite_number(value) or value <= 0:
+            raise ValueError(
+                f"{where}.{key}: expected a positive finite number, got {shown(value)}"
+            )
         if key != "max_radius" and value < 1:  # a count: 0.5 must not become a cap of 0
-            raise ValueError(f"{where}.{key}: expected a count ≥ 1, got {value!r}")
+            raise ValueError(f"{where}.{key}: expected a count ≥ 1, got {shown(value)}")
         out[key] = float(value) if key == "max_radius" else int(value)
     return out
 
@@ -107,7 +109,7 @@ def check_count(
     """``value`` as an int: an integer (an integral float too) ≥ ``minimum`` within the
     cap of ``key``; else ``error`` naming ``where`` (one line, before anything is sized)."""
     if not _is_integral(value) or value < minimum:
-        raise error(f"{where}: expected an integer ≥ {minimum}, got {value!r}")
+        raise error(f"{where}: expected an integer ≥ {minimum}, got {shown(value)}")
     check_limit(key, value, where, error)
     return int(value)
 
@@ -119,8 +121,16 @@ MAX_SEED = 2**32 - 1
 def check_seed(value, where: str, error: type[Exception] = ValueError) -> int:
     """A seed: an integer in [0, :data:`MAX_SEED`]; else ``error`` naming ``where``."""
     if not _is_integral(value) or not 0 <= value <= MAX_SEED:
-        raise error(f"{where}: expected an integer seed in [0, {MAX_SEED:,}], got {value!r}")
+        raise error(f"{where}: expected an integer seed in [0, {MAX_SEED:,}], got {shown(value)}")
     return int(value)
+
+
+def finite_number(value) -> bool:
+    """``math.isfinite`` that reads an int beyond float range as not finite (no OverflowError)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 def _is_integral(value) -> bool:
@@ -134,13 +144,29 @@ def _is_integral(value) -> bool:
         return isinstance(value, numbers.Integral)
 
 
+def shown(value) -> str:
+    """``repr(value)`` for an error message, an integer of 16 or more digits in compact
+    form (``1e+300``, not 300 digits; beyond float range ``±1e+N``); lists element-wise."""
+    if isinstance(value, list | tuple):
+        inner = ", ".join(shown(v) for v in value)
+        if isinstance(value, tuple):
+            return f"({inner}{',' if len(value) == 1 else ''})"
+        return f"[{inner}]"
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**15:
+        try:
+            return f"{float(value):.3g}"
+        except OverflowError:  # past 1.8e308: the digit count alone (bit_length is exact)
+            return f"{'-' if value < 0 else ''}1e+{int(value.bit_length() * math.log10(2))}"
+    return repr(value)
+
+
 def _fmt(x: float) -> str:
     if isinstance(x, float) and not x.is_integer():
         return f"{x:g}"
     if not math.isfinite(x):
         return str(x)
     if abs(x) >= 1e15:  # not a 300-digit number
-        return f"{float(x):.3g}"
+        return shown(int(x)) if isinstance(x, int) else f"{float(x):.3g}"
     return f"{int(x):,}"
 
 

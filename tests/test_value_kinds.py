@@ -60,3 +60,73 @@ def test_out_of_domain_under_grad_is_one_value_error(f, x, expect):
     with pytest.raises(ValueError, match=expect) as info:
         jax.grad(loss)(x)
     assert "\n" not in str(info.value)
+
+
+# -- YAML: numbers per YAML 1.2, booleans never numbers, huge values shown compactly ------
+
+BASE = """\
+name: h
+reflectances: ohta24
+illuminants:
+  F: [FL2]
+scenarios:
+  - {name: s, method: PS, samples: 16, filter: {kind: tent, radius: [1.0, 2.0]}}
+"""
+RENDER = """\
+name: r
+illuminants:
+  F: [FL2]
+render:
+  reflectances: ohta24
+  illuminants: [FL2]
+  products: [interpolants]
+  spp: 64
+  seeds: [0]
+  representations: [{method: PS, samples: 16, filter: {kind: tent, radius: RADIUS}}]
+"""
+OPT = BASE + "optimise:\n  filters: {mitchell: {tune: [b], bounds: {b: [0, HI]}}}\n"
+BIG = "1" + "0" * 300
+
+
+def _load(tmp_path, text: str):
+    from spectral_jax.study import load_config
+
+    p = tmp_path / "c.yaml"
+    p.write_text(text)
+    return load_config(p)
+
+
+@pytest.mark.parametrize(
+    ("text", "expect"),
+    [
+        (RENDER.replace("RADIUS", "true"), r"render\.representations\[0\]: .*radius: .* got True"),
+        (BASE.replace("[1.0, 2.0]", "1_0"), r"scenarios\[0\]\.filter\.radius: .*'1_0'.*write 10"),
+        (BASE.replace("[1.0, 2.0]", "1:30"), r"scenarios\[0\]\.filter\.radius: .*'1:30'"),
+        (BASE.replace("samples: 16", "samples: 1_6"), r"scenarios\[0\]\.samples: .*'1_6'"),
+        (BASE + "chunk: 6_4\n", r"chunk: expected an integer ≥ 1, got '6_4'"),
+        (OPT.replace("HI", "true"), r"optimise\.filters\.mitchell\.bounds\.b: .* got True"),
+        (BASE.replace("samples: 16", f"samples: -{BIG}"), r"samples: .* got int -1e\+300$"),
+        (BASE + f"optimise:\n  filters: {{mitchell: {{}}}}\n  seed: {BIG}\n", r"got 1e\+300$"),
+        (OPT.replace("HI", BIG), r"bounds\.b: mitchell b=1e\+300 is outside its domain"),
+        (BASE + f"chunk: {'9' * 5000}\n", r"YAML \(line 7\): a 5,000-digit integer"),
+    ],
+)
+def test_config_numbers_are_numbers(tmp_path, text, expect):
+    from spectral_jax.study import ConfigError
+
+    with pytest.raises(ConfigError, match=expect) as info:
+        _load(tmp_path, text)
+    message = str(info.value)
+    assert "\n" not in message and len(message) < 300, message
+
+
+def test_yaml_12_numbers(tmp_path):
+    """``010`` is ten (YAML 1.1: octal eight), ``0x10`` sixteen, ``1e-4`` a number (YAML
+    1.1: text)."""
+    config = _load(tmp_path, BASE.replace("samples: 16", "samples: 010"))
+    assert {s.samples for s in config.scenarios} == {(10,)}
+    config = _load(tmp_path, BASE.replace("samples: 16", "samples: 0x10"))
+    assert {s.samples for s in config.scenarios} == {(16,)}
+    text = BASE + "optimise:\n  filters: {gaussian: {tune: [alpha], bounds: {alpha: [1e-4, 1]}}}\n"
+    config = _load(tmp_path, text)
+    assert config.optimise.filters["gaussian"].bounds["alpha"][0] == pytest.approx(1e-4)

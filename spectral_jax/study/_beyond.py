@@ -28,10 +28,12 @@ from typing import Any
 import numpy as np
 
 from .._grid import WAVELENGTHS
+from .._limits import finite_number
 from ..filters import FILTER_SPECS, WEIGHT_MODES, check_tuning_domain, filter_parameter_names
 from ._errors import ConfigError, check_keys
 from ._io import save_png
 from ._schema import TUNED_FILTER_KEYS, BeyondEntry
+from ._values import is_number
 
 ROLES = ("illuminants", "reflectances")
 #: Wavelength modes that need no quadrature (:func:`wavelength_modes` adds Meyer's).
@@ -111,7 +113,7 @@ def validate_entry(name: str, spec, where: str, samples, validate_filter) -> dic
     if (
         not isinstance(wl_bounds, list | tuple)
         or len(wl_bounds) != 2
-        or not all(isinstance(x, int | float) and np.isfinite(x) for x in wl_bounds)
+        or not all(is_number(x) and finite_number(x) for x in wl_bounds)
         or not wl_bounds[0] < wl_bounds[1]
     ):
         raise ConfigError(f"{where}.bounds.wavelengths: expected [lo, hi] with lo < hi")

@@ -5,6 +5,8 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable, Mapping
 
+from .._limits import shown
+
 
 class ConfigError(ValueError):
     """A run config is invalid; the message names the key path (e.g. ``scenarios[2].filter``)."""
@@ -27,7 +29,7 @@ def check_keys(mapping: Mapping, valid: Iterable[str], where: str) -> None:
 def expect_type(value, types, where: str, what: str):
     """Raise ConfigError unless ``value`` is an instance of ``types``; return it."""
     if isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,)):
-        raise ConfigError(f"{where}: expected {what}, got {value!r}")
+        raise ConfigError(f"{where}: expected {what}, got {shown(value)}")
     if not isinstance(value, types):
-        raise ConfigError(f"{where}: expected {what}, got {type(value).__name__} {value!r}")
+        raise ConfigError(f"{where}: expected {what}, got {type(value).__name__} {shown(value)}")
     return value

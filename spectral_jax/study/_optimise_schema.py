@@ -10,9 +10,7 @@ import difflib
 import pathlib
 from collections.abc import Mapping
 
-import numpy as np
-
-from .._limits import check_count, check_limit, check_seed
+from .._limits import check_count, check_limit, check_seed, finite_number, shown
 from ..datasets import REFLECTANCE_SETS, is_csv_path
 from ..filters import (
     EDGE_MODES,
@@ -104,9 +102,10 @@ def _as_list(value, where: str) -> list:
 
 def _number(value, where: str, positive: bool = False) -> float:
     expect_type(value, _NUMBER, where, "a number")
-    if not np.isfinite(value) or (positive and value <= 0):
+    if not finite_number(value) or (positive and value <= 0):
         raise ConfigError(
-            f"{where}: expected a {'positive ' if positive else ''}finite number, got {value!r}"
+            f"{where}: expected a {'positive ' if positive else ''}finite number, "
+            f"got {shown(value)}"
         )
     return float(value)
 
@@ -114,7 +113,7 @@ def _number(value, where: str, positive: bool = False) -> float:
 def _integer(value, where: str, minimum: int) -> int:
     expect_type(value, int, where, "an integer")
     if value < minimum:
-        raise ConfigError(f"{where}: expected an integer ≥ {minimum}, got {value}")
+        raise ConfigError(f"{where}: expected an integer ≥ {minimum}, got {shown(value)}")
     return int(value)
 
 
@@ -144,12 +143,12 @@ def _validate_filter(kind: str, spec, where: str, samples: list[int]) -> dict:
         if b is None:
             raise ConfigError(f"{w}: no default bounds; give [lo, hi]")
         if not isinstance(b, list | tuple) or len(b) != 2:
-            raise ConfigError(f"{w}: expected [lo, hi], got {b!r}")
+            raise ConfigError(f"{w}: expected [lo, hi], got {shown(b)}")
         lo, hi = (_number(x, w) for x in b)
         if lo >= hi:
             raise ConfigError(f"{w}: lo must be < hi, got [{lo}, {hi}]")
         if name == "radius" and (lo <= 0 or hi > MAX_RADIUS):
-            raise ConfigError(f"{w}: radius bounds must lie in (0, {MAX_RADIUS}], got {b!r}")
+            raise ConfigError(f"{w}: radius bounds must lie in (0, {MAX_RADIUS}], got {shown(b)}")
         out_bounds[name] = (lo, hi)
     start = dict(spec.get("start") or {})
     check_keys(start, tuned, f"{where}.start")

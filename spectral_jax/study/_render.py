@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._grid import WAVELENGTHS
+from .._limits import shown
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
 from ..render import DEFAULT_SEEDS, DEFAULT_SPP
 from ..representations import METHOD_OPTIONS
@@ -128,7 +129,7 @@ def _representation(spec: Any, where: str) -> dict:
     method = str(spec["method"]).upper()
     samples = spec["samples"]
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise _error(f"{where}.samples: expected a positive integer, got {samples!r}")
+        raise _error(f"{where}.samples: expected a positive integer, got {shown(samples)}")
     for key in ("filter", "wavelengths"):
         if spec.get(key) is not None and method != "PS":
             raise _error(f"{where}.{key}: applies to point sampling (PS) only")

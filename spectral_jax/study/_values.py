@@ -12,7 +12,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from .._limits import DEFAULT_LIMITS, check_limit
+from .._limits import DEFAULT_LIMITS, check_limit, finite_number, shown
 from ._errors import ConfigError, check_keys
 
 #: Default largest number of values one grid may produce (guards against a mistyped step);
@@ -35,11 +35,11 @@ def grid_values(spec: Any, where: str) -> list[float]:
     """``[start, stop, step]`` → start, start+step, …, stop (inclusive, round-off safe)."""
     if not (isinstance(spec, list | tuple) and len(spec) == 3 and all(map(is_number, spec))):
         raise ConfigError(
-            f"{where}.grid: expected [start, stop, step] (three numbers), got {spec!r}"
+            f"{where}.grid: expected [start, stop, step] (three numbers), got {shown(spec)}"
         )
+    if not all(map(finite_number, spec)):
+        raise ConfigError(f"{where}.grid: start, stop and step must be finite, got {shown(spec)}")
     start, stop, step = (float(v) for v in spec)
-    if not all(map(math.isfinite, (start, stop, step))):
-        raise ConfigError(f"{where}.grid: start, stop and step must be finite, got {spec!r}")
     if step == 0 or (stop - start) * step < 0:
         raise ConfigError(f"{where}.grid: step {step:g} does not lead from {start:g} to {stop:g}")
     ratio = (stop - start) / step  # inf for a denormal step such as 5e-324
@@ -72,18 +72,18 @@ def value_list(spec: Any, where: str, check, what: str) -> list:
                 if len(values) == 1 and not isinstance(spec, list | tuple)
                 else f"{where}[{i}]"
             )
-            raise ConfigError(f"{at}: expected {what}, got {type(v).__name__} {v!r}{_hint(v)}")
+            raise ConfigError(f"{at}: expected {what}, got {type(v).__name__} {shown(v)}{_hint(v)}")
     return values
 
 
 def _hint(v: Any) -> str:
-    """PyYAML reads ``1e-3`` (no dot) as text; say so when a string looks like a number."""
-    if isinstance(v, str):
+    """Numbers are read per YAML 1.2: ``1_0`` is text (YAML 1.1 read it as ten); say so."""
+    if isinstance(v, str) and "_" in v:
         try:
             float(v)
         except ValueError:
             return ""
-        return " (YAML reads exponents without a dot as text: write 1.0e-3, not 1e-3)"
+        return f" (YAML 1.2 numbers have no underscores: write {v.replace('_', '')}, not {v})"
     return ""
 
 

@@ -19,8 +19,8 @@ import dataclasses
 import difflib
 import hashlib
 import json
-import math
 import os
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -32,9 +32,11 @@ from .._limits import (
     check_count,
     check_limit,
     current_limits,
+    finite_number,
     limit,
     override_limits,
     read_input_file,
+    shown,
     validate_limits,
 )
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
@@ -118,11 +120,11 @@ def _choice(value: Any, valid, where: str, what: str) -> str:
 
 def _number_list(spec, where: str, positive: bool = False) -> list[float]:
     values = value_list(spec, where, is_number, "a number")
-    bad = [v for v in values if not math.isfinite(float(v))]
+    bad = [v for v in values if not finite_number(v)]
     if bad:
-        raise ConfigError(f"{where}: values must be finite numbers, got {bad[0]!r}")
+        raise ConfigError(f"{where}: values must be finite numbers, got {shown(bad[0])}")
     if positive and any(v <= 0 for v in values):
-        raise ConfigError(f"{where}: values must be > 0, got {values}")
+        raise ConfigError(f"{where}: values must be > 0, got {shown(values)}")
     return unique([float(v) for v in values])
 
 
@@ -344,7 +346,7 @@ def _scenario(spec: Any, where: str, default_white: str) -> ScenarioEntry:
 
 def _positive_int(spec: Any, where: str) -> int:
     if not (is_number(spec) and float(spec).is_integer() and spec >= 1):
-        raise ConfigError(f"{where}: expected a positive integer, got {spec!r}")
+        raise ConfigError(f"{where}: expected a positive integer, got {shown(spec)}")
     return int(spec)
 
 
@@ -555,6 +557,40 @@ def _mapping_without_duplicates(loader, node, deep=False):
 _StrictLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates
 )
+
+# Numbers per YAML 1.2's core schema, not PyYAML's YAML 1.1: `1_0` (1.1: ten) and `1:30`
+# (1.1: sexagesimal ninety) are text, so a typo is refused by the key that wanted a number;
+# `010` is ten (1.1: octal eight), `0o10` octal, `0x1f` hex; `1e-3` is a number (1.1 wants
+# a dot: 1.0e-3). Booleans stay YAML's true/false and are never numbers (the schema's
+# checks refuse them by key).
+_INT_TAG, _FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+_StrictLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag not in (_INT_TAG, _FLOAT_TAG)]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_StrictLoader.add_implicit_resolver(
+    _INT_TAG, re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
+)
+_StrictLoader.add_implicit_resolver(
+    _FLOAT_TAG,
+    re.compile(
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+        r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+    ),
+    list("-+0123456789."),
+)
+
+
+def _int_12(loader, node) -> int:
+    text = loader.construct_scalar(node)
+    if text[:2] in ("0o", "0x"):
+        return int(text, 0)
+    if len(text.lstrip("+-")) > 400:  # Python refuses str → int past 4,300 digits
+        raise _Refused(f"a {len(text):,}-digit integer (no config needs one)", node.start_mark)
+    return int(text, 10)
+
+
+_StrictLoader.add_constructor(_INT_TAG, _int_12)
 
 
 def load_config(path: str | Path, limits: Mapping[str, float] | None = None) -> StudyConfig:
