@@ -621,6 +621,26 @@ def issue26(work: Path) -> None:
             )
         except subprocess.TimeoutExpired:
             row(f"`choose --reflectances {path.name}`", "HANG (killed after 20 s)", "")
+
+    # CSV spectra: a NUL in a name, wavelengths shifted off the nodes
+    def _spectra_csv(path: Path, shift: float, names: list[str]) -> Path:
+        rows = [",".join(["nm", *names])]
+        rows += [",".join([repr(380.0 + 5 * i + shift)] + ["0.5"] * len(names)) for i in range(81)]
+        path.write_text("\n".join(rows) + "\n")
+        return path
+
+    for case, shift, names in (
+        ("CSV reflectance name with a NUL byte", 0.0, ["a\x00b", "c"]),
+        ("CSV wavelengths shifted by 1e-7 nm (within the node tolerance)", 1e-7, ["a", "b"]),
+        ("CSV wavelengths shifted by 1e-5 nm", 1e-5, ["a", "b"]),
+    ):
+        csv_path = _spectra_csv(work / f"i26_csv{len(ROWS)}.csv", shift, names)
+        run_case(
+            work,
+            f"i26_csv{len(ROWS)}",
+            case,
+            BASE.replace("reflectances: ohta24", f"reflectances: {csv_path}"),
+        )
     # caps, schema
     opt = BASE + "optimise:\n  filters: {mitchell: {tune: [b, c]}}\n"
     bomb = 'a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]\n' + "".join(

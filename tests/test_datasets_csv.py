@@ -218,6 +218,33 @@ def test_error_range(tmp_path):
     assert "380–775 nm" in _err(tmp_path, _csv(wl, np.ones(wl.size)), "short.csv")
 
 
+def test_range_shift_below_node_tolerance(tmp_path):
+    """Ends within 1e-6 nm of 380/780 are those nodes; a larger shift is refused with the
+    digits that show it (was "380–780 nm does not cover 380–780 nm")."""
+    values = np.linspace(0.1, 0.9, 81)
+    for shift in (1e-7, -1e-7):
+        wl = WAVELENGTHS + shift
+        _, got = read_spectra_csv(_write(tmp_path, _csv(wl, values), f"s{shift}.csv"))
+        np.testing.assert_array_equal(got[0], values)
+    msg = _err(tmp_path, _csv(WAVELENGTHS + 1e-5, values), "shifted.csv")
+    assert "span 380.00001–780.00001 nm" in msg and "to within 1e-06 nm" in msg, msg
+    msg = _err(tmp_path, _csv(WAVELENGTHS - 1e-5, values), "shifted.csv")
+    assert "379.99999–779.99999 nm" in msg, msg
+
+
+def test_error_nul_byte(tmp_path):
+    """A NUL in a name would be written into results.csv and the report: refused at load,
+    with the row; other characters of a name are kept."""
+    text = _csv(WAVELENGTHS, np.ones((2, 81)), ["a\x00b", "c"])
+    assert "spectra.csv: row 1: contains a NUL byte" in _err(tmp_path, text)
+    text = _csv(WAVELENGTHS, np.ones((2, 81)), ["a", "b"]).replace("\n385", "\n\x00385", 1)
+    assert "spectra.csv: row 3: contains a NUL byte" in _err(tmp_path, text)
+    labels, _ = read_spectra_csv(
+        _write(tmp_path, _csv(WAVELENGTHS, np.ones((2, 81)), ["tab\tname", "é\x1b"]))
+    )
+    assert labels == ["tab\tname", "é\x1b"]
+
+
 def test_error_duplicate_names(tmp_path):
     msg = _err(tmp_path, _csv(WAVELENGTHS, np.ones((3, 81)), ["a", "b", "a"]))
     assert "duplicate spectrum name 'a'" in msg

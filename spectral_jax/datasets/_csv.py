@@ -78,7 +78,9 @@ def read_spectra_csv(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
     column (any name), each further cell names one spectrum. Each following row holds a
     wavelength in nm, then one value per spectrum. Surrounding whitespace in cells is
     ignored, as are blank lines; CSV quoting is honoured. Wavelengths must be strictly
-    increasing and cover 380–780 nm; any step or range, regular or irregular, is accepted.
+    increasing and cover 380–780 nm (ends within the node tolerance, 1e-6 nm, count as
+    the nodes); any step or range, regular or irregular, is accepted. A NUL byte is
+    refused (its row named); other characters of a name are kept.
 
     Resampling rule (s = median wavelength step of the file):
 
@@ -106,6 +108,12 @@ def read_spectra_csv(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
     if isinstance(name, bytes):
         name = os.fsdecode(name)
     text = _read_text(path, name)
+    if "\x00" in text:  # a label with NUL would reach results.csv and the report
+        at = text.index("\x00")
+        raise ValueError(
+            f"{name}: row {text.count(chr(10), 0, at) + 1}: contains a NUL byte (\\x00); "
+            "spectrum names and values must be text"
+        )
 
     reader = csv.reader(io.StringIO(text), skipinitialspace=True)
     header: list[str] | None = None
@@ -182,14 +190,21 @@ def read_spectra_csv(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
                 f"{rows[i][1][0]} is not greater than the previous row's {rows[i - 1][1][0]} "
                 f"(wavelengths must be strictly increasing)"
             )
-    if wl[0] > WAVELENGTH_MIN or wl[-1] < WAVELENGTH_MAX:
+    # within the node tolerance an end counts as the node (380.0000001 is 380)
+    if wl[0] > WAVELENGTH_MIN + _NODE_ATOL or wl[-1] < WAVELENGTH_MAX - _NODE_ATOL:
         raise ValueError(
-            f"{name}: wavelengths span {wl[0]:g}–{wl[-1]:g} nm, which does not cover "
-            f"{WAVELENGTH_MIN:g}–{WAVELENGTH_MAX:g} nm"
+            f"{name}: wavelengths span {_nm(wl[0])}–{_nm(wl[-1])} nm, which does not cover "
+            f"{WAVELENGTH_MIN:g}–{WAVELENGTH_MAX:g} nm (to within {_NODE_ATOL:g} nm)"
         )
 
     labels = header[1:]
     return labels, _resample(wl, values)
+
+
+def _nm(x: float) -> str:
+    """A wavelength with the digits that tell it from a node: 380.0000011, not 380."""
+    short = f"{x:g}"
+    return short if float(short) == x else repr(float(x))
 
 
 def _interp(wl: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray:
