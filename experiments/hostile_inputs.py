@@ -641,8 +641,27 @@ def issue26(work: Path) -> None:
             case,
             BASE.replace("reflectances: ohta24", f"reflectances: {csv_path}"),
         )
+    # configs that cannot run: refused at validation (no run.json), by key path
+    nan_csv = work / "i26_nan.csv"
+    nan_csv.write_text(
+        "nm,a,b\n" + "".join(f"{w},0.5,{'nan' if w == 500 else 0.4}\n" for w in range(380, 781, 5))
+    )
+    opt_grid = (
+        BASE.split("scenarios:")[0]
+        + "optimise:\n  samples: 8\n  solvers: [grid]\n  heatmap: false\n"
+    )
+    for case, text in {
+        "`tune: [b]` without radius": opt_grid
+        + "  filters: {mitchell: {tune: [b]}}\n  grid: {b: [-1, 1, 1]}\n",
+        "bounds that exclude every grid point": opt_grid
+        + "  filters: {mitchell: {tune: [radius, b], bounds: {b: [5, 6]}}}\n  grid: {extent: [3, 5, 2], b: [-1, 1, 1]}\n",
+        "render CSV with NaN": render.replace("reflectances: ohta24", f"reflectances: {nan_csv}"),
+        "`generalise.test` CSV with NaN": opt_grid
+        + f"  filters: {{tent: {{tune: [radius]}}}}\n  grid: {{extent: [3, 5, 2]}}\n  generalise: {{train: ohta24, test: [{nan_csv}]}}\n",
+    }.items():
+        run_case(work, f"i26_v{len(ROWS)}", case, text)
     # caps, schema
-    opt = BASE + "optimise:\n  filters: {mitchell: {tune: [b, c]}}\n"
+    opt = BASE + "optimise:\n  filters: {mitchell: {}}\n"
     bomb = 'a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]\n' + "".join(
         f"{q}: &{q} [{', '.join([f'*{p}'] * 9)}]\n"
         for p, q in zip("abcdefgh", "bcdefghi", strict=True)
@@ -665,7 +684,7 @@ def issue26(work: Path) -> None:
         "`samples: -10**300` (an int)": BASE.replace("samples: 16", "samples: -1" + "0" * 300),
         "`optimise.seed: 10**300` (an int)": opt + "  seed: 1" + "0" * 300 + "\n",
         "`bounds: {b: [0, 10**300]}` (an int)": BASE
-        + "optimise:\n  filters: {mitchell: {tune: [b], bounds: {b: [0, 1"
+        + "optimise:\n  filters: {mitchell: {tune: [radius, b], bounds: {b: [0, 1"
         + "0" * 300
         + "]}}}\n",
         "`chunk:` a 5,000-digit integer": BASE + "chunk: " + "9" * 5000 + "\n",

@@ -49,15 +49,15 @@ CONFIG_CASES = {
     ),
     "chunk": (BASE + "chunk: 1000000000\n", "chunk: asks for 1,000,000,000"),
     "starts": (
-        BASE + "optimise:\n  filters: {mitchell: {tune: [b, c]}}\n  starts: 1000000000\n",
+        BASE + "optimise:\n  filters: {mitchell: {}}\n  starts: 1000000000\n",
         "optimise.starts: asks for 1,000,000,000",
     ),
     "screen": (
-        BASE + "optimise:\n  filters: {mitchell: {tune: [b, c]}}\n  screen: 1000000000\n",
+        BASE + "optimise:\n  filters: {mitchell: {}}\n  screen: 1000000000\n",
         "optimise.screen: asks for 1,000,000,000",
     ),
     "seed": (
-        BASE + "optimise:\n  filters: {mitchell: {tune: [b, c]}}\n  seed: 1.0e+30\n",
+        BASE + "optimise:\n  filters: {mitchell: {}}\n  seed: 1.0e+30\n",
         "optimise.seed: expected an integer seed in [0, 4,294,967,295]",
     ),
     "samples_1e300": (

@@ -108,9 +108,9 @@ def test_validation_errors_write_nothing(tmp_path, capsys):
         + "optimise:\n  filters: {mitchell: {tune: [radius, b, c]}}\n"
         + "  grid: {b: [-3, 3, 1.0e-6]}\n",
         "optbounds": TINY
-        + "optimise:\n  filters: {gaussian: {tune: [alpha], bounds: {alpha: [-5, -1]}}}\n",
+        + "optimise:\n  filters: {gaussian: {tune: [radius, alpha], bounds: {alpha: [-5, -1]}}}\n",
         "heatmap": TINY
-        + "optimise:\n  filters: {mitchell: {tune: [b, c]}}\n  heatmap: {resolution: 1000000}\n",
+        + "optimise:\n  filters: {mitchell: {}}\n  heatmap: {resolution: 1000000}\n",
     }
     expect = {
         "grid": "over the cap 100,000",

@@ -84,7 +84,7 @@ render:
   seeds: [0]
   representations: [{method: PS, samples: 16, filter: {kind: tent, radius: RADIUS}}]
 """
-OPT = BASE + "optimise:\n  filters: {mitchell: {tune: [b], bounds: {b: [0, HI]}}}\n"
+OPT = BASE + "optimise:\n  filters: {mitchell: {tune: [radius, b], bounds: {b: [0, HI]}}}\n"
 BIG = "1" + "0" * 300
 
 
@@ -127,6 +127,9 @@ def test_yaml_12_numbers(tmp_path):
     assert {s.samples for s in config.scenarios} == {(10,)}
     config = _load(tmp_path, BASE.replace("samples: 16", "samples: 0x10"))
     assert {s.samples for s in config.scenarios} == {(16,)}
-    text = BASE + "optimise:\n  filters: {gaussian: {tune: [alpha], bounds: {alpha: [1e-4, 1]}}}\n"
+    text = (
+        BASE
+        + "optimise:\n  filters: {gaussian: {tune: [radius, alpha], bounds: {alpha: [1e-4, 1]}}}\n"
+    )
     config = _load(tmp_path, text)
     assert config.optimise.filters["gaussian"].bounds["alpha"][0] == pytest.approx(1e-4)

@@ -10,8 +10,10 @@ import difflib
 import pathlib
 from collections.abc import Mapping
 
+import numpy as np
+
 from .._limits import check_count, check_limit, check_seed, finite_number, shown
-from ..datasets import REFLECTANCE_SETS, is_csv_path
+from ..datasets import REFLECTANCE_SETS, is_csv_path, reflectances
 from ..filters import (
     EDGE_MODES,
     FILTER_SPECS,
@@ -20,6 +22,7 @@ from ..filters import (
     THESIS_GRID,
     check_tuning_domain,
     default_radius_bounds,
+    extent_to_radius,
     filter_parameter_names,
     filter_spec,
     min_radius,
@@ -90,6 +93,10 @@ def _set_or_csv(value, where: str) -> str:
     if is_csv_path(value):
         if not pathlib.Path(value).is_file():
             raise ConfigError(f"{where}: no such file {value!r}")
+        try:  # read now: a NaN cell or a NUL is refused before run.json, by its key
+            reflectances(str(value))
+        except ValueError as e:
+            raise ConfigError(f"{where}: {e}") from None
         return value
     return _choice(value, REFLECTANCE_SETS, where)
 
@@ -170,6 +177,11 @@ def _validate_filter(kind: str, spec, where: str, samples: list[int]) -> dict:
     fixed = {k: _number(v, f"{where}.fixed.{k}") for k, v in fixed.items()}
     if "radius" in fixed and fixed["radius"] <= 0:
         raise ConfigError(f"{where}.fixed.radius: must be > 0")
+    if "radius" in names and "radius" not in tuned and "radius" not in fixed:
+        raise ConfigError(  # the objective needs every radius free or fixed
+            f"{where}.tune: {shown(tuned)} leaves the radius unset; tune it too or give "
+            "fixed: {radius: …}"
+        )
     return {"tune": tuned, "bounds": out_bounds, "start": start, "fixed": fixed}
 
 
@@ -348,3 +360,30 @@ def _check_budgets_and_domains(out: OptimiseSection, where: str) -> None:
                 key = name if name != "radius" or "radius" in axes else "extent"
                 points *= axes[key].count()
             check_limit("grid_points", points, f"{where}.grid ({kind})", ConfigError)
+            _check_grid_in_bounds(f, axes, out.samples, where, at)
+
+
+def _axis_values(axis: GridAxis) -> np.ndarray:
+    """The values of a grid axis as ``solvers.grid_axes`` builds them (jax-free here)."""
+    if axis.form != "range":
+        return np.asarray(axis.values, float)
+    start, stop, step = axis.values
+    return np.round(start + step * np.arange(int(axis.count())), 10)
+
+
+def _check_grid_in_bounds(f: TunedFilter, axes: Mapping, samples, where: str, at: str) -> None:
+    """Every tuned parameter keeps at least one grid value inside its bounds on every PS-N
+    (the grid solver sweeps only those), else a ConfigError naming both keys."""
+    for name in f.tune:
+        key = name if name != "radius" or "radius" in axes else "extent"
+        values = _axis_values(axes[key])
+        for n in samples:
+            v = extent_to_radius(values, n) if key == "extent" else values
+            lo, hi = f.bounds.get(name) or default_radius_bounds(n)
+            if not np.any((v >= lo - 1e-12) & (v <= hi + 1e-12)):
+                given = "" if name in f.bounds else " (the default)"
+                grid = ", ".join(f"{x:g}" for x in v[:4]) + (", …" if v.size > 4 else "")
+                raise ConfigError(
+                    f"{at}.bounds.{name}: [{lo:g}, {hi:g}]{given} holds no value "
+                    f"of the grid's {key} axis on PS{n} ({where}.grid.{key}: {grid})"
+                )

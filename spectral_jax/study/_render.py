@@ -25,7 +25,7 @@ import numpy as np
 
 from .._grid import WAVELENGTHS
 from .._limits import shown
-from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path
+from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
 from ..render import DEFAULT_SEEDS, DEFAULT_SPP
 from ..representations import METHOD_OPTIONS
 from ._errors import ConfigError, check_keys
@@ -200,6 +200,10 @@ def validate_render(spec: Any, groups: Mapping[str, list[str]], base_dir: Path) 
         path = Path(os.path.abspath(Path(base_dir) / refl))  # no resolve(): a link loop raises
         if not os.path.lexists(path):
             raise _error(f"{where}.reflectances: CSV file not found: {path}")
+        try:  # read now: a NaN cell or a NUL is refused before run.json, by its key
+            reflectances(str(path))
+        except ValueError as e:
+            raise _error(f"{where}.reflectances: {e}") from None
         refl = str(path)
     elif refl not in REFLECTANCE_SETS:
         _choice(refl, REFLECTANCE_SETS, f"{where}.reflectances", "reflectance set")
