@@ -660,6 +660,23 @@ def issue26(work: Path) -> None:
         + f"  filters: {{tent: {{tune: [radius]}}}}\n  grid: {{extent: [3, 5, 2]}}\n  generalise: {{train: ohta24, test: [{nan_csv}]}}\n",
     }.items():
         run_case(work, f"i26_v{len(ROWS)}", case, text)
+    # a full disk while results.json is written (os.fsync fails from then on)
+    disk = work / "i26_full"
+    api_case(
+        "disk full while writing results.json",
+        "import contextlib, errno, io, json, os, tempfile\nfrom pathlib import Path\nfrom spectral_jax.cli import main\n"
+        "full, mk, fs = [False], tempfile.mkstemp, os.fsync\n"
+        "def mkstemp(*a, **k):\n    full[0] |= str(k.get('prefix', '')).startswith('.results.json.')\n    return mk(*a, **k)\n"
+        "def fsync(fd):\n    if full[0]:\n        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))\n    return fs(fd)\n"
+        "tempfile.mkstemp, os.fsync = mkstemp, fsync\n"
+        f"cfg = Path({str(work / 'i26.yaml')!r}); out = Path({str(disk)!r})\n"
+        "err = io.StringIO()\nwith contextlib.redirect_stderr(err):\n    code = main(['run', str(cfg), '--out', str(out), '--no-progress'])\n"
+        "tempfile.mkstemp, os.fsync = mk, fs\n"
+        "state = json.loads((out / 'run.json').read_text())['state']\n"
+        "left = sorted(p.name for p in out.iterdir() if p.name.endswith(('.tmp', '.lock')))\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n    again = main(['run', str(cfg), '--out', str(out), '--no-progress'])\n"
+        "print(f'exit {code}: {err.getvalue().strip()} / run.json {state}; temp/lock files left: {left}; rerun exit {again}')\n",
+    )
     # caps, schema
     opt = BASE + "optimise:\n  filters: {mitchell: {}}\n"
     bomb = 'a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]\n' + "".join(

@@ -74,11 +74,19 @@ def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; final files get the usual mode
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        _raise_with_path(e, path)
         raise
     _written(path)
+
+
+def _raise_with_path(e: BaseException, path: Path | str) -> None:
+    """Re-raise an OSError that names no file (a full disk: ``[Errno 28]`` from write or
+    fsync) as one naming ``path``, the file being written; anything else is left alone."""
+    if isinstance(e, OSError) and e.filename is None and e.errno is not None:
+        raise OSError(e.errno, e.strerror or str(e), str(path)) from e
 
 
 def _umask() -> int:
@@ -267,11 +275,15 @@ def append_jsonl(
     records = list(records)
     text = json_lines(records, finite=finite) + b"\n" if records else b""
     _guard(Path(path))
-    with open(path, "ab") as fh:
-        fh.write(text)
-        fh.flush()
-        if sync:
-            os.fsync(fh.fileno())
+    try:
+        with open(path, "ab") as fh:
+            fh.write(text)
+            fh.flush()
+            if sync:
+                os.fsync(fh.fileno())
+    except OSError as e:
+        _raise_with_path(e, path)
+        raise
 
 
 def fsync_file(path: str | Path) -> None:
@@ -279,6 +291,9 @@ def fsync_file(path: str | Path) -> None:
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)
+    except OSError as e:
+        _raise_with_path(e, path)
+        raise
     finally:
         os.close(fd)
 

@@ -256,7 +256,7 @@ class Manifest:
         if os.path.commonpath([real, os.path.realpath(self.root)]) != os.path.realpath(self.root):
             raise RunDirError(f"{p}: resolves outside {self.root}; nothing deleted")
         digest = None if rel in self.state_files else self.files.get(rel)
-        if digest is not None and file_sha256(p) != digest:
+        if digest is not None and file_sha256(p) != digest and _unmarked_sha256(p) != digest:
             raise RunDirError(
                 f"{p}: changed since spectral-jax wrote it (sha256 differs from "
                 f"{MANIFEST_NAME}); move it away or choose another --out"
@@ -342,6 +342,37 @@ class Manifest:
                     d.rmdir()  # only if now empty
         self.files = {}
         self.save()
+
+
+#: run.json's running state and the same bytes marked failed (a space pads it): a full disk
+#: has no room for a new copy of run.json, nor for the manifest that would record its hash.
+_RUNNING, _FAILED = b'"state": "running"', b'"state": "failed" '
+
+
+def mark_failed_in_place(path: Path) -> None:
+    """Best effort on a full disk: run.json's ``"state": "running"`` rewritten as
+    ``"failed"`` where those bytes are (no new block is needed). The manifest accepts the
+    file so marked (:meth:`Manifest.check_entry`): its hash is the unmarked one's."""
+    with contextlib.suppress(OSError), open(path, "r+b") as fh:
+        at = fh.read().find(_RUNNING)
+        if at >= 0:
+            fh.seek(at)
+            fh.write(_FAILED)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def _unmarked_sha256(path: Path) -> str | None:
+    """sha256 of run.json as it was before :func:`mark_failed_in_place` (None: not marked)."""
+    if path.name != "run.json":
+        return None
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return None
+    if _FAILED not in data:
+        return None
+    return hashlib.sha256(data.replace(_FAILED, _RUNNING, 1)).hexdigest()
 
 
 def file_sha256(path: str | os.PathLike) -> str:

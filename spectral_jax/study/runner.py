@@ -58,6 +58,7 @@ from ._outdir import (
     RunLock,
     check_out_path,
     emergency_cleanup,
+    mark_failed_in_place,
     remove_stale_temps,
 )
 from ._painter import PAINTER, painting, wait_for_figures
@@ -876,19 +877,28 @@ def run_study(
             "host": platform.node(),
             "finished": None,
         }
+        failing = False
         try:
             with painting(figure_worker):
                 return _run_locked(cfg, digest, out, done, meta, progress, t_start)
         except BaseException as e:
+            failing = True
             state = "interrupted" if isinstance(e, KeyboardInterrupt | SystemExit) else "failed"
             meta |= {"state": state, "stopped": _now(), "error": str(e)[:500] or type(e).__name__}
-            with contextlib.suppress(Exception):
+            try:
                 atomic_write_json(out / "run.json", {**meta, "config": cfg.to_dict()})
+            except Exception:  # a full disk has no room for the new copy: patch it in place
+                if state == "failed":
+                    mark_failed_in_place(out / "run.json")
             raise
         finally:
             WRITE_DONE.reset(tokens[1])
             WRITE_GUARD.reset(tokens[0])
-            manifest.finish()  # hashes of the files appended to or written by a worker
+            if failing:  # best effort: the error in flight is the one to report
+                with contextlib.suppress(Exception):
+                    manifest.finish()
+            else:
+                manifest.finish()  # hashes of the files appended to or written by a worker
 
 
 def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
