@@ -4,7 +4,7 @@ Layers, bottom to top (a module may import its own layer and those below it, nev
 
     top-level helpers (spectral_jax/_grid.py, _lazy.py, _limits.py, _compiled.py, _cache.py)
     → datasets → colorimetry → filters → representations → evaluation → solvers
-    → the facade (spectral_jax/__init__.py) → render → study → bench → cli
+    → the facade (spectral_jax/__init__.py) → render → study → planner → bench → cli
 
 ``render`` (the Mitsuba bridge) sits below ``study``: the study's ``render:`` section
 (config keys, render.csv, its figures) is part of the study and calls the bridge, and the
@@ -40,8 +40,9 @@ LAYERS = {
     "": 7,  # the facade, spectral_jax/__init__.py
     "render": 8,
     "study": 9,
-    "bench": 10,
-    "cli": 11,
+    "planner": 10,
+    "bench": 11,
+    "cli": 12,
 }
 TOP_LEVEL_HELPERS = ("_cache", "_compiled", "_grid", "_lazy", "_limits")
 #: the one module that imports by name: PEP 562 lazy exports of a package's own submodules

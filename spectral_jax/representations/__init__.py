@@ -31,6 +31,8 @@ _NAMES = {
     "BoundedMese": "mese",
     "SigmoidQuadratic": "sigmoid",
     "fit_sigmoid": "sigmoid",
+    "fit_sigmoid_lab": "sigmoid",
+    "sigmoid_spectrum": "sigmoid",
     "PointSampling": "point",
     "RiemannSum": "riemann",
     "riemann_matrices": "riemann",

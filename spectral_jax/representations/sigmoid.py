@@ -168,6 +168,48 @@ def fit_sigmoid(
     return c.reshape(*batch, 3), residual.reshape(batch)
 
 
+def _lab_starts(lab, dtype):
+    """(…, 9, 3) starts for a CIELAB target without a spectrum: the constant of its
+    lightness, and bumps (peaked at the blue, green and red ends, two widths) and slopes
+    (rising, falling) around it — the shapes an in-gamut colour's sigmoid takes."""
+    y = jnp.clip(
+        jnp.where(lab[..., 0] > 8.0, ((lab[..., 0] + 16.0) / 116.0) ** 3, 0.05), 0.02, 0.98
+    )
+    c = _inverse_sigmoid(y)
+    zero = jnp.zeros_like(c)
+    pool = [jnp.stack([zero, zero, c], axis=-1)]
+    for k in (12.0, 40.0):
+        for x0 in (0.1, 0.45, 0.8):
+            pool.append(jnp.stack([zero - k, zero + 2 * k * x0, c - k * x0 * x0 + k / 8], -1))
+    for slope in (8.0, -8.0):
+        pool.append(jnp.stack([zero, zero + slope, c - slope / 2], axis=-1))
+    return jnp.stack(pool, axis=-2).astype(dtype)
+
+
+def fit_sigmoid_lab(
+    lab: ArrayLike, fit: str = "D65", iterations: int = 100
+) -> tuple[jax.Array, jax.Array]:
+    """(coefficients (..., 3), residual ΔE00 (...)) of the sigmoid whose CIELAB under
+    ``fit`` (white ``fit``, SPEC §1 sums) matches the target ``lab`` (..., 3) — e.g. an RGB
+    asset's colour, as Mitsuba 3 and pbrt-v4 tabulate it (Jakob & Hanika 2019). The same
+    Levenberg–Marquardt as :func:`fit_sigmoid`, from the starts of a colour without a
+    spectrum (the lightness's constant, bumps and slopes); no gradient flows."""
+    lab = jnp.asarray(lab)
+    lab = jax.lax.stop_gradient(lab.astype(jnp.result_type(lab, jnp.float32)))
+    batch = lab.shape[:-1]
+    flat = lab.reshape(-1, 3)
+    f = _Fit(fit, flat.dtype)
+    begin = _lab_starts(flat, flat.dtype)
+
+    def one(starts_k, target_k):
+        cs, costs = jax.vmap(lambda s: _lm(f, s, target_k, iterations))(starts_k)
+        return cs[jnp.argmin(costs)]
+
+    c = jax.vmap(one)(begin, flat)
+    residual = ciede2000(flat, f.lab(sigmoid_spectrum(c)))
+    return c.reshape(*batch, 3), residual.reshape(batch)
+
+
 @dataclasses.dataclass(frozen=True)
 class SigmoidQuadratic(SigmoidOptions, Representation):
     """SIGMOID-3 (see the module docstring): lights stay dense (``lights="dense"``)."""

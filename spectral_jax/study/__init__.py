@@ -14,6 +14,8 @@ from ._errors import ConfigError
 #: public name → the submodule that defines it (imported on first use, PEP 562, so the
 #: command line can read a config before importing JAX)
 _NAMES = {
+    "atomic_write_json": "_io",
+    "atomic_write_text": "_io",
     "config_hash": "config",
     "load_config": "config",
     "validate_config": "config",
@@ -40,6 +42,8 @@ __all__ = [
     "OPTIMISE_COLUMNS",
     "RESULT_COLUMNS",
     "ConfigError",
+    "atomic_write_json",
+    "atomic_write_text",
     "FilterEntry",
     "OptimiseSection",
     "ScenarioEntry",

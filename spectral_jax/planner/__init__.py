@@ -1,0 +1,31 @@
+"""Plan a scene's representation: ``spectral-jax plan SCENE.xml --budget B --out DIR``.
+
+An application on the library's public API (it sits above ``study``, whose atomic writes it
+uses): :mod:`._scene` reads a Mitsuba 3 XML scene's spectra (no Mitsuba needed),
+:mod:`._plan` screens and tunes the candidates and builds ``plan.json`` (SPEC §6), and
+:mod:`._report` writes ``plan.json`` and ``report.md``. Names are imported on first use.
+"""
+
+from __future__ import annotations
+
+from .._lazy import lazy_exports
+
+#: public name → the submodule that defines it
+_NAMES = {
+    "MAX_ENTRIES": "_scene",
+    "MAX_VALUE_CHARS": "_scene",
+    "Scene": "_scene",
+    "SceneSpectrum": "_scene",
+    "read_scene": "_scene",
+    "PLAN_STATISTICS": "_plan",
+    "SCREEN": "_plan",
+    "TUNE_SIZES": "_plan",
+    "plan": "_plan",
+    "plan_report": "_report",
+    "write_plan": "_report",
+}
+
+__all__ = sorted(_NAMES)
+
+
+__getattr__, __dir__ = lazy_exports(__name__, _NAMES)

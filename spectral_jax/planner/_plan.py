@@ -1,0 +1,326 @@
+"""Plan a scene's spectral representation: screen, tune, and say what the renderer stores.
+
+An application of the library's public API (no numerics of its own): the scene's lights
+and materials (:func:`~._scene.read_scene`) are evaluated, in the renderer's semantics (PS
+``product="interpolants"``: Mitsuba 3 and pbrt-v4 integrate the linear interpolants at
+traced wavelengths), first for cheap untuned candidates — PS-N plain, RS, RE, CS, LIN (a
+basis fitted to the scene, its basis counted in storage), MESE-n, SIGMOID-3 (the last two
+with dense lights, all they offer) — then PS-N with a Mitchell filter tuned for the scene
+(:class:`~spectral_jax.solvers.Objective` with the registry's default bounds), from the
+smallest N up, stopping at the first that meets the budget; only sizes storing fewer values
+than the cheapest screened candidate that meets it are tuned. Storage counts every stored
+value of the scene: per light (81 when lights stay dense) and per material, plus LIN's
+basis. Tuned and fitted candidates are scored on the spectra they were fitted to
+(``in_sample``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import jax
+import numpy as np
+
+from ..datasets import wavelengths as dense_wavelengths
+from ..evaluation import STAT_NAMES, Evaluator, resolve_filter, summary_statistics
+from ..representations import representation
+from ..solvers import Objective, tune
+from ._scene import Scene, read_scene
+
+#: Statistics a budget may bound.
+PLAN_STATISTICS = ("mean", "q97_5", "max")
+#: Untuned candidates screened first: (method, sizes).
+SCREEN: tuple[tuple[str, tuple[int, ...]], ...] = (
+    ("PS", (4, 6, 8, 12, 16, 24, 32)),
+    ("RS", (4, 6, 8, 12, 16, 24, 32)),
+    ("RE", (8, 16)),
+    ("CS", (5, 7, 9, 11)),
+    ("LIN", (3, 4, 6, 8)),
+    ("MESE", (4, 6, 8, 12)),
+    ("SIGMOID", (3,)),
+)
+#: Sizes of PS-N tried with a tuned filter, smallest first.
+TUNE_SIZES = (4, 5, 6, 8, 10, 12, 16, 24, 32)
+#: Methods that keep the lights dense whatever is asked.
+DENSE_ONLY = ("MESE", "SIGMOID")
+#: The objective's tail for each statistic (mean: none).
+TAILS = {"mean": None, "q97_5": {"kind": "q97.5"}, "max": {"kind": "lse"}}
+PLAIN = ("PS", "RS", "RE", "CS", "LIN")
+
+
+@dataclasses.dataclass
+class Trial:
+    """One evaluated candidate: its label, the representation, params, ΔE (L, M), the
+    storage (values over the whole scene) and whether its score is in-sample."""
+
+    label: str
+    method: str
+    size: int
+    rep: Any
+    params: dict
+    filter: dict | None
+    delta_e: np.ndarray
+    stored_total: float
+    lights: str
+    in_sample: bool
+    tuned: bool = False
+    note: str = ""
+
+    @property
+    def stats(self) -> dict:
+        return summary_statistics(self.delta_e)
+
+
+def _lights_of(method: str, lights: str) -> str:
+    return "dense" if method in DENSE_ONLY else lights
+
+
+def _storage(rep, lights_mode: str, light_arr, mat_arr) -> float:
+    n_l = (
+        81.0 * light_arr.shape[0]
+        if lights_mode == "dense"
+        else float(np.sum(np.asarray(rep.stored_size(light_arr))))
+    )
+    total = n_l + float(np.sum(np.asarray(rep.stored_size(mat_arr))))
+    if rep.method == "LIN":
+        total += 81.0 * rep.n  # the basis travels with the scene
+    return total
+
+
+def _options(method: str, lights: str) -> dict:
+    opts: dict = {"lights": _lights_of(method, lights)}
+    if method == "PS":
+        opts["product"] = "interpolants"
+    return opts
+
+
+def _screen(light_arr, mat_arr, lights: str, screen, skipped: list) -> list[Trial]:
+    out = []
+    n_spectra = light_arr.shape[0] + mat_arr.shape[0]
+    for method, sizes in screen:
+        for n in sizes:
+            if method == "LIN" and n > n_spectra:
+                skipped.append((f"LIN{n}", f"needs {n} spectra to fit, the scene has {n_spectra}"))
+                continue
+            opts = _options(method, lights)
+            rep = representation(method, n, **opts)
+            de = np.asarray(Evaluator(rep, light_arr, mat_arr).delta_e(), dtype=np.float64)
+            out.append(
+                Trial(
+                    rep.label,
+                    method,
+                    n,
+                    rep,
+                    {},
+                    None,
+                    de,
+                    _storage(rep, opts["lights"], light_arr, mat_arr),
+                    opts["lights"],
+                    in_sample=method in ("LIN",),
+                )
+            )
+    return out
+
+
+def _tuned(n: int, light_arr, mat_arr, lights: str, statistic: str, steps: int, starts: int):
+    rep = representation("PS", n, filter="mitchell", product="interpolants", lights=lights)
+    ev = Evaluator(rep, light_arr, mat_arr)
+    obj = Objective(ev, ("radius", "b", "c"), tail=TAILS[statistic])
+    res = tune(obj, "optimistix-bfgs", starts=starts, max_steps=steps, record_path=False)
+    filt = {"kind": "mitchell", **{k: float(v) for k, v in res.params.items()}}
+    _, params = resolve_filter(filt, n)
+    de = np.asarray(ev.delta_e(params), dtype=np.float64)
+    note = "a tuned parameter ended on its bound" if res.on_bound else ""
+    return Trial(
+        f"PS{n}+mitchell(tuned)",
+        "PS",
+        n,
+        rep,
+        params,
+        filt,
+        de,
+        _storage(rep, lights, light_arr, mat_arr),
+        lights,
+        in_sample=True,
+        tuned=True,
+        note=note,
+    )
+
+
+def _stored(trial: Trial, light_arr, mat_arr) -> tuple[dict, dict]:
+    """(lights, materials) stored values and their 5 nm reconstructions."""
+    rep = trial.rep
+    state = rep.bind(trial.params or None, rep.prepare(light_arr, mat_arr))
+    p = trial.params or None
+
+    def rows(coeffs, recon):
+        # one array per spectrum is what the method stores; a spiked method's pytree
+        # (smooth part, spike nodes) reaches a renderer as its reconstruction
+        leaves = jax.tree.leaves(coeffs)
+        if len(leaves) == 1 and np.ndim(leaves[0]) == 2:
+            return np.asarray(leaves[0], dtype=np.float64)
+        return recon
+
+    mat_c = rep.encode_reflectances(mat_arr, p, state)
+    m_rec = np.asarray(rep.reconstruct(mat_c, state), dtype=np.float64)
+    mats = (rows(mat_c, m_rec), m_rec)
+    if trial.lights == "dense":
+        lig = (np.asarray(light_arr, dtype=np.float64),) * 2
+    else:
+        light_c = rep.encode_illuminants(light_arr, p, state)
+        rec = getattr(rep, "reconstruct_light", rep.reconstruct)
+        l_rec = np.asarray(rec(light_c, state), dtype=np.float64)
+        lig = (rows(light_c, l_rec), l_rec)
+    return lig, mats
+
+
+def plan(
+    scene: str | os.PathLike | Scene,
+    budget: float,
+    statistic: str = "mean",
+    lights: str = "sampled",
+    screen: Sequence[tuple[str, Sequence[int]]] = SCREEN,
+    tune_sizes: Sequence[int] = TUNE_SIZES,
+    steps: int = 60,
+    starts: int = 4,
+) -> dict:
+    """The plan (SPEC §6 ``plan.json``) for ``scene`` (a Mitsuba 3 XML path or a read
+    :class:`Scene`) under ``statistic`` of ΔE00 ≤ ``budget``; see the module docstring.
+    Raises ValueError for a bad scene or argument (one line naming it)."""
+    if statistic not in PLAN_STATISTICS:
+        raise ValueError(f"statistic {statistic!r}; valid: {', '.join(PLAN_STATISTICS)}")
+    if isinstance(budget, bool) or not isinstance(budget, int | float) or not budget > 0:
+        raise ValueError(f"budget must be a positive ΔE00, got {budget!r}")
+    if lights not in ("sampled", "dense"):
+        raise ValueError(f"lights {lights!r}; valid: sampled, dense")
+    assert statistic in STAT_NAMES
+    sc = scene if isinstance(scene, Scene) else read_scene(scene)
+    light_arr, mat_arr = sc.light_array(), sc.material_array()
+    skipped: list[tuple[str, str]] = []
+    trials = _screen(light_arr, mat_arr, lights, screen, skipped)
+    fits = sorted((t for t in trials if t.stats[statistic] <= budget), key=lambda t: t.stored_total)
+    best_screen = fits[0] if fits else None
+    plain = [t for t in fits if t.method in PLAIN]
+    best_plain = plain[0] if plain else None
+    ceiling = best_screen.stored_total if best_screen is not None else np.inf
+    tuned: list[Trial] = []
+    for n in sorted(tune_sizes):
+        rep = representation("PS", n, lights=lights)
+        if _storage(rep, lights, light_arr, mat_arr) >= ceiling:
+            break
+        t = _tuned(n, light_arr, mat_arr, lights, statistic, steps, starts)
+        tuned.append(t)
+        if t.stats[statistic] <= budget:
+            break
+    met = [t for t in [*trials, *tuned] if t.stats[statistic] <= budget]
+    chosen = min(met, key=lambda t: (t.stored_total, not t.tuned)) if met else None
+    return _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped)
+
+
+def _pairs(sc: Scene, de: np.ndarray) -> list:
+    return [
+        [li.name, m.name, float(de[i, k])]
+        for i, li in enumerate(sc.lights)
+        for k, m in enumerate(sc.materials)
+    ]
+
+
+def _trial_row(t: Trial) -> dict:
+    s = t.stats
+    return {
+        "label": t.label,
+        "method": t.method,
+        "size": t.size,
+        "lights": t.lights,
+        "stored_total": t.stored_total,
+        "mean": s["mean"],
+        "q97_5": s["q97_5"],
+        "max": s["max"],
+        "in_sample": t.in_sample,
+        "tuned": t.tuned,
+        **({"filter": t.filter} if t.filter else {}),
+        **({"note": t.note} if t.note else {}),
+    }
+
+
+def _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped) -> dict:
+    light_arr, mat_arr = sc.light_array(), sc.material_array()
+    out: dict[str, Any] = {
+        "scene": sc.path,
+        "budget": {"statistic": statistic, "value": float(budget)},
+        "lights_requested": lights,
+        "unused": list(sc.unused),
+        "candidates": [_trial_row(t) for t in [*trials, *tuned]],
+        "skipped": [{"candidate": a, "reason": b} for a, b in skipped],
+        "grid_nm": [float(x) for x in dense_wavelengths()],
+    }
+    if chosen is None:
+        out.update(
+            method=None,
+            size=None,
+            lights=lights,
+            product=None,
+            wavelengths=None,
+            filter=None,
+            warp=None,
+            stored=None,
+            predicted=None,
+            in_sample=None,
+            negative_samples=None,
+            storage=None,
+        )
+        return out
+    rep = chosen.rep
+    (l_st, l_rec), (m_st, m_rec) = _stored(chosen, light_arr, mat_arr)
+    stats = chosen.stats
+    wl = (
+        [float(x) for x in np.asarray(rep.sample_wavelengths(chosen.params or None))]
+        if chosen.method == "PS"
+        else None
+    )
+    stored = {
+        "lights": {
+            s.name: {"stored": [float(x) for x in st], "reconstructed": [float(x) for x in rc]}
+            for s, st, rc in zip(sc.lights, l_st, l_rec, strict=True)
+        },
+        "materials": {
+            s.name: {"stored": [float(x) for x in st], "reconstructed": [float(x) for x in rc]}
+            for s, st, rc in zip(sc.materials, m_st, m_rec, strict=True)
+        },
+    }
+    negative = []
+    for role, names, st in (("light", sc.lights, l_st), ("material", sc.materials, m_st)):
+        if chosen.method != "PS":
+            continue
+        for s, row in zip(names, st, strict=True):
+            if row.min() < 0:
+                negative.append({"role": role, "name": s.name, "min": float(row.min())})
+    out.update(
+        method=chosen.method,
+        size=chosen.size,
+        label=chosen.label,
+        lights=chosen.lights,
+        product="interpolants" if chosen.method == "PS" else None,
+        wavelengths=wl,
+        filter=chosen.filter,
+        warp=None,
+        stored=stored,
+        predicted={
+            "mean": stats["mean"],
+            "q97_5": stats["q97_5"],
+            "max": stats["max"],
+            "pairs": _pairs(sc, chosen.delta_e),
+        },
+        in_sample=chosen.in_sample,
+        negative_samples=negative,
+        storage={
+            "chosen": chosen.stored_total,
+            "cheapest_plain": None if best_plain is None else best_plain.label,
+            "cheapest_plain_stored": None if best_plain is None else best_plain.stored_total,
+            "saved": None if best_plain is None else best_plain.stored_total - chosen.stored_total,
+        },
+    )
+    return out

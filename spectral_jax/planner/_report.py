@@ -1,0 +1,84 @@
+"""``plan.json`` and ``report.md`` of a plan, written atomically (the study's writers)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..study import atomic_write_json, atomic_write_text
+
+
+def _f(x) -> str:
+    return "–" if x is None else f"{x:.3f}"
+
+
+def plan_report(p: dict) -> str:
+    """The plan as markdown: the answer, what it stores, the candidates, what was unused."""
+    b = p["budget"]
+    lines = [f"# Plan for {p['scene']}", "", f"Budget: {b['statistic']} ΔE00 ≤ {b['value']:g}."]
+    if p["method"] is None:
+        lines += ["", "**No candidate meets the budget.**"]
+    else:
+        pr, st = p["predicted"], p["storage"]
+        lines += [
+            "",
+            f"**{p['label']}** (lights {p['lights']}"
+            + (f", product {p['product']}" if p["product"] else "")
+            + f"): predicted mean {pr['mean']:.3f}, q97.5 {pr['q97_5']:.3f}, max "
+            f"{pr['max']:.3f} over {len(pr['pairs'])} (light, material) pairs.",
+        ]
+        if p["filter"]:
+            f = p["filter"]
+            nums = ", ".join(f"{k} {v:.4g}" for k, v in f.items() if k != "kind")
+            lines.append(f"Filter: {f['kind']} ({nums}).")
+        if p["wavelengths"]:
+            lines.append("Wavelengths (nm): " + ", ".join(f"{w:.2f}" for w in p["wavelengths"]))
+        if p["in_sample"]:
+            lines.append(
+                "The score is in-sample: the filter (or basis) was fitted to these very "
+                "spectra; a new material in the scene may score worse."
+            )
+        lines.append(
+            f"Stored values over the scene: {st['chosen']:.0f}"
+            + (
+                f"; the cheapest plain representation within the budget, "
+                f"{st['cheapest_plain']}, stores {st['cheapest_plain_stored']:.0f} "
+                f"(saved {st['saved']:.0f})."
+                if st["cheapest_plain"]
+                else "; no plain representation meets the budget."
+            )
+        )
+        if p["negative_samples"]:
+            lines += ["", "Negative stored samples (many renderers refuse negative emission):"]
+            lines += [
+                f"- {n['role']} {n['name']}: min {n['min']:.4f}" for n in p["negative_samples"]
+            ]
+        lines += ["", "| light | material | ΔE00 |", "|---|---|---|"]
+        lines += [f"| {a} | {m} | {d:.3f} |" for a, m, d in pr["pairs"]]
+    lines += [
+        "",
+        "## Candidates",
+        "",
+        "| candidate | lights | stored (scene) | mean | q97_5 | max | in-sample |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in p["candidates"]:
+        lines.append(
+            f"| {c['label']} | {c['lights']} | {c['stored_total']:.0f} | {_f(c['mean'])} | "
+            f"{_f(c['q97_5'])} | {_f(c['max'])} | {'yes' if c['in_sample'] else 'no'} |"
+        )
+    for s in p["skipped"]:
+        lines.append(f"- skipped {s['candidate']}: {s['reason']}")
+    lines += ["", "## Unused", ""]
+    lines += [f"- {u['element']}: {u['reason']}" for u in p["unused"]] or ["(none)"]
+    return "\n".join(lines) + "\n"
+
+
+def write_plan(p: dict, out: str | os.PathLike) -> tuple[Path, Path]:
+    """Write ``out/plan.json`` and ``out/report.md`` (each atomically)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} exists and is not a directory")
+    atomic_write_json(out / "plan.json", p)
+    atomic_write_text(out / "report.md", plan_report(p))
+    return out / "plan.json", out / "report.md"
