@@ -3,6 +3,8 @@
 - ``spectral-jax run CONFIG.yaml --out DIR [--force] [--no-progress]``: run a study.
 - ``spectral-jax choose --illuminants FL2,FL7 --reflectances SET_OR_CSV --budget 1.0``:
   the cheapest representation whose ΔE00 statistic stays within the budget for that scene.
+- ``spectral-jax plan SCENE.xml --budget 1.0 --out DIR``: read a Mitsuba 3 scene, screen
+  and tune its representation, write ``DIR/plan.json`` and ``DIR/report.md`` (SPEC §6).
 
 ``run`` and ``choose`` compute in float64 (``jax_enable_x64``) by default, so results
 match SPEC §5 to three decimals; ``--no-x64`` computes in float32 (JAX's default, what the
@@ -55,6 +57,19 @@ def _parser() -> argparse.ArgumentParser:
     )
     _add_cache_flag(ch)
     _add_x64_flag(ch, "")
+    pl = sub.add_parser("plan", help="plan a Mitsuba 3 scene's representation within a ΔE00 budget")
+    pl.add_argument("scene", help="Mitsuba 3 XML scene (mitsuba need not be installed)")
+    pl.add_argument("--budget", type=float, required=True, help="ΔE00 budget, e.g. 1.0")
+    pl.add_argument("--statistic", default="mean", choices=("mean", "q97_5", "max"))
+    pl.add_argument(
+        "--lights",
+        default="sampled",
+        choices=("sampled", "dense"),
+        help="lights through the representation (sampled) or kept tabulated (dense)",
+    )
+    pl.add_argument("--out", required=True, help="output directory (plan.json, report.md)")
+    _add_cache_flag(pl)
+    _add_x64_flag(pl, "")
     be = sub.add_parser(
         "bench", help="measure speed and accuracy (report.md, frontier.png, bench.json)"
     )
@@ -234,6 +249,35 @@ def _choose_text(ranked, best, skipped, n_ill: int, n_refl: int, args) -> str:
     return "\n".join(lines)
 
 
+def _plan(args: argparse.Namespace) -> int:
+    if not args.budget > 0:
+        return _error(f"--budget must be a positive ΔE00, got {args.budget!r}")
+    _setup_jax(args)
+    from .planner import plan, read_scene, write_plan
+
+    try:  # the scene is read whole before anything is written
+        scene = read_scene(args.scene)
+        result = plan(scene, args.budget, args.statistic, args.lights)
+        paths = write_plan(result, args.out)
+    except (ValueError, OSError) as e:
+        return _error(e)
+    if result["method"] is None:
+        print(f"no candidate meets {args.statistic} ≤ {args.budget:g} → {paths[1]}")
+        return 1
+    pr, st = result["predicted"], result["storage"]
+    print(
+        f"{result['label']} (lights {result['lights']}): predicted mean {pr['mean']:.3f}, "
+        f"q97.5 {pr['q97_5']:.3f}, max {pr['max']:.3f}; {st['chosen']:.0f} stored values"
+        + (
+            f" vs {st['cheapest_plain_stored']:.0f} for {st['cheapest_plain']}"
+            if st["cheapest_plain"]
+            else ""
+        )
+        + f" → {paths[0]}"
+    )
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
     from .study import ConfigError
     from .study.config import load_config
@@ -303,6 +347,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run(args)
     if args.command == "choose":
         return _choose(args)
+    if args.command == "plan":
+        return _plan(args)
     if args.command == "bench":
         return _bench(args)
     return 2  # pragma: no cover - argparse rejects unknown commands

@@ -1,0 +1,321 @@
+"""``spectral-jax plan``: the Mitsuba 3 scene reader, bad scenes, and plan.json round trips.
+
+References are independent of the planner: np.interp of the scene's own numbers, CIELAB and
+CIEDE2000 from colour-science, and the renderer's colour integrated here in numpy (the
+exact integral of the linear interpolants of what plan.json stores, 3-point Gauss–Legendre
+between the breakpoints, exact for the piecewise cubic integrand).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import colour
+import numpy as np
+import pytest
+
+import spectral_jax as sj
+from spectral_jax.cli import main
+from spectral_jax.planner import MAX_ENTRIES, MAX_VALUE_CHARS, plan, read_scene, write_plan
+
+GRID = sj.datasets.wavelengths()
+REFL = "400:0.2, 500:0.6, 600:0.3, 700:0.8"
+RGB = (0.7, 0.2, 0.1)
+LED = sj.datasets.illuminant("LED-B3")
+
+
+def _spd(values) -> str:
+    return "".join(f"{w:g} {v!r}\n" for w, v in zip(GRID, values, strict=True))
+
+
+def _inline(values) -> str:
+    return ", ".join(f"{w:g}:{v!r}" for w, v in zip(GRID, values, strict=True))
+
+
+def _cyan() -> np.ndarray:
+    return 0.1 + 0.7 * np.exp(-0.5 * ((GRID - 490.0) / 40.0) ** 2)
+
+
+def write_scene(d: Path) -> Path:
+    (d / "fl11.spd").write_text(_spd(sj.datasets.illuminant("FL11")))
+    (d / "cyan.spd").write_text("# a comment\n" + _spd(_cyan()))
+    (d / "lights.xml").write_text(
+        '<scene version="3.0.0">\n'
+        '  <emitter type="constant" id="sky"><spectrum name="radiance" filename="fl11.spd"/>'
+        "</emitter>\n"
+        '  <shape type="rectangle" id="lamp"><emitter type="area">'
+        f'<spectrum name="radiance" value="{_inline(LED)}"/></emitter></shape>\n'
+        "</scene>\n"
+    )
+    main = d / "main.xml"
+    main.write_text(
+        '<scene version="3.0.0">\n'
+        f'  <default name="refl" value="{REFL}"/>\n'
+        '  <include filename="lights.xml"/>\n'
+        '  <bsdf type="diffuse" id="mat_default"><spectrum name="reflectance" value="$refl"/>'
+        "</bsdf>\n"
+        '  <bsdf type="twosided" id="mat_twosided"><bsdf type="diffuse">'
+        '<spectrum name="reflectance" filename="cyan.spd"/></bsdf></bsdf>\n'
+        '  <shape type="sphere" id="ball"><bsdf type="diffuse">'
+        f'<rgb name="reflectance" value="{", ".join(map(str, RGB))}"/></bsdf></shape>\n'
+        '  <bsdf type="diffuse" id="mat_bitmap"><texture type="bitmap" name="reflectance">'
+        '<string name="filename" value="wood.png"/></texture></bsdf>\n'
+        '  <bsdf type="roughconductor" id="metal"><string name="material" value="Au"/></bsdf>\n'
+        "</scene>\n"
+    )
+    return main
+
+
+@pytest.fixture(scope="module")
+def scene_path(tmp_path_factory) -> Path:
+    return write_scene(tmp_path_factory.mktemp("scene"))
+
+
+@pytest.fixture(scope="module")
+def scene(scene_path):
+    return read_scene(scene_path)
+
+
+def test_scene_reader(scene):
+    assert [s.name for s in scene.lights] == ["sky", "lamp"]
+    assert [s.name for s in scene.materials] == ["mat_default", "mat_twosided", "ball"]
+    np.testing.assert_array_equal(scene.lights[0].values, sj.datasets.illuminant("FL11"))
+    np.testing.assert_allclose(scene.lights[1].values, LED, rtol=0, atol=0)
+    wl, v = np.array([[400, 0.2], [500, 0.6], [600, 0.3], [700, 0.8]]).T
+    # $refl substituted; linear between the entries, zero outside them (Mitsuba's irregular)
+    np.testing.assert_allclose(scene.materials[0].values, np.interp(GRID, wl, v, 0.0, 0.0))
+    assert scene.materials[0].values[0] == 0.0 and scene.materials[0].values[-1] == 0.0
+    np.testing.assert_allclose(scene.materials[1].values, _cyan(), rtol=1e-15)
+    assert scene.materials[1].source == "spd"
+    unused = {u["element"].split(": ", 1)[1]: u["reason"] for u in scene.unused}
+    assert any("bitmap" in k and "texture" in r for k, r in unused.items()), unused
+    assert any("roughconductor" in k and "non-diffuse" in r for k, r in unused.items()), unused
+    assert len(scene.unused) == 2
+
+
+def test_rgb_is_its_sigmoid(scene):
+    """The RGB material is the Jakob–Hanika sigmoid whose CIELAB under D65 is the colour's:
+    its Lab from colour-science's spectral integration against the sRGB colour's Lab."""
+    ball = scene.materials[2]
+    assert ball.source == "rgb" and ball.rgb == RGB
+    c0, c1, c2 = ball.coefficients
+    x = (GRID - 380.0) / 400.0
+    z = c0 * x * x + c1 * x + c2
+    np.testing.assert_allclose(ball.values, 0.5 + z / (2 * np.sqrt(1 + z * z)), rtol=1e-12)
+    shape = colour.SpectralShape(380, 780, 5)
+    sd = colour.SpectralDistribution(dict(zip(GRID, ball.values, strict=True)))
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"].copy().align(shape)
+    d65 = colour.SDS_ILLUMINANTS["D65"].copy().align(shape)
+    xyz = colour.sd_to_XYZ(sd, cmfs, d65, method="Integration") / 100
+    xyz_w = colour.sd_to_XYZ(colour.sd_ones(shape), cmfs, d65, method="Integration") / 100
+    lab = colour.XYZ_to_Lab(xyz, colour.XYZ_to_xy(xyz_w))
+    srgb = colour.RGB_COLOURSPACES["sRGB"]
+    target = colour.XYZ_to_Lab(
+        colour.RGB_to_XYZ(np.array(RGB), srgb, apply_cctf_decoding=False),
+        colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"],
+    )
+    assert colour.delta_E(lab, target, method="CIE 2000") < 0.05
+
+
+def _bad(d: Path, body: str, extra: dict | None = None) -> Path:
+    for name, text in (extra or {}).items():
+        (d / name).write_text(text)
+    p = d / "bad.xml"
+    p.write_text(body)
+    return p
+
+
+OK_LIGHT = (
+    '<emitter type="constant" id="sky"><spectrum name="radiance" value="380:1, 780:1"/></emitter>'
+)
+OK_MAT = '<bsdf type="diffuse" id="m"><spectrum name="reflectance" value="0.5"/></bsdf>'
+HUGE = "400:1, " * (MAX_VALUE_CHARS // 7 + 10)
+BAD = {
+    "malformed": (f"<scene>{OK_LIGHT}<bsdf></scene>", {}, "malformed XML"),
+    "missing_spd": (
+        f'<scene><emitter type="area" id="e"><spectrum name="radiance" filename="no.spd"/>'
+        f"</emitter>{OK_MAT}</scene>",
+        {},
+        "no.spd",
+    ),
+    "range": (
+        f'<scene><emitter type="area" id="e"><spectrum name="radiance" '
+        f'value="340:1, 500:1, 700:1"/></emitter>{OK_MAT}</scene>',
+        {},
+        "outside 360–830 nm",
+    ),
+    "negative": (
+        f'<scene><emitter type="area" id="e"><spectrum name="radiance" '
+        f'value="400:1, 500:-0.5, 700:1"/></emitter>{OK_MAT}</scene>',
+        {},
+        "negative emission",
+    ),
+    "include_loop": (
+        f'<scene>{OK_LIGHT}{OK_MAT}<include filename="a.xml"/></scene>',
+        {
+            "a.xml": '<scene><include filename="b.xml"/></scene>',
+            "b.xml": '<scene><include filename="a.xml"/></scene>',
+        },
+        "include loop",
+    ),
+    "huge_value": (
+        f'<scene><emitter type="area" id="e"><spectrum name="radiance" value="{HUGE}"/>'
+        f"</emitter>{OK_MAT}</scene>",
+        {},
+        "characters (limit",
+    ),
+    "huge_spd": (
+        f'<scene><emitter type="area" id="e"><spectrum name="radiance" filename="big.spd"/>'
+        f"</emitter>{OK_MAT}</scene>",
+        {"big.spd": "500 1\n" * (MAX_ENTRIES + 1)},
+        "entries",
+    ),
+    "entity": (
+        '<?xml version="1.0"?><!DOCTYPE s [<!ENTITY a "aaaaaaaaaa">]>'
+        f"<scene>{OK_LIGHT}{OK_MAT}</scene>",
+        {},
+        "document type declarations are refused",
+    ),
+    "undefined_default": (
+        f'<scene>{OK_LIGHT}<bsdf type="diffuse" id="m"><spectrum name="reflectance" '
+        'value="$nope"/></bsdf></scene>',
+        {},
+        "$nope has no <default>",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_scene_is_one_line_naming_file_and_element(tmp_path, case):
+    body, extra, words = BAD[case]
+    path = _bad(tmp_path, body, extra)
+    with pytest.raises(ValueError) as info:
+        read_scene(path)
+    msg = str(info.value)
+    assert "\n" not in msg and words in msg, msg
+    assert ".xml:" in msg  # file and line
+    if case not in ("malformed", "entity"):
+        assert "<" in msg  # the element
+
+
+def test_cli_bad_scene_exits_2_and_writes_nothing(tmp_path, capsys):
+    path = _bad(tmp_path, BAD["negative"][0])
+    out = tmp_path / "out"
+    rc = main(["plan", str(path), "--budget", "1", "--out", str(out), "--no-cache"])
+    assert rc == 2 and not out.exists()
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "bad.xml" in err and "negative emission" in err
+
+
+# -- plans -------------------------------------------------------------------------------
+
+
+def _lin(nodes, values, x):
+    return np.interp(x, nodes, values, left=0.0, right=0.0)
+
+
+def _renderer_xyz(light_nodes, light, mat_nodes, mat):
+    """∫ lin(S)·lin(R)·lin₅(x̄ȳz̄) over 380–780 nm, exactly (Gauss–Legendre per piece)."""
+    breaks = np.unique(np.concatenate([GRID, light_nodes, mat_nodes]))
+    gx, gw = np.polynomial.legendre.leggauss(3)
+    a, b = breaks[:-1, None], breaks[1:, None]
+    x = ((a + b) / 2 + (b - a) / 2 * gx).ravel()
+    w = ((b - a) / 2 * gw).ravel()
+    cmf = np.stack([_lin(GRID, c, x) for c in sj.datasets.cmfs().T], axis=1)
+    return (w * _lin(light_nodes, light, x) * _lin(mat_nodes, mat, x)) @ cmf
+
+
+def _lab(xyz, white):
+    t = xyz / white
+    eps, kappa = 216 / 24389, 24389 / 27
+    f = np.where(t > eps, np.cbrt(t), (kappa * t + 16) / 116)
+    return np.stack([116 * f[1] - 16, 500 * (f[0] - f[1]), 200 * (f[1] - f[2])])
+
+
+def _predicted_from_stored(p, scene):
+    """ΔE00 (light, material) from plan.json's stored values alone, in numpy/colour."""
+    wl = np.asarray(p["wavelengths"])
+    out = []
+    for li in scene.lights:
+        if p["lights"] == "dense":
+            s_nodes, s = GRID, np.asarray(p["stored"]["lights"][li.name]["stored"])
+        else:
+            s_nodes, s = wl, np.asarray(p["stored"]["lights"][li.name]["stored"])
+        ones = np.ones(GRID.size)
+        raw_white = _renderer_xyz(GRID, li.values, GRID, ones)
+        k = 100.0 / raw_white[1]
+        for m in scene.materials:
+            r = np.asarray(p["stored"]["materials"][m.name]["stored"])
+            ref = _lab(k * _renderer_xyz(GRID, li.values, GRID, m.values), k * raw_white)
+            test = _lab(k * _renderer_xyz(s_nodes, s, wl, r), k * raw_white)
+            out.append(float(colour.delta_E(ref, test, method="CIE 2000")))
+    return np.asarray(out)
+
+
+def _small_plan(scene, lights):
+    # RS16 meets a loose budget, so PS-N sizes storing less are tuned: PS4 meets it too
+    return plan(
+        scene, 50.0, "mean", lights, screen=(("RS", (16,)),), tune_sizes=(4,), steps=20, starts=2
+    )
+
+
+@pytest.mark.parametrize("lights", ["sampled", pytest.param("dense", marks=pytest.mark.slow)])
+def test_plan_round_trips(scene, tmp_path, lights):
+    p = _small_plan(scene, lights)
+    write_plan(p, tmp_path)
+    q = json.loads((tmp_path / "plan.json").read_text())
+    assert (tmp_path / "report.md").read_text().startswith("# Plan for")
+    assert q["method"] == "PS" and q["size"] == 4 and q["in_sample"] is True
+    assert q["filter"]["kind"] == "mitchell" and q["product"] == "interpolants"
+    assert q["lights"] == lights and q["unused"] == [dict(u) for u in scene.unused]
+    n_l, n_m = len(scene.lights), len(scene.materials)
+    light_each = 81 if lights == "dense" else 4
+    assert q["storage"]["chosen"] == n_l * light_each + n_m * 4
+    assert q["storage"]["cheapest_plain"] == "RS16"
+    assert q["storage"]["saved"] == q["storage"]["cheapest_plain_stored"] - q["storage"]["chosen"]
+    assert all(c["in_sample"] for c in q["candidates"] if c["tuned"])
+    pairs = np.asarray([d for _, _, d in q["predicted"]["pairs"]])
+    assert q["predicted"]["mean"] == pytest.approx(pairs.mean(), abs=1e-12)
+    # the library, given what plan.json says, reproduces the prediction
+    de = sj.evaluate(
+        "PS",
+        q["size"],
+        scene.light_array(),
+        scene.material_array(),
+        filter=q["filter"],
+        product=q["product"],
+        lights=q["lights"],
+        wavelengths=q["wavelengths"],
+    )
+    np.testing.assert_allclose(np.asarray(de).ravel(), pairs, rtol=0, atol=1e-9)
+    # and so does the renderer's integral of the stored values alone
+    np.testing.assert_allclose(_predicted_from_stored(q, scene), pairs, rtol=0, atol=1e-9)
+    # negative stored samples are reported exactly where they occur
+    neg = {(n["role"], n["name"]) for n in q["negative_samples"]}
+    for role, key in (("light", "lights"), ("material", "materials")):
+        for name, rec in q["stored"][key].items():
+            assert ((role, name) in neg) == (min(rec["stored"]) < 0)
+            assert len(rec["reconstructed"]) == 81
+
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "data" / "scenes" / "colorchecker_fl11_led.xml"
+
+
+def test_example_scene_is_the_colorchecker_under_fl11_and_led_b3():
+    sc = read_scene(EXAMPLE)
+    assert [s.name for s in sc.lights] == ["lamp_fl11", "lamp_led_b3"]
+    for s, name in zip(sc.lights, ("FL11", "LED-B3"), strict=True):
+        ref = sj.datasets.illuminant(name)
+        np.testing.assert_allclose(s.values, ref, rtol=5e-6, atol=1e-9)
+    _, ohta = sj.datasets.reflectances("ohta24")
+    np.testing.assert_allclose(sc.material_array(), ohta, rtol=5e-6, atol=1e-9)
+    assert len({s.name for s in sc.materials}) == 24 and sc.unused == ()
+
+
+@pytest.mark.slow
+def test_example_scene_plan_meets_its_budget(tmp_path):
+    p = plan(EXAMPLE, 1.0)
+    assert p["method"] is not None and p["predicted"]["mean"] <= 1.0
+    best = min((c for c in p["candidates"] if c["mean"] <= 1.0), key=lambda c: c["stored_total"])
+    assert p["storage"]["chosen"] == best["stored_total"]
