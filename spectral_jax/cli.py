@@ -58,7 +58,9 @@ def _parser() -> argparse.ArgumentParser:
     _add_cache_flag(ch)
     _add_x64_flag(ch, "")
     pl = sub.add_parser("plan", help="plan a Mitsuba 3 scene's representation within a ΔE00 budget")
-    pl.add_argument("scene", help="Mitsuba 3 XML scene (mitsuba need not be installed)")
+    pl.add_argument("scene", nargs="?", help="Mitsuba 3 XML scene (mitsuba need not be installed)")
+    pl.add_argument("--illuminants", default=None, help="add lights, e.g. FL2,FL11 (as choose)")
+    pl.add_argument("--reflectances", default=None, help="add materials: set name or CSV")
     pl.add_argument("--budget", type=float, required=True, help="ΔE00 budget, e.g. 1.0")
     pl.add_argument("--statistic", default="mean", choices=("mean", "q97_5", "max"))
     pl.add_argument(
@@ -256,8 +258,20 @@ def _plan(args: argparse.Namespace) -> int:
     from .planner import plan, read_scene, write_plan
 
     try:  # the scene is read whole before anything is written
-        scene = read_scene(args.scene)
-        result = plan(scene, args.budget, args.statistic, args.lights)
+        scene = read_scene(args.scene) if args.scene else None
+        ill = (
+            [t.strip() for t in args.illuminants.split(",") if t.strip()]
+            if args.illuminants
+            else None
+        )
+        result = plan(
+            scene,
+            args.budget,
+            args.statistic,
+            args.lights,
+            illuminants=ill,
+            reflectances=args.reflectances,
+        )
         paths = write_plan(result, args.out)
     except (ValueError, OSError) as e:
         return _error(e)

@@ -319,3 +319,20 @@ def test_example_scene_plan_meets_its_budget(tmp_path):
     assert p["method"] is not None and p["predicted"]["mean"] <= 1.0
     best = min((c for c in p["candidates"] if c["mean"] <= 1.0), key=lambda c: c["stored_total"])
     assert p["storage"]["chosen"] == best["stored_total"]
+
+
+def test_named_lights_and_sets_join_the_scene(scene):
+    from spectral_jax.planner import scene_with
+
+    sc = scene_with(scene, ["FL2"], "ohta24")
+    assert [s.name for s in sc.lights] == ["sky", "lamp", "FL2"]
+    np.testing.assert_array_equal(sc.lights[2].values, sj.datasets.illuminant("FL2"))
+    labels, ohta = sj.datasets.reflectances("ohta24")
+    assert [s.name for s in sc.materials[3:]] == labels
+    np.testing.assert_array_equal(sc.material_array()[3:], ohta)
+    alone = scene_with(None, ["A"], "ohta24")
+    assert len(alone.lights) == 1 and len(alone.materials) == 24 and alone.unused == ()
+    with pytest.raises(ValueError, match="used twice"):
+        scene_with(scene, ["FL2", "FL2"], None)
+    with pytest.raises(ValueError, match="at least one light"):
+        scene_with(None, None, "ohta24")

@@ -21,6 +21,7 @@ _NAMES = {
     "SCREEN": "_plan",
     "TUNE_SIZES": "_plan",
     "plan": "_plan",
+    "scene_with": "_plan",
     "plan_report": "_report",
     "write_plan": "_report",
 }

@@ -25,10 +25,17 @@ import jax
 import numpy as np
 
 from ..datasets import wavelengths as dense_wavelengths
-from ..evaluation import STAT_NAMES, Evaluator, resolve_filter, summary_statistics
+from ..evaluation import (
+    STAT_NAMES,
+    Evaluator,
+    resolve_filter,
+    resolve_illuminants,
+    resolve_reflectances,
+    summary_statistics,
+)
 from ..representations import representation
 from ..solvers import Objective, tune
-from ._scene import Scene, read_scene
+from ._scene import Scene, SceneSpectrum, read_scene
 
 #: Statistics a budget may bound.
 PLAN_STATISTICS = ("mean", "q97_5", "max")
@@ -177,8 +184,41 @@ def _stored(trial: Trial, light_arr, mat_arr) -> tuple[dict, dict]:
     return lig, mats
 
 
+def scene_with(scene: Scene | None, illuminants=None, reflectances=None) -> Scene:
+    """``scene`` plus lights ``illuminants`` (names or an array, as ``choose`` takes them)
+    and materials ``reflectances`` (a set name, a CSV path or an array); either alone makes
+    a scene of its own with the other part from ``scene``."""
+    lights = list(scene.lights) if scene is not None else []
+    mats = list(scene.materials) if scene is not None else []
+    if illuminants is not None:
+        names, arr = resolve_illuminants(illuminants)
+        lights += [
+            SceneSpectrum(str(n), "light", f"--illuminants {n}", np.asarray(v, np.float64), "named")
+            for n, v in zip(names, np.asarray(arr), strict=True)
+        ]
+    if reflectances is not None:
+        names, arr = resolve_reflectances(reflectances)
+        mats += [
+            SceneSpectrum(
+                str(n), "material", f"--reflectances {n}", np.asarray(v, np.float64), "set"
+            )
+            for n, v in zip(names, np.asarray(arr), strict=True)
+        ]
+    if not lights or not mats:
+        raise ValueError("plan: need at least one light and one material (scene or options)")
+    for group in (lights, mats):
+        seen = set()
+        for s in group:
+            if s.name in seen:
+                raise ValueError(f"{s.element}: name {s.name!r} is used twice")
+            seen.add(s.name)
+    path = scene.path if scene is not None else "(no scene file)"
+    unused = scene.unused if scene is not None else ()
+    return Scene(path, tuple(lights), tuple(mats), tuple(unused))
+
+
 def plan(
-    scene: str | os.PathLike | Scene,
+    scene: str | os.PathLike | Scene | None,
     budget: float,
     statistic: str = "mean",
     lights: str = "sampled",
@@ -186,9 +226,12 @@ def plan(
     tune_sizes: Sequence[int] = TUNE_SIZES,
     steps: int = 60,
     starts: int = 4,
+    illuminants=None,
+    reflectances=None,
 ) -> dict:
-    """The plan (SPEC §6 ``plan.json``) for ``scene`` (a Mitsuba 3 XML path or a read
-    :class:`Scene`) under ``statistic`` of ΔE00 ≤ ``budget``; see the module docstring.
+    """The plan (SPEC §6 ``plan.json``) for ``scene`` (a Mitsuba 3 XML path, a read
+    :class:`Scene` or None) under ``statistic`` of ΔE00 ≤ ``budget``; see the module
+    docstring. ``illuminants``/``reflectances`` add lights and materials (:func:`scene_with`).
     Raises ValueError for a bad scene or argument (one line naming it)."""
     if statistic not in PLAN_STATISTICS:
         raise ValueError(f"statistic {statistic!r}; valid: {', '.join(PLAN_STATISTICS)}")
@@ -197,7 +240,9 @@ def plan(
     if lights not in ("sampled", "dense"):
         raise ValueError(f"lights {lights!r}; valid: sampled, dense")
     assert statistic in STAT_NAMES
-    sc = scene if isinstance(scene, Scene) else read_scene(scene)
+    sc = scene if isinstance(scene, Scene) or scene is None else read_scene(scene)
+    if sc is None or illuminants is not None or reflectances is not None:
+        sc = scene_with(sc, illuminants, reflectances)
     light_arr, mat_arr = sc.light_array(), sc.material_array()
     skipped: list[tuple[str, str]] = []
     trials = _screen(light_arr, mat_arr, lights, screen, skipped)
@@ -218,6 +263,17 @@ def plan(
     met = [t for t in [*trials, *tuned] if t.stats[statistic] <= budget]
     chosen = min(met, key=lambda t: (t.stored_total, not t.tuned)) if met else None
     return _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped)
+
+
+def _stored_form(t: Trial) -> str:
+    """What ``stored`` holds: PS samples a renderer interpolates, a method's coefficients
+    (it needs the method's decoder; ``reconstructed`` is the 5 nm table otherwise), or the
+    reconstruction itself where the coefficients are not one array (CS/RE spikes)."""
+    if t.method == "PS":
+        return "samples"
+    if t.method in ("CS", "RE"):
+        return "reconstruction"
+    return "coefficients"
 
 
 def _pairs(sc: Scene, de: np.ndarray) -> list:
@@ -308,6 +364,7 @@ def _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned,
         filter=chosen.filter,
         warp=None,
         stored=stored,
+        stored_form=_stored_form(chosen),
         predicted={
             "mean": stats["mean"],
             "q97_5": stats["q97_5"],

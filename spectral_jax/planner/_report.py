@@ -33,6 +33,12 @@ def plan_report(p: dict) -> str:
             lines.append(f"Filter: {f['kind']} ({nums}).")
         if p["wavelengths"]:
             lines.append("Wavelengths (nm): " + ", ".join(f"{w:.2f}" for w in p["wavelengths"]))
+        if p["stored_form"] != "samples":
+            lines.append(
+                f"Stored form: {p['stored_form']} — a renderer needs {p['method']}'s decoder "
+                "for these; plan.json's `reconstructed` is the 5 nm table otherwise (81 "
+                "values per spectrum)."
+            )
         if p["in_sample"]:
             lines.append(
                 "The score is in-sample: the filter (or basis) was fitted to these very "
