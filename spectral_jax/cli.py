@@ -70,6 +70,17 @@ def _parser() -> argparse.ArgumentParser:
         help="lights through the representation (sampled) or kept tabulated (dense)",
     )
     pl.add_argument("--out", required=True, help="output directory (plan.json, report.md)")
+    pl.add_argument(
+        "--write-scene",
+        default=None,
+        metavar="OUT.xml",
+        help="also write the scene with each spectrum replaced by what the plan stores",
+    )
+    pl.add_argument(
+        "--allow-negative",
+        action="store_true",
+        help="--write-scene even where the plan stores negative emission",
+    )
     _add_cache_flag(pl)
     _add_x64_flag(pl, "")
     be = sub.add_parser(
@@ -254,8 +265,12 @@ def _choose_text(ranked, best, skipped, n_ill: int, n_refl: int, args) -> str:
 def _plan(args: argparse.Namespace) -> int:
     if not args.budget > 0:
         return _error(f"--budget must be a positive ΔE00, got {args.budget!r}")
+    if args.write_scene and not str(args.write_scene).lower().endswith(".xml"):
+        return _error(f"--write-scene {args.write_scene}: expected a .xml path")
+    if args.write_scene and not args.scene:
+        return _error("--write-scene needs a SCENE.xml")
     _setup_jax(args)
-    from .planner import plan, read_scene, write_plan
+    from .planner import plan, read_scene, scene_with, write_plan, write_scene
 
     try:  # the scene is read whole before anything is written
         scene = read_scene(args.scene) if args.scene else None
@@ -275,6 +290,12 @@ def _plan(args: argparse.Namespace) -> int:
         paths = write_plan(result, args.out)
     except (ValueError, OSError) as e:
         return _error(e)
+    if args.write_scene and result["method"] is not None:
+        try:  # the plan is written: a scene it cannot give is said, not an error
+            full = scene_with(scene, ill, args.reflectances)
+            write_scene(full, result, args.write_scene, args.allow_negative)
+        except (ValueError, OSError) as e:
+            print(f"spectral-jax: scene not written: {e}", file=sys.stderr)
     if result["method"] is None:
         print(f"no candidate meets {args.statistic} ≤ {args.budget:g} → {paths[1]}")
         return 1

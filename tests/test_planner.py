@@ -253,14 +253,26 @@ def _predicted_from_stored(p, scene):
     return np.asarray(out)
 
 
+_PLANS: dict = {}
+
+
 def _small_plan(scene, lights):
     # RS16 meets a loose budget, so PS-N sizes storing less are tuned: PS4 meets it too
-    return plan(
-        scene, 50.0, "mean", lights, screen=(("RS", (16,)),), tune_sizes=(4,), steps=20, starts=2
-    )
+    if lights not in _PLANS:
+        _PLANS[lights] = plan(
+            scene,
+            50.0,
+            "mean",
+            lights,
+            screen=(("RS", (16,)),),
+            tune_sizes=(4,),
+            steps=20,
+            starts=2,
+        )
+    return _PLANS[lights]
 
 
-@pytest.mark.parametrize("lights", ["sampled", pytest.param("dense", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("lights", ["sampled", "dense"])
 def test_plan_round_trips(scene, tmp_path, lights):
     p = _small_plan(scene, lights)
     write_plan(p, tmp_path)
@@ -336,3 +348,34 @@ def test_named_lights_and_sets_join_the_scene(scene):
         scene_with(scene, ["FL2", "FL2"], None)
     with pytest.raises(ValueError, match="at least one light"):
         scene_with(None, None, "ohta24")
+
+
+def test_write_scene_stores_the_plan(scene, tmp_path):
+    from spectral_jax.planner import write_scene
+
+    sampled = _small_plan(scene, "sampled")
+    assert any(n["role"] == "light" for n in sampled["negative_samples"])  # tuned FL11
+    with pytest.raises(ValueError, match="negative emission for light 'sky'"):
+        write_scene(scene, sampled, tmp_path / "neg.xml")
+    assert not (tmp_path / "neg.xml").exists()
+    p = _small_plan(scene, "dense")  # lights kept tabulated: they are written unchanged
+    written = write_scene(scene, p, tmp_path / "out" / "planned.xml")
+    assert {w.name for w in written} == {"planned.xml", "planned.lights.xml"}
+    again = read_scene(written[0])
+    assert [s.name for s in again.lights] == [s.name for s in scene.lights]
+    assert [s.name for s in again.materials] == [s.name for s in scene.materials]
+    # the bitmap and the conductor are kept as they were: still listed, the texture's
+    # relative filename made absolute (the written scene lives in another folder)
+    assert len(again.unused) == 2
+    assert str(scene_path_dir(scene) / "wood.png") in written[0].read_text()
+    wl = np.asarray(p["wavelengths"])
+    for old, new in zip(scene.lights, again.lights, strict=True):
+        np.testing.assert_allclose(new.values, old.values, rtol=1e-15, atol=0)
+    for old, new in zip(scene.materials, again.materials, strict=True):
+        stored = np.asarray(p["stored"]["materials"][old.name]["stored"])
+        np.testing.assert_allclose(new.values, _lin(wl, stored, GRID), rtol=0, atol=1e-12)
+        assert new.source == "spectrum"
+
+
+def scene_path_dir(scene) -> Path:
+    return Path(scene.path).resolve().parent

@@ -3,7 +3,8 @@
 An application on the library's public API (it sits above ``study``, whose atomic writes it
 uses): :mod:`._scene` reads a Mitsuba 3 XML scene's spectra (no Mitsuba needed),
 :mod:`._plan` screens and tunes the candidates and builds ``plan.json`` (SPEC §6), and
-:mod:`._report` writes ``plan.json`` and ``report.md``. Names are imported on first use.
+:mod:`._report` writes ``plan.json`` and ``report.md``, :mod:`._write` the scene with
+the plan's stored spectra (``--write-scene``). Names are imported on first use.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ _NAMES = {
     "scene_with": "_plan",
     "plan_report": "_report",
     "write_plan": "_report",
+    "write_scene": "_write",
 }
 
 __all__ = sorted(_NAMES)

@@ -214,7 +214,9 @@ def scene_with(scene: Scene | None, illuminants=None, reflectances=None) -> Scen
             seen.add(s.name)
     path = scene.path if scene is not None else "(no scene file)"
     unused = scene.unused if scene is not None else ()
-    return Scene(path, tuple(lights), tuple(mats), tuple(unused))
+    trees = scene.trees if scene is not None else {}
+    includes = scene.includes if scene is not None else {}
+    return Scene(path, tuple(lights), tuple(mats), tuple(unused), trees, includes)
 
 
 def plan(

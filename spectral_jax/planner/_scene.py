@@ -58,6 +58,8 @@ class SceneSpectrum:
     source: str
     rgb: tuple[float, float, float] | None = None
     coefficients: tuple[float, float, float] | None = None
+    #: (file, line, column) of the element (what ``write_scene`` replaces); None: not in a file
+    key: tuple[str, int, int] | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,6 +71,9 @@ class Scene:
     lights: tuple[SceneSpectrum, ...]
     materials: tuple[SceneSpectrum, ...]
     unused: tuple[dict, ...]
+    #: file → its element tree, and include element key → the file it names (write_scene)
+    trees: dict = dataclasses.field(default_factory=dict, repr=False, compare=False)
+    includes: dict = dataclasses.field(default_factory=dict, repr=False, compare=False)
 
     def light_array(self) -> np.ndarray:
         return np.stack([s.values for s in self.lights])
@@ -85,6 +90,11 @@ class _Node:
     file: str
     children: list = dataclasses.field(default_factory=list)
     parent: _Node | None = None
+    col: int = 0
+
+    @property
+    def key(self) -> tuple[str, int, int]:
+        return (self.file, self.line, self.col)
 
     def where(self) -> str:
         return f"{self.file}:{self.line}: <{self.tag}{_ident(self)}>"
@@ -118,7 +128,7 @@ def _parse_xml(path: Path, at: str) -> _Node:
         raise ValueError(f"{name}:{p.CurrentLineNumber}: document type declarations are refused")
 
     def start(tag, attrib):
-        node = _Node(tag, dict(attrib), p.CurrentLineNumber, name)
+        node = _Node(tag, dict(attrib), p.CurrentLineNumber, name, col=p.CurrentColumnNumber)
         if stack:
             node.parent = stack[-1]
             stack[-1].children.append(node)
@@ -153,6 +163,8 @@ class _Reader:
         self.materials: list[SceneSpectrum] = []
         self.unused: list[dict] = []
         self.rgb: list[tuple[SceneSpectrum, tuple]] = []
+        self.trees: dict[str, _Node] = {}
+        self.includes: dict[tuple, str] = {}
         self.grid = wavelengths()
 
     # -- structure ----------------------------------------------------------------------
@@ -163,6 +175,7 @@ class _Reader:
         if len(chain) >= MAX_INCLUDE_DEPTH:
             raise ValueError(f"{at}: includes nested deeper than {MAX_INCLUDE_DEPTH}")
         root = _parse_xml(path, at)
+        self.trees.setdefault(str(path), root)
         self.walk(root, (*chain, path))
 
     def sub(self, node: _Node, key: str) -> str | None:
@@ -188,7 +201,9 @@ class _Reader:
                 fn = self.sub(child, "filename")
                 if not fn:
                     raise ValueError(f"{child.where()}: <include> needs a filename")
-                self.read_file(Path(child.file).parent / fn, chain, child.where())
+                target = Path(child.file).parent / fn
+                self.includes[child.key] = str(target.resolve())
+                self.read_file(target, chain, child.where())
             elif child.tag == "emitter":
                 self.emitter(child)
             elif child.tag == "bsdf":
@@ -233,7 +248,9 @@ class _Reader:
             if not np.any(values > 0):
                 raise ValueError(f"{child.where()}: emission is zero on 380–780 nm")
             self.lights.append(
-                SceneSpectrum(self.name_of(child), "light", child.where(), values, source)
+                SceneSpectrum(
+                    self.name_of(child), "light", child.where(), values, source, key=child.key
+                )
             )
         if not found:
             if kind == "d65":
@@ -287,10 +304,13 @@ class _Reader:
             name = self.name_of(child) if "id" in child.attrib else self.name_of(outer)
             if child.tag == "rgb":
                 rgb = self.rgb_value(child)
-                self.rgb.append((SceneSpectrum(name, "material", child.where(), None, "rgb"), rgb))
+                spec = SceneSpectrum(name, "material", child.where(), None, "rgb", key=child.key)
+                self.rgb.append((spec, rgb))
                 continue
             values, source = self.spectrum(child)
-            self.materials.append(SceneSpectrum(name, "material", child.where(), values, source))
+            self.materials.append(
+                SceneSpectrum(name, "material", child.where(), values, source, key=child.key)
+            )
 
     # -- values -------------------------------------------------------------------------
     def rgb_value(self, node: _Node) -> tuple[float, float, float]:
@@ -433,7 +453,14 @@ def read_scene(path: str | os.PathLike) -> Scene:
         raise ValueError(f"{path}: no diffuse BSDF with a reflectance the plan can use")
     _check_unique(reader.lights, path)
     _check_unique(materials, path)
-    return Scene(str(path), tuple(reader.lights), tuple(materials), tuple(reader.unused))
+    return Scene(
+        str(path),
+        tuple(reader.lights),
+        tuple(materials),
+        tuple(reader.unused),
+        trees=reader.trees,
+        includes=reader.includes,
+    )
 
 
 def _check_unique(items, path) -> None:
