@@ -50,7 +50,7 @@ SCREEN: tuple[tuple[str, tuple[int, ...]], ...] = (
     ("SIGMOID", (3,)),
 )
 #: Sizes of PS-N tried with a tuned filter, smallest first.
-TUNE_SIZES = (4, 5, 6, 8, 10, 12, 16, 24, 32)
+TUNE_SIZES = (4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 32)
 #: Methods that keep the lights dense whatever is asked.
 DENSE_ONLY = ("MESE", "SIGMOID")
 #: The objective's tail for each statistic (mean: none).
