@@ -77,6 +77,11 @@ def _parser() -> argparse.ArgumentParser:
         help="also write the scene with each spectrum replaced by what the plan stores",
     )
     pl.add_argument(
+        "--render",
+        action="store_true",
+        help="confirm in Mitsuba 3 (render extra): rendered vs predicted ΔE00 per pair",
+    )
+    pl.add_argument(
         "--allow-negative",
         action="store_true",
         help="--write-scene even where the plan stores negative emission",
@@ -287,8 +292,12 @@ def _plan(args: argparse.Namespace) -> int:
             illuminants=ill,
             reflectances=args.reflectances,
         )
+        if args.render and result["method"] is not None:
+            from .planner import render_check
+
+            result["render"] = render_check(scene_with(scene, ill, args.reflectances), result)
         paths = write_plan(result, args.out)
-    except (ValueError, OSError) as e:
+    except (ValueError, OSError, ImportError) as e:
         return _error(e)
     if args.write_scene and result["method"] is not None:
         try:  # the plan is written: a scene it cannot give is said, not an error
@@ -310,6 +319,14 @@ def _plan(args: argparse.Namespace) -> int:
         )
         + f" → {paths[0]}"
     )
+    if "render" in result:
+        r = result["render"]
+        print(
+            f"rendered (Mitsuba, {r['spp']} spp × {len(r['seeds'])} seeds): mean "
+            f"{r['rendered']['mean']:.3f}, q97.5 {r['rendered']['q97_5']:.3f}, max "
+            f"{r['rendered']['max']:.3f}; |rendered − predicted| mean {r['gap']['mean_abs']:.4f}, "
+            f"max {r['gap']['max_abs']:.4f}"
+        )
     return 0
 
 

@@ -379,3 +379,15 @@ def test_write_scene_stores_the_plan(scene, tmp_path):
 
 def scene_path_dir(scene) -> Path:
     return Path(scene.path).resolve().parent
+
+
+def test_render_confirms_the_prediction(scene):
+    pytest.importorskip("mitsuba")
+    from spectral_jax.planner import render_check
+
+    p = _small_plan(scene, "dense")
+    r = render_check(scene, p, spp=256, seeds=(0,))
+    assert [(a, m) for a, m, _, _ in r["pairs"]] == [(a, m) for a, m, _ in p["predicted"]["pairs"]]
+    assert [d for *_, d in r["pairs"]] == [d for *_, d in p["predicted"]["pairs"]]
+    # Mitsuba integrates the same interpolants with its own CMFs and sampled wavelengths
+    assert r["gap"]["mean_abs"] < 0.05 * max(1.0, p["predicted"]["mean"])

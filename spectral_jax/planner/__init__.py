@@ -26,6 +26,8 @@ _NAMES = {
     "plan_report": "_report",
     "write_plan": "_report",
     "write_scene": "_write",
+    "planned_pairs": "_write",
+    "render_check": "_render",
 }
 
 __all__ = sorted(_NAMES)

@@ -59,8 +59,23 @@ def plan_report(p: dict) -> str:
             lines += [
                 f"- {n['role']} {n['name']}: min {n['min']:.4f}" for n in p["negative_samples"]
             ]
-        lines += ["", "| light | material | ΔE00 |", "|---|---|---|"]
-        lines += [f"| {a} | {m} | {d:.3f} |" for a, m, d in pr["pairs"]]
+        rendered = {}
+        if "render" in p:
+            r = p["render"]
+            rendered = {(a, m): d for a, m, d, _ in r["pairs"]}
+            lines += [
+                "",
+                f"Rendered in Mitsuba 3 ({r['spp']} spp × {len(r['seeds'])} seeds, flat-lit "
+                f"patches): mean {r['rendered']['mean']:.3f}, q97.5 {r['rendered']['q97_5']:.3f}, "
+                f"max {r['rendered']['max']:.3f}; |rendered − predicted| mean "
+                f"{r['gap']['mean_abs']:.4f}, max {r['gap']['max_abs']:.4f}.",
+            ]
+        head = "| light | material | ΔE00 |" + (" rendered |" if rendered else "")
+        lines += ["", head, "|---|---|---|" + ("---|" if rendered else "")]
+        lines += [
+            f"| {a} | {m} | {d:.3f} |" + (f" {rendered[(a, m)]:.3f} |" if rendered else "")
+            for a, m, d in pr["pairs"]
+        ]
     lines += [
         "",
         "## Candidates",

@@ -16,12 +16,24 @@ import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+import numpy as np
+
 from ..study import atomic_write_text
 from ._scene import Scene
 
 
 def _pairs(wl, values) -> str:
     return ", ".join(f"{float(w)!r}:{float(v)!r}" for w, v in zip(wl, values, strict=True))
+
+
+def planned_pairs(plan: dict, role: str, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(wavelengths, values)`` a renderer is given for ``name`` (``role`` ``lights`` or
+    ``materials``): PS samples at the plan's wavelengths (lights kept dense: the 81 dense
+    values), else the reconstruction on the 5 nm grid."""
+    rec = plan["stored"][role][name]
+    if plan["method"] == "PS" and not (role == "lights" and plan["lights"] == "dense"):
+        return np.asarray(plan["wavelengths"]), np.asarray(rec["stored"])
+    return np.asarray(plan["grid_nm"]), np.asarray(rec["reconstructed"])
 
 
 def replacements(scene: Scene, plan: dict, allow_negative: bool = False) -> dict:
@@ -36,17 +48,12 @@ def replacements(scene: Scene, plan: dict, allow_negative: bool = False) -> dict
             f"{neg[0]['min']:.4g}{f', and {len(neg) - 1} more' if len(neg) > 1 else ''}); many "
             "renderers refuse it (allow_negative / --allow-negative writes it anyway)"
         )
-    grid = plan["grid_nm"]
     out = {}
     for role, items in (("lights", scene.lights), ("materials", scene.materials)):
         for s in items:
             if s.key is None:
                 continue
-            rec = plan["stored"][role][s.name]
-            if plan["method"] == "PS" and not (role == "lights" and plan["lights"] == "dense"):
-                text = _pairs(plan["wavelengths"], rec["stored"])
-            else:  # dense lights (stored = reconstructed) or a method Mitsuba cannot decode
-                text = _pairs(grid, rec["reconstructed"])
+            text = _pairs(*planned_pairs(plan, role, s.name))
             param = "reflectance" if role == "materials" else _param_name(scene, s)
             out[s.key] = ("spectrum", {"name": param, "value": text})
     return out
