@@ -26,7 +26,6 @@ import numpy as np
 
 from ..datasets import wavelengths as dense_wavelengths
 from ..evaluation import (
-    STAT_NAMES,
     Evaluator,
     resolve_filter,
     resolve_illuminants,
@@ -45,7 +44,7 @@ SCREEN: tuple[tuple[str, tuple[int, ...]], ...] = (
     ("RS", (4, 6, 8, 12, 16, 24, 32)),
     ("RE", (8, 16)),
     ("CS", (5, 7, 9, 11)),
-    ("LIN", (3, 4, 6, 8)),
+    ("LIN", (3, 4, 6, 8, 10)),
     ("MESE", (4, 6, 8, 12)),
     ("SIGMOID", (3,)),
 )
@@ -241,7 +240,6 @@ def plan(
         raise ValueError(f"budget must be a positive ΔE00, got {budget!r}")
     if lights not in ("sampled", "dense"):
         raise ValueError(f"lights {lights!r}; valid: sampled, dense")
-    assert statistic in STAT_NAMES
     sc = scene if isinstance(scene, Scene) or scene is None else read_scene(scene)
     if sc is None or illuminants is not None or reflectances is not None:
         sc = scene_with(sc, illuminants, reflectances)
@@ -349,10 +347,10 @@ def _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned,
             for s, st, rc in zip(sc.materials, m_st, m_rec, strict=True)
         },
     }
+    # what a renderer is handed: PS samples, else the 5 nm reconstruction
+    given = (l_st, m_st) if chosen.method == "PS" else (l_rec, m_rec)
     negative = []
-    for role, names, st in (("light", sc.lights, l_st), ("material", sc.materials, m_st)):
-        if chosen.method != "PS":
-            continue
+    for role, names, st in (("light", sc.lights, given[0]), ("material", sc.materials, given[1])):
         for s, row in zip(names, st, strict=True):
             if row.min() < 0:
                 negative.append({"role": role, "name": s.name, "min": float(row.min())})
