@@ -33,6 +33,12 @@ def plan_report(p: dict) -> str:
             lines.append(f"Filter: {f['kind']} ({nums}).")
         if p["wavelengths"]:
             lines.append("Wavelengths (nm): " + ", ".join(f"{w:.2f}" for w in p["wavelengths"]))
+        if p["product"] is None:
+            lines.append(
+                "Prediction semantics: the method's own (the 5 nm sum of its reconstruction); "
+                "a renderer given the reconstruction integrates its linear interpolant, so "
+                "`--render` may differ from the prediction by more than for PS."
+            )
         if p["stored_form"] != "samples":
             lines.append(
                 f"Stored form: {p['stored_form']} — a renderer needs {p['method']}'s decoder "
