@@ -389,5 +389,6 @@ def test_render_confirms_the_prediction(scene):
     r = render_check(scene, p, spp=256, seeds=(0,))
     assert [(a, m) for a, m, _, _ in r["pairs"]] == [(a, m) for a, m, _ in p["predicted"]["pairs"]]
     assert [d for *_, d in r["pairs"]] == [d for *_, d in p["predicted"]["pairs"]]
-    # Mitsuba integrates the same interpolants with its own CMFs and sampled wavelengths
-    assert r["gap"]["mean_abs"] < 0.05 * max(1.0, p["predicted"]["mean"])
+    # Mitsuba integrates the same interpolants (its own CMFs, sampled wavelengths): the
+    # issue's bound for interpolant-semantics plans, |gap| mean ≤ 0.01
+    assert r["gap"]["mean_abs"] <= 0.01 and r["gap"]["max_abs"] <= 0.02, r["gap"]
