@@ -17,7 +17,14 @@ import pytest
 
 import spectral_jax as sj
 from spectral_jax.cli import main
-from spectral_jax.planner import MAX_ENTRIES, MAX_VALUE_CHARS, plan, read_scene, write_plan
+from spectral_jax.planner import (
+    MAX_ENTRIES,
+    MAX_FILE_BYTES,
+    MAX_VALUE_CHARS,
+    plan,
+    read_scene,
+    write_plan,
+)
 
 GRID = sj.datasets.wavelengths()
 REFL = "400:0.2, 500:0.6, 600:0.3, 700:0.8"
@@ -170,6 +177,12 @@ BAD = {
         f"</emitter>{OK_MAT}</scene>",
         {"big.spd": "500 1\n" * (MAX_ENTRIES + 1)},
         "entries",
+    ),
+    "huge_file": (  # a 10⁸-entry .spd is refused by its size, before it is read
+        f'<scene><emitter type="area" id="e"><spectrum name="radiance" filename="big.spd"/>'
+        f"</emitter>{OK_MAT}</scene>",
+        {"big.spd": "0" * (MAX_FILE_BYTES + 1)},
+        "bytes (limit",
     ),
     "entity": (
         '<?xml version="1.0"?><!DOCTYPE s [<!ENTITY a "aaaaaaaaaa">]>'
@@ -392,3 +405,14 @@ def test_render_confirms_the_prediction(scene):
     # Mitsuba integrates the same interpolants (its own CMFs, sampled wavelengths): the
     # issue's bound for interpolant-semantics plans, |gap| mean ≤ 0.01
     assert r["gap"]["mean_abs"] <= 0.01 and r["gap"]["max_abs"] <= 0.02, r["gap"]
+
+
+@pytest.mark.slow
+def test_cli_plan_writes_plan_report_and_scene(scene_path, tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["plan", str(scene_path), "--budget", "50", "--lights", "dense", "--out", str(out)]
+    rc = main([*argv, "--write-scene", str(tmp_path / "planned.xml"), "--no-cache"])
+    assert rc == 0, capsys.readouterr().err
+    p = json.loads((out / "plan.json").read_text())
+    assert p["predicted"]["mean"] <= 50 and (out / "report.md").exists()
+    assert read_scene(tmp_path / "planned.xml").unused == read_scene(scene_path).unused

@@ -14,6 +14,7 @@ from .._lazy import lazy_exports
 #: public name → the submodule that defines it
 _NAMES = {
     "MAX_ENTRIES": "_scene",
+    "MAX_FILE_BYTES": "_scene",
     "MAX_VALUE_CHARS": "_scene",
     "Scene": "_scene",
     "SceneSpectrum": "_scene",
