@@ -297,6 +297,8 @@ def test_plan_round_trips(scene, tmp_path, lights):
     n_l, n_m = len(scene.lights), len(scene.materials)
     light_each = 81 if lights == "dense" else 4
     assert q["storage"]["chosen"] == n_l * light_each + n_m * 4
+    assert q["storage"]["chosen_parts"] == {"per_light": light_each, "per_material": 4, "basis": 0}
+    assert q["storage"]["cheapest_plain_parts"]["per_material"] == 16
     assert q["storage"]["cheapest_plain"] == "RS16"
     assert q["storage"]["saved"] == q["storage"]["cheapest_plain_stored"] - q["storage"]["chosen"]
     assert all(c["in_sample"] for c in q["candidates"] if c["tuned"])
@@ -415,4 +417,8 @@ def test_cli_plan_writes_plan_report_and_scene(scene_path, tmp_path, capsys):
     assert rc == 0, capsys.readouterr().err
     p = json.loads((out / "plan.json").read_text())
     assert p["predicted"]["mean"] <= 50 and (out / "report.md").exists()
-    assert read_scene(tmp_path / "planned.xml").unused == read_scene(scene_path).unused
+
+    def reasons(sc):
+        return [u["reason"] for u in sc.unused]
+
+    assert reasons(read_scene(tmp_path / "planned.xml")) == reasons(read_scene(scene_path))

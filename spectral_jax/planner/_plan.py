@@ -84,6 +84,18 @@ def _lights_of(method: str, lights: str) -> str:
     return "dense" if method in DENSE_ONLY else lights
 
 
+def _parts(rep, lights_mode: str, light_arr, mat_arr) -> dict:
+    """Stored values: mean per light, mean per material, and the shared basis (LIN)."""
+    per_light = (
+        81.0 if lights_mode == "dense" else float(np.mean(np.asarray(rep.stored_size(light_arr))))
+    )
+    return {
+        "per_light": per_light,
+        "per_material": float(np.mean(np.asarray(rep.stored_size(mat_arr)))),
+        "basis": 81.0 * rep.n if rep.method == "LIN" else 0.0,
+    }
+
+
 def _storage(rep, lights_mode: str, light_arr, mat_arr) -> float:
     n_l = (
         81.0 * light_arr.shape[0]
@@ -354,6 +366,10 @@ def _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned,
         for s, row in zip(names, st, strict=True):
             if row.min() < 0:
                 negative.append({"role": role, "name": s.name, "min": float(row.min())})
+
+    def parts(t):
+        return _parts(t.rep, t.lights, light_arr, mat_arr)
+
     out.update(
         method=chosen.method,
         size=chosen.size,
@@ -375,6 +391,8 @@ def _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned,
         negative_samples=negative,
         storage={
             "chosen": chosen.stored_total,
+            "chosen_parts": parts(chosen),
+            "cheapest_plain_parts": None if best_plain is None else parts(best_plain),
             "cheapest_plain": None if best_plain is None else best_plain.label,
             "cheapest_plain_stored": None if best_plain is None else best_plain.stored_total,
             "saved": None if best_plain is None else best_plain.stored_total - chosen.stored_total,

@@ -60,6 +60,12 @@ def plan_report(p: dict) -> str:
                 else "; no plain representation meets the budget."
             )
         )
+        cp = st["chosen_parts"]
+        basis = f", plus a {cp['basis']:.0f}-value basis" if cp["basis"] else ""
+        lines.append(
+            f"Per spectrum: {cp['per_light']:.1f} values per light, "
+            f"{cp['per_material']:.1f} per material{basis}."
+        )
         if p["negative_samples"]:
             lines += ["", "Negative stored samples (many renderers refuse negative emission):"]
             lines += [
