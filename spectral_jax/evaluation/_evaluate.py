@@ -297,8 +297,9 @@ def _check_values(arr, what: str) -> None:
         )
 
 
-#: Batched parameters with a trailing axis of their own: (P, N) wavelengths, (P, slots) shape.
-_MATRIX_PARAMS = ("wavelengths", "shape")
+#: Batched parameters with axes of their own after the set axis P: (P, N) wavelengths,
+#: (P, slots) shape, (P, 9) warp knots, (P, N, 81) free-form weights; every other is (P,).
+_BATCH_NDIM = {"wavelengths": 2, "shape": 2, "warp": 2, "weights": 3}
 
 
 def _check_batch_shapes(params: Mapping) -> None:
@@ -307,15 +308,20 @@ def _check_batch_shapes(params: Mapping) -> None:
     if not params:
         raise ValueError("batch: no parameters given (use delta_e({}) for none)")
     sizes = {}
-    for k, v in params.items():
-        want = 2 if k in _MATRIX_PARAMS else 1
-        for leaf in jax.tree.leaves(v):
-            if jnp.ndim(leaf) != want:
-                raise ValueError(
-                    f"batch: parameter {k!r} must have {want} dimension(s) (one value per "
-                    f"set{', each a row' if want == 2 else ''}), got shape {tuple(jnp.shape(leaf))}"
-                )
-            sizes[k] = int(jnp.shape(leaf)[0])
+    leaves = (  # in the caller's order: the first bad parameter named is the one it gave first
+        ([k, *(str(getattr(p, "key", p)) for p in path)], leaf)
+        for k, v in params.items()
+        for path, leaf in jax.tree_util.tree_flatten_with_path(v)[0]
+    )
+    for keys, leaf in leaves:
+        name, where = keys[-1], ".".join(keys)
+        want = _BATCH_NDIM.get(name, 1)
+        if jnp.ndim(leaf) != want:
+            raise ValueError(
+                f"batch: parameter {where!r} must have {want} dimension(s) (one value per "
+                f"set{', each an array' if want > 1 else ''}), got shape {tuple(jnp.shape(leaf))}"
+            )
+        sizes[where] = int(jnp.shape(leaf)[0])
     if len(set(sizes.values())) > 1:
         raise ValueError(f"batch: parameters of different lengths {sizes}")
     if not min(sizes.values(), default=0):
