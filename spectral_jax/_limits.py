@@ -31,7 +31,16 @@ LIMITS_DOC: dict[str, tuple[float, str]] = {
     "file_bytes": (512 * 2**20, "bytes of an input CSV, on disk and after gunzip"),
     "config_bytes": (4 * 2**20, "bytes of a YAML config file (CLI --limit only)"),
     "description_chars": (10_000, "characters of a config's description"),
+    "chunk": (4096, "parameter sets one compiled call evaluates at once (chunk)"),
+    "starts": (1024, "start points of one optimise tuning (starts)"),
+    "screen": (1024, "shape points per radius level of one start screening (screen)"),
+    "yaml_nodes": (1_000_000, "nodes of a YAML config, aliases expanded"),
+    "yaml_depth": (100, "nesting depth of a YAML config's lists and mappings"),
 }
+#: Largest |spectral value| an input (a CSV, an array given to ``sj.evaluate``/``Evaluator``)
+#: may hold: values, gradients and ΔE stay finite up to it in float32 and float64
+#: (tests/test_stability.py); 1e38 overflows float32 XYZ, 1e300 float64 XYZ·Lab products.
+MAX_ABS_VALUE = 1e30
 DEFAULT_LIMITS: dict[str, float] = {k: v for k, (v, _) in LIMITS_DOC.items()}
 
 _CURRENT: contextvars.ContextVar[Mapping[str, float]] = contextvars.ContextVar(
@@ -64,6 +73,8 @@ def validate_limits(spec: Mapping | None, where: str = "limits") -> dict[str, fl
         ok = isinstance(value, int | float) and not isinstance(value, bool)
         if not ok or not math.isfinite(value) or value <= 0:
             raise ValueError(f"{where}.{key}: expected a positive finite number, got {value!r}")
+        if key != "max_radius" and value < 1:  # a count: 0.5 must not become a cap of 0
+            raise ValueError(f"{where}.{key}: expected a count ≥ 1, got {value!r}")
         out[key] = float(value) if key == "max_radius" else int(value)
     return out
 
@@ -90,9 +101,96 @@ def check_limit(key: str, asked: float, where: str, error: type[Exception] = Val
         )
 
 
+def check_count(
+    key: str, value, where: str, error: type[Exception] = ValueError, minimum: int = 1
+) -> int:
+    """``value`` as an int: an integer (an integral float too) ≥ ``minimum`` within the
+    cap of ``key``; else ``error`` naming ``where`` (one line, before anything is sized)."""
+    if not _is_integral(value) or value < minimum:
+        raise error(f"{where}: expected an integer ≥ {minimum}, got {value!r}")
+    check_limit(key, value, where, error)
+    return int(value)
+
+
+#: Seeds index Halton sequences (skip = 1000·seed) and numpy generators: 0 … 2³² − 1.
+MAX_SEED = 2**32 - 1
+
+
+def check_seed(value, where: str, error: type[Exception] = ValueError) -> int:
+    """A seed: an integer in [0, :data:`MAX_SEED`]; else ``error`` naming ``where``."""
+    if not _is_integral(value) or not 0 <= value <= MAX_SEED:
+        raise error(f"{where}: expected an integer seed in [0, {MAX_SEED:,}], got {value!r}")
+    return int(value)
+
+
+def _is_integral(value) -> bool:
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return False
+    try:
+        return math.isfinite(value) and float(value).is_integer()
+    except (OverflowError, TypeError, ValueError):
+        return isinstance(value, numbers.Integral)
+
+
 def _fmt(x: float) -> str:
     if isinstance(x, float) and not x.is_integer():
         return f"{x:g}"
     if not math.isfinite(x):
         return str(x)
+    if abs(x) >= 1e15:  # not a 300-digit number
+        return f"{float(x):.3g}"
     return f"{int(x):,}"
+
+
+def _kind(mode: int) -> str:
+    import stat
+
+    for test, what in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return what
+    return "not a regular file"
+
+
+def read_input_file(path, cap: int, what: str) -> bytes:
+    """At most ``cap + 1`` bytes of the regular file ``path`` (the caller compares with
+    ``cap``). A directory, FIFO, device or socket is refused (OSError with a message naming
+    its kind) without blocking: opened with ``O_NONBLOCK`` (a FIFO with no writer would
+    block ``open``) and checked with ``fstat`` on that descriptor, before any read. ``what``
+    names the file in the size message (e.g. ``limits.file_bytes``)."""
+    import os
+    import stat
+
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise IsADirectoryError(0, f"{_kind(st.st_mode)}, not a regular file")
+        if st.st_size > cap:
+            raise FileTooLarge(st.st_size, cap, what)
+        os.set_blocking(fd, True)
+        chunks, left = [], cap + 1
+        while left > 0:
+            block = os.read(fd, min(left, 1 << 20))
+            if not block:
+                break
+            chunks.append(block)
+            left -= len(block)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+class FileTooLarge(ValueError):
+    """An input file over its byte cap (raised before it is read)."""
+
+    def __init__(self, size: int, cap: int, what: str):
+        super().__init__(f"file is {size:,} bytes, over the cap {cap:,} ({what})")
+        self.size, self.cap = size, cap

@@ -14,15 +14,14 @@ from typing import Any
 import numpy as np
 
 from spectral_jax._grid import WAVELENGTH_MAX, WAVELENGTH_MIN, WAVELENGTH_STEP, WAVELENGTHS
-from spectral_jax._limits import limit
+from spectral_jax._limits import FileTooLarge, limit, read_input_file
+
+from .._limits import MAX_ABS_VALUE  # the one definition, beside the caps
 
 __all__ = ["read_spectra_csv", "spectra_from_colour"]
 
 _HALF = WAVELENGTH_STEP / 2.0
 _NODE_ATOL = 1e-6  # nm; a file wavelength this close to a dense node counts as that node
-#: Largest |spectral value| a CSV may hold: values, gradients and ΔE stay finite up to it
-#: in float32 and float64 (tests/test_stability.py); 1e200 would overflow XYZ·Lab products.
-MAX_ABS_VALUE = 1e30
 
 
 def _read_text(path: str | os.PathLike, name: str) -> str:
@@ -30,15 +29,12 @@ def _read_text(path: str | os.PathLike, name: str) -> str:
     and its decompressed data may each hold at most ``limits.file_bytes`` (a gzip bomb stops
     at the cap, never fills memory); corrupt data of any kind is a ValueError naming it."""
     cap = int(limit("file_bytes"))
-    try:
-        size = os.stat(path).st_size
-        if size > cap:
-            raise ValueError(
-                f"{name}: file is {size:,} bytes, over the cap {cap:,} (limits.file_bytes; "
-                "raise it with 'limits: {file_bytes: …}' if you mean it)"
-            )
-        with open(path, "rb") as fh:
-            raw = fh.read(cap + 1)
+    try:  # a FIFO, device or directory is refused before anything blocks on it
+        raw = read_input_file(path, cap, "limits.file_bytes")
+    except FileTooLarge as exc:
+        raise ValueError(
+            f"{name}: {exc}; raise it with 'limits: {{file_bytes: …}}' if you mean it"
+        ) from None
     except OSError as exc:
         raise ValueError(f"{name}: cannot read file ({exc.strerror or exc})") from None
     if raw[:2] == b"\x1f\x8b":  # gzip magic, whatever the file is called

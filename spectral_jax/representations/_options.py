@@ -9,11 +9,14 @@ representation accepts exactly what the check accepted.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import difflib
+import math
 from typing import Any, ClassVar
 
 from .._grid import WAVELENGTHS
+from .._limits import check_limit
 from ..filters import EDGE_MODES, FREE, INDEXED, MAX_RADIUS, WEIGHT_MODES, filter_defaults
 
 #: PS colour of a product: the samples' product reconstructed, or the interpolants' exact
@@ -87,6 +90,7 @@ class PointSamplingOptions:
     method: ClassVar[str] = "PS"
 
     def __post_init__(self):
+        check_samples(self.samples, "PS")
         if self.samples < 2:
             raise ValueError(f"point sampling needs at least 2 samples, got {self.samples}")
         check_lights(self.lights, "PS")
@@ -118,6 +122,7 @@ class RiemannSumOptions:
     method: ClassVar[str] = "RS"
 
     def __post_init__(self):
+        check_samples(self.samples, self.method)
         check_riemann_bins(self.samples)
         check_lights(self.lights, "RS")
 
@@ -145,6 +150,7 @@ class CompositeOptions(SpikeOptions):
     method: ClassVar[str] = "CS"
 
     def __post_init__(self):
+        check_samples(self.samples, "CS")
         check_series(self.samples, self.basis)
         check_lights(self.lights, "CS")
 
@@ -159,6 +165,7 @@ class EnhancedRiemannOptions(SpikeOptions):
     method: ClassVar[str] = "RE"
 
     def __post_init__(self):
+        check_samples(self.samples, self.method)
         check_riemann_bins(self.samples)
         check_lights(self.lights, "RE")
 
@@ -173,6 +180,7 @@ class LinearBasisOptions:
     method: ClassVar[str] = "LIN"
 
     def __post_init__(self):
+        check_samples(self.samples, "LIN")
         check_lights(self.lights, "LIN")
         if self.fit not in FITS:
             raise ValueError(f"unknown fit {self.fit!r}; valid: {', '.join(FITS)}")
@@ -200,6 +208,7 @@ class MeseOptions:
     method: ClassVar[str] = "MESE"
 
     def __post_init__(self):
+        check_samples(self.samples, "MESE")
         if not 1 <= self.samples <= WAVELENGTHS.size:
             raise ValueError(f"MESE needs 1…{WAVELENGTHS.size} moments, got {self.samples}")
         check_lights(self.lights, "MESE")
@@ -222,6 +231,7 @@ class SigmoidOptions:
     method: ClassVar[str] = "SIGMOID"
 
     def __post_init__(self):
+        check_samples(self.samples, "SIGMOID")
         if self.samples != 3:
             raise ValueError(f"SIGMOID has 3 coefficients, got samples={self.samples}")
         check_dense_only(self.lights, "SIGMOID")
@@ -252,6 +262,19 @@ METHOD_OPTIONS: dict[str, type] = {
 }
 
 
+def check_samples(samples: Any, method: str) -> None:
+    """``samples`` is an integer (an integral float is accepted) within the ``samples`` cap
+    of :mod:`spectral_jax._limits` (4,096 by default): checked before anything is sized by
+    it, in the config schema, the render section, ``choose`` and the Python API alike."""
+    ok = isinstance(samples, int | float) and not isinstance(samples, bool)
+    if not ok:
+        with contextlib.suppress(TypeError, ValueError):  # numpy integers
+            ok = int(samples) == samples and not isinstance(samples, bool | complex)
+    if not ok or not math.isfinite(samples) or int(samples) != samples:
+        raise ValueError(f"method {method}: samples must be an integer, got {samples!r}")
+    check_limit("samples", int(samples), f"method {method}: samples")
+
+
 def method_key(method: str, samples: Any) -> str:
     """The method name of ``method`` (case-insensitive) after checking it and ``samples``
     (ValueError with a did-you-mean)."""
@@ -260,8 +283,7 @@ def method_key(method: str, samples: Any) -> str:
         close = difflib.get_close_matches(key, METHOD_OPTIONS, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ValueError(f"unknown method {method!r}{hint}; valid: {', '.join(METHOD_OPTIONS)}")
-    if isinstance(samples, bool) or int(samples) != samples:
-        raise ValueError(f"method {key}: samples must be an integer, got {samples!r}")
+    check_samples(samples, key)
     return key
 
 

@@ -196,8 +196,8 @@ def validate_render(spec: Any, groups: Mapping[str, list[str]], base_dir: Path) 
     if not isinstance(refl, str):
         raise _error(f"{where}.reflectances: expected a set name or a CSV path")
     if is_csv_path(refl):
-        path = (Path(base_dir) / refl).resolve()
-        if not path.is_file():
+        path = Path(os.path.abspath(Path(base_dir) / refl))  # no resolve(): a link loop raises
+        if not os.path.lexists(path):
             raise _error(f"{where}.reflectances: CSV file not found: {path}")
         refl = str(path)
     elif refl not in REFLECTANCE_SETS:

@@ -39,6 +39,7 @@ from ..filters import check_filter_params, empty_support_message
 from ._columns import OPTIMISE_COLUMNS, RESULT_COLUMNS
 from ._errors import ConfigError
 from ._io import (
+    WRITE_DONE,
     WRITE_GUARD,
     append_jsonl,
     atomic_write_json,
@@ -51,7 +52,14 @@ from ._io import (
     repair_jsonl,
     write_csv,
 )
-from ._outdir import Manifest, RunDirError, RunLock, check_out_path, remove_stale_temps
+from ._outdir import (
+    Manifest,
+    RunDirError,
+    RunLock,
+    check_out_path,
+    emergency_cleanup,
+    remove_stale_temps,
+)
 from ._painter import PAINTER, painting, wait_for_figures
 from ._schema import StudyConfig, thaw
 from .config import config_hash, load_config, validate_config
@@ -133,14 +141,43 @@ def environment() -> dict[str, Any]:
 
     from .. import __version__
 
+    device = jax.devices()[0]
     return {
         "spectral_jax": __version__,
         "git_commit": git_commit(),
         "jax": jax.__version__,
-        "device": str(jax.devices()[0]),
+        "device": str(device),
+        "device_kind": f"{device.platform}:{device.device_kind}",
         "x64": bool(jax.config.jax_enable_x64),
         "python": platform.python_version(),
     }
+
+
+#: What a resume must share with the run whose partial results it continues (run.json's
+#: ``resume_key``): rows computed under another dtype, device or package version would be
+#: mixed into one table that names only this run's.
+RESUME_KEY = ("config_hash", "x64", "device_kind", "spectral_jax")
+
+
+def resume_key(digest: str, env: Mapping[str, Any]) -> dict[str, Any]:
+    """This run's :data:`RESUME_KEY` values."""
+    return {"config_hash": digest, **{k: env[k] for k in RESUME_KEY[1:]}}
+
+
+def _check_resume_key(out: Path, saved: Mapping, key: Mapping) -> None:
+    """Refuse to resume partial results computed under a different :data:`RESUME_KEY`
+    (run.json's ``resume_key``; older run.json files: their ``x64`` and ``spectral_jax``)."""
+    recorded = saved.get("resume_key")
+    if not isinstance(recorded, Mapping):
+        recorded = {k: saved[k] for k in ("x64", "spectral_jax") if k in saved}
+    differ = [k for k in RESUME_KEY if k in recorded and recorded[k] != key[k]]
+    if differ:
+        what = ", ".join(f"{k} {recorded[k]!r} (this run {key[k]!r})" for k in differ)
+        hint = " (--x64/--no-x64 as before)" if "x64" in differ else ""
+        raise RunDirError(
+            f"{out}: its partial results were computed with {what}; resume with the same "
+            f"settings{hint} or pass --force to start over"
+        )
 
 
 def _load(
@@ -161,29 +198,33 @@ _LEGACY_GLOBS = ("figures/*.png", "optimise_*.png", "render*.csv", "render*.npz"
 
 def _adopt_legacy(out: Path, manifest: Manifest) -> None:
     """A directory written before manifests existed (run.json with a config hash, no
-    manifest): its fixed-name outputs and figures are this tool's."""
+    manifest): its fixed-name outputs and figures are this tool's (regular files only, none
+    under a symbolic link or in a nested run's directory; hashed now)."""
     import json
 
-    if manifest.path.exists() or not (out / "run.json").exists():
+    if os.path.lexists(manifest.path) or not (out / "run.json").is_file():
         return
     try:
         json.loads((out / "run.json").read_text(encoding="utf-8"))["config_hash"]
     except (OSError, ValueError, KeyError, TypeError):
         return
-    found = [out / n for n in FIXED_OUTPUTS if (out / n).exists()]
+    found = [out / n for n in FIXED_OUTPUTS if os.path.lexists(out / n)]
     found += [p for g in _LEGACY_GLOBS for p in out.glob(g)]
-    manifest.files |= {manifest.rel(p) for p in found}
+    for p in found:
+        manifest.adopt(p)
     manifest.save()
 
 
 def _prepare_out_dir(
-    out: Path, digest: str, force: bool, manifest: Manifest
+    out: Path, digest: str, force: bool, manifest: Manifest, key: Mapping | None = None
 ) -> dict[tuple[str, str], dict]:
     """With ``force`` delete this tool's earlier files (manifest), else check that the
     directory holds this config's results; refuse foreign files at the fixed output names."""
     partial, run_json = out / PARTIAL, out / "run.json"
     _adopt_legacy(out, manifest)
-    foreign = [out / n for n in FIXED_OUTPUTS if (out / n).exists() and not manifest.owns(out / n)]
+    foreign = [
+        out / n for n in FIXED_OUTPUTS if os.path.lexists(out / n) and not manifest.owns(out / n)
+    ]
     if foreign:
         raise RunDirError(
             f"{foreign[0]}: exists and was not written by spectral-jax (not in the "
@@ -192,12 +233,13 @@ def _prepare_out_dir(
     if force:  # remove what runs wrote here (listed in the manifest), nothing else
         manifest.remove_all()
         return {}
-    hashes = set()
+    hashes, saved = set(), {}
     if run_json.exists():
         import json
 
         try:
-            hashes.add(json.loads(run_json.read_text(encoding="utf-8"))["config_hash"])
+            saved = json.loads(run_json.read_text(encoding="utf-8"))
+            hashes.add(saved["config_hash"])
         except (ValueError, KeyError, TypeError):
             raise RunDirError(f"{run_json}: unreadable; pass --force to start over") from None
     records = read_jsonl(partial)
@@ -208,6 +250,8 @@ def _prepare_out_dir(
             f"{out} holds results of a different config (hash {sorted(other)[0][:12]}…, this "
             f"config {digest[:12]}…); pass --force to start over or choose another --out"
         )
+    if key is not None and (records or (out / OPTIMISE_PARTIAL).exists()):
+        _check_resume_key(out, saved, key)
     repair_jsonl(partial)
     return {(r["name"], r["label"]): r for r in records}
 
@@ -798,17 +842,34 @@ def run_study(
         path = str(Path(config_path).resolve())
     digest = config_hash(cfg)
     out = check_out_path(out_dir)
-    with RunLock(out), override_limits(dict(cfg.limits)):
+    meta: dict = {}
+    manifest: Manifest | None = None
+
+    def emergency() -> None:  # the CLI's signal watchdog, main thread stuck in native code
+        if manifest is None:
+            lock.release()
+            return
+        if meta.get("scenarios") is not None:  # this run wrote run.json: mark it
+            stop = {"state": "interrupted", "stopped": _now(), "error": "signal"}
+            manifest.claim(out / "run.json")  # ours (checked), so its new hash is recorded
+            atomic_write_json(out / "run.json", {**meta, **stop, "config": cfg.to_dict()})
+            manifest.written(out / "run.json")
+        manifest.finish()
+        lock.release()
+
+    with RunLock(out) as lock, override_limits(dict(cfg.limits)), emergency_cleanup(emergency):
         remove_stale_temps(out)
         manifest = Manifest(out)
-        done = _prepare_out_dir(out, digest, force, manifest)
-        token = WRITE_GUARD.set(manifest.claim)
-        before = _existing_files(out)
-        meta = {
+        manifest.state_files |= {PARTIAL, OPTIMISE_PARTIAL}
+        env = environment()
+        done = _prepare_out_dir(out, digest, force, manifest, resume_key(digest, env))
+        tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
+        meta |= {
             "name": cfg.name,
             "config_path": path,
             "config_hash": digest,
-            **environment(),
+            **env,
+            "resume_key": resume_key(digest, env),
             "started": _now(),
             "state": "running",
             "pid": os.getpid(),
@@ -825,28 +886,9 @@ def run_study(
                 atomic_write_json(out / "run.json", {**meta, "config": cfg.to_dict()})
             raise
         finally:
-            WRITE_GUARD.reset(token)
-            _adopt_new_files(out, manifest, before)
-
-
-def _existing_files(out: Path) -> set[Path]:
-    return {p for p in out.rglob("*") if p.is_file()}
-
-
-def _adopt_new_files(out: Path, manifest: Manifest, before: set[Path]) -> None:
-    """Files that appeared during the run (written by code that does not claim them, e.g.
-    matplotlib's savefig) are this run's: list them so ``--force`` removes them."""
-    from ._outdir import LOCK_NAME
-
-    new = {
-        manifest.rel(p)
-        for p in _existing_files(out) - before
-        if p.name not in (LOCK_NAME, manifest.path.name) and not p.name.endswith(".tmp")
-    }
-    if new - manifest.files:
-        manifest.files |= new
-        with contextlib.suppress(OSError):
-            manifest.save()
+            WRITE_DONE.reset(tokens[1])
+            WRITE_GUARD.reset(tokens[0])
+            manifest.finish()  # hashes of the files appended to or written by a worker
 
 
 def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
