@@ -140,8 +140,17 @@ def scene():
     return illum, refl
 
 
-@pytest.mark.parametrize("product", ["samples", "interpolants"])
-@pytest.mark.parametrize("kind", [None, "mitchell"])
+# unfiltered with the interpolants product and Mitchell with samples run by default; the
+# other two pairings (compile-heavy, the same code paths crossed) are slow
+@pytest.mark.parametrize(
+    ("product", "kind"),
+    [
+        ("samples", "mitchell"),
+        ("interpolants", None),
+        pytest.param("samples", None, marks=pytest.mark.slow),
+        pytest.param("interpolants", "mitchell", marks=pytest.mark.slow),
+    ],
+)
 def test_uniform_wavelengths_reproduce_uniform_ps(scene, product, kind):
     illum, refl = scene
     p = {} if kind is None else {"radius": 2.5, "b": -1.0, "c": 0.5}
@@ -181,7 +190,10 @@ def test_nonuniform_sampling_matches_definition(scene):
     np.testing.assert_allclose(de, np.asarray(sj.ciede2000(lab_r, lab_t)), atol=1e-9)
 
 
-@pytest.mark.parametrize("product", ["samples", "interpolants"])
+# the interpolants product's wavelength gradient (compile-heavy) is slow; samples runs
+@pytest.mark.parametrize(
+    "product", ["samples", pytest.param("interpolants", marks=pytest.mark.slow)]
+)
 def test_wavelength_gradient_matches_finite_differences(scene, product):
     illum, refl = scene
     ev = sj.Evaluator(PointSampling(8, "mitchell", product=product), illum[:1], refl)

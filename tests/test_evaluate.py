@@ -108,7 +108,18 @@ def _p(names, values):
     return {k: jnp.float64(v) for k, v in zip(names, values, strict=True)}
 
 
-@pytest.mark.parametrize("kind", list(FILTER_KERNELS))
+#: kinds whose gradient check runs by default: one per kernel family (piecewise cubic,
+#: exponential, windowed sinc, piecewise linear); the other four (the same code paths) are slow
+_GRADIENT_KINDS = ("mitchell", "gaussian", "lanczos", "tent")
+
+
+@pytest.mark.parametrize(
+    "kind",
+    [
+        k if k in _GRADIENT_KINDS else pytest.param(k, marks=pytest.mark.slow)
+        for k in FILTER_KERNELS
+    ],
+)
 def test_filter_gradients(kind, evaluators):
     ev = evaluators(kind)
     names = _names(kind)

@@ -339,7 +339,7 @@ def test_float32_flags_the_kernel_that_is_zero_at_every_node_as_float64_does():
 
     _, ill = resolve_illuminants(["FL2"])
     _, refl = resolve_reflectances("ohta24")
-    for n in (8, 16):
+    for n in (16,):  # one N in both dtypes (test_padded flags the same setting at PS4)
         rep = representation("PS", n, filter="mitchell", product="samples", edge="zero")
         r = F.extent_to_radius(3, n)
         params = {"radius": np.full(2, r), "b": np.array([3.0, 2.8]), "c": np.array([1.0, 1.0])}

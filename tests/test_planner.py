@@ -285,7 +285,9 @@ def _small_plan(scene, lights):
     return _PLANS[lights]
 
 
-@pytest.mark.parametrize("lights", ["sampled", "dense"])
+# the dense round trip runs by default; the sampled one (the same code path plus the lights'
+# own encoding, which other tests cover) is compile-heavy: slow
+@pytest.mark.parametrize("lights", [pytest.param("sampled", marks=pytest.mark.slow), "dense"])
 def test_plan_round_trips(scene, tmp_path, lights):
     p = _small_plan(scene, lights)
     write_plan(p, tmp_path)
