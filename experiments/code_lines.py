@@ -9,8 +9,8 @@ not count; a line holding code and a trailing comment counts once.
 
 Packages: ``datasets``, ``colorimetry``, ``filters``, ``representations``, ``evaluation``,
 ``solvers`` are the science core; ``study``, ``planner``, ``render``, ``cli``, ``bench`` and
-the top-level modules (``spectral_jax/*.py`` other than those two) are the application. The script prints a
-markdown table and the ratio application / core (issue 22 asks for ≤ 0.75).
+the top-level modules (``spectral_jax/*.py`` other than those two) are the application. The
+script prints a markdown table and the ratio application / core (issue 22 asks for ≤ 0.75).
 """
 
 from __future__ import annotations
