@@ -296,31 +296,27 @@ def weight_kernel(kind: str, x, radius, **params):
     return fn(jnp.asarray(x), jnp.asarray(radius), **{**spec.defaults, **params})
 
 
-def weight_kernel_indexed(index, x, radius, shape):
-    """:func:`weight_kernel` with the kind as data (:func:`kernel_indexed`'s arguments)."""
+def _switch(branches, index, x, radius, shape):
     x = jnp.asarray(x)
     dtype = x.dtype
     return jax.lax.switch(
         jnp.asarray(index, jnp.int32),
-        _WEIGHT_BRANCHES,
+        branches,
         x,
         jnp.asarray(radius, dtype),
         jnp.asarray(shape, dtype),
     )
+
+
+def weight_kernel_indexed(index, x, radius, shape):
+    """:func:`weight_kernel` with the kind as data (:func:`kernel_indexed`'s arguments)."""
+    return _switch(_WEIGHT_BRANCHES, index, x, radius, shape)
 
 
 def kernel_indexed(index, x, radius, shape):
     """The kernel of kind ``KINDS[index]`` (``index`` traced: ``lax.switch`` over the
     registry; under ``vmap`` over mixed kinds every branch is computed and selected)."""
-    x = jnp.asarray(x)
-    dtype = x.dtype
-    return jax.lax.switch(
-        jnp.asarray(index, jnp.int32),
-        _BRANCHES,
-        x,
-        jnp.asarray(radius, dtype),
-        jnp.asarray(shape, dtype),
-    )
+    return _switch(_BRANCHES, index, x, radius, shape)
 
 
 def domain_violation_indexed(index, radius, shape, max_radius: float):
