@@ -18,8 +18,8 @@ estimate is the constant itself; within √eps of it the higher moments are roun
 a numerically singular recursion order (prediction error Π(1 − |ε|²) ≤ √eps/10: a narrow
 band, a sharp 0/1 step; below it the solution keeps less than half the working digits) ends
 the recursion at the last sound order. Both are guarded with the double-``where`` pattern,
-so values and gradients stay finite. Neither occurs on the built-in sets (their prediction
-errors stay above 0.2 at n = 16).
+so values and gradients stay finite. The built-in sets meet neither, so the guards leave
+their figures untouched.
 
 References
 ----------
