@@ -3,6 +3,8 @@
 - ``spectral-jax run CONFIG.yaml --out DIR [--force] [--no-progress]``: run a study.
 - ``spectral-jax choose --illuminants FL2,FL7 --reflectances SET_OR_CSV --budget 1.0``:
   the cheapest representation whose ΔE00 statistic stays within the budget for that scene.
+- ``spectral-jax plan SCENE.xml --budget 1.0 --out DIR``: read a Mitsuba 3 scene, screen
+  and tune its representation, write ``DIR/plan.json`` and ``DIR/report.md`` (SPEC §6).
 
 ``run`` and ``choose`` compute in float64 (``jax_enable_x64``) by default, so results
 match SPEC §5 to three decimals; ``--no-x64`` computes in float32 (JAX's default, what the
@@ -57,6 +59,37 @@ def _parser() -> argparse.ArgumentParser:
     )
     _add_cache_flag(ch)
     _add_x64_flag(ch, "")
+    pl = sub.add_parser("plan", help="plan a Mitsuba 3 scene's representation within a ΔE00 budget")
+    pl.add_argument("scene", nargs="?", help="Mitsuba 3 XML scene (mitsuba need not be installed)")
+    pl.add_argument("--illuminants", default=None, help="add lights, e.g. FL2,FL11 (as choose)")
+    pl.add_argument("--reflectances", default=None, help="add materials: set name or CSV")
+    pl.add_argument("--budget", type=float, required=True, help="ΔE00 budget, e.g. 1.0")
+    pl.add_argument("--statistic", default="mean", choices=("mean", "q97_5", "max"))
+    pl.add_argument(
+        "--lights",
+        default="sampled",
+        choices=("sampled", "dense"),
+        help="lights through the representation (sampled) or kept tabulated (dense)",
+    )
+    pl.add_argument("--out", required=True, help="output directory (plan.json, report.md)")
+    pl.add_argument(
+        "--write-scene",
+        default=None,
+        metavar="OUT.xml",
+        help="also write the scene with each spectrum replaced by what the plan stores",
+    )
+    pl.add_argument(
+        "--render",
+        action="store_true",
+        help="confirm in Mitsuba 3 (render extra): rendered vs predicted ΔE00 per pair",
+    )
+    pl.add_argument(
+        "--allow-negative",
+        action="store_true",
+        help="--write-scene even where the plan stores negative emission",
+    )
+    _add_cache_flag(pl)
+    _add_x64_flag(pl, "")
     be = sub.add_parser(
         "bench", help="measure speed and accuracy (report.md, frontier.png, bench.json)"
     )
@@ -263,6 +296,69 @@ def _choose_text(ranked, best, skipped, n_ill: int, n_refl: int, args) -> str:
             f"({best.cost:.1f} values)",
         ]
     return "\n".join(lines)
+
+
+def _plan(args: argparse.Namespace) -> int:
+    if not args.budget > 0:
+        return _error(f"--budget must be a positive ΔE00, got {args.budget!r}")
+    if args.write_scene and not str(args.write_scene).lower().endswith(".xml"):
+        return _error(f"--write-scene {args.write_scene}: expected a .xml path")
+    if args.write_scene and not args.scene:
+        return _error("--write-scene needs a SCENE.xml")
+    _setup_jax(args)
+    from .planner import plan, read_scene, scene_with, write_plan, write_scene
+
+    try:  # the scene is read whole before anything is written
+        scene = read_scene(args.scene) if args.scene else None
+        ill = (
+            [t.strip() for t in args.illuminants.split(",") if t.strip()]
+            if args.illuminants
+            else None
+        )
+        result = plan(
+            scene,
+            args.budget,
+            args.statistic,
+            args.lights,
+            illuminants=ill,
+            reflectances=args.reflectances,
+        )
+        if args.render and result["method"] is not None:
+            from .planner import render_check
+
+            result["render"] = render_check(scene_with(scene, ill, args.reflectances), result)
+        paths = write_plan(result, args.out)
+    except (ValueError, OSError, ImportError) as e:
+        return _error(e)
+    if args.write_scene and result["method"] is not None:
+        try:  # the plan is written: a scene it cannot give is said, not an error
+            full = scene_with(scene, ill, args.reflectances)
+            write_scene(full, result, args.write_scene, args.allow_negative)
+        except (ValueError, OSError) as e:
+            print(f"spectral-jax: scene not written: {e}", file=sys.stderr)
+    if result["method"] is None:
+        print(f"no candidate meets {args.statistic} ≤ {args.budget:g} → {paths[1]}")
+        return 1
+    pr, st = result["predicted"], result["storage"]
+    print(
+        f"{result['label']} (lights {result['lights']}): predicted mean {pr['mean']:.3f}, "
+        f"q97.5 {pr['q97_5']:.3f}, max {pr['max']:.3f}; {st['chosen']:.0f} stored values"
+        + (
+            f" vs {st['cheapest_plain_stored']:.0f} for {st['cheapest_plain']}"
+            if st["cheapest_plain"]
+            else ""
+        )
+        + f" → {paths[0]}"
+    )
+    if "render" in result:
+        r = result["render"]
+        print(
+            f"rendered (Mitsuba, {r['spp']} spp × {len(r['seeds'])} seeds): mean "
+            f"{r['rendered']['mean']:.3f}, q97.5 {r['rendered']['q97_5']:.3f}, max "
+            f"{r['rendered']['max']:.3f}; |rendered − predicted| mean {r['gap']['mean_abs']:.4f}, "
+            f"max {r['gap']['max_abs']:.4f}"
+        )
+    return 0
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -497,6 +593,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         return _run(args)
     if args.command == "choose":
         return _choose(args)
+    if args.command == "plan":
+        return _plan(args)
     if args.command == "bench":
         return _bench(args)
     return 2  # pragma: no cover - argparse rejects unknown commands

@@ -298,8 +298,8 @@ def _check_values(arr, what: str) -> None:
 
 
 #: Batched parameters with trailing axes of their own: (P, N) wavelengths, (P, slots) shape,
-#: (P, N, 81) free-filter weights; their dimensions in a batch.
-_MATRIX_PARAMS = {"wavelengths": 2, "shape": 2, "weights": 3}
+#: (P, 9) warp knots, (P, N, 81) free-filter weights; their dimensions in a batch.
+_MATRIX_PARAMS = {"wavelengths": 2, "shape": 2, "warp": 2, "weights": 3}
 
 
 def check_real(value, where: str, ndim: int | None = 0) -> None:

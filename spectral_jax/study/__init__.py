@@ -14,6 +14,8 @@ from ._errors import ConfigError
 #: public name → the submodule that defines it (imported on first use, PEP 562, so the
 #: command line can read a config before importing JAX)
 _NAMES = {
+    "atomic_write_json": "_io",
+    "atomic_write_text": "_io",
     "config_hash": "config",
     "load_config": "config",
     "validate_config": "config",
@@ -26,7 +28,6 @@ _NAMES = {
     "RunDirError": "runner",
     "owned_directory": "_outdir",
     "check_out_path": "_outdir",
-    "atomic_write_text": "_io",
     "atomic_write_with": "_io",
     "RunResult": "runner",
     "run_study": "runner",
@@ -44,6 +45,8 @@ __all__ = [
     "OPTIMISE_COLUMNS",
     "RESULT_COLUMNS",
     "ConfigError",
+    "atomic_write_json",
+    "atomic_write_text",
     "FilterEntry",
     "OptimiseSection",
     "ScenarioEntry",
@@ -51,7 +54,6 @@ __all__ = [
     "RunDirError",
     "RunResult",
     "Scenario",
-    "atomic_write_text",
     "atomic_write_with",
     "check_out_path",
     "config_hash",
