@@ -53,6 +53,7 @@ def test_a_figure_that_does_not_pickle_is_saved_in_process(tmp_path):
         assert painter._pool is None  # nothing went to a worker, none was started
 
 
+@pytest.mark.slow  # a whole optimise run with its figure worker: compile-heavy
 def test_optimise_cache_is_written_after_its_figures_are_on_disk(tmp_path, monkeypatch):
     """A resumed run skips a cached optimise section: its heat maps, saved by the worker,
     must exist before optimise.partial.json says the section is done."""

@@ -8,6 +8,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 #: One subprocess with 4 forced host devices checks 2- and 4-way sharding (``Evaluator(devices=…)``)
 #: against a one-device run: each device runs the same single-device program, so one
 #: process (one import, one compile) covers both device counts.
@@ -57,6 +59,8 @@ SCRIPT = textwrap.dedent(
 )
 
 
+# a subprocess with four forced host devices compiles every program again: slow
+@pytest.mark.slow
 def test_sharded_batch_and_grid_search_equal_single_device():
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
     n = max(DEVICE_COUNTS)

@@ -199,7 +199,8 @@ def _check(bad, cases, dtype_name):
     )
 
 
-@pytest.mark.parametrize("dtype_name", ["float64", "float32"])
+# float32 (the harder case) runs by default; float64, the same matrix, is slow
+@pytest.mark.parametrize("dtype_name", [pytest.param("float64", marks=pytest.mark.slow), "float32"])
 def test_matrix_values_and_gradients_finite(dtype_name):
     bad, cases = _nonfinite_report(dtype_name, UNIT_NS)
     assert cases >= 50  # 8 kernels × the 3 radii PS16 admits × shapes: the matrix really ran
