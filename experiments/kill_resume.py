@@ -8,8 +8,8 @@
    [1 s, ``--max-delay``], default 60 % of the first attempt's measured length once known),
    repeat until ``--kills`` kills have landed on a live process, then rerun to completion.
 3. Compare: results.csv cell by cell except ``wall_s`` (exactly, and the largest absolute
-   difference of numeric cells), optimise.csv likewise, no temp files left, no lock file,
-   run.json ``state: finished``.
+   difference of numeric cells), optimise.csv and render.csv likewise, no temp files left,
+   no lock file, run.json ``state: finished``.
 
 Prints a summary; exit 1 if the results differ.
 """
@@ -169,6 +169,7 @@ def main() -> int:
     )
     n, diff, worst = compare(base, killed, "results.csv")
     on, odiff, oworst = compare(base, killed, "optimise.csv")
+    rn, rdiff, rworst = compare(base, killed, "render.csv")
     print(
         f"config: {config.relative_to(ROOT)}; kills landed: {kills} (attempts {attempts}); "
         f"kill delays (s): {delays}"
@@ -184,12 +185,16 @@ def main() -> int:
     print(f"results.csv: {n} rows, {diff} differing cells (wall_s excluded), max |Δ| = {worst:g}")
     if on:
         print(f"optimise.csv: {on} rows, {odiff} differing cells, max |Δ| = {oworst:g}")
+    if rn:
+        print(f"render.csv: {rn} rows, {rdiff} differing cells, max |Δ| = {rworst:g}")
     print(
         f"temp files left: {leftovers or 'none'}; lock file left: {lock}; run.json state: {state}"
     )
     del base_s
-    ok = final.returncode == 0 and base_proc.returncode == 0 and diff == 0 and n > 0
-    ok = ok and not leftovers and not lock and state == "finished" and odiff in (0,)
+    # a render-only config writes no results.csv rows: its render.csv is what must be equal
+    ok = final.returncode == 0 and base_proc.returncode == 0 and n + on + rn > 0
+    ok = ok and diff in (0,) and odiff in (0,) and rdiff in (0,)
+    ok = ok and not leftovers and not lock and state == "finished"
     ok = ok and all(g[-1] for g in graceful)
     print("RESULT:", "equal to an uninterrupted run" if ok else "DIFFERENT / FAILED")
     return 0 if ok else 1
