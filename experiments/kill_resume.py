@@ -60,6 +60,10 @@ def _rows(path: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
+#: Columns that time the run rather than describe its result.
+TIMING_COLUMNS = ("wall_s", "compile_s")
+
+
 def compare(a: Path, b: Path, name: str) -> tuple[int, int, float]:
     """(rows, differing cells, max |numeric difference|) of ``name`` in two run dirs."""
     ra, rb = _rows(a / name), _rows(b / name)
@@ -68,7 +72,7 @@ def compare(a: Path, b: Path, name: str) -> tuple[int, int, float]:
     diff, worst = 0, 0.0
     for x, y in zip(ra, rb, strict=True):
         for k in x:
-            if k == "wall_s" or x[k] == y.get(k):
+            if k in TIMING_COLUMNS or x[k] == y.get(k):
                 continue
             diff += 1
             try:
@@ -182,7 +186,9 @@ def main() -> int:
         f"{(' ' + base_err.strip()[-200:]) if base_proc.returncode else ''}; "
         f"final rerun exit {final.returncode} in {final_s:.0f} s: {final.stdout.strip()[-200:]}"
     )
-    print(f"results.csv: {n} rows, {diff} differing cells (wall_s excluded), max |Δ| = {worst:g}")
+    print(
+        f"results.csv: {n} rows, {diff} differing cells (wall_s, compile_s excluded), max |Δ| = {worst:g}"
+    )
     if on:
         print(f"optimise.csv: {on} rows, {odiff} differing cells, max |Δ| = {oworst:g}")
     if rn:
