@@ -187,7 +187,8 @@ def main() -> int:
         f"final rerun exit {final.returncode} in {final_s:.0f} s: {final.stdout.strip()[-200:]}"
     )
     print(
-        f"results.csv: {n} rows, {diff} differing cells (wall_s, compile_s excluded), max |Δ| = {worst:g}"
+        f"results.csv: {n} rows, {diff} differing cells (wall_s, compile_s excluded), "
+        f"max |Δ| = {worst:g}"
     )
     if on:
         print(f"optimise.csv: {on} rows, {odiff} differing cells, max |Δ| = {oworst:g}")
