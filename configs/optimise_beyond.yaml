@@ -1,5 +1,5 @@
 # Beyond the thesis's three knobs (issue 9), PS8 and PS16 under F (FL2+FL7+FL11) jointly,
-# builtin reflectances (342), optimistix BFGS with 6 starts:
+# builtin reflectances (342), optimistix BFGS with 6 starts (24 for lanczos_integrated):
 #   mitchell            the thesis's shared Mitchell filter at uniform wavelengths (baseline)
 #   lanczos_integrated  Lanczos with integrated weights: continuous in r, no screening
 #   separate_mitchell   one Mitchell filter for the lights, another for the materials
@@ -28,6 +28,7 @@ optimise:
       weights: integrated
       tune: [radius, tau]
       bounds: {tau: [0.05, 20]}
+      starts: 24                    # several basins in (r, τ): 6 starts miss the best one
     separate_mitchell:
       illuminants: {kind: mitchell, start: {radius: 2.5, b: 0.33, c: 0.33}}
       reflectances: {kind: mitchell, start: {radius: 2.5, b: 0.33, c: 0.33}}

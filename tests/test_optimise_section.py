@@ -138,3 +138,43 @@ def test_schema_names_agree_with_the_solvers():
 
     assert SOLVER_NAMES == tuple(SOLVERS)
     assert THESIS_GRID == SOLVER_GRID
+
+
+def test_an_entry_sets_its_own_starts(tmp_path, monkeypatch):
+    """``filters.<name>.starts`` overrides the section's count for that entry alone (thesis and
+    beyond entries alike), survives the typed config's round trip, and leaves the dict of an
+    entry without it as it was (configs without the key hash as before)."""
+    from spectral_jax.study import optimise as optimise_module
+
+    section = {
+        "samples": 8,
+        "filters": {
+            "mitchell": {"tune": ["radius", "b"], "starts": 2},
+            "lanczos_integrated": {"kind": "lanczos", "weights": "integrated", "starts": 3},
+            "tent": None,
+        },
+        "starts": 1,
+        "max_steps": 3,
+        "solvers": ["optimistix-bfgs"],
+        "heatmap": False,
+    }
+    cfg = validate_optimise(section)
+    assert cfg.filters["mitchell"].starts == 2 and cfg.filters["tent"].starts is None
+    assert cfg.filters["lanczos_integrated"].starts == 3
+    assert "starts" not in cfg.filters["tent"].to_dict()
+    assert validate_optimise(cfg.to_dict()) == cfg
+    with pytest.raises(ConfigError, match=r"filters\.mitchell\.starts"):
+        validate_optimise({**section, "filters": {"mitchell": {"starts": 0}}})
+    seen = {}
+    real = optimise_module.tune
+
+    def spy(objective, solver, **kw):
+        seen[objective.kind] = kw["starts"]
+        return real(objective, solver, **kw)
+
+    monkeypatch.setattr(optimise_module, "tune", spy)
+    labels, r = sj.datasets.reflectances("builtin")
+    refl = ([labels[i] for i in range(0, 330, 33)], np.asarray(r)[::33][:10])
+    section["filters"] = {"mitchell": section["filters"]["mitchell"], "tent": None}
+    run_optimise(section, refl, {"F": ["FL2"]}, "reference", tmp_path, progress=False)
+    assert seen == {"mitchell": 2, "tent": 1}

@@ -316,7 +316,8 @@ SHIPPED_HASHES = {
     "optimise_per_illuminant.yaml": (
         "22fd29949bcadf81435be55850e3cb4e8def66f3f6ae183f54e6ca1483a95bc2"
     ),
-    "optimise_beyond.yaml": "46962cb28103322d115c9fc6f76f4299ce90fd4c422cada505ba37432783ac3d",
+    # its lanczos_integrated entry gained starts: 24 (issue 23: the better basin)
+    "optimise_beyond.yaml": "85e22a93d23f6bbdb12871fd1980d6183c0330ee6211fa3b1a8cda2cc87308fb",
 }
 RICH = {
     "name": "rich",

@@ -245,7 +245,12 @@ def _generalise(gen, where: str) -> Generalise | None:
 
 
 def _entry(kind: str, spec, where: str, samples: list[int]) -> TunedFilter | BeyondEntry:
-    """One ``filters`` entry: the thesis schema, or one beyond it (:mod:`._beyond`)."""
+    """One ``filters`` entry: the thesis schema, or one beyond it (:mod:`._beyond`); either
+    may set its own ``starts`` (else the section's), e.g. for a kernel with several basins."""
+    given, starts = spec, None
+    if isinstance(spec, Mapping) and "starts" in spec:
+        starts = check_count("starts", spec["starts"], f"{where}.starts", ConfigError)
+        spec = {k: v for k, v in spec.items() if k != "starts"}
     if _beyond.is_beyond(kind, spec):
         e = _beyond.validate_entry(kind, spec, where, samples, _validate_filter)
         return BeyondEntry(
@@ -259,7 +264,8 @@ def _entry(kind: str, spec, where: str, samples: list[int]) -> TunedFilter | Bey
             bounds=FrozenDict(e["bounds"]),
             start=FrozenDict(e["start"]),
             fixed=FrozenDict(e["fixed"]),
-            given=freeze(spec),
+            given=freeze(given),
+            starts=starts,
         )
     _choice(kind, list(FILTER_SPECS), where.rsplit(".", 1)[0])
     f = _validate_filter(kind, spec, where, samples)
@@ -269,6 +275,7 @@ def _entry(kind: str, spec, where: str, samples: list[int]) -> TunedFilter | Bey
         FrozenDict(f["bounds"]),
         FrozenDict(f["start"]),
         FrozenDict(f["fixed"]),
+        starts,
     )
 
 

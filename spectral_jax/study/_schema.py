@@ -149,14 +149,18 @@ class TunedFilter:
     bounds: FrozenDict  # name → (lo, hi)
     start: FrozenDict
     fixed: FrozenDict
+    starts: int | None = None  # the entry's own number of starts (None: the section's)
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "tune": list(self.tune),
             "bounds": dict(self.bounds),
             "start": dict(self.start),
             "fixed": dict(self.fixed),
         }
+        if self.starts is not None:  # only when given: configs without it hash as before
+            out["starts"] = self.starts
+        return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -178,6 +182,7 @@ class BeyondEntry:
     start: FrozenDict
     fixed: FrozenDict
     given: Any = None
+    starts: int | None = None  # the entry's own number of starts (None: the section's)
 
     def to_dict(self) -> dict:
         return {

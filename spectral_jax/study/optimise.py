@@ -271,7 +271,7 @@ def run_optimise(
             r = tune(
                 objective,
                 solver,
-                starts=cfg.starts,
+                starts=spec.starts or cfg.starts,
                 seed=cfg.seed,
                 max_steps=cfg.max_steps,
                 rtol=cfg.rtol,
