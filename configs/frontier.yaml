@@ -9,7 +9,7 @@ name: frontier
 description: >-
   Stored values against mean ΔE00 for PS, RS, RE, CS, LIN with lights sampled and dense,
   MESE-4/6/8/16 and SIGMOID-3 with lights dense, under non-fluorescent (A, B, C) and
-  fluorescent (F2, F7, F11) illuminants, on the 342 built-in reflectances.
+  fluorescent (FL2, FL7, FL11) illuminants, on the 342 built-in reflectances.
 reflectances: builtin
 illuminants:
   NF: [A, B, C]
