@@ -3,8 +3,17 @@
 # represented; SPEC §3), against the methods renderers use for compact reflectances: the
 # bounded maximum-entropy spectral estimate (MESE-n, Peters et al. 2019) and the RGB sigmoid
 # (SIGMOID-3, Jakob & Hanika 2019), both reflectance-only (their lights stay dense).
-# A skeleton: the learned MESE warp, tuned PS filters and learned PS wavelengths join it
-# through an `optimise:` section once their tuning entries exist.
+# Tuned representations join through the `optimise:` section, tuned on these 342
+# reflectances (in-sample; held-out scores: configs/optimise_beyond_generalise.yaml and
+# experiments/learned_warp.py): PS-N with its Mitchell filter tuned, PS-N with the filter
+# and the N − 2 inner wavelengths learned (lights sampled, the thesis's setting), MESE-n
+# with its warp learned (`tune: [warp]`; lights dense). One BFGS start each (the given
+# start: the thesis's Mitchell start at uniform wavelengths, the linear warp) and at most
+# 100 steps keep the whole run to a few minutes on two CPU cores.
+# The report's "Storage frontier" section (frontier.csv, figures/frontier.png) puts every
+# row and tuned entry on one table; the README's table is
+#   python experiments/frontier_table.py runs/frontier --write README.md
+# Run: spectral-jax run configs/frontier.yaml --out runs/frontier
 name: frontier
 description: >-
   Stored values against mean ΔE00 for PS, RS, RE, CS, LIN with lights sampled and dense,
@@ -39,3 +48,20 @@ scenarios:
   - name: sigmoid
     method: SIGMOID
     samples: 3
+optimise:
+  samples: [4, 6, 8, 16]
+  filters:
+    mitchell:
+      tune: [radius, b, c]
+      start: {radius: 2.5, b: 0.33, c: 0.33}
+    learned_mitchell:
+      kind: mitchell
+      wavelengths: learned          # N − 2 inner positions; the start is uniform
+      start: {radius: 2.5, b: 0.33, c: 0.33}
+    learned_warp:
+      tune: [warp]                  # MESE-n, the 7 gap logits of the 9-knot warp
+  per: [label]
+  solvers: [optimistix-bfgs]
+  starts: 1
+  max_steps: 100
+  heatmap: false

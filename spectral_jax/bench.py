@@ -22,6 +22,10 @@ Sections (each measured here, on this machine, in this run):
    q97.5 ΔE00 and the measured time per (illuminant, reflectance) pair, NF and F; a table
    and a Pareto plot (``frontier.png``).
 
+7. **A large material set**: K spectra of a synthetic hyperspectral texture (10⁶ in full
+   mode) evaluated chunk by chunk over K (``evaluation.delta_e_chunked``) for PS16 Mitchell
+   and MESE-8: the per-pair cost against K = 342, and the resident memory (peak RSS).
+
 Writes ``report.md``, ``frontier.png`` and ``bench.json`` to ``--out``. ``--quick`` uses
 fewer sizes and repetitions (well under a minute on 2 CPU cores with a warm compilation
 cache).
@@ -404,6 +408,92 @@ def sharding_efficiency(refl, ill, sizes: dict) -> dict:
 
 
 # ----------------------------------------------------------------------------------------
+# 7. a very large material set (chunked over K)
+# ----------------------------------------------------------------------------------------
+
+
+def _rss_mib() -> float:
+    """Resident set size now (MiB; Linux /proc), NaN where unavailable."""
+    try:
+        with open("/proc/self/statm", encoding="ascii") as fh:
+            pages = int(fh.read().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):
+        return float("nan")
+
+
+def _peak_rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+#: The scale section's representations: PS16 Mitchell (lights sampled) and MESE-8.
+SCALE_METHODS = (("PS", 16, {"filter": "mitchell"}, REFERENCE), ("MESE", 8, {}, {}))
+
+
+def scale(ill, sizes: dict) -> dict:
+    """Section 7: K spectra of a synthetic hyperspectral texture (smooth mixtures of the
+    built-in reflectances, made chunk by chunk) through ``delta_e_chunked``: per-pair cost
+    against the same representation's ``Evaluator.delta_e`` at K = 342 (builtin), the
+    texture's own making timed apart, peak and current RSS."""
+    from .datasets import MixtureTexture, reflectances
+    from .evaluation import Evaluator, delta_e_chunked
+    from .representations import representation
+
+    k_big, chunk = sizes["scale_K"], sizes["scale_chunk"]
+    width = 1000 if k_big >= 1000 else k_big
+    texture = MixtureTexture(-(-k_big // width), width, seed=0)
+    n_ill = int(np.asarray(ill).shape[0])
+    _, base = reflectances("builtin")
+    t0 = time.perf_counter()
+    for start in range(0, len(texture), chunk):
+        texture[start : start + chunk]
+    make_s = time.perf_counter() - t0
+    out: dict[str, Any] = {
+        "K": len(texture),
+        "chunk": chunk,
+        "texture_s": make_s,
+        "dense_set_mib": len(texture) * 81 * 8 / 2**20,
+        "methods": {},
+    }
+    for method, n, opts, params in SCALE_METHODS:
+        rep = representation(method, n, **opts)
+        ev = Evaluator(rep, ill, base)
+        _block(ev.delta_e(params))  # compiles
+        small = _best_time(lambda ev=ev, p=params: ev.delta_e(p), sizes["repeats"])
+        small_pair = small / (n_ill * base.shape[0])
+        one = delta_e_chunked(rep, ill, base, params, chunk=chunk)  # compiles (342 padded)
+        t_small = _best_time(
+            lambda r=rep, p=params: delta_e_chunked(r, ill, base, p, chunk=chunk), 2
+        )
+        delta_e_chunked(rep, ill, texture[0:chunk], params, chunk=chunk)  # compiles
+        rss0, peak0 = _rss_mib(), _peak_rss_mib()
+        t0 = time.perf_counter()
+        de = delta_e_chunked(rep, ill, texture, params, chunk=chunk)
+        big = time.perf_counter() - t0
+        pairs = de.size
+        big_pair = max(big - make_s, 0.0) / pairs
+        out["methods"][rep.label] = {
+            "s_per_pair_K342_evaluator": small_pair,
+            "s_per_pair_K342_chunked": t_small / (n_ill * base.shape[0]),
+            "s_per_pair_big_with_texture": big / pairs,
+            "s_per_pair_big": big_pair,
+            "ratio_vs_K342": big_pair / small_pair,
+            "wall_big_s": big,
+            "mean": float(de.mean()),
+            "q97_5": float(np.quantile(de, 0.975)),
+            "chunked_equals_evaluator_K342": float(
+                np.abs(one - np.asarray(ev.delta_e(params))).max()
+            ),
+            "rss_before_mib": rss0,
+            "rss_after_mib": _rss_mib(),
+            "peak_rss_before_mib": peak0,
+            "peak_rss_after_mib": _peak_rss_mib(),
+        }
+        del de
+    return out
+
+
+# ----------------------------------------------------------------------------------------
 # 6. frontier
 # ----------------------------------------------------------------------------------------
 
@@ -527,6 +617,8 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
             "methods": [("RS", 8)],
             "grid": None,
             "stage_dtypes": ["f64"],
+            "scale_K": 3000,
+            "scale_chunk": 1024,
         }
     if quick:
         return {
@@ -541,6 +633,8 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
             "methods": [("PS", 8), ("PS", 16), ("RS", 16), ("RE", 16), ("CS", 7), ("LIN", 8)],
             "grid": {"radius": (1.5, 3.5, 0.5), "b": (-2.0, 1.0, 0.5), "c": (-1.0, 1.0, 0.5)},
             "stage_dtypes": ["f64", "f32"],
+            "scale_K": 100_000,
+            "scale_chunk": 16384,
         }
     return {
         "set": "builtin",
@@ -558,6 +652,8 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
         + [("LIN", n) for n in (3, 5, 8)],
         "grid": {"radius": (1.0, 4.0, 0.25), "b": (-3.0, 2.0, 0.25), "c": (-2.0, 2.0, 0.25)},
         "stage_dtypes": ["f64", "f32"],
+        "scale_K": 1_000_000,
+        "scale_chunk": 16384,
     }
 
 
@@ -604,6 +700,7 @@ def _run_bench(out: Path, quick: bool, smoke: bool) -> dict:
         ("scaling", lambda: scaling(np.asarray(refl), jnp.asarray(ill), sizes)),
         ("sharding", lambda: sharding_efficiency(refl, jnp.asarray(ill), sizes)),
         ("frontier", lambda: frontier(refl, sizes)),
+        ("scale", lambda: scale(jnp.asarray(ill), sizes)),
     ):
         t0 = time.perf_counter()
         res[name] = fn()
@@ -615,6 +712,44 @@ def _run_bench(out: Path, quick: bool, smoke: bool) -> dict:
     atomic_write_text(out / "bench.json", json.dumps(res, indent=1, default=str) + "\n")
     atomic_write_text(out / "report.md", report_markdown(res))
     return res
+
+
+def scale_markdown(sc: dict) -> list[str]:
+    """Section 7 of the report."""
+    lines = [
+        f"## 7. A large material set: K = {sc['K']:,} spectra, chunked over K",
+        "",
+        f"A synthetic hyperspectral texture (`datasets.MixtureTexture`: smooth mixtures of 16 "
+        f"built-in reflectances; {sc['dense_set_mib']:.0f} MiB if held as float64) made "
+        f"chunk by chunk ({sc['chunk']:,} spectra) and evaluated with "
+        f"`evaluation.delta_e_chunked` under F; making the texture took {sc['texture_s']:.2f} s "
+        "(timed apart and taken off the per-pair cost). K = 342: `Evaluator.delta_e` on "
+        "`builtin` (its reference precomputed), and `delta_e_chunked` on the same 342 "
+        "(reference and test in one program).",
+        "",
+        "| representation | ns per pair, K = 342 (Evaluator) | K = 342 (chunked) | "
+        f"K = {sc['K']:,} (chunked) | ratio to K = 342 (Evaluator) | mean ΔE00 | q97.5 | "
+        "RSS before → after [MiB] | peak RSS before → after [MiB] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for name, r in sc["methods"].items():
+        lines.append(
+            f"| {name} | {r['s_per_pair_K342_evaluator'] * 1e9:.1f} | "
+            f"{r['s_per_pair_K342_chunked'] * 1e9:.1f} | {r['s_per_pair_big'] * 1e9:.1f} | "
+            f"**{r['ratio_vs_K342']:.2f}×** | {r['mean']:.3f} | {r['q97_5']:.3f} | "
+            f"{r['rss_before_mib']:.0f} → {r['rss_after_mib']:.0f} | "
+            f"{r['peak_rss_before_mib']:.0f} → {r['peak_rss_after_mib']:.0f} |"
+        )
+    lines += [
+        "",
+        "Chunked at K = 342 equals the evaluator to "
+        + ", ".join(
+            f"{r['chunked_equals_evaluator_K342']:.1e} ({n})" for n, r in sc["methods"].items()
+        )
+        + " (largest |ΔE| difference).",
+        "",
+    ]
+    return lines
 
 
 def _f(x: float, digits: int = 3) -> str:
@@ -737,6 +872,7 @@ def report_markdown(res: dict) -> str:
             f"{r['s_per_pair'] * 1e9:.1f} | {params} | {gap} |"
         )
     lines += ["", "![frontier](frontier.png)", ""]
+    lines += scale_markdown(res["scale"])
     lines += [
         "Section wall times [s]: "
         + ", ".join(f"{k} {v:.1f}" for k, v in res["section_wall_s"].items()),

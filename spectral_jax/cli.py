@@ -120,6 +120,13 @@ def _bench(args: argparse.Namespace) -> int:
     except (ConfigError, OSError) as e:  # foreign files, a busy directory: one line
         return _error(e)
     nj = res["numpy_vs_jax"]
+    sc = res["scale"]
+    for name, r in sc["methods"].items():
+        print(
+            f"{name} at K={sc['K']:,} (chunks of {sc['chunk']:,}): "
+            f"{r['s_per_pair_big'] * 1e9:.1f} ns per pair, {r['ratio_vs_K342']:.2f}× K=342; "
+            f"peak RSS {r['peak_rss_after_mib']:.0f} MiB"
+        )
     print(
         f"evaluator vs numpy/colour-science (K={nj['K']}): {nj['f64']['ratio_vs_numpy']:.1f}× "
         f"float64, {nj['f32']['ratio_vs_numpy']:.1f}× float32; wall {res['wall_s']:.1f} s "

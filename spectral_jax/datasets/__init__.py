@@ -11,10 +11,12 @@ from ._builtin import (
     wavelengths,
 )
 from ._csv import SpectrumExtendedWarning, read_spectra_csv, spectra_from_colour
+from ._texture import MixtureTexture
 
 __all__ = [
     "BUILTIN_SETS",
     "REFLECTANCE_SETS",
+    "MixtureTexture",
     "cmfs",
     "illuminant",
     "illuminant_names",

@@ -17,6 +17,7 @@ _NAMES = {
     "STAT_NAMES": "_stats",
     "summary_statistics": "_stats",
     "summary_statistics_batch": "_stats",
+    "delta_e_chunked": "_chunked",
     **dict.fromkeys(
         (
             "Evaluator",

@@ -34,6 +34,11 @@ _NAMES = {
     "run_summary": "report",
     "Scenario": "scenarios",
     "expand_scenarios": "scenarios",
+    "FRONTIER_COLUMNS": "_frontier",
+    "frontier_cheapest_text": "_frontier",
+    "frontier_pivot_table": "_frontier",
+    "pareto_front": "_frontier",
+    "read_frontier": "_frontier",
     "plan_groups": "scenarios",
 }
 
@@ -42,6 +47,7 @@ __getattr__, __dir__ = lazy_exports(__name__, _NAMES)
 
 
 __all__ = [
+    "FRONTIER_COLUMNS",
     "OPTIMISE_COLUMNS",
     "RESULT_COLUMNS",
     "ConfigError",
@@ -58,9 +64,13 @@ __all__ = [
     "check_out_path",
     "config_hash",
     "expand_scenarios",
+    "frontier_cheapest_text",
+    "frontier_pivot_table",
     "load_config",
     "owned_directory",
+    "pareto_front",
     "plan_groups",
+    "read_frontier",
     "run_study",
     "run_summary",
     "validate_config",

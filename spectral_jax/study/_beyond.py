@@ -69,6 +69,24 @@ def is_beyond(name: str, spec) -> bool:
     return isinstance(spec, Mapping) and bool(set(spec) & (set(ENTRY_KEYS) - set(FILTER_KEYS)))
 
 
+#: Default box of a learned MESE warp's 7 gap logits (issue 23; z = 0 is the linear warp).
+WARP_BOUNDS = (-8.0, 8.0)
+
+
+def is_warp(spec) -> bool:
+    """True for an entry that learns a MESE-N warp (``tune: [warp]``, or ``warp`` among its
+    tuned names: then :func:`~._optimise_schema.validate_optimise` says it is tuned alone)."""
+    if not isinstance(spec, Mapping) or "tune" not in spec:
+        return False
+    tune = spec["tune"]
+    return tune == "warp" or (isinstance(tune, list | tuple) and "warp" in tune)
+
+
+def entry_is_warp(entry: BeyondEntry) -> bool:
+    """True for a validated MESE warp entry (:func:`is_warp`)."""
+    return tuple(entry.tune) == ("warp",)
+
+
 def _none(v) -> bool:
     return v is None or (isinstance(v, str) and v.lower() == "none")
 
@@ -179,8 +197,11 @@ def validate_entry(name: str, spec, where: str, samples, validate_filter) -> dic
 
 
 def representation_for(entry: BeyondEntry, n: int, edge: str, product: str):
-    """The PS-n representation of a beyond entry."""
-    from ..representations import PointSampling
+    """The PS-n representation of a beyond entry (MESE-n for a warp entry)."""
+    from ..representations import PointSampling, representation
+
+    if entry_is_warp(entry):
+        return representation("MESE", n)
 
     if entry.separate is not None:
         return PointSampling(n, edge=edge, product=product, separate=entry.separate)
@@ -216,6 +237,8 @@ def full_bounds(entry: BeyondEntry, n: int, default_radius) -> dict:
 def describe(entry: BeyondEntry) -> str:
     """One line naming what an entry tunes (report headings)."""
     parts = []
+    if entry_is_warp(entry):
+        return "MESE, warp learned (9 knots, ends fixed)"
     if entry.separate is not None:
         s = [
             f"{role}: {k or 'none'}{'' if w == 'sampled' else ' (' + w + ')'}"
@@ -285,11 +308,14 @@ def radius_sweep_figure(
 __all__ = [
     "ENDPOINT_MODES",
     "wavelength_modes",
+    "WARP_BOUNDS",
     "describe",
+    "entry_is_warp",
     "filter_parameter_names",
     "fixed_wavelengths",
     "full_bounds",
     "is_beyond",
+    "is_warp",
     "radius_sweep_figure",
     "representation_for",
     "validate_entry",

@@ -244,6 +244,38 @@ def _generalise(gen, where: str) -> Generalise | None:
     return Generalise(train, tuple(tests))
 
 
+def _warp_entry(name: str, spec: Mapping, where: str, given, starts) -> BeyondEntry:
+    """``tune: [warp]`` (issue 23): MESE-N with its warp learned (the 7 gap logits; z = 0
+    is the linear warp), a :class:`BeyondEntry` without a filter. Keys: ``tune``,
+    ``bounds: {warp: [lo, hi]}`` (the logits' box), ``starts``."""
+    check_keys(spec, ["tune", "bounds"], where)
+    tuned = _as_list(spec["tune"], f"{where}.tune")
+    if tuned != ["warp"]:
+        raise ConfigError(f"{where}.tune: a MESE warp is tuned alone (tune: [warp])")
+    bounds = dict(expect_type(spec.get("bounds") or {}, Mapping, f"{where}.bounds", "a mapping"))
+    check_keys(bounds, ["warp"], f"{where}.bounds")
+    b = bounds.get("warp", _beyond.WARP_BOUNDS)
+    if not isinstance(b, list | tuple) or len(b) != 2:
+        raise ConfigError(f"{where}.bounds.warp: expected [lo, hi], got {shown(b)}")
+    lo, hi = (_number(x, f"{where}.bounds.warp") for x in b)
+    if not lo < 0 < hi:
+        raise ConfigError(f"{where}.bounds.warp: [lo, hi] must hold 0 (the linear warp)")
+    return BeyondEntry(
+        name=name,
+        wavelengths="uniform",
+        endpoints="fixed",
+        separate=None,
+        kind=None,
+        weights="sampled",
+        tune=("warp",),
+        bounds=FrozenDict({"warp": (lo, hi)}),
+        start=FrozenDict(),
+        fixed=FrozenDict(),
+        given=freeze(given),
+        starts=starts,
+    )
+
+
 def _entry(kind: str, spec, where: str, samples: list[int]) -> TunedFilter | BeyondEntry:
     """One ``filters`` entry: the thesis schema, or one beyond it (:mod:`._beyond`); either
     may set its own ``starts`` (else the section's), e.g. for a kernel with several basins."""
@@ -251,6 +283,8 @@ def _entry(kind: str, spec, where: str, samples: list[int]) -> TunedFilter | Bey
     if isinstance(spec, Mapping) and "starts" in spec:
         starts = check_count("starts", spec["starts"], f"{where}.starts", ConfigError)
         spec = {k: v for k, v in spec.items() if k != "starts"}
+    if _beyond.is_warp(spec):
+        return _warp_entry(kind, spec, where, given, starts)
     if _beyond.is_beyond(kind, spec):
         e = _beyond.validate_entry(kind, spec, where, samples, _validate_filter)
         return BeyondEntry(

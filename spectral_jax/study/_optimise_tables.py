@@ -285,7 +285,11 @@ def optimise_markdown(
     for (kind, n), items in done.items():
         beyond = kind in cfg.beyond
         title = f"{kind} — {_beyond.describe(cfg.beyond[kind])}" if beyond else kind
-        parts += ["", f"### PS{n}, {title}", "", comparison_table(items)]
+        warp = beyond and _beyond.entry_is_warp(cfg.beyond[kind])
+        parts += ["", f"### {'MESE' if warp else 'PS'}{n}, {title}", ""]
+        if warp:
+            parts += ["The `unfiltered` column is MESE-N with the linear warp.", ""]
+        parts.append(comparison_table(items))
         parts += (
             []
             if beyond

@@ -130,10 +130,12 @@ def _targets(groups: Mapping[str, list[str]], per: list[str]) -> list[tuple[str,
     return out
 
 
-def _row(n: int, label: str, illums: list[str], kind: str, r: TuneResult) -> dict:
+def _row(
+    n: int, label: str, illums: list[str], kind: str, r: TuneResult, method: str = "PS"
+) -> dict:
     b = r.baseline
     return {
-        "method": "PS",
+        "method": method,
         "samples": n,
         "label": label,
         "illuminants": "+".join(illums),
@@ -258,9 +260,11 @@ def run_optimise(
         spec = cfg.filters[kind]
         beyond = isinstance(spec, BeyondEntry)
         objective, s, rep = _objective_for(cfg, n, kind, illums, train, white)
-        key = (n, tuple(illums))
-        if key not in unfiltered:  # the honest baseline: PS-N, uniform, no filter
-            plain = PointSampling(n, None, cfg.edge, cfg.product)
+        warp = beyond and _beyond.entry_is_warp(spec)
+        key = (n, tuple(illums), "MESE") if warp else (n, tuple(illums))
+        if key not in unfiltered:  # the honest baseline: PS-N uniform unfiltered (MESE-n:
+            # the linear warp)
+            plain = rep if warp else PointSampling(n, None, cfg.edge, cfg.product)
             unfiltered[key] = float(Evaluator(plain, s, train, white).mean())
         test_evaluators = {t: Evaluator(rep, s, refl, white) for t, refl in tests.items()}
         results = []
@@ -283,7 +287,7 @@ def run_optimise(
             )
             r.baseline = _baseline(objective, r, unfiltered[key])
             results.append(r)
-            rows.append(_row(n, label, illums, kind, r))
+            rows.append(_row(n, label, illums, kind, r, "MESE" if warp else "PS"))
             for tname, test_ev in test_evaluators.items():
                 test_mean = float(test_ev.mean(objective.evaluator_params(r.theta)))
                 shown = pathlib.Path(tname).name  # a CSV by its file name
@@ -311,9 +315,15 @@ def run_optimise(
             figures.append(heatmaps[-1])
     markdown = optimise_markdown(cfg, done, gen_rows, figures, out_dir, heatmaps, tag)
     if cfg.beyond:
-        meyer = _meyer_means(cfg, done, train, white)
+        ps_done = {k: v for k, v in done.items() if not _is_warp_kind(cfg, k[0])}
+        meyer = _meyer_means(cfg, ps_done, train, white)
         markdown += beyond_markdown(cfg, done, unfiltered, skipped, meyer, tag)
     return {"rows": rows, "markdown": markdown, "figures": figures}
+
+
+def _is_warp_kind(cfg: OptimiseSection, kind: str) -> bool:
+    entry = cfg.beyond.get(kind)
+    return entry is not None and _beyond.entry_is_warp(entry)
 
 
 def _meyer_means(cfg, done, train, white) -> dict[tuple[int, str], tuple[float, float]]:

@@ -98,6 +98,7 @@ FIXED_OUTPUTS = (
     "report.md",
     "optimise.csv",
     "delta_e.npz",
+    "frontier.csv",
 )
 
 
@@ -806,6 +807,9 @@ def _write_outputs(
     if any(sc.method in ("CS", "RE") for sc in scenarios):
         seg = segmentation_counts(scenarios, ctx["data"].reflectances, ctx["data"].illuminants)
     report = render_report(ctx["config"], meta, rows, figures, opt, out, seg)
+    from ._frontier import write_frontier
+
+    report += write_frontier(ctx, scenarios, rows, opt, out)
     report += _skipped_markdown(ctx.get("skipped", []))
     if ctx.get("render") is not None:  # the render: section (spectral_jax.study._render)
         report += "\n" + ctx["render"]["markdown"] + "\n"
