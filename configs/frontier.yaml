@@ -9,7 +9,9 @@
 # and the N − 2 inner wavelengths learned (lights sampled, the thesis's setting), MESE-n
 # with its warp learned (`tune: [warp]`; lights dense). One BFGS start each (the given
 # start: the thesis's Mitchell start at uniform wavelengths, the linear warp) and at most
-# 100 steps keep the whole run to a few minutes on two CPU cores.
+# 100 steps keep the run affordable on two CPU cores; so does leaving out PS's
+# `product: interpolants` (in an earlier run of this config, with lights dense, within 0.04
+# mean ΔE00 of `samples` at every N).
 # The report's "Storage frontier" section (frontier.csv, figures/frontier.png) puts every
 # row and tuned entry on one table; the README's table is
 #   python experiments/frontier_table.py runs/frontier --write README.md
@@ -28,11 +30,6 @@ scenarios:
   - name: point sampling
     method: PS
     samples: [4, 6, 8, 16]
-    lights: [sampled, dense]
-  - name: point sampling interpolants
-    method: PS
-    samples: [4, 6, 8, 16]
-    product: interpolants
     lights: [sampled, dense]
   - name: bins and bases
     method: [RS, RE, LIN]

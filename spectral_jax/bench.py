@@ -459,7 +459,7 @@ def scale(ill, sizes: dict) -> dict:
         rep = representation(method, n, **opts)
         ev = Evaluator(rep, ill, base)
         _block(ev.delta_e(params))  # compiles
-        small = _best_time(lambda ev=ev, p=params: ev.delta_e(p), sizes["repeats"])
+        small = _best_time(lambda ev=ev, p=params: ev.delta_e(p), 4 * sizes["repeats"])
         small_pair = small / (n_ill * base.shape[0])
         one = delta_e_chunked(rep, ill, base, params, chunk=chunk)  # compiles (342 padded)
         t_small = _best_time(
@@ -634,7 +634,7 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
             "grid": {"radius": (1.5, 3.5, 0.5), "b": (-2.0, 1.0, 0.5), "c": (-1.0, 1.0, 0.5)},
             "stage_dtypes": ["f64", "f32"],
             "scale_K": 100_000,
-            "scale_chunk": 16384,
+            "scale_chunk": 2048,
         }
     return {
         "set": "builtin",
@@ -653,7 +653,7 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
         "grid": {"radius": (1.0, 4.0, 0.25), "b": (-3.0, 2.0, 0.25), "c": (-2.0, 2.0, 0.25)},
         "stage_dtypes": ["f64", "f32"],
         "scale_K": 1_000_000,
-        "scale_chunk": 16384,
+        "scale_chunk": 2048,
     }
 
 
@@ -663,20 +663,25 @@ BENCH_OUTPUTS = ("report.md", "bench.json", "frontier.png")
 
 
 def run_bench(
-    out_dir: str | Path, quick: bool = False, smoke: bool = False, force: bool = False
+    out_dir: str | Path,
+    quick: bool = False,
+    smoke: bool = False,
+    force: bool = False,
+    scale_k: int | None = None,
 ) -> dict:
     """Run every section, write ``report.md``, ``frontier.png``, ``bench.json``; return
     the results. JAX must already be configured (the CLI enables float64). ``out_dir``
     follows ``run``'s rules (:func:`spectral_jax.study.owned_directory`): checked, locked,
     a foreign file at an output name refused (RunDirError) before anything is measured;
-    ``force`` first deletes this tool's earlier files there."""
+    ``force`` first deletes this tool's earlier files there. ``scale_k`` replaces section
+    7's texture size."""
     from .study import owned_directory
 
     with owned_directory(out_dir, force, BENCH_OUTPUTS) as manifest:
-        return _run_bench(manifest.out, quick, smoke)
+        return _run_bench(manifest.out, quick, smoke, scale_k)
 
 
-def _run_bench(out: Path, quick: bool, smoke: bool) -> dict:
+def _run_bench(out: Path, quick: bool, smoke: bool, scale_k: int | None = None) -> dict:
     import jax.numpy as jnp
 
     from .datasets import reflectances
@@ -684,6 +689,8 @@ def _run_bench(out: Path, quick: bool, smoke: bool) -> dict:
     from .study import atomic_write_text
 
     sizes = bench_sizes(quick, smoke)
+    if scale_k is not None:  # section 7's texture size (``--scale-k``)
+        sizes["scale_K"] = int(scale_k)
     t_start = time.perf_counter()
     _, refl = reflectances(sizes["set"])
     refl = jnp.asarray(refl)

@@ -98,6 +98,13 @@ def _parser() -> argparse.ArgumentParser:
     be.add_argument(
         "--force", action="store_true", help="delete this tool's earlier files in --out first"
     )
+    be.add_argument(
+        "--scale-k",
+        type=int,
+        default=None,
+        metavar="K",
+        help="spectra of section 7's synthetic texture (default 10⁶; --quick 10⁵)",
+    )
     _add_cache_flag(be)
     return p
 
@@ -105,6 +112,8 @@ def _parser() -> argparse.ArgumentParser:
 def _bench(args: argparse.Namespace) -> int:
     from .study import ConfigError, check_out_path
 
+    if args.scale_k is not None and args.scale_k < 1:
+        return _error(ConfigError(f"--scale-k: expected a positive integer, got {args.scale_k}"))
     try:  # an unusable --out is answered before JAX starts
         check_out_path(args.out)
     except ConfigError as e:
@@ -116,7 +125,7 @@ def _bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
     try:
-        res = run_bench(args.out, quick=args.quick, force=args.force)
+        res = run_bench(args.out, quick=args.quick, force=args.force, scale_k=args.scale_k)
     except (ConfigError, OSError) as e:  # foreign files, a busy directory: one line
         return _error(e)
     nj = res["numpy_vs_jax"]

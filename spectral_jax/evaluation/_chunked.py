@@ -28,8 +28,9 @@ from ._evaluate import (
     resolve_illuminants,
 )
 
-#: Spectra per chunk by default (a few tens of MiB of intermediates per illuminant).
-DEFAULT_CHUNK = 16384
+#: Spectra per chunk by default: small enough that a chunk's intermediates (MESE: its
+#: (C, 81, n) complex reconstruction terms) stay in cache, large enough to amortise a call.
+DEFAULT_CHUNK = 2048
 
 
 def _data_dependent(rep: Representation) -> bool:

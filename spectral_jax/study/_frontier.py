@@ -177,25 +177,40 @@ def build_points(
     candidates: Sequence[Candidate],
     data: Callable[[str], tuple[Any, Any]],
     repeats: int = REPEATS,
+    workers: int | None = None,
 ) -> list[Point]:
     """Evaluate (where needed), time and price every candidate. ``data(label)`` gives the
-    (illuminants, reflectances) arrays of a label."""
-    times: dict[Any, float] = {}
-    stored: dict[Any, float] = {}
-    points = []
+    (illuminants, reflectances) arrays of a label. The programs compile first, in
+    ``workers`` threads (XLA compiles without the GIL); the timed calls then run one at a
+    time, after every compilation has finished."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    evaluators: dict[Any, Evaluator] = {}
+    jobs = []
     for c in candidates:
-        ill, refl = data(c.label)
-        ev = None
-        stats = c.stats
-        if stats is None:
-            ev = Evaluator(c.rep, ill, refl)
-            stats = summary_statistics(np.asarray(ev.delta_e(c.params)))
         key = (c.rep, tuple(sorted(c.params)))  # one program per representation and params
+        if key not in evaluators:
+            evaluators[key] = Evaluator(c.rep, *data(c.label))
+            jobs.append((evaluators[key], c.params))
+        if c.stats is None:  # a tuned entry: evaluated on its own label's data
+            jobs.append((Evaluator(c.rep, *data(c.label)), c.params))
+    workers = workers or max(1, min(2, os.cpu_count() or 1))
+    with ThreadPoolExecutor(workers, "spectral-jax-frontier") as pool:
+        results = list(pool.map(lambda j: np.asarray(j[0].delta_e(j[1])), jobs))
+    evaluated = iter(results)
+    times, stored, points = {}, {}, []
+    seen: set = set()
+    for c in candidates:
+        key = (c.rep, tuple(sorted(c.params)))
+        if key not in seen:
+            seen.add(key)
+            next(evaluated)  # the compiling call's values (its stats, if any, come below)
+        stats = c.stats if c.stats is not None else summary_statistics(next(evaluated))
         if key not in times:
-            ev = ev or Evaluator(c.rep, ill, refl)
-            times[key] = time_per_pair(ev, c.params, repeats)
+            times[key] = time_per_pair(evaluators[key], c.params, repeats)
         if c.rep not in stored:
-            stored[c.rep] = mean_stored(c.rep, refl)
+            stored[c.rep] = mean_stored(c.rep, data(c.label)[1])
         points.append(
             Point(
                 label=c.label,
@@ -238,18 +253,28 @@ def frontier_table(points: Sequence[Point]) -> str:
     return "\n".join(lines)
 
 
+def _point_text(p: Point) -> str:
+    return (
+        f"**{p.representation}** ({p.stored:g} stored values, mean {p.mean:.3f}, q97.5 "
+        f"{p.q97_5:.3f}, {p.us_per_pair:.3f} µs per pair)"
+    )
+
+
 def frontier_cheapest_text(points: Sequence[Point], limit: float = LIMIT) -> list[str]:
-    """One line per (label, lights): the cheapest representation under ``limit``."""
+    """One line per (label, lights): the cheapest representation under ``limit``, and the
+    cheapest one that is not tuned on the scored spectra (a scenario row) when that differs."""
+    plain = cheapest_under([p for p in points if p.source == "scenario"], limit)
     out = []
-    for (label, lights), p in cheapest_under(points, limit).items():
+    for key, p in cheapest_under(points, limit).items():
+        label, lights = key
         if p is None:
             out.append(f"- {label}, lights {lights}: none under {limit:g} mean ΔE00.")
-        else:
-            out.append(
-                f"- {label}, lights {lights}: **{p.representation}** — {p.stored:g} stored "
-                f"values, mean {p.mean:.3f} (q97.5 {p.q97_5:.3f}), {p.us_per_pair:.3f} µs "
-                "per pair."
-            )
+            continue
+        line = f"- {label}, lights {lights}: {_point_text(p)}"
+        q = plain.get(key)
+        if p.source != "scenario":
+            line += "; untuned: " + (_point_text(q) if q is not None else "none")
+        out.append(line + ".")
     return out
 
 
@@ -365,12 +390,14 @@ def frontier_markdown(points: Sequence[Point], figure: Path | None, out_dir: Pat
         "5 nm grid, only the reflectance represented). Stored values are the reflectance's "
         "(CS, RE: N plus two per spike, averaged over the reflectances). Time: "
         "`Evaluator.delta_e` of the representation (encode, product, XYZ, Lab, ΔE00; the "
-        "run's dtype), best of "
+        "run's dtype; the encode included, so SIGMOID-3's time holds its per-reflectance "
+        "fit and LIN's its projection), best of "
         f"{REPEATS} calls after a compiling one, per (spectrum × light) pair, measured on "
         "this machine in this run, once per representation. Bold: on the Pareto front of "
         "its (label, lights) group over (stored values, mean). Also in `frontier.csv`.",
         "",
-        f"Cheapest representation under {LIMIT:g} mean ΔE00:",
+        f"Cheapest representation under {LIMIT:g} mean ΔE00 (fewest stored values; a tuned "
+        "entry was tuned on these spectra, so the cheapest untuned one stands beside it):",
         "",
         *frontier_cheapest_text(points),
         "",
