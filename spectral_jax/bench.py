@@ -426,6 +426,23 @@ def _peak_rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+class _TimedSource:
+    """A sliceable source that adds the time spent making each slice to ``seconds``: the
+    texture's own cost, taken off the evaluation's in the same run."""
+
+    def __init__(self, source):
+        self.source, self.seconds = source, 0.0
+
+    def __len__(self) -> int:
+        return len(self.source)
+
+    def __getitem__(self, index):
+        t0 = time.perf_counter()
+        out = self.source[index]
+        self.seconds += time.perf_counter() - t0
+        return out
+
+
 #: The scale section's representations: PS16 Mitchell (lights sampled) and MESE-8.
 SCALE_METHODS = (("PS", 16, {"filter": "mitchell"}, REFERENCE), ("MESE", 8, {}, {}))
 
@@ -444,18 +461,15 @@ def scale(ill, sizes: dict) -> dict:
     texture = MixtureTexture(-(-k_big // width), width, seed=0)
     n_ill = int(np.asarray(ill).shape[0])
     _, base = reflectances("builtin")
-    t0 = time.perf_counter()
-    for start in range(0, len(texture), chunk):
-        texture[start : start + chunk]
-    make_s = time.perf_counter() - t0
     out: dict[str, Any] = {
         "K": len(texture),
         "chunk": chunk,
-        "texture_s": make_s,
         "dense_set_mib": len(texture) * 81 * 8 / 2**20,
         "methods": {},
     }
     for method, n, opts, params in SCALE_METHODS:
+        if method not in sizes.get("scale_methods", ("PS", "MESE")):
+            continue
         rep = representation(method, n, **opts)
         ev = Evaluator(rep, ill, base)
         _block(ev.delta_e(params))  # compiles
@@ -467,11 +481,13 @@ def scale(ill, sizes: dict) -> dict:
         )
         delta_e_chunked(rep, ill, texture[0:chunk], params, chunk=chunk)  # compiles
         rss0, peak0 = _rss_mib(), _peak_rss_mib()
+        source = _TimedSource(texture)
         t0 = time.perf_counter()
-        de = delta_e_chunked(rep, ill, texture, params, chunk=chunk)
+        de = delta_e_chunked(rep, ill, source, params, chunk=chunk)
         big = time.perf_counter() - t0
         pairs = de.size
-        big_pair = max(big - make_s, 0.0) / pairs
+        out["texture_s"] = source.seconds
+        big_pair = max(big - source.seconds, 0.0) / pairs
         out["methods"][rep.label] = {
             "s_per_pair_K342_evaluator": small_pair,
             "s_per_pair_K342_chunked": t_small / (n_ill * base.shape[0]),
@@ -617,8 +633,9 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
             "methods": [("RS", 8)],
             "grid": None,
             "stage_dtypes": ["f64"],
-            "scale_K": 3000,
-            "scale_chunk": 1024,
+            "scale_K": 600,
+            "scale_chunk": 256,
+            "scale_methods": ("PS",),
         }
     if quick:
         return {
@@ -730,7 +747,7 @@ def scale_markdown(sc: dict) -> list[str]:
         f"built-in reflectances; {sc['dense_set_mib']:.0f} MiB if held as float64) made "
         f"chunk by chunk ({sc['chunk']:,} spectra) and evaluated with "
         f"`evaluation.delta_e_chunked` under F; making the texture took {sc['texture_s']:.2f} s "
-        "(timed apart and taken off the per-pair cost). K = 342: `Evaluator.delta_e` on "
+        "(timed as it was made, and taken off the per-pair cost). K = 342: `Evaluator.delta_e` on "
         "`builtin` (its reference precomputed), and `delta_e_chunked` on the same 342 "
         "(reference and test in one program).",
         "",

@@ -20,6 +20,7 @@ def test_bench_smoke_output(tmp_path):
         "## 4. Scaling",
         "## 5. Sharding over local devices",
         "## 6. Speed/accuracy frontier",
+        "## 7. A large material set",
     ):
         assert heading in text
     saved = json.loads((tmp_path / "bench.json").read_text())
@@ -31,6 +32,10 @@ def test_bench_smoke_output(tmp_path):
     counts = saved["stages"]["f64"]["transcendentals_per_pair"]
     assert counts.get("atan2", 0) == 0 and counts.get("cosine", 0) == 0
     assert counts["exponential"] >= 1  # Δθ; 3 more per pair for the cube roots
+    sc = saved["scale"]  # 600 texture spectra in chunks of 256 (the last one padded)
+    (ps,) = sc["methods"].values()
+    assert sc["K"] == 600 and ps["chunked_equals_evaluator_K342"] < 1e-9
+    assert ps["s_per_pair_big"] > 0 and ps["peak_rss_after_mib"] >= ps["peak_rss_before_mib"]
     rows = res["frontier"]
     assert {r["group"] for r in rows} == {"NF", "F"}
     assert all(np.isfinite(r["mean"]) and r["q97_5"] >= r["mean"] * 0 for r in rows)

@@ -133,9 +133,12 @@ def test_warp_entry_defaults():
     assert validate_optimise(cfg.to_dict()) == cfg  # the resolved section validates again
 
 
-def test_tiny_run_frontier(tmp_path):
+@pytest.mark.parametrize(
+    "warp", [False, pytest.param(True, marks=pytest.mark.slow)], ids=["plain", "learned-warp"]
+)
+def test_tiny_run_frontier(tmp_path, warp):
     """A run comparing two methods with lights dense gets frontier.csv, its figure and its
-    section; the scenarios' rows carry the run's own statistics; the tuned warp's row is
+    section; the scenarios' rows carry the run's own statistics; a tuned warp's row is
     re-evaluated (its mean equals optimise.csv's) and timed."""
     config = {
         "name": "tiny_frontier",
@@ -154,24 +157,28 @@ def test_tiny_run_frontier(tmp_path):
             "heatmap": False,
         },
     }
+    if not warp:
+        del config["optimise"]
     res = run_study(config, tmp_path, progress=False)
     with open(tmp_path / "frontier.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     by_name = {(r["representation"], r["lights"]): r for r in rows}
-    assert set(by_name) == {
-        ("PS4", "sampled"),
-        ("PS4", "dense"),
-        ("RS4", "dense"),
-        ("MESE-4 learned warp", "dense"),
-    }
-    means = {(r["method"], r["params"]["lights"]): r["mean"] for r in res.rows}
-    assert float(by_name[("PS4", "dense")]["mean"]) == pytest.approx(means[("PS", "dense")])
-    assert float(by_name[("RS4", "dense")]["q97_5"]) >= float(by_name[("RS4", "dense")]["mean"])
-    (opt,) = res.optimise["rows"]
-    warp = by_name[("MESE-4 learned warp", "dense")]
-    assert float(warp["mean"]) == pytest.approx(opt["mean"], abs=1e-9)
-    assert len(json.loads(warp["params"])["warp"]) == 9
+    plain = {("PS4", "sampled"), ("PS4", "dense"), ("RS4", "dense")}
+    assert set(by_name) == plain | ({("MESE-4 learned warp", "dense")} if warp else set())
+    means = {(r["method"], r["params"]["lights"]): r for r in res.rows}
+    for (name, lights), method in zip(sorted(plain), ("PS", "PS", "RS"), strict=True):
+        row = means[(method, lights)]
+        assert float(by_name[(name, lights)]["mean"]) == pytest.approx(row["mean"], abs=1e-12)
+        assert float(by_name[(name, lights)]["q97_5"]) == pytest.approx(row["q97_5"], abs=1e-12)
+    # RS4 (lights dense) is cheapest-equal with PS4 dense and better: PS4 dense is off the front
+    assert float(by_name[("RS4", "dense")]["mean"]) < float(by_name[("PS4", "dense")]["mean"])
+    if warp:
+        (opt,) = res.optimise["rows"]
+        learned = by_name[("MESE-4 learned warp", "dense")]
+        assert float(learned["mean"]) == pytest.approx(opt["mean"], abs=1e-9)
+        assert len(json.loads(learned["params"])["warp"]) == 9
     assert all(float(r["us_per_pair"]) > 0 for r in rows)
     report = (tmp_path / "report.md").read_text()
     assert "## Storage frontier" in report and "figures/frontier.png" in report
+    assert "| F | dense | **RS4** |" in report and "| F | dense | PS4 |" in report
     assert (tmp_path / "figures" / "frontier.png").read_bytes()[:4] == b"\x89PNG"

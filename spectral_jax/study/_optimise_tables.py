@@ -207,7 +207,9 @@ def beyond_markdown(
             best = min(results, key=lambda r: r.mean)
             b = best.baseline
             illums = target.rsplit(": ", 1)[-1].split("+")
-            meyer_rows.setdefault((n, target), illums)
+            warp = entry is not None and _beyond.entry_is_warp(entry)
+            if not warp:  # Meyer's wavelengths are PS-N's baselines
+                meyer_rows.setdefault((n, target), illums)
             parts.append(
                 f"| {n} | {target} | {kind} | {what} | {best.mean:.4f} | "
                 f"{_num(b.get('unfiltered'))} | {_num(b.get('best_start'))} | "
@@ -217,7 +219,7 @@ def beyond_markdown(
             for r in results:
                 if r.baseline.get("worse"):
                     flags.append(
-                        f"- PS{n} {kind}, {target}, {r.solver}: {r.mean:.4f} is "
+                        f"- {'MESE' if warp else 'PS'}{n} {kind}, {target}, {r.solver}: {r.mean:.4f} is "
                         f"{r.baseline['why']} (unfiltered {r.baseline['unfiltered']:.4f}, best "
                         f"start {_num(r.baseline.get('best_start'))}): the solver stopped "
                         "before reaching the better point (a local minimum or the step "
