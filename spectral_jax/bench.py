@@ -473,27 +473,35 @@ def scale(ill, sizes: dict) -> dict:
         rep = representation(method, n, **opts)
         ev = Evaluator(rep, ill, base)
         _block(ev.delta_e(params))  # compiles
-        small = _best_time(lambda ev=ev, p=params: ev.delta_e(p), 4 * sizes["repeats"])
-        small_pair = small / (n_ill * base.shape[0])
+        small = []
+        for _ in range(4 * sizes["repeats"]):
+            t0 = time.perf_counter()
+            _block(ev.delta_e(params))
+            small.append(time.perf_counter() - t0)
+        small_pair = float(np.median(small)) / (n_ill * base.shape[0])
         one = delta_e_chunked(rep, ill, base, params, chunk=chunk)  # compiles (342 padded)
         t_small = _best_time(
             lambda r=rep, p=params: delta_e_chunked(r, ill, base, p, chunk=chunk), 2
         )
         delta_e_chunked(rep, ill, texture[0:chunk], params, chunk=chunk)  # compiles
         rss0, peak0 = _rss_mib(), _peak_rss_mib()
-        source = _TimedSource(texture)
+        source, chunks = _TimedSource(texture), []
         t0 = time.perf_counter()
-        de = delta_e_chunked(rep, ill, source, params, chunk=chunk)
+        de = delta_e_chunked(rep, ill, source, params, chunk=chunk, timings=chunks)
         big = time.perf_counter() - t0
         pairs = de.size
         out["texture_s"] = source.seconds
         big_pair = max(big - source.seconds, 0.0) / pairs
+        full = [s / (n_ill * c) for s, c in chunks if c == chunk]  # full chunks only
+        chunk_pair = float(np.median(full)) if full else big_pair
         out["methods"][rep.label] = {
             "s_per_pair_K342_evaluator": small_pair,
             "s_per_pair_K342_chunked": t_small / (n_ill * base.shape[0]),
             "s_per_pair_big_with_texture": big / pairs,
             "s_per_pair_big": big_pair,
-            "ratio_vs_K342": big_pair / small_pair,
+            "s_per_pair_big_median_chunk": chunk_pair,
+            "ratio_vs_K342": chunk_pair / small_pair,
+            "ratio_vs_K342_whole": big_pair / small_pair,
             "wall_big_s": big,
             "mean": float(de.mean()),
             "q97_5": float(np.quantile(de, 0.975)),
@@ -751,16 +759,22 @@ def scale_markdown(sc: dict) -> list[str]:
         "`builtin` (its reference precomputed), and `delta_e_chunked` on the same 342 "
         "(reference and test in one program).",
         "",
-        "| representation | ns per pair, K = 342 (Evaluator) | K = 342 (chunked) | "
-        f"K = {sc['K']:,} (chunked) | ratio to K = 342 (Evaluator) | mean ΔE00 | q97.5 | "
-        "RSS before → after [MiB] | peak RSS before → after [MiB] |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "Per pair: the median call at K = 342 against the median full chunk at K = "
+        f"{sc['K']:,} (robust to a loaded machine's stalls); `whole` is the big run's wall "
+        "time less the texture's, over all its pairs.",
+        "",
+        "| representation | ns per pair, K = 342 (Evaluator) | K = 342 (chunked call) | "
+        f"K = {sc['K']:,} (median chunk) | ratio | whole run [ns per pair] (ratio) | "
+        "mean ΔE00 | q97.5 | RSS before → after [MiB] | peak RSS before → after [MiB] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in sc["methods"].items():
         lines.append(
             f"| {name} | {r['s_per_pair_K342_evaluator'] * 1e9:.1f} | "
-            f"{r['s_per_pair_K342_chunked'] * 1e9:.1f} | {r['s_per_pair_big'] * 1e9:.1f} | "
-            f"**{r['ratio_vs_K342']:.2f}×** | {r['mean']:.3f} | {r['q97_5']:.3f} | "
+            f"{r['s_per_pair_K342_chunked'] * 1e9:.1f} | "
+            f"{r['s_per_pair_big_median_chunk'] * 1e9:.1f} | **{r['ratio_vs_K342']:.2f}×** | "
+            f"{r['s_per_pair_big'] * 1e9:.1f} ({r['ratio_vs_K342_whole']:.2f}×) | "
+            f"{r['mean']:.3f} | {r['q97_5']:.3f} | "
             f"{r['rss_before_mib']:.0f} → {r['rss_after_mib']:.0f} | "
             f"{r['peak_rss_before_mib']:.0f} → {r['peak_rss_after_mib']:.0f} |"
         )

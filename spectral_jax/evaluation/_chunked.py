@@ -11,6 +11,7 @@ intermediates, plus the result.
 from __future__ import annotations
 
 import functools
+import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -60,6 +61,7 @@ def delta_e_chunked(
     chunk: int = DEFAULT_CHUNK,
     white: str = "reference",
     dtype: str | None = None,
+    timings: list | None = None,
 ) -> np.ndarray:
     """ΔE00 (I, K) of ``rep`` at ``params`` over K spectra, ``chunk`` at a time.
 
@@ -68,7 +70,9 @@ def delta_e_chunked(
     its spectra on demand). ``illuminants`` as :class:`Evaluator` takes them. Equal to
     ``Evaluator(rep, illuminants, reflectances, white).delta_e(params)`` (the same per-pair
     arithmetic). A representation that fits its state to the spectra (LIN) is refused: each
-    chunk would fit its own basis.
+    chunk would fit its own basis. ``timings``, a list, receives each chunk's
+    ``(seconds, spectra)``: its evaluation from the host array to the host result (the
+    source's own slicing not included).
     """
     if _data_dependent(rep):
         raise ValueError(
@@ -97,8 +101,11 @@ def delta_e_chunked(
             _check_values(block, f"reflectances[{start}:{start + n}]")
         if n < size:  # the last chunk: padded by repeating its last spectrum
             block = np.concatenate([block, np.repeat(block[-1:], size - n, 0)])
+        t0 = time.perf_counter()
         d = _chunk_delta_e(
             ev.rep, ev.core_rep, white, params, illum, jnp.asarray(block, ev.reflectances.dtype)
         )
         out[:, start : start + n] = np.asarray(d)[:, :n]
+        if timings is not None:
+            timings.append((time.perf_counter() - t0, n))
     return out

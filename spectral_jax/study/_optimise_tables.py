@@ -219,7 +219,8 @@ def beyond_markdown(
             for r in results:
                 if r.baseline.get("worse"):
                     flags.append(
-                        f"- {'MESE' if warp else 'PS'}{n} {kind}, {target}, {r.solver}: {r.mean:.4f} is "
+                        f"- {'MESE' if warp else 'PS'}{n} {kind}, {target}, {r.solver}: "
+                        f"{r.mean:.4f} is "
                         f"{r.baseline['why']} (unfiltered {r.baseline['unfiltered']:.4f}, best "
                         f"start {_num(r.baseline.get('best_start'))}): the solver stopped "
                         "before reaching the better point (a local minimum or the step "
