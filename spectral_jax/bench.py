@@ -478,7 +478,8 @@ def scale(ill, sizes: dict) -> dict:
             t0 = time.perf_counter()
             _block(ev.delta_e(params))
             small.append(time.perf_counter() - t0)
-        small_pair = float(np.median(small)) / (n_ill * base.shape[0])
+        small_pair = min(small) / (n_ill * base.shape[0])
+        small_median = float(np.median(small)) / (n_ill * base.shape[0])
         one = delta_e_chunked(rep, ill, base, params, chunk=chunk)  # compiles (342 padded)
         t_small = _best_time(
             lambda r=rep, p=params: delta_e_chunked(r, ill, base, p, chunk=chunk), 2
@@ -492,15 +493,18 @@ def scale(ill, sizes: dict) -> dict:
         pairs = de.size
         out["texture_s"] = source.seconds
         big_pair = max(big - source.seconds, 0.0) / pairs
-        full = [s / (n_ill * c) for s, c in chunks if c == chunk]  # full chunks only
-        chunk_pair = float(np.median(full)) if full else big_pair
+        full = [s / (n_ill * c) for s, c in chunks if c == chunk] or [big_pair]  # full ones
+        chunk_pair, chunk_median = min(full), float(np.median(full))
         out["methods"][rep.label] = {
             "s_per_pair_K342_evaluator": small_pair,
             "s_per_pair_K342_chunked": t_small / (n_ill * base.shape[0]),
             "s_per_pair_big_with_texture": big / pairs,
             "s_per_pair_big": big_pair,
-            "s_per_pair_big_median_chunk": chunk_pair,
+            "s_per_pair_big_best_chunk": chunk_pair,
+            "s_per_pair_big_median_chunk": chunk_median,
+            "s_per_pair_K342_evaluator_median": small_median,
             "ratio_vs_K342": chunk_pair / small_pair,
+            "ratio_vs_K342_median": chunk_median / small_median,
             "ratio_vs_K342_whole": big_pair / small_pair,
             "wall_big_s": big,
             "mean": float(de.mean()),
@@ -659,7 +663,7 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
             "grid": {"radius": (1.5, 3.5, 0.5), "b": (-2.0, 1.0, 0.5), "c": (-1.0, 1.0, 0.5)},
             "stage_dtypes": ["f64", "f32"],
             "scale_K": 100_000,
-            "scale_chunk": 2048,
+            "scale_chunk": 1024,
         }
     return {
         "set": "builtin",
@@ -678,7 +682,7 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
         "grid": {"radius": (1.0, 4.0, 0.25), "b": (-3.0, 2.0, 0.25), "c": (-2.0, 2.0, 0.25)},
         "stage_dtypes": ["f64", "f32"],
         "scale_K": 1_000_000,
-        "scale_chunk": 2048,
+        "scale_chunk": 1024,
     }
 
 
@@ -759,20 +763,24 @@ def scale_markdown(sc: dict) -> list[str]:
         "`builtin` (its reference precomputed), and `delta_e_chunked` on the same 342 "
         "(reference and test in one program).",
         "",
-        "Per pair: the median call at K = 342 against the median full chunk at K = "
-        f"{sc['K']:,} (robust to a loaded machine's stalls); `whole` is the big run's wall "
-        "time less the texture's, over all its pairs.",
+        "Per pair: the best of the calls at K = 342 against the best full chunk at K = "
+        f"{sc['K']:,} (the least disturbed by other work on the machine), their medians "
+        "beside; `whole` is the big run's wall time less the texture's, over all its pairs.",
         "",
-        "| representation | ns per pair, K = 342 (Evaluator) | K = 342 (chunked call) | "
-        f"K = {sc['K']:,} (median chunk) | ratio | whole run [ns per pair] (ratio) | "
-        "mean ΔE00 | q97.5 | RSS before → after [MiB] | peak RSS before → after [MiB] |",
+        "| representation | ns per pair, K = 342 (Evaluator; best / median) | K = 342 "
+        f"(chunked call) | K = {sc['K']:,} (chunk; best / median) | ratio (best / median) | "
+        "whole run [ns per pair] (ratio) | mean ΔE00 | q97.5 | RSS before → after [MiB] | "
+        "peak RSS before → after [MiB] |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in sc["methods"].items():
         lines.append(
-            f"| {name} | {r['s_per_pair_K342_evaluator'] * 1e9:.1f} | "
+            f"| {name} | {r['s_per_pair_K342_evaluator'] * 1e9:.1f} / "
+            f"{r['s_per_pair_K342_evaluator_median'] * 1e9:.1f} | "
             f"{r['s_per_pair_K342_chunked'] * 1e9:.1f} | "
-            f"{r['s_per_pair_big_median_chunk'] * 1e9:.1f} | **{r['ratio_vs_K342']:.2f}×** | "
+            f"{r['s_per_pair_big_best_chunk'] * 1e9:.1f} / "
+            f"{r['s_per_pair_big_median_chunk'] * 1e9:.1f} | **{r['ratio_vs_K342']:.2f}×** / "
+            f"{r['ratio_vs_K342_median']:.2f}× | "
             f"{r['s_per_pair_big'] * 1e9:.1f} ({r['ratio_vs_K342_whole']:.2f}×) | "
             f"{r['mean']:.3f} | {r['q97_5']:.3f} | "
             f"{r['rss_before_mib']:.0f} → {r['rss_after_mib']:.0f} | "

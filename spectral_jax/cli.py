@@ -133,7 +133,8 @@ def _bench(args: argparse.Namespace) -> int:
     for name, r in sc["methods"].items():
         print(
             f"{name} at K={sc['K']:,} (chunks of {sc['chunk']:,}): "
-            f"{r['s_per_pair_big'] * 1e9:.1f} ns per pair, {r['ratio_vs_K342']:.2f}× K=342; "
+            f"{r['s_per_pair_big_best_chunk'] * 1e9:.1f} ns per pair (best chunk), "
+            f"{r['ratio_vs_K342']:.2f}× K=342; "
             f"peak RSS {r['peak_rss_after_mib']:.0f} MiB"
         )
     print(

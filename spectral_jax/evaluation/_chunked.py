@@ -31,7 +31,7 @@ from ._evaluate import (
 
 #: Spectra per chunk by default: small enough that a chunk's intermediates (MESE: its
 #: (C, 81, n) complex reconstruction terms) stay in cache, large enough to amortise a call.
-DEFAULT_CHUNK = 2048
+DEFAULT_CHUNK = 1024
 
 
 def _data_dependent(rep: Representation) -> bool:
