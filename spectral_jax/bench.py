@@ -646,7 +646,7 @@ def bench_sizes(quick: bool, smoke: bool = False) -> dict:
             "grid": None,
             "stage_dtypes": ["f64"],
             "scale_K": 600,
-            "scale_chunk": 256,
+            "scale_chunk": 342,  # the K = 342 check's program serves the texture too
             "scale_methods": ("PS",),
         }
     if quick:

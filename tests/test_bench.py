@@ -32,7 +32,7 @@ def test_bench_smoke_output(tmp_path):
     counts = saved["stages"]["f64"]["transcendentals_per_pair"]
     assert counts.get("atan2", 0) == 0 and counts.get("cosine", 0) == 0
     assert counts["exponential"] >= 1  # Δθ; 3 more per pair for the cube roots
-    sc = saved["scale"]  # 600 texture spectra in chunks of 256 (the last one padded)
+    sc = saved["scale"]  # 600 texture spectra in chunks of 342 (the last one padded)
     (ps,) = sc["methods"].values()
     assert sc["K"] == 600 and ps["chunked_equals_evaluator_K342"] < 1e-9
     assert ps["s_per_pair_big"] > 0 and ps["peak_rss_after_mib"] >= ps["peak_rss_before_mib"]

@@ -170,7 +170,7 @@ def test_tiny_run_frontier(tmp_path, warp):
         row = means[(method, lights)]
         assert float(by_name[(name, lights)]["mean"]) == pytest.approx(row["mean"], abs=1e-12)
         assert float(by_name[(name, lights)]["q97_5"]) == pytest.approx(row["q97_5"], abs=1e-12)
-    # RS4 (lights dense) is cheapest-equal with PS4 dense and better: PS4 dense is off the front
+    # RS4 (lights dense) costs what PS4 dense costs and is better: PS4 dense is off the front
     assert float(by_name[("RS4", "dense")]["mean"]) < float(by_name[("PS4", "dense")]["mean"])
     if warp:
         (opt,) = res.optimise["rows"]
@@ -180,5 +180,10 @@ def test_tiny_run_frontier(tmp_path, warp):
     assert all(float(r["us_per_pair"]) > 0 for r in rows)
     report = (tmp_path / "report.md").read_text()
     assert "## Storage frontier" in report and "figures/frontier.png" in report
-    assert "| F | dense | **RS4** |" in report and "| F | dense | PS4 |" in report
+    assert "| F | dense | PS4 |" in report  # dominated by RS4 (same stored values, lower)
+    if warp:  # MESE-4 with its warp tuned on these spectra beats RS4 at the same cost
+        assert "| F | dense | **MESE-4 learned warp** |" in report
+        assert "| F | dense | RS4 |" in report
+    else:
+        assert "| F | dense | **RS4** |" in report
     assert (tmp_path / "figures" / "frontier.png").read_bytes()[:4] == b"\x89PNG"
