@@ -92,15 +92,22 @@ def override_limits(overrides: Mapping[str, float] | None = None, **more) -> Ite
         _CURRENT.reset(token)
 
 
+def over_cap(key: str, asked: float) -> str | None:
+    """Why ``asked`` is refused for ``key`` (the size asked for and the cap), or None."""
+    cap = limit(key)
+    if asked <= cap:  # NaN is refused too
+        return None
+    return (
+        f"asks for {_fmt(asked)} ({LIMITS_DOC[key][1]}), over the cap {_fmt(cap)}; raise it "
+        f"with 'limits: {{{key}: …}}' in the config or --limit {key}=… if you mean it"
+    )
+
+
 def check_limit(key: str, asked: float, where: str, error: type[Exception] = ValueError) -> None:
     """Raise ``error`` naming ``where``, the size asked for and the cap, if ``asked > cap``."""
-    cap = limit(key)
-    if not asked <= cap:  # also catches NaN
-        raise error(
-            f"{where}: asks for {_fmt(asked)} ({LIMITS_DOC[key][1]}), over the cap "
-            f"{_fmt(cap)}; raise it with 'limits: {{{key}: …}}' in the config or "
-            f"--limit {key}=… if you mean it"
-        )
+    reason = over_cap(key, asked)
+    if reason is not None:
+        raise error(f"{where}: {reason}")
 
 
 def check_count(

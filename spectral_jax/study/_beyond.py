@@ -1,8 +1,9 @@
 """Optimise entries beyond the thesis's three knobs (issue 9): integrated weights, separate
 filters for lights and materials, learned (or Meyer's quadrature) PS wavelengths.
 
-A ``filters:`` entry of the ``optimise:`` section is a *beyond* entry when its name is not
-a kernel kind or it uses one of the keys below; every other entry keeps the thesis schema::
+A ``filters:`` entry of the ``optimise:`` section is a *beyond* entry when it uses one of
+the keys below (its schema: :class:`~._optimise_schema.BeyondEntry_`); every other entry
+keeps the thesis schema::
 
     filters:
       lanczos_integrated: {kind: lanczos, weights: integrated, tune: [radius, tau]}
@@ -28,17 +29,13 @@ from typing import Any
 import numpy as np
 
 from .._grid import WAVELENGTHS
-from .._limits import finite_number
-from ..filters import FILTER_SPECS, WEIGHT_MODES, check_tuning_domain, filter_parameter_names
-from ._errors import ConfigError, check_keys
+from ..filters import filter_parameter_names
 from ._io import save_png
-from ._schema import TUNED_FILTER_KEYS, BeyondEntry
-from ._values import is_number
+from ._schema import BeyondEntry
 
 ROLES = ("illuminants", "reflectances")
 #: Wavelength modes that need no quadrature (:func:`wavelength_modes` adds Meyer's).
 _PLAIN_MODES = ("uniform", "learned")
-ENDPOINT_MODES = ("fixed", "free")
 
 
 def wavelength_modes() -> tuple[str, ...]:
@@ -53,129 +50,6 @@ def __getattr__(name: str) -> Any:  # WAVELENGTH_MODES on first use (PEP 562)
     if name == "WAVELENGTH_MODES":
         return wavelength_modes()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-#: Default box of the wavelength gap logits: gaps may differ by a factor e⁸ ≈ 3000.
-WAVELENGTH_BOUNDS = (-4.0, 4.0)
-FILTER_KEYS = TUNED_FILTER_KEYS
-ENTRY_KEYS = ("kind", "weights", "wavelengths", "endpoints", *FILTER_KEYS, *ROLES)
-SIDE_KEYS = ("kind", "weights", *FILTER_KEYS)
-
-
-def is_beyond(name: str, spec) -> bool:
-    """True if a ``filters`` entry needs this module: it uses a key beyond the thesis schema
-    (``kind``, ``weights``, ``wavelengths``, ``endpoints``, ``illuminants``,
-    ``reflectances``). Other entries (an unknown name included) keep the thesis path."""
-    return isinstance(spec, Mapping) and bool(set(spec) & (set(ENTRY_KEYS) - set(FILTER_KEYS)))
-
-
-def _none(v) -> bool:
-    return v is None or (isinstance(v, str) and v.lower() == "none")
-
-
-def _side(kind, spec: dict, where: str, samples, validate_filter) -> dict:
-    """One filter (shared or one side): the thesis validator plus ``weights``."""
-    if kind not in FILTER_SPECS:
-        valid = ", ".join(FILTER_SPECS)
-        raise ConfigError(f"{where}.kind: unknown filter {kind!r} (valid: {valid}, none)")
-    weights = spec.get("weights", "sampled")
-    if weights not in WEIGHT_MODES:
-        raise ConfigError(
-            f"{where}.weights: unknown value {weights!r} (valid: {', '.join(WEIGHT_MODES)})"
-        )
-    core = {k: v for k, v in spec.items() if k in FILTER_KEYS}
-    out = validate_filter(kind, core, where, samples)
-    try:
-        check_tuning_domain(kind, out["bounds"], out["fixed"], where)
-    except ValueError as e:
-        raise ConfigError(str(e)) from None
-    return {"kind": kind, "weights": weights, **out}
-
-
-def validate_entry(name: str, spec, where: str, samples, validate_filter) -> dict:
-    """A beyond entry → normalised dict (``kind``, ``weights``, ``separate``, ``tune``,
-    ``bounds``, ``start``, ``fixed``, ``wavelengths``, ``endpoints``); names of separate
-    filters are ``illuminants.<p>`` / ``reflectances.<p>``."""
-    spec = {} if spec is None else dict(spec)
-    check_keys(spec, ENTRY_KEYS, where)
-    mode = spec.get("wavelengths", "uniform")
-    if mode not in _PLAIN_MODES and mode not in (modes := wavelength_modes()):
-        raise ConfigError(
-            f"{where}.wavelengths: unknown value {mode!r} (valid: {', '.join(modes)})"
-        )
-    endpoints = spec.get("endpoints", "fixed")
-    if endpoints not in ENDPOINT_MODES:
-        raise ConfigError(f"{where}.endpoints: expected fixed or free, got {endpoints!r}")
-    if "endpoints" in spec and mode != "learned":
-        raise ConfigError(f"{where}.endpoints: applies to wavelengths: learned only")
-    bounds = dict(spec.get("bounds") or {})
-    wl_bounds = bounds.pop("wavelengths", WAVELENGTH_BOUNDS)
-    if (
-        not isinstance(wl_bounds, list | tuple)
-        or len(wl_bounds) != 2
-        or not all(is_number(x) and finite_number(x) for x in wl_bounds)
-        or not wl_bounds[0] < wl_bounds[1]
-    ):
-        raise ConfigError(f"{where}.bounds.wavelengths: expected [lo, hi] with lo < hi")
-    if "wavelengths" in (spec.get("bounds") or {}) and mode != "learned":
-        raise ConfigError(f"{where}.bounds.wavelengths: applies to wavelengths: learned only")
-    out = {
-        "wavelengths": mode,
-        "endpoints": endpoints,
-        "separate": None,
-        "kind": None,
-        "weights": "sampled",
-        "tune": [],
-        "bounds": {},
-        "start": {},
-        "fixed": {},
-    }
-    if set(spec) & set(ROLES):
-        clash = set(spec) & {"kind", "weights", "tune", "start", "fixed"}
-        if bounds:
-            clash.add("bounds")
-        if clash:
-            raise ConfigError(
-                f"{where}: with separate filters give {sorted(clash)} inside illuminants / "
-                "reflectances"
-            )
-        sides = []
-        for role in ROLES:
-            side = spec.get(role)
-            if _none(side):
-                sides.append((None, "sampled"))
-                continue
-            if not isinstance(side, Mapping) or "kind" not in side:
-                raise ConfigError(f"{where}.{role}: expected none or a mapping with 'kind'")
-            check_keys(side, SIDE_KEYS, f"{where}.{role}")
-            v = _side(side["kind"], dict(side), f"{where}.{role}", samples, validate_filter)
-            sides.append((v["kind"], v["weights"]))
-            for key in ("bounds", "start", "fixed"):
-                out[key].update({f"{role}.{k}": x for k, x in v[key].items()})
-            out["tune"] += [f"{role}.{k}" for k in v["tune"]]
-        out["separate"] = tuple(sides)
-        if all(k is None for k, _ in sides) and mode != "learned":
-            raise ConfigError(f"{where}: both sides unfiltered and nothing learned")
-    else:
-        kind = spec.get("kind", name if name in FILTER_SPECS else None)
-        if "kind" not in spec and name not in FILTER_SPECS:
-            raise ConfigError(f"{where}: give 'kind' (a filter kind or none)")
-        if _none(kind):
-            if mode != "learned":
-                raise ConfigError(f"{where}: kind none needs wavelengths: learned")
-            if set(spec) & set(FILTER_KEYS) - {"bounds"} or bounds:
-                raise ConfigError(f"{where}: kind none has no filter parameters")
-        else:
-            core = {k: v for k, v in spec.items() if k in (*FILTER_KEYS, "weights")}
-            if "bounds" in core:
-                core["bounds"] = bounds
-            v = _side(kind, core, where, samples, validate_filter)
-            out.update({k: v[k] for k in ("kind", "weights", "tune", "bounds", "start", "fixed")})
-    if mode == "learned":
-        key = "wavelengths" if endpoints == "fixed" else "wavelengths+ends"
-        out["tune"] = [*out["tune"], key]
-        out["bounds"][key] = (float(wl_bounds[0]), float(wl_bounds[1]))
-    return out
 
 
 def representation_for(entry: BeyondEntry, n: int, edge: str, product: str):
@@ -283,15 +157,12 @@ def radius_sweep_figure(
 
 
 __all__ = [
-    "ENDPOINT_MODES",
     "wavelength_modes",
     "describe",
     "filter_parameter_names",
     "fixed_wavelengths",
     "full_bounds",
-    "is_beyond",
     "radius_sweep_figure",
     "representation_for",
-    "validate_entry",
     "wavelength_figure",
 ]

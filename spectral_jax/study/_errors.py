@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 
 from .._limits import shown
 
@@ -12,24 +12,36 @@ class ConfigError(ValueError):
     """A run config is invalid; the message names the key path (e.g. ``scenarios[2].filter``)."""
 
 
-def check_keys(mapping: Mapping, valid: Iterable[str], where: str) -> None:
-    """Raise ConfigError for the first unknown key, naming the closest valid key."""
+class Invalid(ValueError):
+    """Raised inside a schema validator: the reason, and ``at``, the key path below the
+    field it was raised for (``"[2]"``, ``".grid"``); :mod:`._models` prefixes the path."""
+
+    def __init__(self, message: str, at: str = ""):
+        super().__init__(message)
+        self.at = at
+
+
+def did_you_mean(value, valid: Iterable[str], cutoff: float = 0.6) -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``valid``, or ``""``."""
+    close = difflib.get_close_matches(str(value), list(valid), n=1, cutoff=cutoff)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def choice(value, valid: Iterable[str], what: str, cutoff: float = 0.5) -> str:
+    """``value`` if it is one of ``valid``, else :class:`Invalid` with a did-you-mean."""
     valid = list(valid)
-    if not isinstance(mapping, Mapping):
-        raise ConfigError(f"{where}: expected a mapping, got {type(mapping).__name__}")
-    for key in mapping:
-        if key not in valid:
-            close = difflib.get_close_matches(str(key), valid, n=1, cutoff=0.0)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(
-                f"{where}: unknown key {key!r}{hint} (valid keys: {', '.join(valid)})"
-            )
+    if value in valid:
+        return value
+    hint = did_you_mean(value, valid, cutoff)
+    raise Invalid(f"unknown {what} {value!r}{hint} (valid: {', '.join(valid)})")
 
 
-def expect_type(value, types, where: str, what: str):
-    """Raise ConfigError unless ``value`` is an instance of ``types``; return it."""
-    if isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,)):
-        raise ConfigError(f"{where}: expected {what}, got {shown(value)}")
+def expect(value, types, what: str):
+    """``value`` if it is an instance of ``types`` (a bool only if ``bool`` is named), else
+    :class:`Invalid` naming what was expected and what came."""
+    named = types if isinstance(types, tuple) else (types,)
+    if isinstance(value, bool) and bool not in named:
+        raise Invalid(f"expected {what}, got {shown(value)}")
     if not isinstance(value, types):
-        raise ConfigError(f"{where}: expected {what}, got {type(value).__name__} {shown(value)}")
+        raise Invalid(f"expected {what}, got {type(value).__name__} {shown(value)}")
     return value

@@ -1,18 +1,21 @@
-"""The schema of the ``optimise:`` section: :func:`validate_optimise` → a frozen
-:class:`~._schema.OptimiseSection` (the keys and defaults are listed in
-:mod:`.optimise`'s docstring). No JAX is imported here, so a misspelt key in the section is
-answered at once; the tuning loop that runs the section is :mod:`.optimise`.
+"""The schema of the ``optimise:`` section: its models (:class:`Optimise`; the keys and
+defaults are also listed in :mod:`.optimise`'s docstring) and :func:`validate_optimise` →
+a frozen :class:`~._schema.OptimiseSection`. No JAX is imported for the models, so a
+misspelt key in the section is answered at once; the tuning loop is :mod:`.optimise`.
+
+A ``filters`` entry is one of two forms (a union told apart by its keys): the thesis's
+(:class:`TunedEntry`, its name is the filter kind) or one beyond it (:class:`BeyondEntry`,
+:mod:`._beyond`: integrated weights, separate filters, learned or Meyer wavelengths).
 """
 
-from __future__ import annotations
-
-import difflib
 import pathlib
 from collections.abc import Mapping
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
+from pydantic import Discriminator, Field, Tag, create_model, model_validator
 
-from .._limits import check_count, check_limit, check_seed, finite_number, shown
+from .._limits import check_limit, check_seed, finite_number, shown
 from ..datasets import REFLECTANCE_SETS, is_csv_path, reflectances
 from ..filters import (
     EDGE_MODES,
@@ -20,6 +23,7 @@ from ..filters import (
     MAX_RADIUS,
     SHAPE_PARAMETERS,
     THESIS_GRID,
+    WEIGHT_MODES,
     check_tuning_domain,
     default_radius_bounds,
     extent_to_radius,
@@ -28,10 +32,9 @@ from ..filters import (
     min_radius,
 )
 from ..representations import PRODUCT_MODES
-from . import _beyond
-from ._errors import ConfigError, check_keys, expect_type
+from ._errors import ConfigError, Invalid, choice, did_you_mean, expect
+from ._models import Model, _v, _validate, capped, first_error, lifted, within_cap
 from ._schema import (
-    TUNED_FILTER_KEYS,
     BeyondEntry,
     FrozenDict,
     Generalise,
@@ -44,51 +47,439 @@ from ._schema import (
 #: The solvers' names (the keys of :data:`spectral_jax.solvers.SOLVERS`, whose module imports
 #: JAX; a test checks that the two agree).
 SOLVER_NAMES = ("optimistix-bfgs", "optimistix-lbfgs", "scipy-lbfgsb", "jaxopt-lbfgsb", "grid")
-
 #: Default bounds of the shape parameters: a view of the registry
 #: (``filters.FILTER_SPECS[kind].bounds``, their one home); the radius default depends on N
 #: (:func:`default_radius_bounds`).
 DEFAULT_BOUNDS = {p: b for spec in FILTER_SPECS.values() for p, b in spec.bounds.items()}
-SECTION_KEYS = (
-    "samples",
-    "product",
-    "edge",
-    "filters",
-    "per",
-    "solvers",
-    "starts",
-    "seed",
-    "max_steps",
-    "rtol",
-    "atol",
-    "gtol",
-    "screen",
-    "tail",
-    "grid",
-    "heatmap",
-    "generalise",
-)
-FILTER_KEYS = TUNED_FILTER_KEYS
-
 PER_VALUES = ("label", "illuminant")
-GRID_KEYS = ("extent", "radius", *SHAPE_PARAMETERS)
-_NUMBER = (int, float)
+ROLES = ("illuminants", "reflectances")
+#: Wavelength modes that need no quadrature (:func:`._beyond.wavelength_modes` adds Meyer's).
+PLAIN_MODES = ("uniform", "learned")
+ENDPOINT_MODES = ("fixed", "free")
+#: Default box of the wavelength gap logits: gaps may differ by a factor e⁸ ≈ 3000.
+WAVELENGTH_BOUNDS = (-4.0, 4.0)
 
 
-def _closest(value, valid) -> str:
-    close = difflib.get_close_matches(str(value), list(valid), n=1, cutoff=0.0)
-    return f"; did you mean {close[0]!r}?" if close else ""
+# -- value types ------------------------------------------------------------------------------
 
 
-def _choice(value, valid, where: str) -> str:
-    if value not in valid:
-        raise ConfigError(
-            f"{where}: unknown value {value!r}{_closest(value, valid)} (valid: {', '.join(valid)})"
+def _number(v: Any, positive: bool = False) -> float:
+    expect(v, int | float, "a number")
+    if not finite_number(v) or (positive and v <= 0):
+        raise Invalid(f"expected a {'positive ' if positive else ''}finite number, got {shown(v)}")
+    return float(v)
+
+
+def _integer(v: Any, minimum: int) -> int:
+    expect(v, int, "an integer")
+    if v < minimum:
+        raise Invalid(f"expected an integer ≥ {minimum}, got {shown(v)}")
+    return int(v)
+
+
+def _as_list(v: Any) -> list:
+    if isinstance(v, str | int | float) and not isinstance(v, bool):
+        return [v]
+    return list(expect(v, list | tuple, "a value or a list"))
+
+
+def _names_of(valid, what: str = "value"):
+    """A value or a list, each one of ``valid``."""
+    return _v(lambda v: tuple(choice(x, valid, what, 0.0) for x in _as_list(v)), tuple)
+
+
+def _mapping(v: Any) -> dict:
+    return dict(expect(v, Mapping, "a mapping")) if v else {}
+
+
+Mapping_ = _v(_mapping, dict)
+
+
+class _Entry(Model):
+    """What a ``filters`` entry tunes, in which box, from where, and the values of the
+    parameters not tuned (the common keys of both forms)."""
+
+    tune: _v(_as_list, list) | None = Field(
+        None, description="parameters tuned (default: radius and every shape parameter)"
+    )
+    bounds: Mapping_ = Field(
+        {}, description="name → [lo, hi] (defaults: the kind's; the radius's per N)"
+    )
+    start: Mapping_ = Field({}, description="name → first start (else the centre)")
+    fixed: Mapping_ = Field({}, description="values of parameters not tuned")
+
+    @classmethod
+    def prepare(cls, data: Any) -> Any:
+        return {} if data is None else data
+
+
+class TunedEntry(_Entry):
+    """A thesis ``filters.<kind>`` entry."""
+
+    starts: capped("starts") | None = Field(
+        None, description="this entry's own number of starts (else the section's)"
+    )
+
+
+class Side(_Entry):
+    """One side of separate filters (the lights' or the materials')."""
+
+    what: ClassVar[str] = "none or a mapping with 'kind'"
+    kind: _v(lambda v: v, Any) = Field(description="a filter kind (required)")
+    weights: _v(lambda v: choice(v, WEIGHT_MODES, "value", 1.0), str) = Field(
+        "sampled", description=" | ".join(WEIGHT_MODES)
+    )
+
+
+def _side(v: Any) -> Side | None:
+    if v is None or (isinstance(v, str) and v.lower() == "none"):
+        return None
+    if not isinstance(v, Mapping) or "kind" not in v:
+        raise Invalid("expected none or a mapping with 'kind'")
+    return _validate(Side, v)
+
+
+class BeyondEntry_(TunedEntry):  # noqa: N801 - the schema of _schema.BeyondEntry
+    """An entry beyond the thesis: any name; ``kind`` (or none), ``weights``,
+    ``wavelengths``, ``endpoints`` or separate ``illuminants`` / ``reflectances`` filters."""
+
+    kind: _v(lambda v: v, Any) | None = Field(
+        None, description="a filter kind or none (default: the entry's name)"
+    )
+    weights: _v(lambda v: choice(v, WEIGHT_MODES, "value", 1.0), str) = Field(
+        "sampled", description=" | ".join(WEIGHT_MODES)
+    )
+    wavelengths: _v(lambda v: v, Any) = Field(
+        "uniform", description="uniform | learned | meyer-cmf_sum | meyer-ybar"
+    )
+    endpoints: _v(lambda v: v, Any) = Field(
+        "fixed", description="learned only: fixed (380, 780) or free"
+    )
+    illuminants: _v(_side) | None = Field(None, description="the lights' filter, or none")
+    reflectances: _v(_side) | None = Field(None, description="the materials' filter, or none")
+
+    @classmethod
+    def prepare(cls, data: Any) -> Any:
+        if isinstance(data, Mapping) and data.get("endpoints", "fixed") not in ENDPOINT_MODES:
+            raise Invalid(f"expected fixed or free, got {data['endpoints']!r}", ".endpoints")
+        return data
+
+
+#: Keys that make an entry one beyond the thesis.
+BEYOND_KEYS = ("kind", "weights", "wavelengths", "endpoints", *ROLES)
+
+
+def is_beyond(name: str, spec: Any) -> bool:
+    """True if a ``filters`` entry is one beyond the thesis (it uses one of
+    :data:`BEYOND_KEYS`); every other entry, an unknown name included, is the thesis's."""
+    return isinstance(spec, Mapping) and bool(set(spec) & set(BEYOND_KEYS))
+
+
+FilterEntry = Annotated[
+    Annotated[TunedEntry, Tag("<thesis>")] | Annotated[BeyondEntry_, Tag("<beyond>")],
+    Discriminator(lambda v: "<beyond>" if is_beyond("", v) else "<thesis>"),
+]
+
+
+def _axis(v: Any) -> GridAxis:
+    if isinstance(v, Mapping):
+        for key in v:
+            if key != "values":
+                raise Invalid(
+                    f"unknown key {key!r}{did_you_mean(key, ['values'], 0.0)} (valid keys: values)"
+                )
+        v = v.get("values")
+        if not isinstance(v, list | tuple) or not v:
+            raise Invalid("expected a non-empty list of numbers", ".values")
+        return GridAxis("values", tuple(_number(x) for x in v))
+    if not isinstance(v, list | tuple) or not v:
+        raise Invalid("expected [start, stop, step] or a list of values")
+    values = tuple(_number(x) for x in v)
+    if len(v) == 3 and (values[2] <= 0 or values[1] < values[0]):
+        raise Invalid("[start, stop, step] needs step > 0 and stop ≥ start")
+    return GridAxis("range" if len(v) == 3 else "list", values)
+
+
+Grid = create_model(
+    "Grid",
+    __base__=Model,
+    __doc__="The grid solver's axes: [start, stop, step] (stop included), a list of values "
+    "(not three) or {values: [...]}; the thesis's resolution for the axes not given.",
+    **{
+        k: (_v(_axis) | None, Field(None, description=f"axis of `{k}`"))
+        for k in ("extent", "radius", *SHAPE_PARAMETERS)
+    },
+)
+
+
+class Heatmap(Model):
+    """The Mitchell (b, c) heat maps; ``true``: the default resolution, ``false``: none."""
+
+    resolution: _v(lambda v: _integer(v, 2), int) = Field(41, description="cells per axis")
+
+
+def _heatmap(v: Any) -> Heatmap | None:
+    if v is True:
+        return Heatmap()
+    if v in (False, None):
+        return None
+    heat = _validate(Heatmap, v)
+    within_cap("heatmap_cells", [heat.resolution**2], ".resolution")
+    return heat
+
+
+class GeneraliseModel(Model):
+    """Tune on ``train``, score on each of ``test`` (set names or CSV paths)."""
+
+    train: _v(lambda v: v, Any) = Field(None, description="a set name, a CSV path, or `train:…`")
+    test: _v(_as_list, list) = Field(None, description="set names or CSV paths")
+
+    @model_validator(mode="after")
+    def _both(self):
+        if self.train is None or self.test is None:
+            raise Invalid("needs 'train' and 'test'")
+        return self
+
+
+class Optimise(Model):
+    """The ``optimise:`` section: gradient tuning of PS-N filter parameters beside the
+    thesis's grid search."""
+
+    samples: _v(lambda v: tuple(_integer(n, 2) for n in _as_list(v)), tuple) = Field(
+        (16,), description="N of PS-N (int or list)"
+    )
+    product: _v(lambda v: choice(v, PRODUCT_MODES, "value", 0.0), str) = Field(
+        "samples", description=" | ".join(PRODUCT_MODES) + " (SPEC §3)"
+    )
+    edge: _v(lambda v: choice(v, EDGE_MODES, "value", 0.0), str) = Field(
+        "zero", description=" | ".join(EDGE_MODES) + " (SPEC §4)"
+    )
+    filters: dict[str, FilterEntry] = Field(
+        None, description="kind (or any name, beyond the thesis) → what to tune (required)"
+    )
+    per: _names_of(PER_VALUES) = Field(
+        ("label",), description="label: each group jointly; illuminant: each one alone"
+    )
+    solvers: _names_of(SOLVER_NAMES) = Field(SOLVER_NAMES, description=", ".join(SOLVER_NAMES))
+    starts: capped("starts") = Field(8, description="gradient starts (centre + Halton)")
+    seed: _v(lambda v: lifted(check_seed, v), int) = Field(0, description="seed of the starts")
+    max_steps: _v(lambda v: _integer(v, 1), int) = Field(200, description="solver steps")
+    rtol: _v(lambda v: _number(v, True), float) = Field(1e-6, description="optimistix rtol")
+    atol: _v(lambda v: _number(v, True), float) = Field(1e-8, description="optimistix atol")
+    gtol: _v(lambda v: _number(v, True), float) = Field(
+        1e-6, description="L-BFGS-B projected-gradient norm"
+    )
+    screen: capped("screen") = Field(4, description="shape points per radius level")
+    tail: Any = Field(None, description="{kind: lse, weight, temperature} or {kind: q97.5, …}")
+    grid: _v(lambda v: _validate(Grid, {} if v is None else v)) = Field(
+        Grid(), description="the grid solver's axes (default: the thesis's)"
+    )
+    heatmap: _v(_heatmap) = Field(Heatmap(), description="{resolution: 41}; false: none")
+    generalise: _v(lambda v: None if v is None else _validate(GeneraliseModel, v)) = Field(
+        None, description="{train: set, test: [sets]}"
+    )
+
+    @classmethod
+    def prepare(cls, data: Any) -> Any:
+        if isinstance(data, Mapping):  # our own output validates again
+            data = {k: v for k, v in data.items() if k != "_beyond"}
+            if "filters" not in data:
+                raise Invalid("missing key 'filters'")
+            f = data["filters"]
+            if not isinstance(f, Mapping) or not f:
+                raise Invalid("expected a non-empty mapping kind → settings", ".filters")
+        return data
+
+    @model_validator(mode="after")
+    def _rules(self):
+        if not self.per or not self.solvers:
+            raise Invalid("'per' and 'solvers' need at least one entry")
+        within_cap("samples", self.samples, ".samples")
+        return self
+
+
+# -- the section's resolution: defaults per kind, the rules between its keys ------------------
+
+
+def _keys(mapping: Mapping, valid, at: str) -> None:
+    """Keys of ``mapping`` within ``valid`` (a set the entry's other keys decide)."""
+    valid = list(valid)
+    for key in mapping:
+        if key not in valid:
+            hint = did_you_mean(key, valid, 0.0)
+            raise Invalid(f"unknown key {key!r}{hint} (valid keys: {', '.join(valid)})", at)
+
+
+def _filter(kind: str, e: _Entry, samples: list[int]) -> dict:
+    """One filter's tuning (a thesis entry or a side): the tuned names, their boxes (a
+    radius without given bounds gets :func:`default_radius_bounds` per N at run time, left
+    out here), the first start and the fixed values."""
+    names = filter_parameter_names(kind)
+    tuned = list(names) if e.tune is None else e.tune
+    if not tuned:
+        raise Invalid("at least one parameter", ".tune")
+    for n in tuned:
+        if n not in names:
+            raise Invalid(
+                f"unknown parameter {n!r} of {kind}{did_you_mean(n, names, 0.0)} "
+                f"(valid: {', '.join(names)})",
+                ".tune",
+            )
+    _keys(e.bounds, tuned, ".bounds")
+    bounds = {}
+    for n in tuned:
+        if n == "radius" and n not in e.bounds:
+            continue  # per N: default_radius_bounds
+        b, at = e.bounds.get(n, filter_spec(kind).bounds.get(n)), f".bounds.{n}"
+        if b is None:
+            raise Invalid("no default bounds; give [lo, hi]", at)
+        if not isinstance(b, list | tuple) or len(b) != 2:
+            raise Invalid(f"expected [lo, hi], got {shown(b)}", at)
+        try:
+            lo, hi = (_number(x) for x in b)
+        except Invalid as x:
+            raise Invalid(str(x), at) from None
+        if lo >= hi:
+            raise Invalid(f"lo must be < hi, got [{lo}, {hi}]", at)
+        if n == "radius" and (lo <= 0 or hi > MAX_RADIUS):
+            raise Invalid(f"radius bounds must lie in (0, {MAX_RADIUS}], got {shown(b)}", at)
+        bounds[n] = (lo, hi)
+    _keys(e.start, tuned, ".start")
+    start = {}
+    for n, v in e.start.items():
+        try:
+            v = _number(v)
+        except Invalid as x:
+            raise Invalid(str(x), f".start.{n}") from None
+        boxes = [bounds[n]] if n in bounds else [default_radius_bounds(k) for k in samples]
+        for lo, hi in boxes:
+            if not lo <= v <= hi:
+                raise Invalid(f"{v} is outside the bounds [{lo:g}, {hi:g}]", f".start.{n}")
+        start[n] = v
+    _keys(e.fixed, [n for n in names if n not in tuned], ".fixed")
+    fixed = {}
+    for n, v in e.fixed.items():
+        try:
+            fixed[n] = _number(v)
+        except Invalid as x:
+            raise Invalid(str(x), f".fixed.{n}") from None
+    if "radius" in fixed and fixed["radius"] <= 0:
+        raise Invalid("must be > 0", ".fixed.radius")
+    if "radius" in names and "radius" not in tuned and "radius" not in fixed:
+        raise Invalid(  # the objective needs every radius free or fixed
+            f"{shown(tuned)} leaves the radius unset; tune it too or give fixed: {{radius: …}}",
+            ".tune",
         )
-    return value
+    return {"tune": tuned, "bounds": bounds, "start": start, "fixed": fixed}
 
 
-def _set_or_csv(value, where: str) -> str:
+def _side_filter(kind: Any, e: _Entry, weights: str, samples: list[int], at: str = "") -> dict:
+    """One filter of a beyond entry: a thesis filter plus ``weights``, inside its domain."""
+    if kind not in FILTER_SPECS:
+        valid = ", ".join(FILTER_SPECS)
+        raise Invalid(f"unknown filter {kind!r} (valid: {valid}, none)", f"{at}.kind")
+    try:
+        out = _filter(kind, e, samples)
+        lifted(check_tuning_domain, kind, out["bounds"], out["fixed"])
+    except Invalid as x:
+        raise Invalid(str(x), at + x.at) from None
+    return {"kind": kind, "weights": weights, **out}
+
+
+def _none(v: Any) -> bool:
+    return v is None or (isinstance(v, str) and v.lower() == "none")
+
+
+def _beyond(name: str, e: BeyondEntry_, given: Mapping, samples: list[int]) -> dict:
+    """A beyond entry → its normalised fields; names of separate filters' parameters are
+    ``illuminants.<p>`` / ``reflectances.<p>``."""
+    mode = e.wavelengths
+    if mode not in PLAIN_MODES:
+        from ._beyond import wavelength_modes  # Meyer's modes: the quadrature module (JAX)
+
+        if mode not in (modes := wavelength_modes()):
+            raise Invalid(f"unknown value {mode!r} (valid: {', '.join(modes)})", ".wavelengths")
+    if "endpoints" in given and mode != "learned":
+        raise Invalid("applies to wavelengths: learned only", ".endpoints")
+    bounds = dict(e.bounds)
+    wl = bounds.pop("wavelengths", WAVELENGTH_BOUNDS)
+    if (
+        not isinstance(wl, list | tuple)
+        or len(wl) != 2
+        or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in wl)
+        or not all(finite_number(x) for x in wl)
+        or not wl[0] < wl[1]
+    ):
+        raise Invalid("expected [lo, hi] with lo < hi", ".bounds.wavelengths")
+    if "wavelengths" in e.bounds and mode != "learned":
+        raise Invalid("applies to wavelengths: learned only", ".bounds.wavelengths")
+    out = {"wavelengths": mode, "endpoints": e.endpoints, "separate": None, "kind": None}
+    out |= {"weights": "sampled", "tune": [], "bounds": {}, "start": {}, "fixed": {}}
+    if set(given) & set(ROLES):
+        clash = set(given) & {"kind", "weights", "tune", "start", "fixed"}
+        if bounds:
+            clash.add("bounds")
+        if clash:
+            raise Invalid(
+                f"with separate filters give {sorted(clash)} inside illuminants / reflectances"
+            )
+        sides = []
+        for role in ROLES:
+            side = getattr(e, role)
+            if side is None:
+                sides.append((None, "sampled"))
+                continue
+            v = _side_filter(side.kind, side, side.weights, samples, f".{role}")
+            sides.append((v["kind"], v["weights"]))
+            for key in ("bounds", "start", "fixed"):
+                out[key].update({f"{role}.{k}": x for k, x in v[key].items()})
+            out["tune"] += [f"{role}.{k}" for k in v["tune"]]
+        out["separate"] = tuple(sides)
+        if all(k is None for k, _ in sides) and mode != "learned":
+            raise Invalid("both sides unfiltered and nothing learned")
+    else:
+        kind = e.kind if "kind" in given else (name if name in FILTER_SPECS else None)
+        if "kind" not in given and name not in FILTER_SPECS:
+            raise Invalid("give 'kind' (a filter kind or none)")
+        if _none(kind):
+            if mode != "learned":
+                raise Invalid("kind none needs wavelengths: learned")
+            if set(given) & {"tune", "start", "fixed"} or bounds:
+                raise Invalid("kind none has no filter parameters")
+        else:
+            core = e.model_copy(update={"bounds": bounds})
+            v = _side_filter(kind, core, e.weights, samples)
+            out.update({k: v[k] for k in ("kind", "weights", "tune", "bounds", "start", "fixed")})
+    if mode == "learned":
+        key = "wavelengths" if e.endpoints == "fixed" else "wavelengths+ends"
+        out["tune"] = [*out["tune"], key]
+        out["bounds"][key] = (float(wl[0]), float(wl[1]))
+    return out
+
+
+def _entry(name: str, e, given: Any, samples: list[int]) -> TunedFilter | BeyondEntry:
+    """One ``filters`` entry, typed; either form may set its own ``starts``."""
+    if isinstance(e, BeyondEntry_):
+        b = _beyond(name, e, given, samples)
+        frozen = {k: FrozenDict(b[k]) for k in ("bounds", "start", "fixed")}
+        return BeyondEntry(
+            name=name,
+            wavelengths=b["wavelengths"],
+            endpoints=b["endpoints"],
+            separate=b["separate"],
+            kind=b["kind"],
+            weights=b["weights"],
+            tune=tuple(b["tune"]),
+            **frozen,
+            given=freeze(given),
+            starts=e.starts,
+        )
+    f = _filter(name, e, samples)
+    frozen = {k: FrozenDict(f[k]) for k in ("bounds", "start", "fixed")}
+    return TunedFilter(name, tuple(f["tune"]), **frozen, starts=e.starts)
+
+
+def _set_or_csv(value: Any, where: str) -> str:
     """A built-in set name or an existing .csv/.csv.gz path (relative to the config file)."""
     if is_csv_path(value):
         if not pathlib.Path(value).is_file():
@@ -98,112 +489,81 @@ def _set_or_csv(value, where: str) -> str:
         except ValueError as e:
             raise ConfigError(f"{where}: {e}") from None
         return value
-    return _choice(value, REFLECTANCE_SETS, where)
+    try:
+        return choice(value, REFLECTANCE_SETS, "value", 0.0)
+    except Invalid as e:
+        raise ConfigError(f"{where}: {e}") from None
 
 
-def _as_list(value, where: str) -> list:
-    if isinstance(value, str | int | float) and not isinstance(value, bool):
-        return [value]
-    return list(expect_type(value, list | tuple, where, "a value or a list"))
+def validate_optimise(section: Any, where: str = "optimise") -> OptimiseSection:
+    """Check an ``optimise:`` section; return it typed, with the defaults filled in.
+
+    Raises :class:`ConfigError` naming the bad key (and the closest valid key or value).
+    The section's own ``to_dict()`` validates again to an equal section."""
+    from pydantic import ValidationError
+
+    try:
+        model = Optimise.model_validate(section)
+    except ValidationError as e:
+        raise first_error(e, where) from None
+    return resolve_optimise(model, section, where)
 
 
-def _number(value, where: str, positive: bool = False) -> float:
-    expect_type(value, _NUMBER, where, "a number")
-    if not finite_number(value) or (positive and value <= 0):
-        raise ConfigError(
-            f"{where}: expected a {'positive ' if positive else ''}finite number, "
-            f"got {shown(value)}"
-        )
-    return float(value)
+def resolve_optimise(m: Optimise, given: Mapping, where: str = "optimise") -> OptimiseSection:
+    """The validated section (``given``: as written) → the typed section, with every rule
+    between its keys checked (defaults per kind, the grid against the bounds, budgets)."""
+    samples = list(m.samples)
+    entries = {}
+    for name, e in m.filters.items():
+        at = f"{where}.filters.{name}"
+        try:
+            if not isinstance(e, BeyondEntry_):
+                choice(name, list(FILTER_SPECS), "value", 0.0)
+        except Invalid as x:
+            raise ConfigError(f"{where}.filters: {x}") from None
+        try:
+            entries[name] = _entry(name, e, given["filters"][name], samples)
+        except Invalid as x:
+            raise ConfigError(f"{at}{x.at}: {x}") from None
+    tail = None
+    if m.tail is not None:  # checked by the solvers (they import JAX): only when given
+        from ..solvers import validate_tail
 
-
-def _integer(value, where: str, minimum: int) -> int:
-    expect_type(value, int, where, "an integer")
-    if value < minimum:
-        raise ConfigError(f"{where}: expected an integer ≥ {minimum}, got {shown(value)}")
-    return int(value)
-
-
-def _validate_filter(kind: str, spec, where: str, samples: list[int]) -> dict:
-    """One ``filters.<kind>`` entry; a radius without given bounds gets
-    :func:`default_radius_bounds` per N at run time (left out of ``bounds`` here)."""
-    spec = {} if spec is None else spec
-    check_keys(spec, FILTER_KEYS, where)
-    names = filter_parameter_names(kind)
-    tuned = _as_list(spec.get("tune", list(names)), f"{where}.tune")
-    if not tuned:
-        raise ConfigError(f"{where}.tune: at least one parameter")
-    for name in tuned:
-        if name not in names:
-            raise ConfigError(
-                f"{where}.tune: unknown parameter {name!r} of {kind}{_closest(name, names)} "
-                f"(valid: {', '.join(names)})"
-            )
-    bounds = dict(spec.get("bounds") or {})
-    check_keys(bounds, tuned, f"{where}.bounds")
-    out_bounds = {}
-    for name in tuned:
-        if name == "radius" and name not in bounds:
-            continue  # per N: default_radius_bounds
-        b = bounds.get(name, filter_spec(kind).bounds.get(name))
-        w = f"{where}.bounds.{name}"
-        if b is None:
-            raise ConfigError(f"{w}: no default bounds; give [lo, hi]")
-        if not isinstance(b, list | tuple) or len(b) != 2:
-            raise ConfigError(f"{w}: expected [lo, hi], got {shown(b)}")
-        lo, hi = (_number(x, w) for x in b)
-        if lo >= hi:
-            raise ConfigError(f"{w}: lo must be < hi, got [{lo}, {hi}]")
-        if name == "radius" and (lo <= 0 or hi > MAX_RADIUS):
-            raise ConfigError(f"{w}: radius bounds must lie in (0, {MAX_RADIUS}], got {shown(b)}")
-        out_bounds[name] = (lo, hi)
-    start = dict(spec.get("start") or {})
-    check_keys(start, tuned, f"{where}.start")
-    for name, v in start.items():
-        v = _number(v, f"{where}.start.{name}")
-        boxes = (
-            [out_bounds[name]]
-            if name in out_bounds
-            else [default_radius_bounds(n) for n in samples]
-        )
-        for lo, hi in boxes:
-            if not lo <= v <= hi:
-                raise ConfigError(
-                    f"{where}.start.{name}: {v} is outside the bounds [{lo:g}, {hi:g}]"
-                )
-        start[name] = v
-    fixed = dict(spec.get("fixed") or {})
-    check_keys(fixed, [n for n in names if n not in tuned], f"{where}.fixed")
-    fixed = {k: _number(v, f"{where}.fixed.{k}") for k, v in fixed.items()}
-    if "radius" in fixed and fixed["radius"] <= 0:
-        raise ConfigError(f"{where}.fixed.radius: must be > 0")
-    if "radius" in names and "radius" not in tuned and "radius" not in fixed:
-        raise ConfigError(  # the objective needs every radius free or fixed
-            f"{where}.tune: {shown(tuned)} leaves the radius unset; tune it too or give "
-            "fixed: {radius: …}"
-        )
-    return {"tune": tuned, "bounds": out_bounds, "start": start, "fixed": fixed}
-
-
-def _validate_grid(grid, where: str) -> dict[str, GridAxis]:
-    grid = {} if grid is None else grid
-    check_keys(grid, GRID_KEYS, where)
-    out = {}
-    for key, v in grid.items():
-        w = f"{where}.{key}"
-        if isinstance(v, Mapping):
-            check_keys(v, ["values"], w)
-            v = v.get("values")
-            if not isinstance(v, list | tuple) or not v:
-                raise ConfigError(f"{w}.values: expected a non-empty list of numbers")
-            out[key] = GridAxis("values", tuple(_number(x, w) for x in v))
-            continue
-        if not isinstance(v, list | tuple) or not v:
-            raise ConfigError(f"{w}: expected [start, stop, step] or a list of values")
-        vals = tuple(_number(x, w) for x in v)
-        if len(v) == 3 and (vals[2] <= 0 or vals[1] < vals[0]):
-            raise ConfigError(f"{w}: [start, stop, step] needs step > 0 and stop ≥ start")
-        out[key] = GridAxis("range" if len(v) == 3 else "list", vals)
+        try:
+            tail = FrozenDict(validate_tail(m.tail))
+        except ValueError as e:
+            raise ConfigError(f"{where}.tail: {e}") from None
+    gen = None
+    if m.generalise is not None:
+        w, g = f"{where}.generalise", m.generalise
+        train = _set_or_csv(g.train, f"{w}.train")
+        gen = Generalise(train, tuple(_set_or_csv(t, f"{w}.test") for t in g.test))
+    grid = {k: getattr(m.grid, k) for k in given.get("grid") or {}}  # in the order given
+    out = OptimiseSection(
+        samples=m.samples,
+        product=m.product,
+        edge=m.edge,
+        filters=FrozenDict(entries),
+        per=m.per,
+        solvers=m.solvers,
+        starts=m.starts,
+        seed=m.seed,
+        max_steps=m.max_steps,
+        screen=m.screen,
+        rtol=m.rtol,
+        atol=m.atol,
+        gtol=m.gtol,
+        tail=tail,
+        grid=FrozenDict(grid),
+        heatmap=None if m.heatmap is None else m.heatmap.resolution,
+        generalise=gen,
+    )
+    axes = {**_THESIS_AXES, **out.grid}
+    for kind, f in out.tuned.items():
+        for n in f.tune:
+            if n != "radius" and n not in axes:
+                raise ConfigError(f"{where}.grid: no grid for {kind} parameter {n!r}")
+    _check_budgets_and_domains(out, where)
     return out
 
 
@@ -211,142 +571,9 @@ def _validate_grid(grid, where: str) -> dict[str, GridAxis]:
 _THESIS_AXES = {k: GridAxis("range", tuple(float(x) for x in v)) for k, v in THESIS_GRID.items()}
 
 
-def _tail(spec, where: str) -> FrozenDict | None:
-    """The ``tail`` option (checked by :func:`spectral_jax.solvers.validate_tail`, imported
-    only when a tail is given: the solvers import JAX)."""
-    if spec is None:
-        return None
-    from ..solvers import validate_tail
-
-    try:
-        return FrozenDict(validate_tail(spec))
-    except ValueError as e:
-        raise ConfigError(f"{where}: {e}") from None
-
-
-def _heatmap(spec, where: str) -> int | None:
-    if spec is True:
-        spec = {"resolution": 41}
-    if spec in (False, None):
-        return None
-    check_keys(spec, ["resolution"], where)
-    return _integer(spec.get("resolution", 41), f"{where}.resolution", 2)
-
-
-def _generalise(gen, where: str) -> Generalise | None:
-    if gen is None:
-        return None
-    check_keys(gen, ["train", "test"], where)
-    if "train" not in gen or "test" not in gen:
-        raise ConfigError(f"{where}: needs 'train' and 'test'")
-    train = _set_or_csv(gen["train"], f"{where}.train")
-    tests = [_set_or_csv(t, f"{where}.test") for t in _as_list(gen["test"], f"{where}.test")]
-    return Generalise(train, tuple(tests))
-
-
-def _entry(kind: str, spec, where: str, samples: list[int]) -> TunedFilter | BeyondEntry:
-    """One ``filters`` entry: the thesis schema, or one beyond it (:mod:`._beyond`); either
-    may set its own ``starts`` (else the section's), e.g. for a kernel with several basins."""
-    given, starts = spec, None
-    if isinstance(spec, Mapping) and "starts" in spec:
-        starts = check_count("starts", spec["starts"], f"{where}.starts", ConfigError)
-        spec = {k: v for k, v in spec.items() if k != "starts"}
-    if _beyond.is_beyond(kind, spec):
-        e = _beyond.validate_entry(kind, spec, where, samples, _validate_filter)
-        return BeyondEntry(
-            name=kind,
-            wavelengths=e["wavelengths"],
-            endpoints=e["endpoints"],
-            separate=e["separate"],
-            kind=e["kind"],
-            weights=e["weights"],
-            tune=tuple(e["tune"]),
-            bounds=FrozenDict(e["bounds"]),
-            start=FrozenDict(e["start"]),
-            fixed=FrozenDict(e["fixed"]),
-            given=freeze(given),
-            starts=starts,
-        )
-    _choice(kind, list(FILTER_SPECS), where.rsplit(".", 1)[0])
-    f = _validate_filter(kind, spec, where, samples)
-    return TunedFilter(
-        kind,
-        tuple(f["tune"]),
-        FrozenDict(f["bounds"]),
-        FrozenDict(f["start"]),
-        FrozenDict(f["fixed"]),
-        starts,
-    )
-
-
-def validate_optimise(section: Mapping, where: str = "optimise") -> OptimiseSection:
-    """Check an ``optimise:`` section; return it typed, with the defaults filled in.
-
-    Raises :class:`ConfigError` naming the bad key (and the closest valid key or value).
-    The section's own ``to_dict()`` validates again to an equal section.
-    """
-    expect_type(section, Mapping, where, "a mapping")
-    section = {k: v for k, v in section.items() if k != "_beyond"}  # our own output
-    check_keys(section, SECTION_KEYS, where)
-    if "filters" not in section:
-        raise ConfigError(f"{where}: missing key 'filters'")
-    samples = [
-        _integer(n, f"{where}.samples", 2)
-        for n in _as_list(section.get("samples", [16]), f"{where}.samples")
-    ]
-    product = _choice(section.get("product", "samples"), PRODUCT_MODES, f"{where}.product")
-    edge = _choice(section.get("edge", "zero"), EDGE_MODES, f"{where}.edge")
-    filters = section["filters"]
-    if not isinstance(filters, Mapping) or not filters:
-        raise ConfigError(f"{where}.filters: expected a non-empty mapping kind → settings")
-    entries = {k: _entry(k, v, f"{where}.filters.{k}", samples) for k, v in filters.items()}
-    per = [
-        _choice(p, PER_VALUES, f"{where}.per")
-        for p in _as_list(section.get("per", ["label"]), f"{where}.per")
-    ]
-    solvers = [
-        _choice(s, SOLVER_NAMES, f"{where}.solvers")
-        for s in _as_list(section.get("solvers", list(SOLVER_NAMES)), f"{where}.solvers")
-    ]
-    if not per or not solvers:
-        raise ConfigError(f"{where}: 'per' and 'solvers' need at least one entry")
-    tol = {
-        key: _number(section.get(key, default), f"{where}.{key}", positive=True)
-        for key, default in (("rtol", 1e-6), ("atol", 1e-8), ("gtol", 1e-6))
-    }
-    out = OptimiseSection(
-        samples=tuple(samples),
-        product=product,
-        edge=edge,
-        filters=FrozenDict(entries),
-        per=tuple(per),
-        solvers=tuple(solvers),
-        starts=check_count("starts", section.get("starts", 8), f"{where}.starts", ConfigError),
-        seed=check_seed(section.get("seed", 0), f"{where}.seed", ConfigError),
-        max_steps=_integer(section.get("max_steps", 200), f"{where}.max_steps", 1),
-        screen=check_count("screen", section.get("screen", 4), f"{where}.screen", ConfigError),
-        **tol,
-        tail=_tail(section.get("tail"), f"{where}.tail"),
-        grid=FrozenDict(_validate_grid(section.get("grid"), f"{where}.grid")),
-        heatmap=_heatmap(section.get("heatmap", {"resolution": 41}), f"{where}.heatmap"),
-        generalise=_generalise(section.get("generalise"), f"{where}.generalise"),
-    )
-    axes = {**_THESIS_AXES, **out.grid}
-    for kind, f in out.tuned.items():
-        for name in f.tune:
-            if name != "radius" and name not in axes:
-                raise ConfigError(f"{where}.grid: no grid for {kind} parameter {name!r}")
-    _check_budgets_and_domains(out, where)
-    return out
-
-
 def _check_budgets_and_domains(out: OptimiseSection, where: str) -> None:
     """Sizes against :mod:`spectral_jax._limits` and parameters against the kernels' domains
     (``filters.FILTER_DOMAINS``; PS-N's smallest usable radius), before anything runs."""
-    check_limit("samples", max(out.samples), f"{where}.samples", ConfigError)
-    if out.heatmap:
-        res = out.heatmap
-        check_limit("heatmap_cells", res * res, f"{where}.heatmap.resolution", ConfigError)
     axes = {**_THESIS_AXES, **out.grid}
     for kind, f in out.tuned.items():
         at = f"{where}.filters.{kind}"

@@ -1,6 +1,6 @@
 """The ``render:`` section of a study config: Mitsuba renders against ``sj.evaluate``.
 
-Validation (:func:`validate_render`) returns a resolved, JSON-able section (part of the
+Resolution (:func:`resolve_render`, after the :class:`~._models.Render` model) returns a resolved, JSON-able section (part of the
 config hash); :func:`run_render` renders every patch dense and through every representation
 under every illuminant, and writes ``render.csv`` (:data:`RENDER_COLUMNS`, one row per patch
 × illuminant × representation × product), ``render_xyz.npz`` and the figures of
@@ -12,8 +12,6 @@ render, both scaled by the dense white render (Y = 100, SPEC §1 ``white: refere
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
 import json
 import os
 import time
@@ -24,24 +22,12 @@ from typing import Any
 import numpy as np
 
 from .._grid import WAVELENGTHS
-from .._limits import shown
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
-from ..render import DEFAULT_SEEDS, DEFAULT_SPP
-from ..representations import METHOD_OPTIONS
-from ._errors import ConfigError, check_keys
+from ._errors import ConfigError, did_you_mean
 from ._io import atomic_write_text, atomic_write_with, csv_text
+from ._models import Render, filter_label
 from ._render_figures import write_render_figures
 
-RENDER_KEYS = (
-    "reflectances",
-    "illuminants",
-    "products",
-    "spp",
-    "seeds",
-    "representations",
-    "figure",
-)
-REPRESENTATION_KEYS = ("name", "method", "samples", "filter", "wavelengths")
 RENDER_COLUMNS = (
     "patch",
     "illuminant",
@@ -53,39 +39,6 @@ RENDER_COLUMNS = (
     "de_render",
     "de_predicted",
 )
-DEFAULT_REFLECTANCES = "ohta24"
-PRODUCTS = ("interpolants", "samples")
-
-
-def _error(msg: str):
-    return ConfigError(msg)
-
-
-def _names(spec, where: str) -> list[str]:
-    items = spec if isinstance(spec, list) else [spec]
-    if not items or not all(isinstance(x, str) and x for x in items):
-        raise _error(f"{where}: expected a name or a non-empty list of names, got {spec!r}")
-    if len(set(items)) != len(items):
-        raise _error(f"{where}: names repeat in {items}")
-    return list(items)
-
-
-def _choice(value: str, valid, where: str, what: str) -> str:
-    valid = list(valid)
-    if value in valid:
-        return value
-    close = difflib.get_close_matches(str(value), valid, n=1)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
-    raise _error(f"{where}: unknown {what} {value!r}{hint}")
-
-
-def _plain(x):
-    """JSON-able copy of YAML data (mappings, lists, numbers, strings)."""
-    if isinstance(x, Mapping):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_plain(v) for v in x]
-    return x
 
 
 def _build(entry: Mapping):
@@ -110,137 +63,53 @@ def _build(entry: Mapping):
     return rep, params
 
 
-def _filter_label(spec) -> str:
-    if spec is None:
-        return ""
-    if "kind" in spec:
-        return str(spec["kind"])
-    return "/".join(f"{role}:{(spec.get(role) or {}).get('kind', 'none')}" for role in spec)
-
-
-def _representation(spec: Any, where: str) -> dict:
-    """One entry: method, samples, optional name, filter and wavelengths (PS) and the
-    representation's options (``edge``, ``basis``, ``threshold`` …)."""
-    if not isinstance(spec, Mapping):
-        raise _error(f"{where}: expected a mapping with 'method' and 'samples'")
-    for key in ("method", "samples"):
-        if key not in spec:
-            raise _error(f"{where}: missing required key {key!r}")
-    method = str(spec["method"]).upper()
-    samples = spec["samples"]
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise _error(f"{where}.samples: expected a positive integer, got {shown(samples)}")
-    for key in ("filter", "wavelengths"):
-        if spec.get(key) is not None and method != "PS":
-            raise _error(f"{where}.{key}: applies to point sampling (PS) only")
-    filt = spec.get("filter")
-    if filt is not None and not isinstance(filt, Mapping):
-        raise _error(f"{where}.filter: expected a mapping such as {{kind: mitchell, radius: 2.5}}")
-    wl = spec.get("wavelengths")
-    if wl is not None and not (
-        isinstance(wl, list)
-        and all(isinstance(x, int | float) and not isinstance(x, bool) for x in wl)
-    ):
-        raise _error(f"{where}.wavelengths: expected a list of numbers (nm)")
-    entry = {
-        "method": method,
-        "samples": samples,
-        "filter": _plain(filt),
-        "wavelengths": None if wl is None else [float(x) for x in wl],
-        "options": _plain({k: v for k, v in spec.items() if k not in REPRESENTATION_KEYS}),
-    }
-    try:
-        _build(entry)
-    except (ValueError, TypeError) as e:
-        raise _error(f"{where}: {e}") from None
-    label = f"{method}{samples}" + (f" {_filter_label(filt)}" if filt else "")
-    name = spec.get("name", label)
-    if not isinstance(name, str) or not name:
-        raise _error(f"{where}.name: expected a non-empty string")
-    return {"name": name, **entry}
-
-
-def check_render_keys(spec: Any, where: str = "render") -> None:
-    """The section's keys and each representation entry's keys (its method's options,
-    :data:`spectral_jax.representations.METHOD_OPTIONS`), checked without JAX or
-    colour-science: a misspelt key is answered at once (ConfigError with a did-you-mean)."""
-    if not isinstance(spec, Mapping):
-        raise _error(f"{where}: expected a mapping (see docs/config.md)")
-    check_keys(spec, RENDER_KEYS, where)
-    reps = spec.get("representations")
-    for i, entry in enumerate(reps if isinstance(reps, list) else []):
-        if not isinstance(entry, Mapping):
-            continue  # the full validation names a malformed entry
-        cls = METHOD_OPTIONS.get(str(entry.get("method")).upper())
-        if cls is None:
-            continue  # the full validation names a missing entry or method
-        options = [f.name for f in dataclasses.fields(cls) if f.name not in _NOT_OPTIONS]
-        check_keys(entry, (*REPRESENTATION_KEYS, *options), f"{where}.representations[{i}]")
-
-
-#: Representation fields an entry does not set as options (``filter`` resolves them).
-_NOT_OPTIONS = ("samples", "filter", "weights", "separate")
-
-
-def _power_of_two(spec: Any, where: str) -> int:
-    if isinstance(spec, bool) or not isinstance(spec, int) or spec < 1 or spec & (spec - 1):
-        raise _error(f"{where}: expected a power of two (ldsampler), got {spec!r}")
-    return spec
-
-
-def validate_render(spec: Any, groups: Mapping[str, list[str]], base_dir: Path) -> dict:
-    """Resolve a ``render:`` section. ``groups`` are the config's illuminant groups (the
-    default illuminants: all of them, in order); CSV paths are relative to ``base_dir``."""
-    where = "render"
-    check_render_keys(spec, where)
-    refl = spec.get("reflectances", DEFAULT_REFLECTANCES)
-    if not isinstance(refl, str):
-        raise _error(f"{where}.reflectances: expected a set name or a CSV path")
+def resolve_render(m: Render, groups: Mapping[str, list[str]], base_dir: Path) -> dict:
+    """The validated ``render:`` section (:class:`~._models.Render`) → its resolved,
+    JSON-able form, checking what needs data: illuminant names, the CSV, and each
+    representation built through ``sj.evaluate``'s own filter resolution. ``groups`` are the
+    config's illuminant groups (the default illuminants: all of them, in order); CSV paths
+    are relative to ``base_dir``."""
+    where, refl = "render", m.reflectances
     if is_csv_path(refl):
         path = Path(os.path.abspath(Path(base_dir) / refl))  # no resolve(): a link loop raises
         if not os.path.lexists(path):
-            raise _error(f"{where}.reflectances: CSV file not found: {path}")
+            raise ConfigError(f"{where}.reflectances: CSV file not found: {path}")
         try:  # read now: a NaN cell or a NUL is refused before run.json, by its key
             reflectances(str(path))
         except ValueError as e:
-            raise _error(f"{where}.reflectances: {e}") from None
+            raise ConfigError(f"{where}.reflectances: {e}") from None
         refl = str(path)
     elif refl not in REFLECTANCE_SETS:
-        _choice(refl, REFLECTANCE_SETS, f"{where}.reflectances", "reflectance set")
-    default_illum = list(dict.fromkeys(n for names in groups.values() for n in names))
-    illum = _names(spec.get("illuminants", default_illum), f"{where}.illuminants")
+        hint = did_you_mean(refl, REFLECTANCE_SETS)
+        raise ConfigError(f"{where}.reflectances: unknown reflectance set {refl!r}{hint}")
+    illum = m.illuminants or tuple(dict.fromkeys(n for names in groups.values() for n in names))
     valid = illuminant_names()
     for i, n in enumerate(illum):
-        _choice(n, valid, f"{where}.illuminants[{i}]", "illuminant")
-    products = _names(spec.get("products", list(PRODUCTS)), f"{where}.products")
-    for i, p in enumerate(products):
-        _choice(p, PRODUCTS, f"{where}.products[{i}]", "product")
-    seeds = spec.get("seeds", list(DEFAULT_SEEDS))
-    if (
-        not isinstance(seeds, list)
-        or not seeds
-        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
-    ):
-        raise _error(f"{where}.seeds: expected a non-empty list of non-negative integers")
-    reps = spec.get("representations")
-    if not isinstance(reps, list) or not reps:
-        raise _error(f"{where}.representations: expected a non-empty list of representations")
-    resolved = [_representation(r, f"{where}.representations[{i}]") for i, r in enumerate(reps)]
-    names = [r["name"] for r in resolved]
-    for i, n in enumerate(names):
-        if n in names[:i]:
-            raise _error(f"{where}.representations[{i}].name: {n!r} is used by an earlier entry")
-    figure = _names(spec.get("figure", names[:3]), f"{where}.figure")
-    for i, n in enumerate(figure):
-        _choice(n, names, f"{where}.figure[{i}]", "representation name")
+        if n not in valid:
+            hint = did_you_mean(n, valid)
+            raise ConfigError(f"{where}.illuminants[{i}]: unknown illuminant {n!r}{hint}")
+    resolved = []
+    for i, (r, name) in enumerate(zip(m.representations, m.names, strict=True)):
+        entry = {
+            "method": r.method,
+            "samples": r.samples,
+            "filter": getattr(r, "filter", None),
+            "wavelengths": getattr(r, "wavelengths", None),
+            "options": r.options,
+        }
+        try:
+            _build(entry)
+        except (ValueError, TypeError) as e:
+            raise ConfigError(f"{where}.representations[{i}]: {e}") from None
+        resolved.append({"name": name, **entry})
     return {
         "reflectances": refl,
-        "illuminants": illum,
-        "products": products,
-        "spp": _power_of_two(spec.get("spp", DEFAULT_SPP), f"{where}.spp"),
-        "seeds": [int(s) for s in seeds],
+        "illuminants": list(illum),
+        "products": list(m.products),
+        "spp": m.spp,
+        "seeds": list(m.seeds),
         "representations": resolved,
-        "figure": figure,
+        "figure": list(m.figure or m.names[:3]),
     }
 
 
@@ -321,7 +190,7 @@ def render_section(section: Mapping, progress: bool = False) -> dict[str, Any]:
                             "illuminant": ill,
                             "method": entry["method"],
                             "samples": entry["samples"],
-                            "filter": _filter_label(entry["filter"]),
+                            "filter": filter_label(entry["filter"]),
                             "params": _params_json(entry),
                             "product": product,
                             "de_render": float(de_render[i, k]),

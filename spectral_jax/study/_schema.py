@@ -20,11 +20,6 @@ from typing import Any
 
 from ..filters import extent_to_radius
 
-#: The keys of an ``optimise.filters`` entry in the thesis schema (:class:`TunedFilter`);
-#: entries beyond it (:mod:`._beyond`) add theirs.
-TUNED_FILTER_KEYS = ("tune", "bounds", "start", "fixed")
-
-
 class FrozenDict(Mapping):
     """An immutable, hashable mapping (insertion order kept) for the typed config."""
 

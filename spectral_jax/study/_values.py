@@ -12,12 +12,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from .._limits import DEFAULT_LIMITS, check_limit, finite_number, shown
-from ._errors import ConfigError, check_keys
-
-#: Default largest number of values one grid may produce (guards against a mistyped step);
-#: the cap in force is ``limits.grid_values`` (:mod:`spectral_jax._limits`).
-MAX_GRID_VALUES = int(DEFAULT_LIMITS["grid_values"])
+from .._limits import finite_number, over_cap, shown
+from ._errors import Invalid, did_you_mean
 
 
 def is_number(x: Any) -> bool:
@@ -31,48 +27,48 @@ def _decimals(x: float) -> int:
     return max(0, -int(exp)) if isinstance(exp, int) else 0
 
 
-def grid_values(spec: Any, where: str) -> list[float]:
-    """``[start, stop, step]`` → start, start+step, …, stop (inclusive, round-off safe)."""
+def grid_values(spec: Any, where: str = "") -> list[float]:
+    """``[start, stop, step]`` → start, start+step, …, stop (inclusive, round-off safe).
+
+    Errors are :class:`Invalid` at ``.grid`` below the key holding the grid."""
     if not (isinstance(spec, list | tuple) and len(spec) == 3 and all(map(is_number, spec))):
-        raise ConfigError(
-            f"{where}.grid: expected [start, stop, step] (three numbers), got {shown(spec)}"
-        )
+        raise Invalid(f"expected [start, stop, step] (three numbers), got {shown(spec)}", ".grid")
     if not all(map(finite_number, spec)):
-        raise ConfigError(f"{where}.grid: start, stop and step must be finite, got {shown(spec)}")
+        raise Invalid(f"start, stop and step must be finite, got {shown(spec)}", ".grid")
     start, stop, step = (float(v) for v in spec)
     if step == 0 or (stop - start) * step < 0:
-        raise ConfigError(f"{where}.grid: step {step:g} does not lead from {start:g} to {stop:g}")
+        raise Invalid(f"step {step:g} does not lead from {start:g} to {stop:g}", ".grid")
     ratio = (stop - start) / step  # inf for a denormal step such as 5e-324
     count = math.floor(ratio + 1e-9) + 1 if math.isfinite(ratio) else math.inf
-    check_limit("grid_values", count, f"{where}.grid (step {step:g})", ConfigError)
+    if (reason := over_cap("grid_values", count)) is not None:
+        raise Invalid(reason, f".grid (step {step:g})")
     ndigits = max(_decimals(start), _decimals(step)) + 2
     return [round(start + i * step, ndigits) + 0.0 for i in range(count)]
 
 
-def value_list(spec: Any, where: str, check, what: str) -> list:
+def value_list(spec: Any, check, what: str) -> list:
     """A scalar, a list or a ``{grid: …}`` mapping → a non-empty list of checked values.
 
-    ``check(value) -> bool`` accepts one element; ``what`` names the element type in errors.
-    """
+    ``check(value) -> bool`` accepts one element; ``what`` names the element type in errors
+    (:class:`Invalid` at the element's index when the spec is a list or a grid)."""
     if isinstance(spec, Mapping):
-        check_keys(spec, ["grid"], where)
+        for key in spec:
+            if key != "grid":
+                hint = did_you_mean(key, ["grid"], 0.0)
+                raise Invalid(f"unknown key {key!r}{hint} (valid keys: grid)")
         if "grid" not in spec:
-            raise ConfigError(f"{where}: a mapping value must be {{grid: [start, stop, step]}}")
-        values: list = grid_values(spec["grid"], where)
+            raise Invalid("a mapping value must be {grid: [start, stop, step]}")
+        values: list = grid_values(spec["grid"])
     elif isinstance(spec, list | tuple):
         values = list(spec)
         if not values:
-            raise ConfigError(f"{where}: empty list")
+            raise Invalid("empty list")
     else:
         values = [spec]
     for i, v in enumerate(values):
         if not check(v):
-            at = (
-                where
-                if len(values) == 1 and not isinstance(spec, list | tuple)
-                else f"{where}[{i}]"
-            )
-            raise ConfigError(f"{at}: expected {what}, got {type(v).__name__} {shown(v)}{_hint(v)}")
+            at = "" if len(values) == 1 and not isinstance(spec, list | tuple) else f"[{i}]"
+            raise Invalid(f"expected {what}, got {type(v).__name__} {shown(v)}{_hint(v)}", at)
     return values
 
 

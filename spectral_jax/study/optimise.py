@@ -76,10 +76,6 @@ from ._columns import OPTIMISE_COLUMNS
 from ._io import safe_file_stem
 from ._optimise_schema import (  # noqa: F401 - the schema, re-exported under its old home
     DEFAULT_BOUNDS,
-    FILTER_KEYS,
-    GRID_KEYS,
-    PER_VALUES,
-    SECTION_KEYS,
     SOLVER_NAMES,
     validate_optimise,
 )
