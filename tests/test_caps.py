@@ -45,7 +45,7 @@ CONFIG_CASES = {
     "render_samples": (
         BASE + "render:\n  reflectances: ohta24\n  illuminants: [FL2]\n"
         "  representations: [{method: PS, samples: 5000}]\n",
-        "render.representations[0]: method PS: samples: asks for 5,000",
+        "render.representations[0].samples: asks for 5,000",
     ),
     "chunk": (BASE + "chunk: 1000000000\n", "chunk: asks for 1,000,000,000"),
     "starts": (
