@@ -121,14 +121,14 @@ def _v(fn: Callable[[Any], Any], annotation: Any = Any) -> Any:
     return Annotated[annotation, PlainValidator(fn)]
 
 
-def lifted(fn: Callable, *args) -> Any:
-    """Call a library check whose message starts with the key path it is given (here
-    ``""``): its ValueError becomes :class:`Invalid` at the rest of that path."""
+def lifted(fn: Callable, *args, at: str = "") -> Any:
+    """Call a library check whose message starts with the key path it is given (``at``):
+    its ValueError becomes :class:`Invalid` at that path."""
     try:
-        return fn(*args, "")
+        return fn(*args, at)
     except ValueError as e:
-        at, _, reason = str(e).partition(": ")
-        raise Invalid(reason, at) from None
+        where, _, reason = str(e).partition(": ")
+        raise Invalid(reason, where) from None
 
 
 # -- value types -----------------------------------------------------------------------------
@@ -167,11 +167,10 @@ def numbers(positive: bool = False):
     return sweep(is_number, "a number", then)
 
 
-def choices(valid, what: str, upper: bool = False):
-    """A sweep of names, each one of ``valid`` (did-you-mean otherwise)."""
+def choices(valid, what: str, element: str = "a string", upper: bool = False):
+    """A sweep of names (each ``element``), each one of ``valid`` (did-you-mean otherwise)."""
     fix = str.upper if upper else (lambda s: s)
-    return sweep(_is_str, f"a {what} name" if what == "method" else "a string",
-                 lambda vs: [choice(fix(v), valid, what) for v in vs])  # fmt: skip
+    return sweep(_is_str, element, lambda vs: [choice(fix(v), valid, what) for v in vs])
 
 
 def one_of(valid, what: str, cutoff: float = 0.5):
@@ -264,7 +263,7 @@ class _FilterSweep(Model):
     shape parameters it has (the others keep their defaults)."""
 
     what: ClassVar[str] = "a mapping with 'kind' and 'extent' or 'radius'"
-    kind: choices(FILTER_SPECS, "filter") | None = Field(
+    kind: choices(FILTER_SPECS, "filter", "a name") | None = Field(
         None, description="filter kind(s): " + ", ".join(FILTER_SPECS) + " (required)"
     )
     extent: numbers(positive=True) | None = Field(
@@ -296,7 +295,7 @@ class _FilterSweep(Model):
                     f".{key}",
                 )
             for kind in set(takers) & set(self.kind):  # the domain declared with the kernel
-                lifted(check_filter_params, kind, {key: list(values)})
+                lifted(check_filter_params, kind, {key: list(values)}, at=f".{key}")
         return self
 
     @property
@@ -343,7 +342,7 @@ class _Scenario(Model):
     """One config scenario: methods × samples × options × white × filters."""
 
     name: key_name() = Field(description="scenario name, unique, without `/` (required)")
-    method: choices(METHOD_OPTIONS, "method", upper=True) = Field(
+    method: choices(METHOD_OPTIONS, "method", "a method name", upper=True) = Field(
         description=", ".join(METHOD_OPTIONS) + " (case-insensitive; required)"
     )
     samples: sweep(_is_count, "a positive integer", lambda vs: [int(v) for v in vs]) = Field(
@@ -531,11 +530,7 @@ _NOT_OPTIONS = ("samples", "filter", "weights", "separate")
 
 
 def _representation_model(method: str, cls) -> type[Model]:
-    fields: dict[str, Any] = {
-        f.name: (Any, Field(None, description=f"{method} option"))
-        for f in dataclasses.fields(cls)
-        if f.name not in _NOT_OPTIONS
-    }
+    fields: dict[str, Any] = {}
     if method == "PS":
         fields["filter"] = (
             _v(_filter_mapping) | None,
@@ -545,6 +540,9 @@ def _representation_model(method: str, cls) -> type[Model]:
             _v(_wavelengths) | None,
             Field(None, description="non-uniform sample positions in nm (PS only)"),
         )
+    for f in dataclasses.fields(cls):
+        if f.name not in _NOT_OPTIONS:
+            fields[f.name] = (Any, Field(None, description=f"{method} option"))
     return create_model(f"Render{method}", __base__=_Representation, **fields)
 
 

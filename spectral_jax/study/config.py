@@ -23,7 +23,7 @@ import os
 import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, ClassVar
 
 import yaml
 from pydantic import BeforeValidator, Field, ValidationError, model_validator
@@ -95,6 +95,8 @@ def _illuminant_groups(spec: Any) -> dict[str, tuple[str, ...]]:
 class Study(Model):
     """A study config: what is evaluated (scenarios), tuned (``optimise``) and rendered
     (``render``), on which reflectances under which labelled illuminant groups."""
+
+    what: ClassVar[str] = "a mapping at the top level"
 
     name: text() = Field(description="run name (report title; required)")
     description: text("text") = Field("", description="text under the title")
