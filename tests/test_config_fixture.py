@@ -13,10 +13,10 @@ import json
 from pathlib import Path
 
 import pytest
+from test_study_config import RICH
 
 from spectral_jax.study import validate_config
 from spectral_jax.study.config import load_config
-from test_study_config import RICH
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURE = json.loads((ROOT / "tests" / "data" / "normalised_configs.json").read_text())

@@ -23,7 +23,6 @@ Learned wavelengths: N − 2 (fixed ends) or N (free ends) logits z; the gaps ar
 from __future__ import annotations
 
 import pathlib
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np

@@ -25,12 +25,12 @@ from typing import Annotated, Any, ClassVar
 
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
     PlainValidator,
     Tag,
-    BeforeValidator,
     ValidationError,
     create_model,
     model_validator,
@@ -600,9 +600,9 @@ class Render(Model):
         DEFAULT_SPP, description="ldsampler samples per pixel (a power of two)"
     )
     seeds: _v(_seeds, tuple) = Field(DEFAULT_SEEDS, description="renders averaged")
-    representations: Annotated[
-        list[RenderRepresentation], BeforeValidator(_representations)
-    ] = Field(description="required; each: method, samples, optional name and options")
+    representations: Annotated[list[RenderRepresentation], BeforeValidator(_representations)] = (
+        Field(description="required; each: method, samples, optional name and options")
+    )
     figure: _v(_names, tuple) | None = Field(
         None, description="names in the ColorChecker figure (default: the first three)"
     )

@@ -1,7 +1,7 @@
 """The ``render:`` section of a study config: Mitsuba renders against ``sj.evaluate``.
 
-Resolution (:func:`resolve_render`, after the :class:`~._models.Render` model) returns a resolved, JSON-able section (part of the
-config hash); :func:`run_render` renders every patch dense and through every representation
+The section's model is :class:`~._models.Render`; :func:`resolve_render` returns it resolved,
+JSON-able (part of the config hash); :func:`run_render` renders every patch dense and through every representation
 under every illuminant, and writes ``render.csv`` (:data:`RENDER_COLUMNS`, one row per patch
 × illuminant × representation × product), ``render_xyz.npz`` and the figures of
 :mod:`._render_figures`. ``de_render`` is ΔE00 between the dense render and the representation's

@@ -20,6 +20,7 @@ from typing import Any
 
 from ..filters import extent_to_radius
 
+
 class FrozenDict(Mapping):
     """An immutable, hashable mapping (insertion order kept) for the typed config."""
 

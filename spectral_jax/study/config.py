@@ -86,7 +86,9 @@ def _illuminant_groups(spec: Any) -> dict[str, tuple[str, ...]]:
         if not isinstance(label, str) or not label or "/" in label:
             raise Invalid("a label must be a non-empty string without '/'", f".{label}")
         try:
-            out[label] = tuple(unique(value_list(names, lambda x: isinstance(x, str), "an illuminant name")))
+            out[label] = tuple(
+                unique(value_list(names, lambda x: isinstance(x, str), "an illuminant name"))
+            )
         except Invalid as e:
             raise Invalid(str(e), f".{label}{e.at}") from None
     return out
@@ -129,9 +131,7 @@ class Study(Model):
     def _rules(self):
         given = self.model_fields_set
         if not {"scenarios", "optimise", "render"} & given:
-            raise Invalid(
-                "missing required key 'scenarios' (or an 'optimise' or 'render' section)"
-            )
+            raise Invalid("missing required key 'scenarios' (or an 'optimise' or 'render' section)")
         if not self.scenarios and not {"optimise", "render"} & given:
             raise Invalid(
                 "needs at least one scenario (or an 'optimise' or 'render' section)",
@@ -170,15 +170,15 @@ def _reflectance_source(spec: str, where: str, base_dir: Path) -> ReflectanceSou
 def _reflectances(spec: str | tuple, base_dir: Path) -> tuple[ReflectanceSource, ...]:
     items = spec if isinstance(spec, tuple) else [spec]
     out = [
-        _reflectance_source(s, f"reflectances[{i}]" if isinstance(spec, tuple) else "reflectances", base_dir)
+        _reflectance_source(
+            s, f"reflectances[{i}]" if isinstance(spec, tuple) else "reflectances", base_dir
+        )
         for i, s in enumerate(items)
     ]
     names = [o.name for o in out]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise ConfigError(
-            f"reflectances: two entries share the set name {dup[0]!r}; rename a file"
-        )
+        raise ConfigError(f"reflectances: two entries share the set name {dup[0]!r}; rename a file")
     return tuple(out)
 
 
@@ -194,9 +194,7 @@ def _illuminants(groups: Mapping[str, tuple[str, ...]]) -> FrozenDict:
 
 
 def _scenario_entry(s, white: str) -> ScenarioEntry:
-    filters = tuple(
-        FilterEntry(f.kind, FrozenDict(f.params)) for f in (s.filter or ())
-    )
+    filters = tuple(FilterEntry(f.kind, FrozenDict(f.params)) for f in (s.filter or ()))
     return ScenarioEntry(
         name=s.name,
         methods=s.method,
