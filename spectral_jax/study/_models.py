@@ -18,19 +18,14 @@ expanded here. Imports pydantic and no JAX.
 """
 
 import dataclasses
-import functools
-import operator
 from collections.abc import Callable, Mapping
 from typing import Annotated, Any, ClassVar
 
 from pydantic import (
     BaseModel,
-    BeforeValidator,
     ConfigDict,
-    Discriminator,
     Field,
     PlainValidator,
-    Tag,
     ValidationError,
     create_model,
     model_validator,
@@ -48,7 +43,6 @@ from ..filters import (
     min_radius,
     radius_to_extent,
 )
-from ..render import DEFAULT_SEEDS, DEFAULT_SPP
 from ..representations import BASES, FITS, METHOD_OPTIONS, PRODUCT_MODES
 from ._errors import ConfigError, Invalid, choice, did_you_mean, expect
 from ._values import is_number, unique, value_list
@@ -59,7 +53,10 @@ from ._values import is_number, unique, value_list
 class Model(BaseModel):
     """A config mapping: unknown keys are refused naming the closest valid key."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+    # built on first use: a config without a section does not pay for the section's models
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, arbitrary_types_allowed=True, defer_build=True
+    )
     #: what the mapping is, for "expected …, got …"
     what: ClassVar[str] = "a mapping"
 
@@ -428,213 +425,3 @@ def _scenario_list(spec: Any) -> list:
     expect(spec, list, "a list of scenarios")
     within_cap("scenarios", [len(spec)])
     return spec
-
-
-# -- render ------------------------------------------------------------------------------------
-
-PRODUCTS = ("interpolants", "samples")
-
-
-def _names(spec: Any) -> tuple[str, ...]:
-    items = spec if isinstance(spec, list) else [spec]
-    if not items or not all(isinstance(x, str) and x for x in items):
-        raise Invalid(f"expected a name or a non-empty list of names, got {spec!r}")
-    if len(set(items)) != len(items):
-        raise Invalid(f"names repeat in {items}")
-    return tuple(items)
-
-
-def _named(valid, what: str):
-    def check(spec: Any) -> tuple[str, ...]:
-        names = _names(spec)
-        for i, n in enumerate(names):
-            try:
-                choice(n, valid, what)
-            except Invalid as e:
-                raise Invalid(str(e).split(" (valid")[0], f"[{i}]") from None
-        return names
-
-    return _v(check, tuple)
-
-
-def _power_of_two(v: Any) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < 1 or v & (v - 1):
-        raise Invalid(f"expected a power of two (ldsampler), got {v!r}")
-    return v
-
-
-def _seeds(v: Any) -> tuple[int, ...]:
-    if (
-        not isinstance(v, list | tuple)
-        or not v
-        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in v)
-    ):
-        raise Invalid("expected a non-empty list of non-negative integers")
-    return tuple(int(s) for s in v)
-
-
-def _plain(x: Any) -> Any:
-    """JSON-able copy of YAML data (mappings, lists, numbers, strings)."""
-    if isinstance(x, Mapping):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_plain(v) for v in x]
-    return x
-
-
-def _render_samples(v: Any) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-        raise Invalid(f"expected a positive integer, got {shown(v)}")
-    within_cap("samples", [v])
-    return v
-
-
-def _wavelengths(v: Any) -> list[float] | None:
-    if v is None:
-        return None
-    if not (isinstance(v, list) and all(is_number(x) for x in v)):
-        raise Invalid("expected a list of numbers (nm)")
-    return [float(x) for x in v]
-
-
-def _filter_mapping(v: Any) -> dict | None:
-    if v is not None and not isinstance(v, Mapping):
-        raise Invalid("expected a mapping such as {kind: mitchell, radius: 2.5}")
-    return None if v is None else _plain(v)
-
-
-class _Representation(Model):
-    """One rendered representation: its method, size and options (the method's own:
-    :data:`spectral_jax.representations.METHOD_OPTIONS`)."""
-
-    what: ClassVar[str] = "a mapping with 'method' and 'samples'"
-    name: _v(_nonempty, str) | None = Field(
-        None, description="label (default: method and samples, e.g. `PS16`)"
-    )
-    method: _v(lambda v: str(v).upper(), str) = Field(description="the method (required)")
-    samples: _v(_render_samples, int) = Field(description="integer ≥ 1 (required)")
-
-    @classmethod
-    def misplaced(cls, key: Any) -> None:
-        if key in ("filter", "wavelengths"):
-            raise Invalid("applies to point sampling (PS) only", f".{key}")
-
-    @property
-    def options(self) -> dict[str, Any]:
-        fixed = ("name", "method", "samples", "filter", "wavelengths")
-        return {k: _plain(getattr(self, k)) for k in self.model_fields_set if k not in fixed}
-
-
-#: Representation fields an entry does not set as options (``filter`` resolves them).
-_NOT_OPTIONS = ("samples", "filter", "weights", "separate")
-
-
-def _representation_model(method: str, cls) -> type[Model]:
-    fields: dict[str, Any] = {}
-    if method == "PS":
-        fields["filter"] = (
-            _v(_filter_mapping) | None,
-            Field(None, description="any `sj.evaluate` filter (PS only)"),
-        )
-        fields["wavelengths"] = (
-            _v(_wavelengths) | None,
-            Field(None, description="non-uniform sample positions in nm (PS only)"),
-        )
-    for f in dataclasses.fields(cls):
-        if f.name not in _NOT_OPTIONS:
-            fields[f.name] = (Any, Field(None, description=f"{method} option"))
-    return create_model(f"Render{method}", __base__=_Representation, **fields)
-
-
-RENDER_REPRESENTATIONS = {m: _representation_model(m, c) for m, c in METHOD_OPTIONS.items()}
-
-
-def _method_of(v: Any) -> str:
-    method = str(v.get("method")).upper() if isinstance(v, Mapping) else ""
-    return f"<{method}>" if method in RENDER_REPRESENTATIONS else "<unknown>"
-
-
-class _UnknownMethod(Model):
-    @model_validator(mode="before")
-    @classmethod
-    def _refuse(cls, data: Any) -> Any:
-        expect(data, Mapping, "a mapping with 'method' and 'samples'")
-        for key in ("method", "samples"):
-            if key not in data:
-                raise Invalid(f"missing required key {key!r}")
-        choice(str(data["method"]).upper(), METHOD_OPTIONS, "method")
-        return data  # pragma: no cover
-
-
-#: The union of representation models, one per method, chosen by ``method``.
-RenderRepresentation = Annotated[
-    functools.reduce(
-        operator.or_,
-        [Annotated[m, Tag(f"<{k}>")] for k, m in RENDER_REPRESENTATIONS.items()]
-        + [Annotated[_UnknownMethod, Tag("<unknown>")]],
-    ),
-    Discriminator(_method_of),
-]
-
-
-def _representations(spec: Any) -> list:
-    if not isinstance(spec, list) or not spec:
-        raise Invalid("expected a non-empty list of representations")
-    return spec
-
-
-class Render(Model):
-    """The ``render:`` section: Mitsuba renders against ``sj.evaluate`` (:mod:`._render`)."""
-
-    what: ClassVar[str] = "a mapping (see docs/config.md)"
-    reflectances: text("a set name or a CSV path") = Field(
-        "ohta24", description="a set name or a CSV path (relative to the config)"
-    )
-    illuminants: _v(_names, tuple) | None = Field(
-        None, description="default: every illuminant of the top-level groups, in order"
-    )
-    products: _named(PRODUCTS, "product") = Field(
-        PRODUCTS, description="products predicted for PS (the others: `samples` only)"
-    )
-    spp: _v(_power_of_two, int) = Field(
-        DEFAULT_SPP, description="ldsampler samples per pixel (a power of two)"
-    )
-    seeds: _v(_seeds, tuple) = Field(DEFAULT_SEEDS, description="renders averaged")
-    representations: Annotated[list[RenderRepresentation], BeforeValidator(_representations)] = (
-        Field(description="required; each: method, samples, optional name and options")
-    )
-    figure: _v(_names, tuple) | None = Field(
-        None, description="names in the ColorChecker figure (default: the first three)"
-    )
-
-    @model_validator(mode="after")
-    def _rules(self):
-        names = self.names
-        for i, n in enumerate(names):
-            if n in names[:i]:
-                raise Invalid(f"{n!r} is used by an earlier entry", f".representations[{i}].name")
-        for i, n in enumerate(self.figure or ()):
-            try:
-                choice(n, names, "representation name")
-            except Invalid as e:
-                raise Invalid(str(e).split(" (valid")[0], f".figure[{i}]") from None
-        return self
-
-    @property
-    def names(self) -> list[str]:
-        return [r.name or label(r) for r in self.representations]
-
-
-def label(r) -> str:
-    """A representation's default name: ``PS16``, ``PS16 mitchell``."""
-    filt = getattr(r, "filter", None)
-    return f"{r.method}{r.samples}" + (f" {filter_label(filt)}" if filt else "")
-
-
-def filter_label(spec: Mapping | None) -> str:
-    """A filter's kind, or ``illuminants:<kind>/reflectances:<kind>`` for separate ones."""
-    if spec is None:
-        return ""
-    if "kind" in spec:
-        return str(spec["kind"])
-    return "/".join(f"{role}:{(spec.get(role) or {}).get('kind', 'none')}" for role in spec)

@@ -42,10 +42,10 @@ from ..evaluation import WHITE_MODES
 from ._errors import ConfigError, Invalid, choice, did_you_mean, expect
 from ._models import (
     Model,
-    Render,
     Scenario,
     _scenario_list,
     _v,
+    _validate,
     capped,
     first_error,
     one_of,
@@ -53,7 +53,6 @@ from ._models import (
     text,
     within_cap,
 )
-from ._optimise_schema import Optimise, resolve_optimise
 from ._schema import FilterEntry, FrozenDict, ReflectanceSource, ScenarioEntry, StudyConfig, freeze
 from ._values import unique, value_list
 
@@ -94,6 +93,21 @@ def _illuminant_groups(spec: Any) -> dict[str, tuple[str, ...]]:
     return out
 
 
+def _optimise(v: Any) -> Any:
+    """The ``optimise:`` section's model (:mod:`._optimise_schema`, imported only when a
+    config has the section)."""
+    from ._optimise_schema import Optimise
+
+    return None if v is None else _validate(Optimise, v)
+
+
+def _render(v: Any) -> Any:
+    """The ``render:`` section's model (:mod:`._render`, imported only when given)."""
+    from ._render import Render
+
+    return None if v is None else _validate(Render, v)
+
+
 class Study(Model):
     """A study config: what is evaluated (scenarios), tuned (``optimise``) and rendered
     (``render``), on which reflectances under which labelled illuminant groups."""
@@ -116,8 +130,8 @@ class Study(Model):
     scenarios: Annotated[list[Scenario], BeforeValidator(_scenario_list)] = Field(
         [], description="the scenarios (below)"
     )
-    optimise: Optimise | None = Field(None, description="the `optimise:` section")
-    render: Render | None = Field(None, description="the `render:` section")
+    optimise: _v(_optimise) = Field(None, description="the `optimise:` section")
+    render: _v(_render) = Field(None, description="the `render:` section")
     chunk: capped("chunk") = Field(DEFAULT_CHUNK, description="parameter sets per `vmap`")
     batch_size: _v(positive_int, int) = Field(
         DEFAULT_BATCH_SIZE, description="parameter sets per saved batch"
@@ -254,6 +268,8 @@ def _resolve(m: Study, raw: Mapping, base_dir: Path) -> StudyConfig:
     check_limit("scenarios", count_scenarios(scenarios), "scenarios", ConfigError)
     optimise = None
     if m.optimise is not None:
+        from ._optimise_schema import resolve_optimise
+
         optimise = resolve_optimise(m.optimise, _absolute_generalise(raw, base_dir)["optimise"])
     refl = _reflectances(m.reflectances, base_dir)
     illuminants = _illuminants(m.illuminants)
