@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import difflib
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 
 from .._limits import shown
 
@@ -45,3 +46,12 @@ def expect(value, types, what: str):
     if not isinstance(value, types):
         raise Invalid(f"expected {what}, got {type(value).__name__} {shown(value)}")
     return value
+
+
+@contextlib.contextmanager
+def below(path: str) -> Iterator[None]:
+    """:class:`Invalid` raised inside is at ``path`` (followed by its own ``at``)."""
+    try:
+        yield
+    except Invalid as e:
+        raise Invalid(str(e), path + e.at) from None

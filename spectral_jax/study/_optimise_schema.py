@@ -10,10 +10,10 @@ A ``filters`` entry is one of two forms (a union told apart by its keys): the th
 
 import pathlib
 from collections.abc import Mapping
-from typing import Annotated, Any, ClassVar
+from typing import Annotated, Any
 
 import numpy as np
-from pydantic import Discriminator, Field, Tag, create_model, model_validator
+from pydantic import Discriminator, Tag, create_model, model_validator
 
 from .._limits import check_limit, check_seed, finite_number, shown
 from ..datasets import REFLECTANCE_SETS, is_csv_path, reflectances
@@ -32,7 +32,7 @@ from ..filters import (
     min_radius,
 )
 from ..representations import PRODUCT_MODES
-from ._errors import ConfigError, Invalid, choice, did_you_mean, expect
+from ._errors import ConfigError, Invalid, below, choice, did_you_mean, expect
 from ._models import Model, _v, _validate, capped, first_error, lifted, within_cap
 from ._schema import (
     BeyondEntry,
@@ -83,30 +83,50 @@ def _as_list(v: Any) -> list:
     return list(expect(v, list | tuple, "a value or a list"))
 
 
-def _names_of(valid, what: str = "value"):
+def _box(v: Any) -> tuple[float, float]:
+    if not isinstance(v, list | tuple) or len(v) != 2:
+        raise Invalid(f"expected [lo, hi], got {shown(v)}")
+    lo, hi = (_number(x) for x in v)
+    if lo >= hi:
+        raise Invalid(f"lo must be < hi, got [{lo}, {hi}]")
+    return lo, hi
+
+
+def _mapping_of(check):
+    """A mapping name → value (None: empty), each value checked by ``check``."""
+
+    def parse(v: Any) -> dict:
+        out = {}
+        for k, x in dict(expect(v, Mapping, "a mapping") if v else {}).items():
+            with below(f".{k}"):
+                out[k] = check(x)
+        return out
+
+    return _v(parse, dict)
+
+
+def names_of(valid):
     """A value or a list, each one of ``valid``."""
-    return _v(lambda v: tuple(choice(x, valid, what, 0.0) for x in _as_list(v)), tuple)
+    return _v(lambda v: tuple(choice(x, valid, "value", 0.0) for x in _as_list(v)), tuple)
 
 
-def _mapping(v: Any) -> dict:
-    return dict(expect(v, Mapping, "a mapping")) if v else {}
+def value_of(valid, cutoff: float = 0.0):
+    return _v(lambda v: choice(v, valid, "value", cutoff), str)
 
 
-Mapping_ = _v(_mapping, dict)
+Number = _v(_number, float)
+Positive = _v(lambda v: _number(v, True), float)
 
 
 class _Entry(Model):
-    """What a ``filters`` entry tunes, in which box, from where, and the values of the
-    parameters not tuned (the common keys of both forms)."""
+    """What a ``filters`` entry tunes (default: radius and every shape parameter), in which
+    box (``name: [lo, hi]``; defaults: the kind's, the radius's per N), from where (the
+    first start; else the centre) and the values of the parameters not tuned."""
 
-    tune: _v(_as_list, list) | None = Field(
-        None, description="parameters tuned (default: radius and every shape parameter)"
-    )
-    bounds: Mapping_ = Field(
-        {}, description="name → [lo, hi] (defaults: the kind's; the radius's per N)"
-    )
-    start: Mapping_ = Field({}, description="name → first start (else the centre)")
-    fixed: Mapping_ = Field({}, description="values of parameters not tuned")
+    tune: _v(_as_list, list) | None = None
+    bounds: _mapping_of(_box) = {}
+    start: _mapping_of(_number) = {}
+    fixed: _mapping_of(_number) = {}
 
     @classmethod
     def prepare(cls, data: Any) -> Any:
@@ -114,25 +134,20 @@ class _Entry(Model):
 
 
 class TunedEntry(_Entry):
-    """A thesis ``filters.<kind>`` entry."""
+    """A thesis ``filters.<kind>`` entry; ``starts``: its own number of starts."""
 
-    starts: capped("starts") | None = Field(
-        None, description="this entry's own number of starts (else the section's)"
-    )
+    starts: capped("starts") | None = None
 
 
 class Side(_Entry):
-    """One side of separate filters (the lights' or the materials')."""
+    """One side of separate filters (the lights' or the materials'): a filter kind."""
 
-    what: ClassVar[str] = "none or a mapping with 'kind'"
-    kind: _v(lambda v: v, Any) = Field(description="a filter kind (required)")
-    weights: _v(lambda v: choice(v, WEIGHT_MODES, "value", 1.0), str) = Field(
-        "sampled", description=" | ".join(WEIGHT_MODES)
-    )
+    kind: Any
+    weights: value_of(WEIGHT_MODES, 1.0) = "sampled"
 
 
 def _side(v: Any) -> Side | None:
-    if v is None or (isinstance(v, str) and v.lower() == "none"):
+    if _none(v):
         return None
     if not isinstance(v, Mapping) or "kind" not in v:
         raise Invalid("expected none or a mapping with 'kind'")
@@ -140,23 +155,16 @@ def _side(v: Any) -> Side | None:
 
 
 class BeyondEntry_(TunedEntry):  # noqa: N801 - the schema of _schema.BeyondEntry
-    """An entry beyond the thesis: any name; ``kind`` (or none), ``weights``,
-    ``wavelengths``, ``endpoints`` or separate ``illuminants`` / ``reflectances`` filters."""
+    """An entry beyond the thesis (:mod:`._beyond`), of any name: a ``kind`` (or none;
+    default: the entry's name) with ``weights``, learned or Meyer ``wavelengths``
+    (``endpoints``: learned only), or separate ``illuminants`` / ``reflectances`` filters."""
 
-    kind: _v(lambda v: v, Any) | None = Field(
-        None, description="a filter kind or none (default: the entry's name)"
-    )
-    weights: _v(lambda v: choice(v, WEIGHT_MODES, "value", 1.0), str) = Field(
-        "sampled", description=" | ".join(WEIGHT_MODES)
-    )
-    wavelengths: _v(lambda v: v, Any) = Field(
-        "uniform", description="uniform | learned | meyer-cmf_sum | meyer-ybar"
-    )
-    endpoints: _v(lambda v: v, Any) = Field(
-        "fixed", description="learned only: fixed (380, 780) or free"
-    )
-    illuminants: _v(_side) | None = Field(None, description="the lights' filter, or none")
-    reflectances: _v(_side) | None = Field(None, description="the materials' filter, or none")
+    kind: Any = None
+    weights: value_of(WEIGHT_MODES, 1.0) = "sampled"
+    wavelengths: Any = "uniform"
+    endpoints: Any = "fixed"
+    illuminants: _v(_side) = None
+    reflectances: _v(_side) = None
 
     @classmethod
     def prepare(cls, data: Any) -> Any:
@@ -165,16 +173,15 @@ class BeyondEntry_(TunedEntry):  # noqa: N801 - the schema of _schema.BeyondEntr
         return data
 
 
-#: Keys that make an entry one beyond the thesis.
-BEYOND_KEYS = ("kind", "weights", "wavelengths", "endpoints", *ROLES)
-
-
 def is_beyond(name: str, spec: Any) -> bool:
-    """True if a ``filters`` entry is one beyond the thesis (it uses one of
-    :data:`BEYOND_KEYS`); every other entry, an unknown name included, is the thesis's."""
-    return isinstance(spec, Mapping) and bool(set(spec) & set(BEYOND_KEYS))
+    """True if a ``filters`` entry is one beyond the thesis: it uses one of ``kind``,
+    ``weights``, ``wavelengths``, ``endpoints``, ``illuminants``, ``reflectances``."""
+    return isinstance(spec, Mapping) and bool(
+        set(spec) & (set(BeyondEntry_.model_fields) - set(TunedEntry.model_fields))
+    )
 
 
+#: The two forms of an entry, told apart by its keys.
 FilterEntry = Annotated[
     Annotated[TunedEntry, Tag("<thesis>")] | Annotated[BeyondEntry_, Tag("<beyond>")],
     Discriminator(lambda v: "<beyond>" if is_beyond("", v) else "<thesis>"),
@@ -183,11 +190,10 @@ FilterEntry = Annotated[
 
 def _axis(v: Any) -> GridAxis:
     if isinstance(v, Mapping):
-        for key in v:
-            if key != "values":
-                raise Invalid(
-                    f"unknown key {key!r}{did_you_mean(key, ['values'], 0.0)} (valid keys: values)"
-                )
+        if set(v) - {"values"}:
+            key = next(iter(set(v) - {"values"}))
+            hint = did_you_mean(key, ["values"], 0.0)
+            raise Invalid(f"unknown key {key!r}{hint} (valid keys: values)")
         v = v.get("values")
         if not isinstance(v, list | tuple) or not v:
             raise Invalid("expected a non-empty list of numbers", ".values")
@@ -200,39 +206,35 @@ def _axis(v: Any) -> GridAxis:
     return GridAxis("range" if len(v) == 3 else "list", values)
 
 
+#: The grid solver's axes: [start, stop, step] (stop included), a list of values (not
+#: three) or {values: [...]}; the thesis's resolution for the axes not given.
 Grid = create_model(
     "Grid",
     __base__=Model,
-    __doc__="The grid solver's axes: [start, stop, step] (stop included), a list of values "
-    "(not three) or {values: [...]}; the thesis's resolution for the axes not given.",
-    **{
-        k: (_v(_axis) | None, Field(None, description=f"axis of `{k}`"))
-        for k in ("extent", "radius", *SHAPE_PARAMETERS)
-    },
+    **{k: (_v(_axis), None) for k in ("extent", "radius", *SHAPE_PARAMETERS)},
 )
 
 
 class Heatmap(Model):
     """The Mitchell (b, c) heat maps; ``true``: the default resolution, ``false``: none."""
 
-    resolution: _v(lambda v: _integer(v, 2), int) = Field(41, description="cells per axis")
+    resolution: _v(lambda v: _integer(v, 2), int) = 41
 
 
 def _heatmap(v: Any) -> Heatmap | None:
-    if v is True:
-        return Heatmap()
     if v in (False, None):
         return None
-    heat = _validate(Heatmap, v)
+    heat = Heatmap() if v is True else _validate(Heatmap, v)
     within_cap("heatmap_cells", [heat.resolution**2], ".resolution")
     return heat
 
 
 class GeneraliseModel(Model):
-    """Tune on ``train``, score on each of ``test`` (set names or CSV paths)."""
+    """Tune on ``train`` (a set name, a CSV path, or the labels ``train:…``), score on each
+    of ``test``."""
 
-    train: _v(lambda v: v, Any) = Field(None, description="a set name, a CSV path, or `train:…`")
-    test: _v(_as_list, list) = Field(None, description="set names or CSV paths")
+    train: Any = None
+    test: _v(_as_list, list) = None
 
     @model_validator(mode="after")
     def _both(self):
@@ -243,41 +245,25 @@ class GeneraliseModel(Model):
 
 class Optimise(Model):
     """The ``optimise:`` section: gradient tuning of PS-N filter parameters beside the
-    thesis's grid search."""
+    thesis's grid search (docs/config.md lists what each key does)."""
 
-    samples: _v(lambda v: tuple(_integer(n, 2) for n in _as_list(v)), tuple) = Field(
-        (16,), description="N of PS-N (int or list)"
-    )
-    product: _v(lambda v: choice(v, PRODUCT_MODES, "value", 0.0), str) = Field(
-        "samples", description=" | ".join(PRODUCT_MODES) + " (SPEC §3)"
-    )
-    edge: _v(lambda v: choice(v, EDGE_MODES, "value", 0.0), str) = Field(
-        "zero", description=" | ".join(EDGE_MODES) + " (SPEC §4)"
-    )
-    filters: dict[str, FilterEntry] = Field(
-        None, description="kind (or any name, beyond the thesis) → what to tune (required)"
-    )
-    per: _names_of(PER_VALUES) = Field(
-        ("label",), description="label: each group jointly; illuminant: each one alone"
-    )
-    solvers: _names_of(SOLVER_NAMES) = Field(SOLVER_NAMES, description=", ".join(SOLVER_NAMES))
-    starts: capped("starts") = Field(8, description="gradient starts (centre + Halton)")
-    seed: _v(lambda v: lifted(check_seed, v), int) = Field(0, description="seed of the starts")
-    max_steps: _v(lambda v: _integer(v, 1), int) = Field(200, description="solver steps")
-    rtol: _v(lambda v: _number(v, True), float) = Field(1e-6, description="optimistix rtol")
-    atol: _v(lambda v: _number(v, True), float) = Field(1e-8, description="optimistix atol")
-    gtol: _v(lambda v: _number(v, True), float) = Field(
-        1e-6, description="L-BFGS-B projected-gradient norm"
-    )
-    screen: capped("screen") = Field(4, description="shape points per radius level")
-    tail: Any = Field(None, description="{kind: lse, weight, temperature} or {kind: q97.5, …}")
-    grid: _v(lambda v: _validate(Grid, {} if v is None else v)) = Field(
-        Grid(), description="the grid solver's axes (default: the thesis's)"
-    )
-    heatmap: _v(_heatmap) = Field(Heatmap(), description="{resolution: 41}; false: none")
-    generalise: _v(lambda v: None if v is None else _validate(GeneraliseModel, v)) = Field(
-        None, description="{train: set, test: [sets]}"
-    )
+    samples: _v(lambda v: tuple(_integer(n, 2) for n in _as_list(v)), tuple) = (16,)
+    product: value_of(PRODUCT_MODES) = "samples"
+    edge: value_of(EDGE_MODES) = "zero"
+    filters: dict[str, FilterEntry] = None
+    per: names_of(PER_VALUES) = ("label",)
+    solvers: names_of(SOLVER_NAMES) = SOLVER_NAMES
+    starts: capped("starts") = 8
+    seed: _v(lambda v: lifted(check_seed, v), int) = 0
+    max_steps: _v(lambda v: _integer(v, 1), int) = 200
+    rtol: Positive = 1e-6
+    atol: Positive = 1e-8
+    gtol: Positive = 1e-6
+    screen: capped("screen") = 4
+    tail: Any = None  # checked by the solvers (they import JAX) when the section resolves
+    grid: _v(lambda v: _validate(Grid, v or {})) = Grid()
+    heatmap: _v(_heatmap) = Heatmap()
+    generalise: _v(lambda v: None if v is None else _validate(GeneraliseModel, v)) = None
 
     @classmethod
     def prepare(cls, data: Any) -> Any:
@@ -285,8 +271,7 @@ class Optimise(Model):
             data = {k: v for k, v in data.items() if k != "_beyond"}
             if "filters" not in data:
                 raise Invalid("missing key 'filters'")
-            f = data["filters"]
-            if not isinstance(f, Mapping) or not f:
+            if not isinstance(data["filters"], Mapping) or not data["filters"]:
                 raise Invalid("expected a non-empty mapping kind → settings", ".filters")
         return data
 
@@ -320,69 +305,44 @@ def _filter(kind: str, e: _Entry, samples: list[int]) -> dict:
         raise Invalid("at least one parameter", ".tune")
     for n in tuned:
         if n not in names:
+            hint = did_you_mean(n, names, 0.0)
             raise Invalid(
-                f"unknown parameter {n!r} of {kind}{did_you_mean(n, names, 0.0)} "
-                f"(valid: {', '.join(names)})",
-                ".tune",
+                f"unknown parameter {n!r} of {kind}{hint} (valid: {', '.join(names)})", ".tune"
             )
     _keys(e.bounds, tuned, ".bounds")
     bounds = {}
-    for n in tuned:
-        if n == "radius" and n not in e.bounds:
-            continue  # per N: default_radius_bounds
-        b, at = e.bounds.get(n, filter_spec(kind).bounds.get(n)), f".bounds.{n}"
-        if b is None:
+    for n in (n for n in tuned if n != "radius" or n in e.bounds):  # else per N
+        box, at = e.bounds.get(n, filter_spec(kind).bounds.get(n)), f".bounds.{n}"
+        if box is None:
             raise Invalid("no default bounds; give [lo, hi]", at)
-        if not isinstance(b, list | tuple) or len(b) != 2:
-            raise Invalid(f"expected [lo, hi], got {shown(b)}", at)
-        try:
-            lo, hi = (_number(x) for x in b)
-        except Invalid as x:
-            raise Invalid(str(x), at) from None
-        if lo >= hi:
-            raise Invalid(f"lo must be < hi, got [{lo}, {hi}]", at)
-        if n == "radius" and (lo <= 0 or hi > MAX_RADIUS):
-            raise Invalid(f"radius bounds must lie in (0, {MAX_RADIUS}], got {shown(b)}", at)
-        bounds[n] = (lo, hi)
+        if n == "radius" and (box[0] <= 0 or box[1] > MAX_RADIUS):
+            raise Invalid(
+                f"radius bounds must lie in (0, {MAX_RADIUS}], got {shown(list(box))}", at
+            )
+        bounds[n] = (float(box[0]), float(box[1]))
     _keys(e.start, tuned, ".start")
-    start = {}
     for n, v in e.start.items():
-        try:
-            v = _number(v)
-        except Invalid as x:
-            raise Invalid(str(x), f".start.{n}") from None
-        boxes = [bounds[n]] if n in bounds else [default_radius_bounds(k) for k in samples]
-        for lo, hi in boxes:
+        for lo, hi in [bounds[n]] if n in bounds else map(default_radius_bounds, samples):
             if not lo <= v <= hi:
                 raise Invalid(f"{v} is outside the bounds [{lo:g}, {hi:g}]", f".start.{n}")
-        start[n] = v
     _keys(e.fixed, [n for n in names if n not in tuned], ".fixed")
-    fixed = {}
-    for n, v in e.fixed.items():
-        try:
-            fixed[n] = _number(v)
-        except Invalid as x:
-            raise Invalid(str(x), f".fixed.{n}") from None
-    if "radius" in fixed and fixed["radius"] <= 0:
+    if e.fixed.get("radius", 1) <= 0:
         raise Invalid("must be > 0", ".fixed.radius")
-    if "radius" in names and "radius" not in tuned and "radius" not in fixed:
+    if "radius" in names and "radius" not in tuned and "radius" not in e.fixed:
         raise Invalid(  # the objective needs every radius free or fixed
             f"{shown(tuned)} leaves the radius unset; tune it too or give fixed: {{radius: …}}",
             ".tune",
         )
-    return {"tune": tuned, "bounds": bounds, "start": start, "fixed": fixed}
+    return {"tune": tuned, "bounds": bounds, "start": e.start, "fixed": e.fixed}
 
 
-def _side_filter(kind: Any, e: _Entry, weights: str, samples: list[int], at: str = "") -> dict:
+def _side_filter(kind: Any, e: _Entry, weights: str, samples: list[int]) -> dict:
     """One filter of a beyond entry: a thesis filter plus ``weights``, inside its domain."""
     if kind not in FILTER_SPECS:
         valid = ", ".join(FILTER_SPECS)
-        raise Invalid(f"unknown filter {kind!r} (valid: {valid}, none)", f"{at}.kind")
-    try:
-        out = _filter(kind, e, samples)
-        lifted(check_tuning_domain, kind, out["bounds"], out["fixed"])
-    except Invalid as x:
-        raise Invalid(str(x), at + x.at) from None
+        raise Invalid(f"unknown filter {kind!r} (valid: {valid}, none)", ".kind")
+    out = _filter(kind, e, samples)
+    lifted(check_tuning_domain, kind, out["bounds"], out["fixed"])
     return {"kind": kind, "weights": weights, **out}
 
 
@@ -391,8 +351,8 @@ def _none(v: Any) -> bool:
 
 
 def _beyond(name: str, e: BeyondEntry_, given: Mapping, samples: list[int]) -> dict:
-    """A beyond entry → its normalised fields; names of separate filters' parameters are
-    ``illuminants.<p>`` / ``reflectances.<p>``."""
+    """A beyond entry → the fields of :class:`~._schema.BeyondEntry`; names of separate
+    filters' parameters are ``illuminants.<p>`` / ``reflectances.<p>``."""
     mode = e.wavelengths
     if mode not in PLAIN_MODES:
         from ._beyond import wavelength_modes  # Meyer's modes: the quadrature module (JAX)
@@ -403,33 +363,25 @@ def _beyond(name: str, e: BeyondEntry_, given: Mapping, samples: list[int]) -> d
         raise Invalid("applies to wavelengths: learned only", ".endpoints")
     bounds = dict(e.bounds)
     wl = bounds.pop("wavelengths", WAVELENGTH_BOUNDS)
-    if (
-        not isinstance(wl, list | tuple)
-        or len(wl) != 2
-        or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in wl)
-        or not all(finite_number(x) for x in wl)
-        or not wl[0] < wl[1]
-    ):
-        raise Invalid("expected [lo, hi] with lo < hi", ".bounds.wavelengths")
     if "wavelengths" in e.bounds and mode != "learned":
         raise Invalid("applies to wavelengths: learned only", ".bounds.wavelengths")
     out = {"wavelengths": mode, "endpoints": e.endpoints, "separate": None, "kind": None}
     out |= {"weights": "sampled", "tune": [], "bounds": {}, "start": {}, "fixed": {}}
     if set(given) & set(ROLES):
-        clash = set(given) & {"kind", "weights", "tune", "start", "fixed"}
-        if bounds:
-            clash.add("bounds")
+        clash = set(given) & {"kind", "weights", "tune", "start", "fixed"} | (
+            {"bounds"} if bounds else set()
+        )
         if clash:
             raise Invalid(
                 f"with separate filters give {sorted(clash)} inside illuminants / reflectances"
             )
         sides = []
-        for role in ROLES:
-            side = getattr(e, role)
+        for role, side in ((r, getattr(e, r)) for r in ROLES):
             if side is None:
                 sides.append((None, "sampled"))
                 continue
-            v = _side_filter(side.kind, side, side.weights, samples, f".{role}")
+            with below(f".{role}"):
+                v = _side_filter(side.kind, side, side.weights, samples)
             sides.append((v["kind"], v["weights"]))
             for key in ("bounds", "start", "fixed"):
                 out[key].update({f"{role}.{k}": x for k, x in v[key].items()})
@@ -438,45 +390,33 @@ def _beyond(name: str, e: BeyondEntry_, given: Mapping, samples: list[int]) -> d
         if all(k is None for k, _ in sides) and mode != "learned":
             raise Invalid("both sides unfiltered and nothing learned")
     else:
-        kind = e.kind if "kind" in given else (name if name in FILTER_SPECS else None)
         if "kind" not in given and name not in FILTER_SPECS:
             raise Invalid("give 'kind' (a filter kind or none)")
+        kind = e.kind if "kind" in given else name
         if _none(kind):
             if mode != "learned":
                 raise Invalid("kind none needs wavelengths: learned")
             if set(given) & {"tune", "start", "fixed"} or bounds:
                 raise Invalid("kind none has no filter parameters")
         else:
-            core = e.model_copy(update={"bounds": bounds})
-            v = _side_filter(kind, core, e.weights, samples)
-            out.update({k: v[k] for k in ("kind", "weights", "tune", "bounds", "start", "fixed")})
+            v = _side_filter(kind, e.model_copy(update={"bounds": bounds}), e.weights, samples)
+            out |= {k: v[k] for k in ("kind", "weights", "tune", "bounds", "start", "fixed")}
     if mode == "learned":
         key = "wavelengths" if e.endpoints == "fixed" else "wavelengths+ends"
         out["tune"] = [*out["tune"], key]
-        out["bounds"][key] = (float(wl[0]), float(wl[1]))
+        out["bounds"][key] = tuple(wl)
     return out
 
 
 def _entry(name: str, e, given: Any, samples: list[int]) -> TunedFilter | BeyondEntry:
     """One ``filters`` entry, typed; either form may set its own ``starts``."""
     if isinstance(e, BeyondEntry_):
-        b = _beyond(name, e, given, samples)
-        frozen = {k: FrozenDict(b[k]) for k in ("bounds", "start", "fixed")}
-        return BeyondEntry(
-            name=name,
-            wavelengths=b["wavelengths"],
-            endpoints=b["endpoints"],
-            separate=b["separate"],
-            kind=b["kind"],
-            weights=b["weights"],
-            tune=tuple(b["tune"]),
-            **frozen,
-            given=freeze(given),
-            starts=e.starts,
-        )
-    f = _filter(name, e, samples)
-    frozen = {k: FrozenDict(f[k]) for k in ("bounds", "start", "fixed")}
-    return TunedFilter(name, tuple(f["tune"]), **frozen, starts=e.starts)
+        f = _beyond(name, e, given, samples)
+        f |= {"name": name, "given": freeze(given)}
+    else:
+        f = {"kind": name, **_filter(name, e, samples)}
+    f |= {k: FrozenDict(f[k]) for k in ("bounds", "start", "fixed")} | {"tune": tuple(f["tune"])}
+    return (BeyondEntry if isinstance(e, BeyondEntry_) else TunedFilter)(**f, starts=e.starts)
 
 
 def _set_or_csv(value: Any, where: str) -> str:
