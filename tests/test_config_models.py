@@ -92,7 +92,7 @@ def _documented_keys(model, node, children, where, out):
             if child is None or value is None:
                 continue
             if not isinstance(child, type):  # keyed entries: name → the entry's model
-                for name, spec in (value.items() if key == "filters" else []):
+                for name, spec in value.items() if key == "filters" else []:
                     _documented_keys(child(name, spec or {}), spec, children, f"{key}.{name}", out)
                 if key == "representations":
                     for spec in value:

@@ -5,9 +5,10 @@ The section's model is :class:`Render`; :func:`resolve_render` returns it resolv
 representation under every illuminant, and writes ``render.csv`` (:data:`RENDER_COLUMNS`,
 one row per patch × illuminant × representation × product), ``render_xyz.npz`` and the
 figures of :mod:`._render_figures`. ``de_render`` is ΔE00 between the dense render and the
-representation's render, both scaled by the dense white render (Y = 100, SPEC §1 ``white: reference``);
-``de_predicted`` is ``sj.evaluate`` for the same pair and product. Mitsuba computes the
-``interpolants`` product, so that column should agree with ``de_render`` to render noise.
+representation's render, both scaled by the dense white render (Y = 100, SPEC §1
+``white: reference``); ``de_predicted`` is ``sj.evaluate`` for the same pair and product.
+Mitsuba computes the ``interpolants`` product, so that column should agree with
+``de_render`` to render noise.
 """
 
 import dataclasses
