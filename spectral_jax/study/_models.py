@@ -24,7 +24,6 @@ from typing import Annotated, Any, ClassVar
 from pydantic import (
     BaseModel,
     ConfigDict,
-    Field,
     PlainValidator,
     ValidationError,
     create_model,
@@ -260,17 +259,9 @@ class _FilterSweep(Model):
     shape parameters it has (the others keep their defaults)."""
 
     what: ClassVar[str] = "a mapping with 'kind' and 'extent' or 'radius'"
-    kind: choices(FILTER_SPECS, "filter", "a name") | None = Field(
-        None, description="filter kind(s): " + ", ".join(FILTER_SPECS) + " (required)"
-    )
-    extent: numbers(positive=True) | None = Field(
-        None,
-        description="the thesis's extent e > 0 (dense 5 nm samples the window covers): "
-        "radius r = 2.5·e/Δ_N per N",
-    )
-    radius: numbers(positive=True) | None = Field(
-        None, description="r > 0 in target sample spacings (give `extent` or `radius`)"
-    )
+    kind: choices(FILTER_SPECS, "filter", "a name") | None = None
+    extent: numbers(positive=True) | None = None
+    radius: numbers(positive=True) | None = None
 
     @model_validator(mode="after")
     def _rules(self):
@@ -306,10 +297,7 @@ FilterSweep = create_model(
     "FilterSweep",
     __base__=_FilterSweep,
     __doc__=_FilterSweep.__doc__,
-    **{
-        p: (numbers() | None, Field(None, description=f"shape parameter of {', '.join(ks)}"))
-        for p, ks in SHAPE_TAKERS.items()
-    },
+    **{p: (numbers() | None, None) for p, ks in SHAPE_TAKERS.items()},
 )
 
 
@@ -338,19 +326,11 @@ def _one_or_list(model):
 class _Scenario(Model):
     """One config scenario: methods × samples × options × white × filters."""
 
-    name: key_name() = Field(description="scenario name, unique, without `/` (required)")
-    method: choices(METHOD_OPTIONS, "method", "a method name", upper=True) = Field(
-        description=", ".join(METHOD_OPTIONS) + " (case-insensitive; required)"
-    )
-    samples: sweep(_is_count, "a positive integer", lambda vs: [int(v) for v in vs]) = Field(
-        description="integer ≥ 1, the stored size N (required)"
-    )
-    white: choices(WHITE_MODES, "white") | None = Field(
-        None, description="`reference` | `represented` (default: the top-level `white`)"
-    )
-    filter: _one_or_list(FilterSweep) | None = Field(
-        None, description="PS: a filter mapping or a list of them; absent: no filter"
-    )
+    name: key_name()
+    method: choices(METHOD_OPTIONS, "method", "a method name", upper=True)
+    samples: sweep(_is_count, "a positive integer", lambda vs: [int(v) for v in vs])
+    white: choices(WHITE_MODES, "white") | None = None
+    filter: _one_or_list(FilterSweep) | None = None
 
     @model_validator(mode="after")
     def _rules(self):
@@ -414,10 +394,7 @@ Scenario = create_model(
     "Scenario",
     __base__=_Scenario,
     __doc__=_Scenario.__doc__,
-    **{
-        k: (_option_type(k, kind) | None, Field(None, description=f"option of {', '.join(ms)}"))
-        for k, (kind, ms) in OPTIONS.items()
-    },
+    **{k: (_option_type(k, kind) | None, None) for k, (kind, ms) in OPTIONS.items()},
 )
 
 

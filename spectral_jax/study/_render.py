@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar
 
 import numpy as np
-from pydantic import BeforeValidator, Discriminator, Field, Tag, create_model, model_validator
+from pydantic import BeforeValidator, Discriminator, Tag, create_model, model_validator
 
 from .._grid import WAVELENGTHS
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
@@ -124,11 +124,9 @@ class _Representation(Model):
     :data:`spectral_jax.representations.METHOD_OPTIONS`)."""
 
     what: ClassVar[str] = "a mapping with 'method' and 'samples'"
-    name: _v(_nonempty, str) | None = Field(
-        None, description="label (default: method and samples, e.g. `PS16`)"
-    )
-    method: _v(lambda v: str(v).upper(), str) = Field(description="the method (required)")
-    samples: _v(_render_samples, int) = Field(description="integer ≥ 1 (required)")
+    name: _v(_nonempty, str) | None = None
+    method: _v(lambda v: str(v).upper(), str)
+    samples: _v(_render_samples, int)
 
     @classmethod
     def misplaced(cls, key: Any) -> None:
@@ -138,7 +136,8 @@ class _Representation(Model):
     @property
     def options(self) -> dict[str, Any]:
         fixed = ("name", "method", "samples", "filter", "wavelengths")
-        return {k: _plain(getattr(self, k)) for k in self.model_fields_set if k not in fixed}
+        given = [k for k in type(self).model_fields if k in self.model_fields_set]
+        return {k: _plain(getattr(self, k)) for k in given if k not in fixed}
 
 
 #: Representation fields an entry does not set as options (``filter`` resolves them).
@@ -146,20 +145,12 @@ _NOT_OPTIONS = ("samples", "filter", "weights", "separate")
 
 
 def _representation_model(method: str, cls) -> type[Model]:
-    fields: dict[str, Any] = {}
-    if method == "PS":
-        fields["filter"] = (
-            _v(_filter_mapping) | None,
-            Field(None, description="any `sj.evaluate` filter (PS only)"),
-        )
-        fields["wavelengths"] = (
-            _v(_wavelengths) | None,
-            Field(None, description="non-uniform sample positions in nm (PS only)"),
-        )
-    for f in dataclasses.fields(cls):
-        if f.name not in _NOT_OPTIONS:
-            fields[f.name] = (Any, Field(None, description=f"{method} option"))
-    return create_model(f"Render{method}", __base__=_Representation, **fields)
+    """The model of one method's entries: its options are the fields of its options class."""
+    ps = {"filter": (_v(_filter_mapping), None), "wavelengths": (_v(_wavelengths), None)}
+    fields = {f.name: (Any, None) for f in dataclasses.fields(cls) if f.name not in _NOT_OPTIONS}
+    return create_model(
+        f"Render{method}", __base__=_Representation, **(ps if method == "PS" else {}), **fields
+    )
 
 
 RENDER_REPRESENTATIONS = {m: _representation_model(m, c) for m, c in METHOD_OPTIONS.items()}
@@ -203,25 +194,13 @@ class Render(Model):
     """The ``render:`` section: Mitsuba renders against ``sj.evaluate`` (:mod:`._render`)."""
 
     what: ClassVar[str] = "a mapping (see docs/config.md)"
-    reflectances: text("a set name or a CSV path") = Field(
-        "ohta24", description="a set name or a CSV path (relative to the config)"
-    )
-    illuminants: _v(_names, tuple) | None = Field(
-        None, description="default: every illuminant of the top-level groups, in order"
-    )
-    products: _named(PRODUCTS, "product") = Field(
-        PRODUCTS, description="products predicted for PS (the others: `samples` only)"
-    )
-    spp: _v(_power_of_two, int) = Field(
-        DEFAULT_SPP, description="ldsampler samples per pixel (a power of two)"
-    )
-    seeds: _v(_seeds, tuple) = Field(DEFAULT_SEEDS, description="renders averaged")
-    representations: Annotated[list[RenderRepresentation], BeforeValidator(_representations)] = (
-        Field(description="required; each: method, samples, optional name and options")
-    )
-    figure: _v(_names, tuple) | None = Field(
-        None, description="names in the ColorChecker figure (default: the first three)"
-    )
+    reflectances: text("a set name or a CSV path") = "ohta24"
+    illuminants: _v(_names, tuple) | None = None
+    products: _named(PRODUCTS, "product") = PRODUCTS
+    spp: _v(_power_of_two, int) = DEFAULT_SPP
+    seeds: _v(_seeds, tuple) = DEFAULT_SEEDS
+    representations: Annotated[list[RenderRepresentation], BeforeValidator(_representations)]
+    figure: _v(_names, tuple) | None = None
 
     @model_validator(mode="after")
     def _rules(self):

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar
 
 import yaml
-from pydantic import BeforeValidator, Field, ValidationError, model_validator
+from pydantic import BeforeValidator, ValidationError, model_validator
 
 from .._limits import (
     FileTooLarge,
@@ -114,32 +114,18 @@ class Study(Model):
 
     what: ClassVar[str] = "a mapping at the top level"
 
-    name: text() = Field(description="run name (report title; required)")
-    description: text("text") = Field("", description="text under the title")
-    reflectances: _v(_reflectance_names) = Field(
-        "builtin",
-        description=", ".join(f"`{s}`" for s in REFLECTANCE_SETS)
-        + ", or a `.csv`/`.csv.gz` file (relative to the config), or a list of them",
-    )
-    illuminants: _v(_illuminant_groups, dict) = Field(
-        description="labelled groups of illuminant names (required)"
-    )
-    white: one_of(WHITE_MODES, "white") = Field(
-        "reference", description="white of the CIELAB conversion (SPEC §1)"
-    )
-    scenarios: Annotated[list[Scenario], BeforeValidator(_scenario_list)] = Field(
-        [], description="the scenarios (below)"
-    )
-    optimise: _v(_optimise) = Field(None, description="the `optimise:` section")
-    render: _v(_render) = Field(None, description="the `render:` section")
-    chunk: capped("chunk") = Field(DEFAULT_CHUNK, description="parameter sets per `vmap`")
-    batch_size: _v(positive_int, int) = Field(
-        DEFAULT_BATCH_SIZE, description="parameter sets per saved batch"
-    )
-    sweep_dtype: one_of(SWEEP_DTYPES, "dtype") = Field(
-        "auto", description=" | ".join(SWEEP_DTYPES) + ": what parameter sweeps compute in"
-    )
-    limits: Any = Field(None, description="raise (or lower) the size caps")
+    name: text()
+    description: text("text") = ""
+    reflectances: _v(_reflectance_names) = "builtin"
+    illuminants: _v(_illuminant_groups, dict)
+    white: one_of(WHITE_MODES, "white") = "reference"
+    scenarios: Annotated[list[Scenario], BeforeValidator(_scenario_list)] = []
+    optimise: _v(_optimise) = None
+    render: _v(_render) = None
+    chunk: capped("chunk") = DEFAULT_CHUNK
+    batch_size: _v(positive_int, int) = DEFAULT_BATCH_SIZE
+    sweep_dtype: one_of(SWEEP_DTYPES, "dtype") = "auto"
+    limits: Any = None
 
     @model_validator(mode="after")
     def _rules(self):
