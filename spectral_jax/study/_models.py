@@ -1,9 +1,11 @@
 """The study config's schema: pydantic models of the YAML as written.
 
 Each model is one mapping of the config; its fields are the mapping's keys (in the order
-error messages list them), their types and defaults, and their ``description`` is the key's
-documentation (docs/config.md's key reference is generated from them:
-``python -m spectral_jax.study._models``). A key is added by adding one field to one model.
+error messages list them), their types and defaults. A key is added by adding one field to
+one model and its row to docs/config.md (tests/test_config_models.py checks that the docs
+and the fields name the same keys). The models: :class:`Scenario` and :class:`FilterSweep`
+here, :class:`~.config.Study` (the top level), :class:`~._optimise_schema.Optimise` and
+:class:`~._render.Render` (each imported only for a config with that section).
 
 Validation is in two steps. The models check the structure: unknown keys (with the closest
 valid one), types, choices from the jax-free registries (filter kinds and domains,

@@ -8,6 +8,7 @@ A ``filters`` entry is one of two forms (a union told apart by its keys): the th
 :mod:`._beyond`: integrated weights, separate filters, learned or Meyer wavelengths).
 """
 
+import dataclasses
 import pathlib
 from collections.abc import Mapping
 from typing import Annotated, Any
@@ -479,25 +480,15 @@ def resolve_optimise(m: Optimise, given: Mapping, where: str = "optimise") -> Op
         train = _set_or_csv(g.train, f"{w}.train")
         gen = Generalise(train, tuple(_set_or_csv(t, f"{w}.test") for t in g.test))
     grid = {k: getattr(m.grid, k) for k in given.get("grid") or {}}  # in the order given
-    out = OptimiseSection(
-        samples=m.samples,
-        product=m.product,
-        edge=m.edge,
-        filters=FrozenDict(entries),
-        per=m.per,
-        solvers=m.solvers,
-        starts=m.starts,
-        seed=m.seed,
-        max_steps=m.max_steps,
-        screen=m.screen,
-        rtol=m.rtol,
-        atol=m.atol,
-        gtol=m.gtol,
-        tail=tail,
-        grid=FrozenDict(grid),
-        heatmap=None if m.heatmap is None else m.heatmap.resolution,
-        generalise=gen,
-    )
+    resolved = {
+        "filters": FrozenDict(entries),
+        "tail": tail,
+        "grid": FrozenDict(grid),
+        "heatmap": None if m.heatmap is None else m.heatmap.resolution,
+        "generalise": gen,
+    }  # the other keys are the section's as validated
+    same = {f.name for f in dataclasses.fields(OptimiseSection)} - set(resolved)
+    out = OptimiseSection(**resolved, **{k: getattr(m, k) for k in same})
     axes = {**_THESIS_AXES, **out.grid}
     for kind, f in out.tuned.items():
         for n in f.tune:
