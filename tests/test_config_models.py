@@ -166,88 +166,88 @@ MESSAGES = [
         _with(scenarois=[]),
         f"config: unknown key 'scenarois'; did you mean 'scenarios'? "
         f"(valid keys: {KEYS}, chunk, batch_size, sweep_dtype, limits)",
-    ),  # fmt: skip
+    ),
     (
         _with(white="refrence"),
         "white: unknown white 'refrence'; did you mean 'reference'? "
         "(valid: reference, represented)",
-    ),  # fmt: skip
+    ),
     (_with(chunk=0), "chunk: expected an integer ≥ 1, got 0"),
     (_with(limits=[1]), "limits: expected a mapping key → cap, got list"),
     (_scen(samples=0), "scenarios[0].samples: expected a positive integer, got int 0"),
     (
         _scen(samples={"grid": [8, 4, 2]}),
         "scenarios[0].samples.grid: step 2 does not lead from 8 to 4",
-    ),  # fmt: skip
+    ),
     (_scen(max_radius=0), "scenarios[0].max_radius: must be > 0, got [0.0]"),
     (
         _scen(filter={"kind": "box", "extent": 3, "extnt": 5}),
         "scenarios[0].filter: unknown "
         "key 'extnt'; did you mean 'extent'? (valid keys: kind, extent, radius, alpha, b, c, tau)",
-    ),  # fmt: skip
+    ),
     (
         _scen(filter=[{"kind": "box", "radius": 1}, {"kind": "box", "radius": "x"}]),
         "scenarios[0].filter[1].radius: expected a number, got str 'x'",
-    ),  # fmt: skip
+    ),
     (
         _scen(filter={"kind": "mitchell", "radius": 1, "b": 1e9}),
         "scenarios[0].filter.b: "
         "mitchell b=1e+09 is outside its domain [-1000, 1000] (filters.FILTER_DOMAINS['mitchell'])",
-    ),  # fmt: skip
+    ),
     (
         _opt(filters={"mitchel": {}}),
         "optimise.filters: unknown value 'mitchel'; did you mean "
         "'mitchell'? (valid: box, tent, welch, gaussian, mitchell, lanczos, hann, hamming)",
-    ),  # fmt: skip
+    ),
     (
         _opt(filters={"lanczos": {"tune": ["tua"]}}),
         "optimise.filters.lanczos.tune: unknown "
         "parameter 'tua' of lanczos; did you mean 'tau'? (valid: radius, tau)",
-    ),  # fmt: skip
+    ),
     (
         _opt(filters={"mitchell": {"tune": ["b"]}}),
         "optimise.filters.mitchell.tune: ['b'] "
         "leaves the radius unset; tune it too or give fixed: {radius: …}",
-    ),  # fmt: skip
+    ),
     (_opt(seed=-1), "optimise.seed: expected an integer seed in [0, 4,294,967,295], got -1"),
     (
         _opt(per=["illuminants"]),
         "optimise.per: unknown value 'illuminants'; did you mean "
         "'illuminant'? (valid: label, illuminant)",
-    ),  # fmt: skip
+    ),
     (
         _opt(grid={"b": {"vals": [1]}}),
         "optimise.grid.b: unknown key 'vals'; did you mean 'values'? (valid keys: values)",
-    ),  # fmt: skip
+    ),
     (
         _opt(heatmap={"resolution": 1}),
         "optimise.heatmap.resolution: expected an integer ≥ 2, got 1",
-    ),  # fmt: skip
+    ),
     (
         _opt(filters={"x": {"kind": "none", "weights": "sampled"}}),
         "optimise.filters.x: kind none needs wavelengths: learned",
-    ),  # fmt: skip
+    ),
     (
         _opt(filters={"x": {"illuminants": {"kind": "mitchel"}}}),
         "optimise.filters.x."
         "illuminants.kind: unknown filter 'mitchel' (valid: box, tent, welch, gaussian, "
         "mitchell, lanczos, hann, hamming, none)",
-    ),  # fmt: skip
+    ),
     (
         _ren(sp=64),
         "render: unknown key 'sp'; did you mean 'spp'? (valid keys: reflectances, "
         "illuminants, products, spp, seeds, representations, figure)",
-    ),  # fmt: skip
+    ),
     (_ren(products=["dense"]), "render.products[0]: unknown product 'dense'"),
     (
         _ren(representations=[{"method": "RS", "samples": 4, "filter": {"kind": "box"}}]),
         "render.representations[0].filter: applies to point sampling (PS) only",
-    ),  # fmt: skip
+    ),
     (
         _ren(representations=[{"method": "PS", "samples": 4, "edg": "zero"}]),
         "render.representations[0]: unknown key 'edg'; did you mean 'edge'? (valid keys: name, "
         "method, samples, filter, wavelengths, edge, product, max_radius, lights)",
-    ),  # fmt: skip
+    ),
 ]
 
 
