@@ -1,8 +1,9 @@
 """Studies: YAML configs of scenarios, batched runs that resume, and thesis-shaped reports.
 
 ``spectral-jax run CONFIG.yaml --out DIR`` is :func:`run_study`; the schema is in
-docs/config.md. Modules: :mod:`.config` (validation, jax-free → the frozen typed config of
-:mod:`._schema`, and its hash; the optimise section's schema in :mod:`._optimise_schema`),
+docs/config.md. Modules: :mod:`.config` (reading and validation, jax-free: the pydantic models
+of :mod:`._models`, :mod:`._optimise_schema` and :mod:`._render` → the frozen typed config of
+:mod:`._schema`, and its hash),
 :mod:`.scenarios` (expansion and grouping), :mod:`.runner` (evaluation, durability),
 :mod:`.optimise` (the optimise section), :mod:`._render` (the ``render:`` section, on
 :mod:`spectral_jax.render`), :mod:`.report` and :mod:`.figures` (what a person reads).

@@ -39,10 +39,11 @@ from .._limits import (
 )
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
 from ..evaluation import WHITE_MODES
-from ._errors import ConfigError, Invalid, choice, did_you_mean, expect
+from ._errors import ConfigError, Invalid, below, choice, did_you_mean, expect
 from ._models import (
     Model,
     Scenario,
+    _is_str,
     _scenario_list,
     _v,
     _validate,
@@ -64,16 +65,16 @@ DEFAULT_CHUNK = 64
 DEFAULT_BATCH_SIZE = 256
 
 
-def _reflectance_names(spec: Any) -> tuple[str, ...]:
-    items = spec if isinstance(spec, list) else [spec]
-    if not items:
+def _reflectance_names(spec: Any) -> str | tuple[str, ...]:
+    what = "a reflectance set name or a CSV path"
+    if not isinstance(spec, list):
+        return expect(spec, str, what)
+    if not spec:
         raise Invalid("empty list")
-    for i, s in enumerate(items):
-        try:
-            expect(s, str, "a reflectance set name or a CSV path")
-        except Invalid as e:
-            raise Invalid(str(e), f"[{i}]" if isinstance(spec, list) else "") from None
-    return tuple(items) if isinstance(spec, list) else spec
+    for i, s in enumerate(spec):
+        with below(f"[{i}]"):
+            expect(s, str, what)
+    return tuple(spec)
 
 
 def _illuminant_groups(spec: Any) -> dict[str, tuple[str, ...]]:
@@ -82,14 +83,10 @@ def _illuminant_groups(spec: Any) -> dict[str, tuple[str, ...]]:
         raise Invalid("needs at least one labelled group, e.g. NF: [A, B, C]")
     out = {}
     for label, names in spec.items():
-        if not isinstance(label, str) or not label or "/" in label:
-            raise Invalid("a label must be a non-empty string without '/'", f".{label}")
-        try:
-            out[label] = tuple(
-                unique(value_list(names, lambda x: isinstance(x, str), "an illuminant name"))
-            )
-        except Invalid as e:
-            raise Invalid(str(e), f".{label}{e.at}") from None
+        with below(f".{label}"):
+            if not isinstance(label, str) or not label or "/" in label:
+                raise Invalid("a label must be a non-empty string without '/'")
+            out[label] = tuple(unique(value_list(names, _is_str, "an illuminant name")))
     return out
 
 
@@ -223,8 +220,9 @@ def validate_config(
         own = {}
     base = Path(base_dir)
     with override_limits({**own, **(limits or {})}):
+        raw = _absolute_generalise(raw, base)
         try:
-            model = Study.model_validate(_absolute_generalise(raw, base))
+            model = Study.model_validate(raw)
         except ValidationError as e:
             raise first_error(e) from None
         config = _resolve(model, raw, base)
@@ -256,7 +254,7 @@ def _resolve(m: Study, raw: Mapping, base_dir: Path) -> StudyConfig:
     if m.optimise is not None:
         from ._optimise_schema import resolve_optimise
 
-        optimise = resolve_optimise(m.optimise, _absolute_generalise(raw, base_dir)["optimise"])
+        optimise = resolve_optimise(m.optimise, raw["optimise"])
     refl = _reflectances(m.reflectances, base_dir)
     illuminants = _illuminants(m.illuminants)
     render = None
