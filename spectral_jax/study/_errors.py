@@ -28,13 +28,14 @@ def did_you_mean(value, valid: Iterable[str], cutoff: float = 0.6) -> str:
     return f"; did you mean {close[0]!r}?" if close else ""
 
 
-def choice(value, valid: Iterable[str], what: str, cutoff: float = 0.5) -> str:
-    """``value`` if it is one of ``valid``, else :class:`Invalid` with a did-you-mean."""
+def choice(value, valid: Iterable[str], what: str, cutoff: float = 0.5, listed: bool = True):
+    """``value`` if it is one of ``valid``, else :class:`Invalid` with a did-you-mean (and
+    the valid values if ``listed``)."""
     valid = list(valid)
     if value in valid:
         return value
     hint = did_you_mean(value, valid, cutoff)
-    raise Invalid(f"unknown {what} {value!r}{hint} (valid: {', '.join(valid)})")
+    raise Invalid(f"unknown {what} {value!r}{hint}" + (f" (valid: {', '.join(valid)})" * listed))
 
 
 def expect(value, types, what: str):

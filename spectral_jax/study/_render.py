@@ -28,7 +28,7 @@ from .._grid import WAVELENGTHS
 from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
 from ..render import DEFAULT_SEEDS, DEFAULT_SPP
 from ..representations import METHOD_OPTIONS
-from ._errors import ConfigError, Invalid, choice, did_you_mean, expect
+from ._errors import ConfigError, Invalid, below, choice, did_you_mean, expect
 from ._io import atomic_write_text, atomic_write_with, csv_text
 from ._models import Model, _nonempty, _v, is_number, shown, text, within_cap
 from ._render_figures import write_render_figures
@@ -64,10 +64,8 @@ def _named(valid, what: str):
     def check(spec: Any) -> tuple[str, ...]:
         names = _names(spec)
         for i, n in enumerate(names):
-            try:
-                choice(n, valid, what)
-            except Invalid as e:
-                raise Invalid(str(e).split(" (valid")[0], f"[{i}]") from None
+            with below(f"[{i}]"):
+                choice(n, valid, what, listed=False)
         return names
 
     return _v(check, tuple)
@@ -209,10 +207,8 @@ class Render(Model):
             if n in names[:i]:
                 raise Invalid(f"{n!r} is used by an earlier entry", f".representations[{i}].name")
         for i, n in enumerate(self.figure or ()):
-            try:
-                choice(n, names, "representation name")
-            except Invalid as e:
-                raise Invalid(str(e).split(" (valid")[0], f".figure[{i}]") from None
+            with below(f".figure[{i}]"):
+                choice(n, names, "representation name", listed=False)
         return self
 
     @property
