@@ -115,7 +115,6 @@ def value_of(valid, cutoff: float = 0.0):
     return _v(lambda v: choice(v, valid, "value", cutoff), str)
 
 
-Number = _v(_number, float)
 Positive = _v(lambda v: _number(v, True), float)
 
 

@@ -160,15 +160,15 @@ def _method_of(v: Any) -> str:
 
 
 class _UnknownMethod(Model):
-    @model_validator(mode="before")
+    """An entry whose method is missing or unknown: refused, naming what is wrong."""
+
     @classmethod
-    def _refuse(cls, data: Any) -> Any:
+    def prepare(cls, data: Any) -> Any:
         expect(data, Mapping, "a mapping with 'method' and 'samples'")
         for key in ("method", "samples"):
             if key not in data:
                 raise Invalid(f"missing required key {key!r}")
-        choice(str(data["method"]).upper(), METHOD_OPTIONS, "method")
-        return data  # pragma: no cover
+        return choice(str(data["method"]).upper(), METHOD_OPTIONS, "method")
 
 
 #: The union of representation models, one per method, chosen by ``method``.
