@@ -91,6 +91,30 @@ def test_separate_free_filters_are_the_separate_kernels(refl):
     assert not np.allclose(both["illuminants"]["weights"], both["reflectances"]["weights"])
 
 
+@SLOW  # compiles the separate representation's gradient program
+def test_gradient_reaches_the_lights_matrix_of_separate_free_filters(refl):
+    """Not a constant of the evaluator's state: the lights' matrix of separate free filters
+    has the finite-difference gradient."""
+    ev = sj.Evaluator(PointSampling.with_filters(16, "free", "free"), LIGHTS, refl)
+    w_ill = sj.filters.free_weights_from("mitchell", 16, {"radius": 1.97, "b": -0.4, "c": 1.2})
+    w_mat = sj.filters.free_weights_from("lanczos", 16, {"radius": 1.5, "tau": 2.0})
+
+    def loss(w):
+        return jnp.mean(
+            ev.delta_e({"illuminants": {"weights": w}, "reflectances": {"weights": w_mat}})
+        )
+
+    grad = np.asarray(jax.grad(loss)(jnp.asarray(w_ill)))
+    h, fds = 1e-6, []
+    for i, j in [(0, 2), (7, 33), (15, 78)]:
+        up, down = w_ill.copy(), w_ill.copy()
+        up[i, j] += h
+        down[i, j] -= h
+        fds.append((float(loss(up)) - float(loss(down))) / (2 * h))
+        assert abs(fds[-1] - grad[i, j]) <= 1e-6 + 1e-5 * abs(grad[i, j]), (i, j, fds, grad[i, j])
+    assert max(map(abs, fds)) > 1e-3
+
+
 def test_gradient_matches_finite_differences_and_one_trace(free_ev):
     w0 = sj.filters.free_weights_from("mitchell", 16, {"radius": 1.97, "b": -0.4, "c": 1.2})
 
