@@ -220,6 +220,35 @@ def run(args) -> None:
         "parameters": int(w.size),
         "per_light": per_light(free_rep, long.checkpoints[late_it], sets),
     }
+    # separate free matrices for lights and materials, at the chosen smoothness
+    t0 = time.perf_counter()
+    sep_free = PointSampling.with_filters(n, "free", "free")
+    rs = tune_free(
+        Evaluator(sep_free, *sets["train"]),
+        {"illuminants": {"weights": w0}, "reflectances": {"weights": w0}},
+        Evaluator(sep_free, *sets["validation"]),
+        smoothness=chosen["smoothness"],
+        max_steps=args.max_steps,
+        validate_every=args.validate_every,
+        patience=args.patience,
+    )
+    knobs[
+        f"separate free-form (lights | materials; smoothness {chosen['smoothness']:g}, "
+        f"stop {rs.best_iteration})"
+    ] = {
+        "parameters": 2 * int(w.size),
+        "per_light": per_light(sep_free, rs.params, sets),
+        "tuned_s": time.perf_counter() - t0,
+    }
+    print(
+        f"PS{n} separate free: stop at {rs.best_iteration} of {rs.iterations}, validation "
+        f"{rs.validation_mean:.4f} ({time.perf_counter() - t0:.0f} s)",
+        flush=True,
+    )
+    # after the choice, for the reader only: every candidate on the test data
+    tests = {k: v for k, v in sets.items() if k.startswith("test")}
+    for c in candidates:
+        c["test"] = per_light(free_rep, {"weights": np.asarray(c["weights"])}, tests)
     out = {
         "samples": n,
         "args": {
@@ -305,6 +334,7 @@ def figures(out: Path, n, w0, w, long, smoothness, stop, late_it, candidates) ->
             continue
         ax.plot(lam, w0[i], color="grey", lw=1, label="tuned Mitchell (start)")
         ax.plot(lam, w[i], color="C3", lw=1, label="learned")
+        ax.plot(lam, 5 * (w[i] - w0[i]), color="C0", lw=0.7, ls=":", label="5 × difference")
         ax.set_title(f"sample {i} ({380 + i * 400 / (n - 1):.0f} nm)", fontsize=8)
     np.ravel(axes)[0].legend(fontsize=7)
     fig.supxlabel("dense wavelength (nm)")
@@ -375,8 +405,8 @@ def doc(args) -> None:
         "must-show under C by 0.002 ΔE00 on the test set, and one with smoothness 1 met "
         "it. The rule and the candidate list were then fixed before this script's first "
         "run, from validation numbers only (smoothness 0 and 1 differ by less than one "
-        "standard error on validation); the test numbers of every candidate are not "
-        "computed by this script, so none can be picked by them.",
+        "standard error on validation); the test numbers of the candidates are not "
+        "used by the rule; they are shown after it, in a table of their own.",
         "",
     ]
     for r in runs:
@@ -445,6 +475,31 @@ def doc(args) -> None:
             )
         lines += ["| mean | " + " | ".join(cells) + " |", ""]
         lines += [f"- {v}" for v in verdict]
+        if all("test" in c for c in r["candidates"]):
+            lines += [
+                "",
+                f"After the choice, for the reader only (these numbers chose nothing): every "
+                f"smoothness candidate early-stopped on validation, scored on the test data "
+                f"(PS{n}; mean over test lights, and under how many of the {len(TEST)} the "
+                "learned filter is below the tuned Mitchell).",
+                "",
+                "| smoothness | stop | "
+                + " | ".join(f"{t.split()[1]} mean | below" for t in tests)
+                + " |",
+                "| --- | --- |" + " --- | --- |" * len(tests),
+            ]
+            for c in r["candidates"]:
+                cells = []
+                for t in tests:
+                    d = c["test"][t]
+                    below = sum(d[k] < mitchell[t][k] for k in TEST)
+                    cells.append(f"{np.mean(list(d.values())):.4f} | {below} of {len(TEST)}")
+                mark = " (chosen)" if c["smoothness"] == ch["smoothness"] else ""
+                lines.append(
+                    f"| {c['smoothness']:g}{mark} | {c['best_iteration']} | "
+                    + " | ".join(cells)
+                    + " |"
+                )
         lines += [
             "",
             f"### What generalises, every knob (PS{n}; mean ΔE00 over lights, NF / F)",
