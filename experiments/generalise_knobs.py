@@ -397,7 +397,9 @@ def doc(args) -> None:
         "the one-standard-error rule: the largest candidate whose validation mean at its "
         "stop is within one standard error (of the best candidate's validation mean, over "
         "its light × material pairs) of the lowest — among candidates the validation cannot "
-        "tell apart, the most regular. The test data choose nothing. F = the CIE F series "
+        "tell apart, the most regular (the standard error treats the pairs as independent; "
+        "they are not — the same materials under every light — so it is if anything too "
+        "small, and the rule too strict). The test data choose nothing. F = the CIE F series "
         "(FL…); NF = every other light (A, B, C, D65, LEDs, HP1).",
         "",
         "What was seen before this rule was fixed (so the reader can judge): an earlier run "
@@ -515,6 +517,43 @@ def doc(args) -> None:
                 nf, f = group_means(k["per_light"][split])
                 cells += [f"{nf:.4f}", f"{f:.4f}"]
             lines.append(f"| {name} | {k['parameters']} | " + " | ".join(cells) + " |")
+        splits = ("train", "validation", *tests)
+        lines += [
+            "",
+            f"The same, every light of the split weighted equally (PS{n}); gap = the first "
+            "test set's mean over the validation mean (the test lights are harder for "
+            "every knob: read each gap against the tuned Mitchell's):",
+            "",
+            "| knob | " + " | ".join(splits) + " | gap |",
+            "| --- |" + " --- |" * (len(splits) + 1),
+        ]
+        overall = {
+            name: {sp: float(np.mean(list(k["per_light"][sp].values()))) for sp in splits}
+            for name, k in knobs.items()
+        }
+        for name, o in overall.items():
+            lines.append(
+                f"| {name} | "
+                + " | ".join(f"{o[sp]:.4f}" for sp in splits)
+                + f" | {o[tests[0]] / o['validation']:.2f} |"
+            )
+        ref = overall[ch["label"]]
+        fooled = [
+            name
+            for name, o in overall.items()
+            if o["validation"] < ref["validation"] and o[tests[0]] > ref[tests[0]]
+        ]
+        lines += [
+            "",
+            (
+                f"Validation misleads for: {', '.join(fooled)} — below the chosen free-form "
+                "prefilter on validation, above it on the test lights × "
+                f"{tests[0].split()[1]}."
+                if fooled
+                else "No knob is below the chosen free-form prefilter on validation and "
+                "above it on the test data."
+            ),
+        ]
         lines += [
             "",
             f"Tuned parameters (PS{n}): "
