@@ -22,7 +22,10 @@ largest smoothness whose validation mean is within one standard error (of the be
 candidate's validation mean, over its light × material pairs) of the lowest is chosen —
 among candidates the validation cannot tell apart, the most regular. The test data choose
 nothing. The chosen candidate is then run again (deterministic, same start) to 3× its
-stopping iteration to show what stopping saves.
+stopping iteration to show what stopping saves. Two more knobs take the chosen smoothness
+without a choice of their own: separate free matrices for lights and materials (both
+started at the Mitchell's), and the free-form prefilter at the learned wavelengths (held
+fixed; started at that knob's Mitchell weights at those wavelengths).
 
 ``run --samples N`` writes ``DIR/knobs_ps<N>.json`` (every number of the doc) and the
 figures ``DIR/curve_ps<N>.png`` and ``DIR/rows_ps<N>.png``; ``doc`` writes the Markdown
@@ -132,7 +135,7 @@ def run(args) -> None:
         sep, names, sets, max(2, args.starts // 2), start={k: mp[k.split(".")[1]] for k in names}
     )
     print(f"PS{n} separate {knobs['separate Mitchell (lights | materials)']['params']}")
-    knobs["learned wavelengths + Mitchell"], _ = kernel_knob(
+    knobs["learned wavelengths + Mitchell"], wlp = kernel_knob(
         mitchell,
         ("radius", "b", "c", "wavelengths"),
         sets,
@@ -243,6 +246,33 @@ def run(args) -> None:
     print(
         f"PS{n} separate free: stop at {rs.best_iteration} of {rs.iterations}, validation "
         f"{rs.validation_mean:.4f} ({time.perf_counter() - t0:.0f} s)",
+        flush=True,
+    )
+    # the free-form prefilter at the learned wavelengths (held fixed), at the chosen smoothness
+    t0 = time.perf_counter()
+    wl = np.asarray(wlp["wavelengths"], float)
+    kp = {k: float(v) for k, v in wlp.items() if k != "wavelengths"}
+    w_wl = sj.filters.free_weights_from("mitchell", n, kp, wavelengths=wl)
+    rw = tune_free(
+        train_ev,
+        {"weights": w_wl, "wavelengths": wl},
+        valid_ev,
+        smoothness=chosen["smoothness"],
+        max_steps=args.max_steps,
+        validate_every=args.validate_every,
+        patience=args.patience,
+    )
+    knobs[
+        f"free-form at the learned wavelengths (smoothness {chosen['smoothness']:g}, "
+        f"stop {rw.best_iteration})"
+    ] = {
+        "parameters": int(w.size) + n - 2,
+        "per_light": per_light(free_rep, rw.params, sets),
+        "tuned_s": time.perf_counter() - t0,
+    }
+    print(
+        f"PS{n} free at learned wavelengths: stop at {rw.best_iteration} of {rw.iterations}, "
+        f"validation {rw.validation_mean:.4f} ({time.perf_counter() - t0:.0f} s)",
         flush=True,
     )
     # after the choice, for the reader only: every candidate on the test data
@@ -408,7 +438,14 @@ def doc(args) -> None:
         "it. The rule and the candidate list were then fixed before this script's first "
         "run, from validation numbers only (smoothness 0 and 1 differ by less than one "
         "standard error on validation); the test numbers of the candidates are not "
-        "used by the rule; they are shown after it, in a table of their own.",
+        "used by the rule; they are shown after it, in a table of their own. Two things "
+        "were changed after a first run of this script: the candidate 100 was added "
+        "because PS8 chose 10, the largest candidate then, on validation (a grid edge); "
+        "and the knob 'free-form at the learned wavelengths' was added after that run "
+        "showed the PS8 learned prefilter above the Mitchell under HP1 on the test set, "
+        "while the learned wavelengths were far below it there — so that row is a "
+        "test-informed idea, scored by the same protocol, and chooses nothing for the "
+        "must-show rows.",
         "",
     ]
     for r in runs:
@@ -583,7 +620,7 @@ def main() -> None:
     sub = ap.add_subparsers(required=True)
     r = sub.add_parser("run", help="tune every knob at one N; write JSON and figures")
     r.add_argument("--samples", type=int, default=16)
-    r.add_argument("--smoothness", type=float, nargs="+", default=[0.0, 0.1, 1.0, 10.0])
+    r.add_argument("--smoothness", type=float, nargs="+", default=[0.0, 0.1, 1.0, 10.0, 100.0])
     r.add_argument("--max-steps", type=int, default=1500)
     r.add_argument("--validate-every", type=int, default=20)
     r.add_argument("--patience", type=int, default=15, help="checks without improvement")
