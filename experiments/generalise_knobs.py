@@ -193,7 +193,7 @@ def run(args) -> None:
     stop = chosen["best_iteration"]
     late_steps = max(3 * stop, args.validate_every)
     long, rerun = chosen["result"], False
-    if long.iterations < late_steps and long.stopped == "patience":
+    if long.iterations < late_steps and long.stopped != "converged":
         # again from the same start to 3× the stopping point, no patience: same iterates
         t0 = time.perf_counter()
         long, rerun = (
@@ -561,8 +561,12 @@ def doc(args) -> None:
             "test set's mean over the validation mean (the test lights are harder for "
             "every knob: read each gap against the tuned Mitchell's):",
             "",
-            "| knob | " + " | ".join(splits) + " | gap |",
-            "| --- |" + " --- |" * (len(splits) + 1),
+            "| knob | "
+            + " | ".join(splits)
+            + " | gap | "
+            + " | ".join(f"below Mitchell, {t}" for t in tests)
+            + " |",
+            "| --- |" + " --- |" * (len(splits) + 1 + len(tests)),
         ]
         overall = {
             name: {sp: float(np.mean(list(k["per_light"][sp].values()))) for sp in splits}
@@ -572,7 +576,13 @@ def doc(args) -> None:
             lines.append(
                 f"| {name} | "
                 + " | ".join(f"{o[sp]:.4f}" for sp in splits)
-                + f" | {o[tests[0]] / o['validation']:.2f} |"
+                + f" | {o[tests[0]] / o['validation']:.2f} | "
+                + " | ".join(
+                    f"{sum(knobs[name]['per_light'][t][k] < mitchell[t][k] for k in TEST)} of "
+                    f"{len(TEST)}"
+                    for t in tests
+                )
+                + " |"
             )
         ref = overall[ch["label"]]
         fooled = [
