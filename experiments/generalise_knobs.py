@@ -578,8 +578,10 @@ def doc(args) -> None:
                 + " | ".join(f"{o[sp]:.4f}" for sp in splits)
                 + f" | {o[tests[0]] / o['validation']:.2f} | "
                 + " | ".join(
-                    f"{sum(knobs[name]['per_light'][t][k] < mitchell[t][k] for k in TEST)} of "
-                    f"{len(TEST)}"
+                    "—"
+                    if name == "Mitchell"
+                    else f"{sum(knobs[name]['per_light'][t][k] < mitchell[t][k] for k in TEST)}"
+                    f" of {len(TEST)}"
                     for t in tests
                 )
                 + " |"
