@@ -448,6 +448,8 @@ def doc(args) -> None:
         "must-show rows.",
         "",
     ]
+    summary_at = len(lines)
+    summary = ["## Summary", ""]
     for r in runs:
         n = r["samples"]
         knobs = r["knobs"]
@@ -514,6 +516,33 @@ def doc(args) -> None:
             )
         lines += ["| mean | " + " | ".join(cells) + " |", ""]
         lines += [f"- {v}" for v in verdict]
+        summary += [
+            f"- PS{n}, free-form prefilter (smoothness {ch['smoothness']:g} chosen on "
+            f"validation, early stop at {ch['stop']}) — {v}"
+            for v in verdict
+        ]
+        t0_ = tests[0]
+        if all("test" in c for c in r["candidates"]):
+            never = [
+                light
+                for light in TEST
+                if all(c["test"][t0_][light] >= mitchell[t0_][light] for c in r["candidates"])
+            ]
+            if never:
+                summary.append(
+                    f"- PS{n}: under {', '.join(never)} no smoothness candidate's free-form "
+                    f"prefilter (uniform wavelengths) is below the tuned Mitchell on "
+                    f"{t0_.split()[1]}, so no choice of the smoothness meets the must-show."
+                )
+        means = {
+            name: float(np.mean([k["per_light"][t0_][light] for light in TEST]))
+            for name, k in knobs.items()
+        }
+        top = min(means, key=means.get)
+        summary.append(
+            f"- PS{n}: lowest test mean on {t0_.split()[1]}: {top} ({means[top]:.4f}; tuned "
+            f"Mitchell {means['Mitchell']:.4f})."
+        )
         if all("test" in c for c in r["candidates"]):
             lines += [
                 "",
@@ -603,6 +632,21 @@ def doc(args) -> None:
                 "above it on the test data."
             ),
         ]
+        for t in tests:
+            lines += [
+                "",
+                f"Per test light × {t.split()[1]}, every knob (PS{n}):",
+                "",
+                "| knob | " + " | ".join(TEST) + " | mean |",
+                "| --- |" + " --- |" * (len(TEST) + 1),
+            ]
+            for name, k in knobs.items():
+                d = k["per_light"][t]
+                lines.append(
+                    f"| {name} | "
+                    + " | ".join(f"{d[light]:.4f}" for light in TEST)
+                    + f" | {np.mean([d[light] for light in TEST]):.4f} |"
+                )
         lines += [
             "",
             f"Tuned parameters (PS{n}): "
@@ -623,6 +667,7 @@ def doc(args) -> None:
             f"![PS{n} learned rows beside the tuned Mitchell]({figs}/rows_ps{n}.png)",
             "",
         ]
+    lines[summary_at:summary_at] = [*summary, ""]
     args.doc.write_text("\n".join(lines))
     print(f"wrote {args.doc}")
 
