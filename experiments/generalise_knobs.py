@@ -475,6 +475,13 @@ def doc(args) -> None:
                 f"({c['stopped']}) | {c['train']:.4f} | {c['validation']:.4f} | "
                 f"{c['validation_se']:.4f} |"
             )
+        top_s = max(c["smoothness"] for c in r["candidates"])
+        if ch["smoothness"] == top_s:
+            lines += [
+                "",
+                "The chosen smoothness is the largest candidate: a grid edge, the validation "
+                "optimum may lie beyond it (the grid was not extended further).",
+            ]
         tests = [k for k in mitchell if k.startswith("test")]
         head = " | ".join(f"{t.split()[1]}: Mitchell | learned | ratio | @3×" for t in tests)
         lines += [
