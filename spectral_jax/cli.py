@@ -156,12 +156,20 @@ def _add_x64_flag(p: argparse.ArgumentParser, recorded: str) -> None:
 CLI_XLA_FLAGS = {"xla_cpu_prefer_vector_width": "512"}
 
 
-def _add_xla_flags(environ=os.environ) -> None:
-    """Add :data:`CLI_XLA_FLAGS` to ``XLA_FLAGS`` (read when JAX starts its backend)."""
+def _add_xla_flags(environ=os.environ, more: dict | None = None) -> None:
+    """Add :data:`CLI_XLA_FLAGS` (and ``more``) to ``XLA_FLAGS`` (read when JAX starts
+    its backend)."""
     flags = environ.get("XLA_FLAGS", "")
-    extra = [f"--{k}={v}" for k, v in CLI_XLA_FLAGS.items() if f"--{k}=" not in flags]
+    wanted = {**CLI_XLA_FLAGS, **(more or {})}
+    extra = [f"--{k}={v}" for k, v in wanted.items() if f"--{k}=" not in flags]
     if extra:
         environ["XLA_FLAGS"] = " ".join([flags, *extra]).strip()
+
+
+#: XLA flags ``plan`` adds as well (unless ``XLA_FLAGS`` sets them): its programs run a
+#: few hundred times at most on one scene's spectra, so compiling them is what takes time,
+#: and XLA's lowest optimisation level compiles them in a fraction of it.
+PLAN_XLA_FLAGS = {"xla_backend_optimization_level": "0"}
 
 
 def _setup_jax(args: argparse.Namespace) -> None:
@@ -169,7 +177,7 @@ def _setup_jax(args: argparse.Namespace) -> None:
     float64 unless ``--no-x64`` (``bench`` always: it measures both) and turn the
     persistent compilation cache on unless ``--no-cache``. Adds :data:`CLI_XLA_FLAGS`
     first (no effect if this process's JAX backend already started)."""
-    _add_xla_flags()
+    _add_xla_flags(more=PLAN_XLA_FLAGS if getattr(args, "command", None) == "plan" else None)
     import jax
 
     from ._cache import disable_compilation_cache, enable_compilation_cache

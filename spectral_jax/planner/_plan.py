@@ -22,6 +22,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from ..datasets import wavelengths as dense_wavelengths
@@ -115,7 +116,28 @@ def _options(method: str, lights: str) -> dict:
     return opts
 
 
-def _screen(light_arr, mat_arr, lights: str, screen, skipped: list) -> list[Trial]:
+def _stored_sizes(rep, arr) -> np.ndarray:
+    """Stored values per spectrum: ``n`` each (no program to compile) unless the method
+    keeps spikes (its own count)."""
+    if getattr(rep, "mask", None) is None:
+        return np.full(arr.shape[0], float(rep.n))
+    return np.asarray(rep.stored_size(arr), dtype=np.float64)
+
+
+@dataclasses.dataclass
+class Candidate:
+    """A candidate before evaluation: what it is and what it would store."""
+
+    label: str
+    method: str
+    size: int
+    rep: Any
+    lights: str
+    stored_total: float
+    tuned: bool
+
+
+def _candidates(light_arr, mat_arr, lights: str, screen, tune_sizes, skipped: list):
     out = []
     n_spectra = light_arr.shape[0] + mat_arr.shape[0]
     for method, sizes in screen:
@@ -125,22 +147,30 @@ def _screen(light_arr, mat_arr, lights: str, screen, skipped: list) -> list[Tria
                 continue
             opts = _options(method, lights)
             rep = representation(method, n, **opts)
-            de = np.asarray(Evaluator(rep, light_arr, mat_arr).delta_e(), dtype=np.float64)
-            out.append(
-                Trial(
-                    rep.label,
-                    method,
-                    n,
-                    rep,
-                    {},
-                    None,
-                    de,
-                    _storage(rep, opts["lights"], light_arr, mat_arr),
-                    opts["lights"],
-                    in_sample=method in ("LIN",),
-                )
-            )
+            total = _storage(rep, opts["lights"], light_arr, mat_arr)
+            out.append(Candidate(rep.label, method, n, rep, opts["lights"], total, False))
+    for n in tune_sizes:
+        rep = representation("PS", n, filter="mitchell", product="interpolants", lights=lights)
+        total = _storage(rep, lights, light_arr, mat_arr)
+        out.append(Candidate(f"PS{n}+mitchell(tuned)", "PS", n, rep, lights, total, True))
     return out
+
+
+def _evaluate(c: Candidate, light_arr, mat_arr) -> Trial:
+    # each screened program runs once: compiled for a single call (less compile time)
+    de = np.asarray(Evaluator(c.rep, light_arr, mat_arr).delta_e_once(), dtype=np.float64)
+    return Trial(
+        c.label,
+        c.method,
+        c.size,
+        c.rep,
+        {},
+        None,
+        de,
+        c.stored_total,
+        c.lights,
+        in_sample=c.method in ("LIN",),
+    )
 
 
 def _tuned(n: int, light_arr, mat_arr, lights: str, statistic: str, steps: int, starts: int):
@@ -150,7 +180,7 @@ def _tuned(n: int, light_arr, mat_arr, lights: str, statistic: str, steps: int, 
     res = tune(obj, "optimistix-bfgs", starts=starts, max_steps=steps, record_path=False)
     filt = {"kind": "mitchell", **{k: float(v) for k, v in res.params.items()}}
     _, params = resolve_filter(filt, n)
-    de = np.asarray(ev.delta_e(params), dtype=np.float64)
+    de = np.asarray(ev.delta_e_once(params), dtype=np.float64)
     note = "a tuned parameter ended on its bound" if res.on_bound else ""
     return Trial(
         f"PS{n}+mitchell(tuned)",
@@ -168,11 +198,47 @@ def _tuned(n: int, light_arr, mat_arr, lights: str, statistic: str, steps: int, 
     )
 
 
-def _stored(trial: Trial, light_arr, mat_arr) -> tuple[dict, dict]:
+def _walk(cands, budget, statistic, run) -> tuple[list, Any, Any, list]:
+    """Evaluate ``cands`` from the smallest storage up (untuned first at equal storage) and
+    stop at the first that meets the budget; plain candidates go on until the cheapest
+    plain one meeting it is known (the storage saved is measured against it). Returns
+    (evaluated trials, first fit, first plain fit, candidates not evaluated)."""
+    order = sorted(cands, key=lambda c: (c.stored_total, c.tuned))
+    trials, passed = [], []
+    best = best_plain = None
+    for c in order:
+        needed = best is None or (best_plain is None and c.method in PLAIN and not c.tuned)
+        if not needed:
+            passed.append(c)
+            continue
+        t = run(c)
+        trials.append(t)
+        if t.stats[statistic] <= budget:
+            if best is None:
+                best = t
+            if best_plain is None and t.method in PLAIN and not t.tuned:
+                best_plain = t
+    return trials, best, best_plain, passed
+
+
+def _stored(trial: Trial, light_arr, mat_arr) -> tuple[tuple, tuple]:
     """(lights, materials) stored values and their 5 nm reconstructions."""
     rep = trial.rep
-    state = rep.bind(trial.params or None, rep.prepare(light_arr, mat_arr))
     p = trial.params or None
+    dense = trial.lights == "dense"
+
+    def encode(params, lights, mats):
+        state = rep.bind(params, rep.prepare(lights, mats))
+        mat_c = rep.encode_reflectances(mats, params, state)
+        m_rec = rep.reconstruct(mat_c, state)
+        if dense:
+            return mat_c, m_rec, None, None
+        light_c = rep.encode_illuminants(lights, params, state)
+        rec = getattr(rep, "reconstruct_light", rep.reconstruct)
+        return mat_c, m_rec, light_c, rec(light_c, state)
+
+    # one compiled program instead of one per eager operation
+    mat_c, m_rec, light_c, l_rec = jax.jit(encode)(p, jnp.asarray(light_arr), jnp.asarray(mat_arr))
 
     def rows(coeffs, recon):
         # one array per spectrum is what the method stores; a spiked method's pytree
@@ -182,15 +248,12 @@ def _stored(trial: Trial, light_arr, mat_arr) -> tuple[dict, dict]:
             return np.asarray(leaves[0], dtype=np.float64)
         return recon
 
-    mat_c = rep.encode_reflectances(mat_arr, p, state)
-    m_rec = np.asarray(rep.reconstruct(mat_c, state), dtype=np.float64)
+    m_rec = np.asarray(m_rec, dtype=np.float64)
     mats = (rows(mat_c, m_rec), m_rec)
-    if trial.lights == "dense":
+    if dense:
         lig = (np.asarray(light_arr, dtype=np.float64),) * 2
     else:
-        light_c = rep.encode_illuminants(light_arr, p, state)
-        rec = getattr(rep, "reconstruct_light", rep.reconstruct)
-        l_rec = np.asarray(rec(light_c, state), dtype=np.float64)
+        l_rec = np.asarray(l_rec, dtype=np.float64)
         lig = (rows(light_c, l_rec), l_rec)
     return lig, mats
 
@@ -257,24 +320,28 @@ def plan(
         sc = scene_with(sc, illuminants, reflectances)
     light_arr, mat_arr = sc.light_array(), sc.material_array()
     skipped: list[tuple[str, str]] = []
-    trials = _screen(light_arr, mat_arr, lights, screen, skipped)
-    fits = sorted((t for t in trials if t.stats[statistic] <= budget), key=lambda t: t.stored_total)
-    best_screen = fits[0] if fits else None
-    plain = [t for t in fits if t.method in PLAIN]
-    best_plain = plain[0] if plain else None
-    ceiling = best_screen.stored_total if best_screen is not None else np.inf
-    tuned: list[Trial] = []
-    for n in sorted(tune_sizes):
-        rep = representation("PS", n, lights=lights)
-        if _storage(rep, lights, light_arr, mat_arr) >= ceiling:
-            break
-        t = _tuned(n, light_arr, mat_arr, lights, statistic, steps, starts)
-        tuned.append(t)
-        if t.stats[statistic] <= budget:
-            break
-    met = [t for t in [*trials, *tuned] if t.stats[statistic] <= budget]
-    chosen = min(met, key=lambda t: (t.stored_total, not t.tuned)) if met else None
-    return _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped)
+    cands = _candidates(light_arr, mat_arr, lights, screen, sorted(tune_sizes), skipped)
+
+    def run(c: Candidate) -> Trial:
+        if c.tuned:
+            return _tuned(c.size, light_arr, mat_arr, lights, statistic, steps, starts)
+        return _evaluate(c, light_arr, mat_arr)
+
+    trials, chosen, best_plain, passed = _walk(cands, budget, statistic, run)
+    tuned = [t for t in trials if t.tuned]
+    trials = [t for t in trials if not t.tuned]
+    not_evaluated = (
+        {
+            "reason": f"store at least the {chosen.stored_total:.0f} values of {chosen.label}, "
+            "which meets the budget",
+            "candidates": [c.label for c in passed],
+        }
+        if chosen is not None and passed
+        else None
+    )
+    return _plan_dict(
+        sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped, not_evaluated
+    )
 
 
 def _stored_form(t: Trial) -> str:
@@ -314,7 +381,9 @@ def _trial_row(t: Trial) -> dict:
     }
 
 
-def _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped) -> dict:
+def _plan_dict(
+    sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped, not_evaluated
+) -> dict:
     light_arr, mat_arr = sc.light_array(), sc.material_array()
     out: dict[str, Any] = {
         "scene": sc.path,
@@ -323,6 +392,7 @@ def _plan_dict(sc, budget, statistic, lights, chosen, best_plain, trials, tuned,
         "unused": list(sc.unused),
         "candidates": [_trial_row(t) for t in [*trials, *tuned]],
         "skipped": [{"candidate": a, "reason": b} for a, b in skipped],
+        "not_evaluated": not_evaluated,
         "grid_nm": [float(x) for x in dense_wavelengths()],
     }
     if chosen is None:

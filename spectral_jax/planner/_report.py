@@ -102,6 +102,9 @@ def plan_report(p: dict) -> str:
         )
     for s in p["skipped"]:
         lines.append(f"- skipped {s['candidate']}: {s['reason']}")
+    ne = p.get("not_evaluated")
+    if ne:
+        lines.append(f"- not evaluated ({ne['reason']}): {', '.join(ne['candidates'])}")
     lines += ["", "## Unused", ""]
     lines += [f"- {u['element']}: {u['reason']}" for u in p["unused"]] or ["(none)"]
     return "\n".join(lines) + "\n"
