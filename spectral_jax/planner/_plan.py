@@ -17,6 +17,7 @@ basis. Tuned and fitted candidates are scored on the spectra they were fitted to
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -28,11 +29,13 @@ import numpy as np
 from ..datasets import wavelengths as dense_wavelengths
 from ..evaluation import (
     Evaluator,
+    delta_e_from,
     resolve_filter,
     resolve_illuminants,
     resolve_reflectances,
     summary_statistics,
 )
+from ..filters import collect_filter_violations
 from ..representations import representation
 from ..solvers import Objective, tune
 from ._scene import Scene, SceneSpectrum, read_scene
@@ -173,6 +176,27 @@ def _evaluate(c: Candidate, light_arr, mat_arr) -> Trial:
     )
 
 
+def _flag(flags) -> Any:
+    return jnp.any(jnp.stack([jnp.asarray(f) for f in flags])) if flags else jnp.asarray(False)
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1))
+def _flagged_delta_e(rep, white: str, params, arrays):
+    """ΔE00 and whether the filter is undefined at ``params``. The domain check is traced
+    into a flag, not a runtime error: a program holding a runtime check is never written
+    to the persistent compilation cache, so a rerun would compile it again."""
+    with collect_filter_violations() as flags:
+        d = delta_e_from(rep, white, params, arrays)
+    return d, _flag(flags)
+
+
+def _tuned_delta_e(ev, params: dict, label: str) -> np.ndarray:
+    d, bad = _flagged_delta_e(ev.rep, ev.white, params, ev.arrays)
+    if bool(bad):
+        raise ValueError(f"{label}: the tuned filter is undefined at {params}")
+    return np.asarray(d, dtype=np.float64)
+
+
 def _tuned(n: int, light_arr, mat_arr, lights: str, statistic: str, steps: int, starts: int):
     rep = representation("PS", n, filter="mitchell", product="interpolants", lights=lights)
     ev = Evaluator(rep, light_arr, mat_arr)
@@ -180,7 +204,7 @@ def _tuned(n: int, light_arr, mat_arr, lights: str, statistic: str, steps: int, 
     res = tune(obj, "optimistix-bfgs", starts=starts, max_steps=steps, record_path=False)
     filt = {"kind": "mitchell", **{k: float(v) for k, v in res.params.items()}}
     _, params = resolve_filter(filt, n)
-    de = np.asarray(ev.delta_e_once(params), dtype=np.float64)
+    de = _tuned_delta_e(ev, params, f"PS{n}")
     note = "a tuned parameter ended on its bound" if res.on_bound else ""
     return Trial(
         f"PS{n}+mitchell(tuned)",
