@@ -22,6 +22,8 @@ _NAMES = {
     "PLAN_STATISTICS": "_plan",
     "SCREEN": "_plan",
     "TUNE_SIZES": "_plan",
+    "VARIANTS": "_plan",
+    "VARIANT_FACTOR": "_plan",
     "plan": "_plan",
     "scene_with": "_plan",
     "plan_report": "_report",

@@ -30,7 +30,6 @@ from ..datasets import wavelengths as dense_wavelengths
 from ..evaluation import (
     Evaluator,
     delta_e_from,
-    resolve_filter,
     resolve_illuminants,
     resolve_reflectances,
     summary_statistics,
@@ -54,6 +53,26 @@ SCREEN: tuple[tuple[str, tuple[int, ...]], ...] = (
 )
 #: Sizes of PS-N tried with a tuned filter, smallest first.
 TUNE_SIZES = (4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 32)
+#: Tuned PS-N variants: name → (filter kind, weights, learned wavelengths). The first is
+#: tuned at every size the walk reaches; the others only at a size where it came within
+#: their :data:`VARIANT_FACTOR` × the budget (a screening rule, not a bound: a variant at
+#: a size where the first is far off is not tuned; learned wavelengths gain most, so their
+#: factor is the widest).
+VARIANTS: dict[str, tuple[str, str, bool]] = {
+    "mitchell": ("mitchell", "sampled", False),
+    "mitchell+wavelengths": ("mitchell", "sampled", True),
+    "lanczos": ("lanczos", "sampled", False),
+    "mitchell/integrated": ("mitchell", "integrated", False),
+}
+VARIANT_FACTOR: dict[str, float] = {
+    "mitchell+wavelengths": 3.0,
+    "lanczos": 1.5,
+    "mitchell/integrated": 1.5,
+}
+#: Box of learned wavelengths' logits (0: the uniform grid).
+WAVELENGTH_LOGITS = (-4.0, 4.0)
+#: Free parameters of each tuned kind.
+FREE_OF = {"mitchell": ("radius", "b", "c"), "lanczos": ("radius", "tau")}
 #: Methods that keep the lights dense whatever is asked.
 DENSE_ONLY = ("MESE", "SIGMOID")
 #: The objective's tail for each statistic (mean: none).
@@ -138,9 +157,10 @@ class Candidate:
     lights: str
     stored_total: float
     tuned: bool
+    variant: str | None = None
 
 
-def _candidates(light_arr, mat_arr, lights: str, screen, tune_sizes, skipped: list):
+def _candidates(light_arr, mat_arr, lights: str, screen, tune_sizes, variants, skipped: list):
     out = []
     n_spectra = light_arr.shape[0] + mat_arr.shape[0]
     for method, sizes in screen:
@@ -153,9 +173,14 @@ def _candidates(light_arr, mat_arr, lights: str, screen, tune_sizes, skipped: li
             total = _storage(rep, opts["lights"], light_arr, mat_arr)
             out.append(Candidate(rep.label, method, n, rep, opts["lights"], total, False))
     for n in tune_sizes:
-        rep = representation("PS", n, filter="mitchell", product="interpolants", lights=lights)
-        total = _storage(rep, lights, light_arr, mat_arr)
-        out.append(Candidate(f"PS{n}+mitchell(tuned)", "PS", n, rep, lights, total, True))
+        for name in variants:
+            kind, weights, learned = VARIANTS[name]
+            rep = representation(
+                "PS", n, filter=kind, weights=weights, product="interpolants", lights=lights
+            )
+            # learned wavelengths travel with the scene: N positions
+            total = _storage(rep, lights, light_arr, mat_arr) + (n if learned else 0)
+            out.append(Candidate(f"PS{n}+{name}(tuned)", "PS", n, rep, lights, total, True, name))
     return out
 
 
@@ -197,46 +222,74 @@ def _tuned_delta_e(ev, params: dict, label: str) -> np.ndarray:
     return np.asarray(d, dtype=np.float64)
 
 
-def _tuned(n: int, light_arr, mat_arr, lights: str, statistic: str, steps: int, starts: int):
-    rep = representation("PS", n, filter="mitchell", product="interpolants", lights=lights)
-    ev = Evaluator(rep, light_arr, mat_arr)
-    obj = Objective(ev, ("radius", "b", "c"), tail=TAILS[statistic])
-    res = tune(obj, "optimistix-bfgs", starts=starts, max_steps=steps, record_path=False)
-    filt = {"kind": "mitchell", **{k: float(v) for k, v in res.params.items()}}
-    _, params = resolve_filter(filt, n)
-    de = _tuned_delta_e(ev, params, f"PS{n}")
+def _tuned(c: Candidate, light_arr, mat_arr, statistic: str, steps: int, starts: int) -> Trial:
+    kind, weights, learned = VARIANTS[c.variant]
+    ev = Evaluator(c.rep, light_arr, mat_arr)
+    free = (*FREE_OF[kind], *(("wavelengths",) if learned else ()))
+    bounds = {"wavelengths": WAVELENGTH_LOGITS} if learned else None
+    obj = Objective(ev, free, bounds=bounds, tail=TAILS[statistic])
+    # scipy's L-BFGS-B runs on the objective's shared value-and-gradient program: no
+    # solver loop of its own to compile
+    res = tune(obj, "scipy-lbfgsb", starts=starts, max_steps=steps, record_path=False)
+    params = obj.evaluator_params(res.theta)
+    spec = dict(res.evaluated)
+    spec.pop("wavelengths", None)
+    filt = {"kind": kind, **spec}
+    de = _tuned_delta_e(ev, params, c.label)
     note = "a tuned parameter ended on its bound" if res.on_bound else ""
     return Trial(
-        f"PS{n}+mitchell(tuned)",
+        c.label,
         "PS",
-        n,
-        rep,
+        c.size,
+        c.rep,
         params,
         filt,
         de,
-        _storage(rep, lights, light_arr, mat_arr),
-        lights,
+        c.stored_total,
+        c.lights,
         in_sample=True,
         tuned=True,
         note=note,
     )
 
 
-def _walk(cands, budget, statistic, run) -> tuple[list, Any, Any, list]:
+def _walk(cands, budget, statistic, run, skipped: list, first: str) -> tuple[list, Any, Any, list]:
     """Evaluate ``cands`` from the smallest storage up (untuned first at equal storage) and
     stop at the first that meets the budget; plain candidates go on until the cheapest
-    plain one meeting it is known (the storage saved is measured against it). Returns
-    (evaluated trials, first fit, first plain fit, candidates not evaluated)."""
-    order = sorted(cands, key=lambda c: (c.stored_total, c.tuned))
+    plain one meeting it is known (the storage saved is measured against it). A tuned
+    variant other than the first runs only where the first, at its size, came within
+    its :data:`VARIANT_FACTOR` × the budget. Returns (evaluated trials, first fit, first plain
+    fit, candidates not evaluated); ``skipped`` gets the variants screened out."""
+    order = sorted(
+        cands,
+        key=lambda c: (c.stored_total, c.tuned, c.variant != first),
+    )
     trials, passed = [], []
+    lead: dict[int, Trial] = {}
     best = best_plain = None
     for c in order:
         needed = best is None or (best_plain is None and c.method in PLAIN and not c.tuned)
         if not needed:
             passed.append(c)
             continue
+        if c.tuned and c.variant != first:
+            ref = lead.get(c.size)
+            value = None if ref is None else ref.stats[statistic]
+            factor = VARIANT_FACTOR.get(c.variant, 1.0)
+            if value is None or value > factor * budget:
+                why = "was not tuned" if value is None else f"scored {value:.3f} >"
+                skipped.append(
+                    (
+                        c.label,
+                        f"PS{c.size}+{first}(tuned) {why} {factor:g} × the budget "
+                        "(screening rule, not a bound)",
+                    )
+                )
+                continue
         t = run(c)
         trials.append(t)
+        if c.tuned and c.variant == first:
+            lead[c.size] = t
         if t.stats[statistic] <= budget:
             if best is None:
                 best = t
@@ -324,6 +377,7 @@ def plan(
     lights: str = "sampled",
     screen: Sequence[tuple[str, Sequence[int]]] = SCREEN,
     tune_sizes: Sequence[int] = TUNE_SIZES,
+    variants: Sequence[str] = tuple(VARIANTS),
     steps: int = 60,
     starts: int = 4,
     illuminants=None,
@@ -344,14 +398,19 @@ def plan(
         sc = scene_with(sc, illuminants, reflectances)
     light_arr, mat_arr = sc.light_array(), sc.material_array()
     skipped: list[tuple[str, str]] = []
-    cands = _candidates(light_arr, mat_arr, lights, screen, sorted(tune_sizes), skipped)
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown or not variants:
+        raise ValueError(f"variants {unknown or variants!r}; valid: {', '.join(VARIANTS)}")
+    cands = _candidates(
+        light_arr, mat_arr, lights, screen, sorted(tune_sizes), tuple(variants), skipped
+    )
 
     def run(c: Candidate) -> Trial:
         if c.tuned:
-            return _tuned(c.size, light_arr, mat_arr, lights, statistic, steps, starts)
+            return _tuned(c, light_arr, mat_arr, statistic, steps, starts)
         return _evaluate(c, light_arr, mat_arr)
 
-    trials, chosen, best_plain, passed = _walk(cands, budget, statistic, run)
+    trials, chosen, best_plain, passed = _walk(cands, budget, statistic, run, skipped, variants[0])
     tuned = [t for t in trials if t.tuned]
     trials = [t for t in trials if not t.tuned]
     not_evaluated = (
@@ -462,7 +521,10 @@ def _plan_dict(
                 negative.append({"role": role, "name": s.name, "min": float(row.min())})
 
     def parts(t):
-        return _parts(t.rep, t.lights, light_arr, mat_arr)
+        out = _parts(t.rep, t.lights, light_arr, mat_arr)
+        if t.tuned and "wavelengths" in (t.params or {}):
+            out["wavelengths"] = float(t.size)  # learned: stored once for the scene
+        return out
 
     out.update(
         method=chosen.method,
