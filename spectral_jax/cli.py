@@ -84,6 +84,11 @@ def _parser() -> argparse.ArgumentParser:
         help="confirm in Mitsuba 3 (render extra): rendered vs predicted ΔE00 per pair",
     )
     pl.add_argument(
+        "--holdout",
+        action="store_true",
+        help="also fit the chosen candidate on half the materials and score it on the rest",
+    )
+    pl.add_argument(
         "--allow-negative",
         action="store_true",
         help="--write-scene even where the plan stores negative emission",
@@ -330,6 +335,7 @@ def _plan(args: argparse.Namespace) -> int:
             args.lights,
             illuminants=ill,
             reflectances=args.reflectances,
+            holdout=args.holdout,
         )
         if args.render and result["method"] is not None:
             from .planner import render_check
@@ -358,6 +364,13 @@ def _plan(args: argparse.Namespace) -> int:
         )
         + f" → {paths[0]}"
     )
+    h = result.get("holdout")
+    if h and h["offered"]:
+        print(
+            f"held out ({len(h['scored_on'])} materials not fitted): mean "
+            f"{h['held_out']['mean']:.3f}, q97.5 {h['held_out']['q97_5']:.3f}, max "
+            f"{h['held_out']['max']:.3f}"
+        )
     if "render" in result:
         r = result["render"]
         print(

@@ -22,6 +22,7 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -35,7 +36,7 @@ from ..evaluation import (
     summary_statistics,
 )
 from ..filters import collect_filter_violations
-from ..representations import representation
+from ..representations import PointSampling, representation
 from ..solvers import Objective, tune
 from ._scene import Scene, SceneSpectrum, read_scene
 
@@ -335,6 +336,135 @@ def _stored(trial: Trial, light_arr, mat_arr) -> tuple[tuple, tuple]:
     return lig, mats
 
 
+def _exact_weights(spectra: np.ndarray, values: np.ndarray) -> np.ndarray | None:
+    """A (N, 81) matrix taking each dense spectrum (row of ``spectra``) to its row of
+    ``values`` exactly (least-norm), or None where the spectra are too many or dependent."""
+    w = values.T @ np.linalg.pinv(spectra.T)
+    if np.max(np.abs(w @ spectra.T - values.T)) > 1e-9 * max(1.0, np.max(np.abs(values))):
+        return None
+    return w
+
+
+def _stored_delta_e(chosen: Trial, light_arr, mat_arr, lights_st, mats_st) -> np.ndarray | None:
+    """ΔE00 of a PS plan whose renderer is handed ``lights_st``/``mats_st`` (N samples each,
+    at the plan's wavelengths) instead of the filter's own: the library's evaluator with a
+    separate free filter per side whose weights give exactly those samples (the reference
+    stays the scene's dense spectra). None where no such weights exist."""
+    n = chosen.size
+    w_l = None if chosen.lights == "dense" else _exact_weights(light_arr, lights_st)
+    w_m = _exact_weights(mat_arr, mats_st)
+    if w_m is None or (w_l is None and chosen.lights != "dense"):
+        return None
+    rep = dataclasses.replace(
+        PointSampling.with_filters(n, None if w_l is None else "free", "free"),
+        product="interpolants",
+        lights=chosen.lights,
+    )
+    params = {"reflectances": {"weights": w_m}}
+    if w_l is not None:
+        params["illuminants"] = {"weights": w_l}
+    wl = chosen.rep.sample_wavelengths(chosen.params or None)
+    params["wavelengths"] = np.asarray(wl, dtype=np.float64)
+    ev = Evaluator(rep, light_arr, mat_arr)
+    return np.asarray(ev.delta_e_once(params), dtype=np.float64)
+
+
+def constrained_variant(chosen: Trial, sc: Scene, light_arr, mat_arr, lig, mats) -> dict | None:
+    """The plan's stored values made renderable everywhere: emission ≥ 0, reflectances in
+    [0, 1] (clipped), with the ΔE00 this costs (evaluated, not estimated). None when the
+    plan needs no change; ``{"offered": False, ...}`` where it cannot be evaluated."""
+    l_st, m_st = lig[0], mats[0]
+    light_ok = chosen.lights == "dense" or l_st.min() >= 0
+    if light_ok and m_st.min() >= 0 and m_st.max() <= 1:
+        return None
+    if chosen.method != "PS":
+        return {
+            "offered": False,
+            "reason": f"{chosen.method} stores coefficients or a reconstruction, not samples",
+        }
+    cl = l_st if chosen.lights == "dense" else np.maximum(l_st, 0.0)
+    cm = np.clip(m_st, 0.0, 1.0)
+    de = _stored_delta_e(chosen, light_arr, mat_arr, cl, cm)
+    if de is None:
+        return {"offered": False, "reason": "more spectra than 81 or dependent ones"}
+    st, base = summary_statistics(de), chosen.stats
+    return {
+        "offered": True,
+        "rule": "emission clipped at 0, reflectances clipped to [0, 1]",
+        "predicted": {
+            "mean": st["mean"],
+            "q97_5": st["q97_5"],
+            "max": st["max"],
+            "pairs": _pairs(sc, de),
+        },
+        "cost": {k: st[k] - base[k] for k in ("mean", "q97_5", "max")},
+        "stored": {
+            "lights": {
+                s.name: [float(x) for x in row] for s, row in zip(sc.lights, cl, strict=True)
+            }
+            if chosen.lights != "dense"
+            else None,
+            "materials": {
+                s.name: [float(x) for x in row] for s, row in zip(sc.materials, cm, strict=True)
+            },
+        },
+    }
+
+
+def holdout_check(
+    chosen: Trial, sc: Scene, light_arr, mat_arr, statistic: str, steps: int, starts: int
+) -> dict:
+    """What a new material may expect: the chosen candidate fitted (tuned, or its basis
+    fitted) on every other material and scored on the rest, against its in-sample score
+    on those same materials."""
+    k = mat_arr.shape[0]
+    fit_i, score_i = np.arange(0, k, 2), np.arange(1, k, 2)
+    out: dict[str, Any] = {
+        "split": "materials alternately: even positions fitted, odd positions scored",
+        "fitted_on": [sc.materials[i].name for i in fit_i],
+        "scored_on": [sc.materials[i].name for i in score_i],
+    }
+    if k < 2:
+        return {**out, "offered": False, "reason": "the scene has one material"}
+    if not chosen.in_sample:
+        return {**out, "offered": False, "reason": f"{chosen.label} is not fitted to the scene"}
+    fit_m, score_m = mat_arr[fit_i], mat_arr[score_i]
+    if chosen.tuned:
+        c = Candidate(
+            chosen.label,
+            "PS",
+            chosen.size,
+            chosen.rep,
+            chosen.lights,
+            chosen.stored_total,
+            True,
+            _variant_of(chosen.label),
+        )
+        half = _tuned(c, light_arr, fit_m, statistic, steps, starts)
+        de = _tuned_delta_e(Evaluator(chosen.rep, light_arr, score_m), half.params, c.label)
+        out["filter"] = half.filter
+        if "wavelengths" in half.params:
+            out["wavelengths"] = [float(x) for x in np.asarray(half.params["wavelengths"])]
+    else:  # a fitted basis (LIN): fitted on the lights and the fitted materials
+        ev = Evaluator(chosen.rep, light_arr, score_m)
+        state = chosen.rep.prepare(jnp.asarray(light_arr), jnp.asarray(fit_m))
+        ev = eqx.tree_at(lambda e: e.arrays.state, ev, state)
+        de = np.asarray(ev.delta_e(), dtype=np.float64)
+    held = summary_statistics(de)
+    ins = summary_statistics(chosen.delta_e[:, score_i])
+    return {
+        **out,
+        "offered": True,
+        "held_out": {k2: held[k2] for k2 in ("mean", "q97_5", "max")},
+        "in_sample_same_materials": {k2: ins[k2] for k2 in ("mean", "q97_5", "max")},
+        "meets_budget_held_out": None,
+    }
+
+
+def _variant_of(label: str) -> str:
+    return label.split("+", 1)[1].removesuffix("(tuned)")
+
+
 def scene_with(scene: Scene | None, illuminants=None, reflectances=None) -> Scene:
     """``scene`` plus lights ``illuminants`` (names or an array, as ``choose`` takes them)
     and materials ``reflectances`` (a set name, a CSV path or an array); either alone makes
@@ -382,11 +512,14 @@ def plan(
     starts: int = 4,
     illuminants=None,
     reflectances=None,
+    holdout: bool = False,
 ) -> dict:
     """The plan (SPEC §6 ``plan.json``) for ``scene`` (a Mitsuba 3 XML path, a read
     :class:`Scene` or None) under ``statistic`` of ΔE00 ≤ ``budget``; see the module
     docstring. ``illuminants``/``reflectances`` add lights and materials (:func:`scene_with`).
-    Raises ValueError for a bad scene or argument (one line naming it)."""
+    ``holdout``: also fit the chosen candidate on half the materials and score it on the
+    other half (:func:`holdout_check`). Raises ValueError for a bad scene or argument (one
+    line naming it)."""
     if statistic not in PLAN_STATISTICS:
         raise ValueError(f"statistic {statistic!r}; valid: {', '.join(PLAN_STATISTICS)}")
     if isinstance(budget, bool) or not isinstance(budget, int | float) or not budget > 0:
@@ -422,9 +555,15 @@ def plan(
         if chosen is not None and passed
         else None
     )
-    return _plan_dict(
+    out = _plan_dict(
         sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped, not_evaluated
     )
+    if holdout and chosen is not None:
+        h = holdout_check(chosen, sc, light_arr, mat_arr, statistic, steps, starts)
+        if h["offered"]:
+            h["meets_budget_held_out"] = bool(h["held_out"][statistic] <= budget)
+        out["holdout"] = h
+    return out
 
 
 def _stored_form(t: Trial) -> str:
@@ -491,6 +630,7 @@ def _plan_dict(
             predicted=None,
             in_sample=None,
             negative_samples=None,
+            constrained=None,
             storage=None,
         )
         return out
@@ -520,6 +660,10 @@ def _plan_dict(
             if row.min() < 0:
                 negative.append({"role": role, "name": s.name, "min": float(row.min())})
 
+    constrained = constrained_variant(
+        chosen, sc, light_arr, mat_arr, (given[0], None), (given[1], None)
+    )
+
     def parts(t):
         out = _parts(t.rep, t.lights, light_arr, mat_arr)
         if t.tuned and "wavelengths" in (t.params or {}):
@@ -545,6 +689,7 @@ def _plan_dict(
         },
         in_sample=chosen.in_sample,
         negative_samples=negative,
+        constrained=constrained,
         storage={
             "chosen": chosen.stored_total,
             "chosen_parts": parts(chosen),

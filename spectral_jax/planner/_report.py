@@ -71,6 +71,33 @@ def plan_report(p: dict) -> str:
             lines += [
                 f"- {n['role']} {n['name']}: min {n['min']:.4f}" for n in p["negative_samples"]
             ]
+        c = p.get("constrained")
+        if c and c["offered"]:
+            cp_, cc = c["predicted"], c["cost"]
+            lines += [
+                "",
+                f"Constrained variant ({c['rule']}; `constrained.stored` in plan.json): "
+                f"predicted mean {cp_['mean']:.3f}, q97.5 {cp_['q97_5']:.3f}, max "
+                f"{cp_['max']:.3f} — a cost of {cc['mean']:+.3f} mean, {cc['q97_5']:+.3f} "
+                f"q97.5, {cc['max']:+.3f} max ΔE00.",
+            ]
+        elif c:
+            lines += ["", f"No constrained variant: {c['reason']}."]
+        h = p.get("holdout")
+        if h and h["offered"]:
+            ho, hi = h["held_out"], h["in_sample_same_materials"]
+            lines += [
+                "",
+                f"Held out ({h['split']}; {len(h['fitted_on'])} fitted, {len(h['scored_on'])} "
+                f"scored): mean {ho['mean']:.3f}, q97.5 {ho['q97_5']:.3f}, max {ho['max']:.3f} "
+                f"on materials it was not fitted to, against {hi['mean']:.3f} / "
+                f"{hi['q97_5']:.3f} / {hi['max']:.3f} in-sample on the same ones: what a new "
+                "material in the scene may expect ("
+                + ("within" if h["meets_budget_held_out"] else "outside")
+                + " the budget).",
+            ]
+        elif h:
+            lines += ["", f"No holdout: {h['reason']}."]
         rendered = {}
         if "render" in p:
             r = p["render"]
