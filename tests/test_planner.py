@@ -372,7 +372,24 @@ def test_write_scene_stores_the_plan(scene, tmp_path):
 
     sampled = _small_plan(scene, "sampled")
     assert any(n["role"] == "light" for n in sampled["negative_samples"])  # tuned FL11
-    with pytest.raises(ValueError, match="negative emission for light 'sky'"):
+    # the constrained variant stores no negative emission and no reflectance above 1, and
+    # its predicted ΔE00 is the renderer's integral of exactly those values (numpy/colour)
+    c = sampled["constrained"]
+    assert c["offered"] and c["rule"].startswith("emission clipped at 0")
+    assert min(min(v) for v in c["stored"]["lights"].values()) >= 0
+    assert all(0 <= x <= 1 for v in c["stored"]["materials"].values() for x in v)
+    clipped = {
+        **sampled,
+        "stored": {
+            role: {n: {"stored": v} for n, v in c["stored"][role].items()}
+            for role in ("lights", "materials")
+        },
+    }
+    pairs = np.asarray([d for *_, d in c["predicted"]["pairs"]])
+    np.testing.assert_allclose(_predicted_from_stored(clipped, scene), pairs, rtol=0, atol=1e-9)
+    base = np.asarray([d for *_, d in sampled["predicted"]["pairs"]])
+    assert c["cost"]["mean"] == pytest.approx(pairs.mean() - base.mean(), abs=1e-12)
+    with pytest.raises(ValueError, match="negative emission for light "):
         write_scene(scene, sampled, tmp_path / "neg.xml")
     assert not (tmp_path / "neg.xml").exists()
     p = _small_plan(scene, "dense")  # lights kept tabulated: they are written unchanged
@@ -424,3 +441,36 @@ def test_cli_plan_writes_plan_report_and_scene(scene_path, tmp_path, capsys):
         return [u["reason"] for u in sc.unused]
 
     assert reasons(read_scene(tmp_path / "planned.xml")) == reasons(read_scene(scene_path))
+
+
+@pytest.mark.slow
+def test_holdout_scores_materials_it_was_not_fitted_to(scene):
+    p = plan(
+        scene,
+        50.0,
+        "mean",
+        "dense",
+        screen=(),
+        tune_sizes=(4,),
+        steps=20,
+        starts=2,
+        variants=("mitchell",),
+        holdout=True,
+    )
+    h = p["holdout"]
+    names = [m.name for m in scene.materials]
+    assert h["offered"] and sorted(h["fitted_on"] + h["scored_on"]) == sorted(names)
+    assert not set(h["fitted_on"]) & set(h["scored_on"])
+    # the filter tuned on the fitted half, evaluated by the library on the other half
+    scored = np.stack([m.values for m in scene.materials if m.name in h["scored_on"]])
+    de = sj.evaluate(
+        "PS",
+        4,
+        scene.light_array(),
+        scored,
+        filter=h["filter"],
+        product="interpolants",
+        lights="dense",
+    )
+    assert h["held_out"]["mean"] == pytest.approx(float(np.mean(de)), abs=1e-9)
+    assert h["meets_budget_held_out"] == (h["held_out"]["mean"] <= 50.0)
