@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= runs/quickstart
 
-.PHONY: demo test test-slow lint format bench clean data-snapshot
+.PHONY: demo demo-plan test test-slow lint format bench clean data-snapshot
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +16,14 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/spectral-jax run configs/quickstart.yaml --out $(OUT)
 	@echo "Report: $(OUT)/report.md"
+
+# plan the example scenes' representations (data/scenes/, README "spectral-jax plan")
+PLAN_OUT ?= runs/plan
+demo-plan: $(STAMP)
+	$(BIN)/spectral-jax plan data/scenes/colorchecker_fl11_led.xml --budget 1.0 --holdout \
+		--out $(PLAN_OUT)/colorchecker --write-scene $(PLAN_OUT)/colorchecker/planned.xml --constrained
+	$(BIN)/spectral-jax plan data/scenes/rgb_and_bitmap.xml --budget 1.0 --out $(PLAN_OUT)/rgb_and_bitmap
+	@echo "Reports: $(PLAN_OUT)/colorchecker/report.md $(PLAN_OUT)/rgb_and_bitmap/report.md"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10

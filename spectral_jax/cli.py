@@ -84,6 +84,12 @@ def _parser() -> argparse.ArgumentParser:
         help="confirm in Mitsuba 3 (render extra): rendered vs predicted ΔE00 per pair",
     )
     pl.add_argument(
+        "--constrained",
+        action="store_true",
+        help="--write-scene the plan's constrained variant (emission >= 0, reflectances in "
+        "[0, 1]; its ΔE00 cost is in the report)",
+    )
+    pl.add_argument(
         "--holdout",
         action="store_true",
         help="also fit the chosen candidate on half the materials and score it on the rest",
@@ -347,7 +353,12 @@ def _plan(args: argparse.Namespace) -> int:
     if args.write_scene and result["method"] is not None:
         try:  # the plan is written: a scene it cannot give is said, not an error
             full = scene_with(scene, ill, args.reflectances)
-            write_scene(full, result, args.write_scene, args.allow_negative)
+            given = result
+            if args.constrained:
+                from .planner import constrained_plan
+
+                given = constrained_plan(result)
+            write_scene(full, given, args.write_scene, args.allow_negative)
         except (ValueError, OSError) as e:
             print(f"spectral-jax: scene not written: {e}", file=sys.stderr)
     if result["method"] is None:

@@ -340,6 +340,10 @@ def test_example_scene_is_the_colorchecker_under_fl11_and_led_b3():
     _, ohta = sj.datasets.reflectances("ohta24")
     np.testing.assert_allclose(sc.material_array(), ohta, rtol=5e-6, atol=1e-9)
     assert len({s.name for s in sc.materials}) == 24 and sc.unused == ()
+    # the must-show scene: one RGB material (its sigmoid) and one bitmap, listed as unused
+    rb = read_scene(EXAMPLE.parent / "rgb_and_bitmap.xml")
+    assert [(m.name, m.source) for m in rb.materials] == [("mat_rgb", "rgb")]
+    assert [u["reason"] for u in rb.unused] == ["bitmap texture: no single spectrum to model"]
 
 
 @pytest.mark.slow
@@ -392,6 +396,15 @@ def test_write_scene_stores_the_plan(scene, tmp_path):
     with pytest.raises(ValueError, match="negative emission for light "):
         write_scene(scene, sampled, tmp_path / "neg.xml")
     assert not (tmp_path / "neg.xml").exists()
+    # the constrained variant is written (no negative emission), exactly its values
+    from spectral_jax.planner import constrained_plan
+
+    done = write_scene(scene, constrained_plan(sampled), tmp_path / "clip" / "clipped.xml")
+    back = read_scene(done[0])
+    wl = np.asarray(sampled["wavelengths"])
+    for li in back.lights:
+        want = _lin(wl, np.asarray(c["stored"]["lights"][li.name]), GRID)
+        np.testing.assert_allclose(li.values, want, rtol=0, atol=1e-12)
     p = _small_plan(scene, "dense")  # lights kept tabulated: they are written unchanged
     written = write_scene(scene, p, tmp_path / "out" / "planned.xml")
     assert {w.name for w in written} == {"planned.xml", "planned.lights.xml"}

@@ -29,6 +29,9 @@ _NAMES = {
     "plan_report": "_report",
     "write_plan": "_report",
     "write_scene": "_write",
+    "constrained_plan": "_write",
+    "constrained_variant": "_plan",
+    "holdout_check": "_plan",
     "planned_pairs": "_write",
     "render_check": "_render",
 }

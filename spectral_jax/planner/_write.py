@@ -36,6 +36,26 @@ def planned_pairs(plan: dict, role: str, name: str) -> tuple[np.ndarray, np.ndar
     return np.asarray(plan["grid_nm"]), np.asarray(rec["reconstructed"])
 
 
+def constrained_plan(plan: dict) -> dict:
+    """``plan`` with its stored values replaced by its constrained variant's (emission ≥ 0,
+    reflectances in [0, 1]) and its predictions by the variant's, for :func:`write_scene`.
+    The plan itself where it needs no variant; ValueError where none can be offered."""
+    c = plan.get("constrained")
+    if c is None:
+        return plan
+    if not c["offered"]:
+        raise ValueError(f"no constrained variant: {c['reason']}")
+    stored = {}
+    for role in ("lights", "materials"):
+        values = c["stored"][role]
+        stored[role] = (
+            plan["stored"][role]
+            if values is None
+            else {name: {"stored": v} for name, v in values.items()}
+        )
+    return {**plan, "stored": stored, "predicted": c["predicted"], "negative_samples": []}
+
+
 def replacements(scene: Scene, plan: dict, allow_negative: bool = False) -> dict:
     """Element key → the ``(tag, attributes)`` that replace it (children dropped).
     ValueError if the plan stores negative emission, unless ``allow_negative``."""
