@@ -1,17 +1,22 @@
 """Plan a scene's spectral representation: screen, tune, and say what the renderer stores.
 
 An application of the library's public API (no numerics of its own): the scene's lights
-and materials (:func:`~._scene.read_scene`) are evaluated, in the renderer's semantics (PS
+and materials (:func:`~._scene.read_scene`) are evaluated in the renderer's semantics (PS
 ``product="interpolants"``: Mitsuba 3 and pbrt-v4 integrate the linear interpolants at
-traced wavelengths), first for cheap untuned candidates — PS-N plain, RS, RE, CS, LIN (a
-basis fitted to the scene, its basis counted in storage), MESE-n, SIGMOID-3 (the last two
-with dense lights, all they offer) — then PS-N with a Mitchell filter tuned for the scene
-(:class:`~spectral_jax.solvers.Objective` with the registry's default bounds), from the
-smallest N up, stopping at the first that meets the budget; only sizes storing fewer values
-than the cheapest screened candidate that meets it are tuned. Storage counts every stored
+traced wavelengths). Candidates are untuned — PS-N plain, RS, RE, CS, LIN (a basis fitted
+to the scene, its basis counted in storage), MESE-n, SIGMOID-3 (the last two with dense
+lights, all they offer) — and PS-N with a filter tuned for the scene
+(:class:`~spectral_jax.solvers.Objective` with the registry's default bounds;
+:data:`VARIANTS`). They are walked from the smallest storage up (untuned first at equal
+storage) and the walk stops at the first that meets the budget, so nothing storing more
+is evaluated or tuned; plain candidates go on until the cheapest plain one meeting the
+budget is known (the storage saved is measured against it). Storage counts every stored
 value of the scene: per light (81 when lights stay dense) and per material, plus LIN's
-basis. Tuned and fitted candidates are scored on the spectra they were fitted to
-(``in_sample``).
+basis and learned wavelengths. Tuned and fitted candidates are scored on the spectra they
+were fitted to (``in_sample``); :func:`holdout_check` scores them on materials they were
+not fitted to. What compiles is what a plan waits for: each screened program runs once
+(``Evaluator.delta_e_once``), and programs that hold a filter's domain check trace it into
+a flag so that they reach the persistent compilation cache.
 """
 
 from __future__ import annotations
