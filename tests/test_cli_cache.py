@@ -42,6 +42,18 @@ def test_cli_xla_flags_added_unless_set():
         "--xla_backend_optimization_level=0",
         "--xla_cpu_prefer_vector_width=512",
     ]
+    # `plan` adds its own (XLA's lowest optimisation level) the same way
+    from spectral_jax.cli import PLAN_XLA_FLAGS
+
+    env = {}
+    _add_xla_flags(env, PLAN_XLA_FLAGS)
+    assert env["XLA_FLAGS"].split() == [
+        "--xla_cpu_prefer_vector_width=512",
+        "--xla_backend_optimization_level=0",
+    ]
+    env = {"XLA_FLAGS": "--xla_backend_optimization_level=2"}
+    _add_xla_flags(env, PLAN_XLA_FLAGS)
+    assert "--xla_backend_optimization_level=0" not in env["XLA_FLAGS"]
 
 
 def _python(code: str, env: dict) -> subprocess.CompletedProcess:
