@@ -84,6 +84,17 @@ def _parser() -> argparse.ArgumentParser:
         help="confirm in Mitsuba 3 (render extra): rendered vs predicted ΔE00 per pair",
     )
     pl.add_argument(
+        "--constrained",
+        action="store_true",
+        help="--write-scene the plan's constrained variant (emission >= 0, reflectances in "
+        "[0, 1]; its ΔE00 cost is in the report)",
+    )
+    pl.add_argument(
+        "--holdout",
+        action="store_true",
+        help="also fit the chosen candidate on half the materials and score it on the rest",
+    )
+    pl.add_argument(
         "--allow-negative",
         action="store_true",
         help="--write-scene even where the plan stores negative emission",
@@ -173,12 +184,20 @@ def _add_x64_flag(p: argparse.ArgumentParser, recorded: str) -> None:
 CLI_XLA_FLAGS = {"xla_cpu_prefer_vector_width": "512"}
 
 
-def _add_xla_flags(environ=os.environ) -> None:
-    """Add :data:`CLI_XLA_FLAGS` to ``XLA_FLAGS`` (read when JAX starts its backend)."""
+def _add_xla_flags(environ=os.environ, more: dict | None = None) -> None:
+    """Add :data:`CLI_XLA_FLAGS` (and ``more``) to ``XLA_FLAGS`` (read when JAX starts
+    its backend)."""
     flags = environ.get("XLA_FLAGS", "")
-    extra = [f"--{k}={v}" for k, v in CLI_XLA_FLAGS.items() if f"--{k}=" not in flags]
+    wanted = {**CLI_XLA_FLAGS, **(more or {})}
+    extra = [f"--{k}={v}" for k, v in wanted.items() if f"--{k}=" not in flags]
     if extra:
         environ["XLA_FLAGS"] = " ".join([flags, *extra]).strip()
+
+
+#: XLA flags ``plan`` adds as well (unless ``XLA_FLAGS`` sets them): its programs run a
+#: few hundred times at most on one scene's spectra, so compiling them is what takes time,
+#: and XLA's lowest optimisation level compiles them in a fraction of it.
+PLAN_XLA_FLAGS = {"xla_backend_optimization_level": "0"}
 
 
 def _setup_jax(args: argparse.Namespace) -> None:
@@ -186,7 +205,7 @@ def _setup_jax(args: argparse.Namespace) -> None:
     float64 unless ``--no-x64`` (``bench`` always: it measures both) and turn the
     persistent compilation cache on unless ``--no-cache``. Adds :data:`CLI_XLA_FLAGS`
     first (no effect if this process's JAX backend already started)."""
-    _add_xla_flags()
+    _add_xla_flags(more=PLAN_XLA_FLAGS if getattr(args, "command", None) == "plan" else None)
     import jax
 
     from ._cache import disable_compilation_cache, enable_compilation_cache
@@ -339,6 +358,7 @@ def _plan(args: argparse.Namespace) -> int:
             args.lights,
             illuminants=ill,
             reflectances=args.reflectances,
+            holdout=args.holdout,
         )
         if args.render and result["method"] is not None:
             from .planner import render_check
@@ -350,7 +370,12 @@ def _plan(args: argparse.Namespace) -> int:
     if args.write_scene and result["method"] is not None:
         try:  # the plan is written: a scene it cannot give is said, not an error
             full = scene_with(scene, ill, args.reflectances)
-            write_scene(full, result, args.write_scene, args.allow_negative)
+            given = result
+            if args.constrained:
+                from .planner import constrained_plan
+
+                given = constrained_plan(result)
+            write_scene(full, given, args.write_scene, args.allow_negative)
         except (ValueError, OSError) as e:
             print(f"spectral-jax: scene not written: {e}", file=sys.stderr)
     if result["method"] is None:
@@ -367,6 +392,13 @@ def _plan(args: argparse.Namespace) -> int:
         )
         + f" → {paths[0]}"
     )
+    h = result.get("holdout")
+    if h and h["offered"]:
+        print(
+            f"held out ({len(h['scored_on'])} materials not fitted): mean "
+            f"{h['held_out']['mean']:.3f}, q97.5 {h['held_out']['q97_5']:.3f}, max "
+            f"{h['held_out']['max']:.3f}"
+        )
     if "render" in result:
         r = result["render"]
         print(
