@@ -32,7 +32,7 @@ SOLVERS = ("optimistix-bfgs", "jaxopt-lbfgsb", "grid")
 
 
 def run(kind: str, illuminants: list[str], refl, starts: int) -> list:
-    """All solvers on one objective; returns the TuneResults."""
+    """All solvers on one objective; returns (TuneResult, seconds of the whole tune) pairs."""
     _, s = resolve_illuminants(illuminants)
     objective = Objective(
         Evaluator(PointSampling(16, kind), s, refl), tuple(BOUNDS[kind]), BOUNDS[kind]
@@ -41,8 +41,7 @@ def run(kind: str, illuminants: list[str], refl, starts: int) -> list:
     for solver in SOLVERS:
         t0 = time.perf_counter()
         r = tune(objective, solver, starts=starts, record_path=False)
-        r.total_s = time.perf_counter() - t0
-        out.append(r)
+        out.append((r, time.perf_counter() - t0))
     return out
 
 
@@ -64,13 +63,13 @@ def main() -> None:
     print("|" + " --- |" * 11)
     for kind, illums in cases:
         results = run(kind, illums, refl, args.starts)
-        grid = results[-1]
-        for r in results:
+        grid = results[-1][0]
+        for r, total_s in results:
             params = ", ".join(f"{k}={v:.4f}" for k, v in r.params.items())
             print(
                 f"| {kind} | {'+'.join(illums)} | {r.solver} | {r.mean:.4f} | "
                 f"{r.evaluations} | {100 * r.evaluations / grid.evaluations:.2f} | "
-                f"{r.wall_s:.2f} | {r.compile_s:.2f} | {r.total_s:.2f} | {params} | "
+                f"{r.wall_s:.2f} | {r.compile_s:.2f} | {total_s:.2f} | {params} | "
                 f"{r.on_bound} |",
                 flush=True,
             )

@@ -1,19 +1,22 @@
 """Tuning filter parameters: gradient solvers (optimistix BFGS and L-BFGS, L-BFGS-B from
-scipy and from jaxopt) against the thesis's grid search, all behind :func:`tune` returning a
-:class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream) stays behind
-:mod:`._jaxopt`."""
+scipy and from jaxopt) against the thesis's grid search. Each solver is an immutable object
+whose fields are its options (:class:`MultiStartBFGS`, ...: a :class:`Solver`), registered
+once by name in :data:`SOLVERS`; :func:`tune` runs one on an :class:`Objective` and returns
+a frozen :class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream) stays
+behind :mod:`._jaxopt`."""
 
 from ._free import FreeTuneResult, free_filter_mapping, tune_free
 from ._grid import (
     AUTO_FLOAT32_POINTS,
     THESIS_GRID,
+    GridSearch,
     grid_axes,
     grid_in_bounds,
     grid_points,
     grid_search,
     sweep_objective,
 )
-from ._jaxopt import jaxopt_lbfgsb
+from ._jaxopt import JaxoptLBFGSB
 from ._objective import (
     TAIL_KINDS,
     Objective,
@@ -26,34 +29,38 @@ from ._objective import (
     validate_tail,
     warp_from_logits,
 )
-from ._optimistix import optimistix_bfgs, optimistix_lbfgs
-from ._result import ON_BOUND_FRACTION, TuneResult, halton, make_starts, on_bound
-from ._scipy import scipy_lbfgsb
-from ._tune import SOLVERS, solver_options, tune
+from ._optimistix import MultiStartBFGS, MultiStartLBFGS
+from ._result import ON_BOUND_FRACTION, Solver, TuneResult, halton, make_starts, on_bound
+from ._scipy import ScipyLBFGSB
+from ._tune import SOLVERS, SolverEntry, make_solver, solver_options, tune
 
 __all__ = [
     "AUTO_FLOAT32_POINTS",
     "FreeTuneResult",
+    "GridSearch",
+    "JaxoptLBFGSB",
+    "MultiStartBFGS",
+    "MultiStartLBFGS",
     "ON_BOUND_FRACTION",
     "SOLVERS",
     "TAIL_KINDS",
     "THESIS_GRID",
     "Objective",
+    "ScipyLBFGSB",
+    "Solver",
+    "SolverEntry",
     "TuneResult",
     "grid_axes",
     "grid_in_bounds",
     "grid_points",
     "grid_search",
     "halton",
-    "jaxopt_lbfgsb",
     "lse_tail",
+    "make_solver",
     "make_starts",
     "default_bounds",
     "objective_traces",
     "on_bound",
-    "optimistix_bfgs",
-    "optimistix_lbfgs",
-    "scipy_lbfgsb",
     "solver_options",
     "sweep_objective",
     "reduce_delta_e",

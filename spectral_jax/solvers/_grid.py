@@ -10,8 +10,10 @@ Grid values outside the objective's bounds are dropped (so the best point is one
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -22,7 +24,7 @@ from ..filters import (
     extent_to_radius,
 )
 from ._objective import Objective
-from ._result import TuneResult, compile_clock, finish
+from ._result import Solver, TuneResult, compile_clock, finish
 
 
 def axis(start: float, stop: float, step: float) -> np.ndarray:
@@ -108,7 +110,7 @@ def sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
         )
     if sweep_dtype is None or jnp.dtype(jnp.float32) == ev.reflectances.dtype:
         return objective
-    cached = getattr(objective, "_sweep32", None)
+    cached = objective.memo.get("sweep32")
     if cached is None:
         ev32 = type(ev)(
             ev.rep,
@@ -118,7 +120,7 @@ def sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
             devices=ev.devices,
         )
         cached = Objective(ev32, objective.free, objective.bounds, objective.fixed, objective.tail)
-        objective._sweep32 = cached
+        objective.memo["sweep32"] = cached
     return cached
 
 
@@ -212,8 +214,34 @@ def grid_search(
         compile_s,
         gradient=False,
     )
-    result.sweep_gap = gap
     theta = points[best]
-    result.on_bound = bool(np.any(((theta <= lo) | (theta >= hi)) & (hi > lo)))
-    result.path = [list(map(float, theta))]
-    return result
+    return dataclasses.replace(
+        result,
+        sweep_gap=gap,
+        on_bound=bool(np.any(((theta <= lo) | (theta >= hi)) & (hi > lo))),
+        path=(theta,),
+    )
+
+
+class GridSearch(Solver):
+    """The thesis's grid search as a solver: ``grid`` (a :func:`grid_axes` spec; None: the
+    thesis's resolution), evaluated in chunks of ``chunk`` sets and blocks of ``block``
+    points, swept in ``sweep_dtype`` with the ``refine`` best re-checked in float64
+    (:func:`grid_search`). The starts are not used."""
+
+    name: ClassVar[str] = "grid"
+    grid: Any = None
+    chunk: int = 64
+    block: int = 2048
+    sweep_dtype: str | None = "auto"
+    refine: int = 16
+
+    def run(self, objective: Objective, starts: np.ndarray | None = None) -> TuneResult:
+        if not objective.legacy:
+            raise ValueError(
+                "the grid solver tunes one shared filter's scalar parameters only; separate "
+                "filters and learned wavelengths need a gradient solver"
+            )
+        return grid_search(
+            objective, self.grid, self.chunk, self.block, self.sweep_dtype, self.refine
+        )

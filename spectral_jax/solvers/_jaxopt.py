@@ -19,16 +19,18 @@ compiled update (same iteration; not included in the timings).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 import warnings
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from ._objective import Objective, objective_value
-from ._result import TuneResult, compiled, finish_starts
+from ._result import Solver, TuneResult, compiled, finish_starts
 
 
 @functools.cache
@@ -79,27 +81,30 @@ def replay_path(objective: Objective, z0, max_steps: int, gtol: float) -> list[l
     return path
 
 
-def jaxopt_lbfgsb(
-    objective: Objective,
-    starts: np.ndarray,
-    max_steps: int = 200,
-    gtol: float = 1e-6,
-    record_path: bool = True,
-) -> TuneResult:
-    """Multi-start L-BFGS-B from ``starts`` (S, d); see the module docstring."""
-    key = (objective.static, int(max_steps), float(gtol))
-    _, run, *_ = _programs(*key)
-    lo, hi = objective.lower, objective.upper
-    z0 = jnp.asarray((np.asarray(starts) - lo) / (hi - lo))
-    exe, compile_s = compiled(("jaxopt-lbfgsb", key), run, z0, objective.data)
-    t0 = time.perf_counter()
-    out = jax.block_until_ready(exe(z0, objective.data))
-    wall_s = time.perf_counter() - t0
-    z, f, nf, ng, ok = (np.asarray(x) for x in out)
-    thetas = lo + (hi - lo) * z
-    result, best = finish_starts(
-        objective, "jaxopt-lbfgsb", starts, thetas, f, nf, ng, ok, wall_s, compile_s
-    )
-    if record_path:
-        result.path = replay_path(objective, z0[best], *key[1:])
-    return result
+class JaxoptLBFGSB(Solver):
+    """Multi-start L-BFGS-B (``jaxopt.LBFGSB``) with the stop rule ``max_steps``, ``gtol``;
+    ``record_path``: replay the best start's iterates. See the module docstring."""
+
+    name: ClassVar[str] = "jaxopt-lbfgsb"
+    max_steps: int = 200
+    gtol: float = 1e-6
+    record_path: bool = True
+
+    def run(self, objective: Objective, starts: np.ndarray) -> TuneResult:
+        key = (objective.static, int(self.max_steps), float(self.gtol))
+        _, run, *_ = _programs(*key)
+        lo, hi = objective.lower, objective.upper
+        z0 = jnp.asarray((np.asarray(starts) - lo) / (hi - lo))
+        exe, compile_s = compiled((self.name, key), run, z0, objective.data)
+        t0 = time.perf_counter()
+        out = jax.block_until_ready(exe(z0, objective.data))
+        wall_s = time.perf_counter() - t0
+        z, f, nf, ng, ok = (np.asarray(x) for x in out)
+        thetas = lo + (hi - lo) * z
+        result, best = finish_starts(
+            objective, self.name, starts, thetas, f, nf, ng, ok, wall_s, compile_s
+        )
+        if self.record_path:
+            path = replay_path(objective, z0[best], *key[1:])
+            result = dataclasses.replace(result, path=path)
+        return result

@@ -313,129 +313,200 @@ def _programs(static):
     return jax.jit(value), jax.jit(jax.value_and_grad(both, has_aux=True))
 
 
-@dataclasses.dataclass(eq=False)
+def value_and_grad_executable(static, theta, data):
+    """The shared value-and-gradient executable of static key ``static`` for the shapes of
+    ``theta`` and ``data`` (compiled on first use, with :data:`VG_OPTIONS` on CPU).
+
+    Full LLVM optimisation: solvers call it hundreds of times, so its run time is what
+    counts; XLA:CPU's older loop emitters instead of its fusion emitters: quicker to compile
+    at the same cost a call (the batched sweep programs keep the fusion emitters, they run
+    faster with them)."""
+    return _vg_executable(static, theta, data)[0]
+
+
+def _vg_executable(static, theta, data):
+    """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
+    options = VG_OPTIONS if jax.default_backend() == "cpu" else {}
+    return compiled(("value_and_grad", static), _programs(static)[1], theta, data, options=options)
+
+
+def _parameter_names(rep, free: tuple[str, ...], fixed: Mapping, placed: bool) -> dict:
+    """Check ``free`` and ``fixed`` (and fixed wavelengths, ``placed``) against ``rep``;
+    return the kind's defaults (:func:`rep_parameters`)."""
+    if rep.method == "MESE":
+        if free != WARP_NAMES or fixed or placed:
+            raise ValueError(
+                f"MESE{rep.samples}: the free parameter is the warp (free: ['warp']), "
+                f"got {list(free)}"
+            )
+        return {}
+    if not hasattr(rep, "filter_of"):
+        raise ValueError(
+            "Objective needs an evaluator of a PS-N representation (or MESE-n for a warp)"
+        )
+    defaults = rep_parameters(rep)
+    names = (*defaults, *WAVELENGTH_NAMES)
+    for name in (*free, *fixed):
+        if name not in names:
+            raise ValueError(
+                f"PS{rep.samples} ({rep.filter or rep.separate}): unknown parameter "
+                f"{name!r}; valid: {', '.join(names)}"
+            )
+    return defaults
+
+
+def _resolved_fixed(defaults: Mapping, free: tuple[str, ...], fixed: Mapping) -> dict:
+    """The fixed values: the given ones over the kind's defaults, less the free names."""
+    if len(set(free)) != len(free) or set(free) & set(fixed):
+        raise ValueError("Objective: a parameter is listed twice (free and/or fixed)")
+    if len(set(free) & set(WAVELENGTH_NAMES)) > 1 or set(fixed) & set(WAVELENGTH_NAMES):
+        raise ValueError("Objective: learned wavelengths are one free entry, never fixed")
+    out = {
+        **{k: v for k, v in defaults.items() if not np.isnan(v)},
+        **{k: float(v) for k, v in fixed.items()},
+    }
+    out = {k: v for k, v in out.items() if k not in free}
+    for key in (k for k in defaults if k.endswith("radius")):
+        if key not in free and key not in out:
+            raise ValueError(f"Objective: {key!r} must be free or fixed")
+    return out
+
+
+def _resolved_bounds(rep, free: tuple[str, ...], bounds: Mapping | None) -> dict:
+    """(lo, hi) of every free parameter: the given ones, else the registry's box."""
+    given = dict(bounds or {})
+    out = {}
+    for name in free:
+        box = given[name] if name in given else default_bounds(rep, name)
+        if box is None:
+            raise ValueError(
+                f"Objective: no bounds for free parameter {name!r} (the registry has no "
+                f"default for it: pass bounds={{{name!r}: (lo, hi)}})"
+            )
+        a, b = (float(x) for x in box)
+        if not (np.isfinite(a) and np.isfinite(b) and a < b):
+            raise ValueError(f"Objective: bounds of {name!r} must be finite with lo < hi")
+        if name.rsplit(".", 1)[-1] in POSITIVE_PARAMETERS and a <= 0:
+            raise ValueError(
+                f"Objective: bounds of {name!r} must be > 0 (the kernel's domain), got "
+                f"[{a:g}, {b:g}]"
+            )
+        out[name] = (a, b)
+    return out
+
+
+def _coordinates(rep, bounds: Mapping) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """The objective's coordinates (a learned vector's entries one by one) and their box."""
+    coords, lo, hi = [], [], []
+    for name, (a, b) in bounds.items():
+        if name in WAVELENGTH_NAMES:
+            m = wavelength_logits(rep.samples, name)
+            if m < 1:
+                raise ValueError(f"Objective: PS{rep.samples} has no inner wavelengths to learn")
+        else:
+            m = WARP_LOGITS if name in WARP_NAMES else 1
+        scalar = m == 1 and name not in (*WAVELENGTH_NAMES, *WARP_NAMES)
+        coords += [name] if scalar else [f"{name}[{j}]" for j in range(m)]
+        lo += [a] * m
+        hi += [b] * m
+    return tuple(coords), np.asarray(lo), np.asarray(hi)
+
+
+def _resolve(evaluator, free, bounds, fixed, tail, wavelengths) -> dict[str, Any]:
+    """Every field of an :class:`Objective` from its arguments (ValueError if bad)."""
+    rep, free = evaluator.rep, tuple(free)
+    if not free:
+        raise ValueError("Objective: no free parameters")
+    defaults = _parameter_names(rep, free, dict(fixed or {}), wavelengths is not None)
+    fixed = _resolved_fixed(defaults, free, dict(fixed or {}))
+    bounds = _resolved_bounds(rep, free, bounds)
+    coords, lower, upper = _coordinates(rep, bounds)
+    tail = validate_tail(tail)
+    # The value and value-and-gradient programs specialise on the kind (ev.rep, not the
+    # kind-as-data ev.core_rep): with every kernel as a lax.switch branch, forward and
+    # backward, the value-and-gradient program would compile markedly longer — what a
+    # first tune waits for. Objectives of one kind and shapes share them; batches (grid,
+    # screening) still run through the evaluator's kind-as-data program (value_batch).
+    static = (rep, evaluator.white, free, tuple(fixed), _tail_key(tail))
+    data = {
+        "arrays": evaluator.arrays,
+        "fixed": jnp.asarray([fixed[k] for k in fixed], float),
+        "lower": jnp.asarray(lower),
+        "upper": jnp.asarray(upper),
+    }
+    if wavelengths is not None:
+        if set(free) & set(WAVELENGTH_NAMES):
+            raise ValueError("Objective: wavelengths are either learned or fixed, not both")
+        w = np.asarray(check_wavelengths(wavelengths, rep.samples), float)
+        wavelengths = tuple(float(x) for x in w)
+        data["wavelengths"] = jnp.asarray(w)
+    shared = getattr(rep, "filter", None) if getattr(rep, "separate", None) is None else None
+    return {
+        "evaluator": evaluator,
+        "free": free,
+        "bounds": bounds,
+        "fixed": fixed,
+        "tail": tail,
+        "wavelengths": wavelengths,
+        "kind": shared,
+        "coords": coords,
+        "lower": lower,
+        "upper": upper,
+        "static": static,
+        "data": data,
+        "counts": {"value": 0, "gradient": 0},
+        "memo": {},
+    }
+
+
+@dataclasses.dataclass(frozen=True, eq=False, init=False)
 class Objective:
     """ΔE00 objective of a filtered PS-N evaluator over the free parameters ``free``.
 
+    ``Objective(evaluator, free, bounds=None, fixed=None, tail=None, wavelengths=None)``:
     ``bounds[name] = (lo, hi)`` for the free parameters (lo < hi, finite); a free parameter
     without bounds takes the registry's tuning box (:func:`default_bounds`: the radius's
     per-N default, a shape parameter's ``FILTER_SPECS`` bounds); ``fixed`` gives
     values for the other parameters of the kind (missing shape parameters take the kind's
     defaults; ``radius`` must be free or fixed). ``tail``: see the module docstring.
+    ``wavelengths``: fixed non-uniform PS positions (N,) (e.g. Meyer's quadrature nodes);
+    None: uniform unless learned (a ``"wavelengths"`` entry in ``free``).
+
+    Frozen: every field is resolved once, at construction (bounds and fixed values filled
+    in from the registry, the tail's defaults). The one mutable part is ``counts``, the
+    tally of evaluations (module docstring), and ``memo``, derived results computed on first
+    use (screened starts, a float32 copy for sweeps): neither changes what the objective is.
     """
 
     evaluator: Evaluator
-    free: Sequence[str]
-    bounds: Mapping[str, Sequence[float]] | None = None
-    fixed: Mapping[str, float] = dataclasses.field(default_factory=dict)
-    tail: Mapping | None = None
-    counts: dict = dataclasses.field(default_factory=lambda: {"value": 0, "gradient": 0})
-    #: Fixed non-uniform PS positions (N,) (e.g. Meyer's quadrature nodes); None: uniform
-    #: unless learned (a ``"wavelengths"`` entry in ``free``).
-    wavelengths: Sequence[float] | None = None
+    free: tuple[str, ...]
+    bounds: dict[str, tuple[float, float]]
+    fixed: dict[str, float]
+    tail: dict | None
+    wavelengths: tuple[float, ...] | None
+    #: The shared filter's kind (None: separate filters, or a MESE warp).
+    kind: str | None
+    #: One name per coordinate of theta (``wavelengths[0]``, … for a learned vector).
+    coords: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    #: The hashable key of the compiled programs, and their traced arguments.
+    static: tuple
+    data: dict[str, Any]
+    counts: dict[str, int]
+    memo: dict = dataclasses.field(repr=False)
 
-    def __post_init__(self):
-        rep = self.evaluator.rep
-        self.free = tuple(self.free)
-        if rep.method == "MESE":
-            if self.free != WARP_NAMES or self.fixed or self.wavelengths is not None:
-                raise ValueError(
-                    f"MESE{rep.samples}: the free parameter is the warp (free: ['warp']), "
-                    f"got {list(self.free)}"
-                )
-        elif not hasattr(rep, "filter_of"):
-            raise ValueError(
-                "Objective needs an evaluator of a PS-N representation (or MESE-n for a warp)"
-            )
-        # the shared filter's kind (None: separate filters, or a MESE warp)
-        self.kind = getattr(rep, "filter", None)
-        if getattr(rep, "separate", None) is not None:
-            self.kind = None
-        defaults = rep_parameters(rep)
-        names = (*defaults, *WAVELENGTH_NAMES) if rep.method != "MESE" else WARP_NAMES
-        if not self.free:
-            raise ValueError("Objective: no free parameters")
-        for name in (*self.free, *self.fixed):
-            if name not in names:
-                raise ValueError(
-                    f"PS{rep.samples} ({rep.filter or rep.separate}): unknown parameter "
-                    f"{name!r}; valid: {', '.join(names)}"
-                )
-        if len(set(self.free)) != len(self.free) or set(self.free) & set(self.fixed):
-            raise ValueError("Objective: a parameter is listed twice (free and/or fixed)")
-        if len(set(self.free) & set(WAVELENGTH_NAMES)) > 1 or set(self.fixed) & set(
-            WAVELENGTH_NAMES
-        ):
-            raise ValueError("Objective: learned wavelengths are one free entry, never fixed")
-        fixed = {
-            **{k: v for k, v in defaults.items() if not np.isnan(v)},
-            **{k: float(v) for k, v in self.fixed.items()},
-        }
-        self.fixed = {k: v for k, v in fixed.items() if k not in self.free}
-        for key in (k for k in defaults if k.endswith("radius")):
-            if key not in self.free and key not in self.fixed:
-                raise ValueError(f"Objective: {key!r} must be free or fixed")
-        given = dict(self.bounds or {})
-        for name in self.free:
-            if name not in given and (box := default_bounds(rep, name)) is not None:
-                given[name] = box
-        self.bounds = given
-        lo, hi, coords = [], [], []
-        for name in self.free:
-            if name not in self.bounds:
-                raise ValueError(
-                    f"Objective: no bounds for free parameter {name!r} (the registry has no "
-                    f"default for it: pass bounds={{{name!r}: (lo, hi)}})"
-                )
-            a, b = (float(x) for x in self.bounds[name])
-            if not (np.isfinite(a) and np.isfinite(b) and a < b):
-                raise ValueError(f"Objective: bounds of {name!r} must be finite with lo < hi")
-            if name.rsplit(".", 1)[-1] in POSITIVE_PARAMETERS and a <= 0:
-                raise ValueError(
-                    f"Objective: bounds of {name!r} must be > 0 (the kernel's domain), got "
-                    f"[{a:g}, {b:g}]"
-                )
-            m = (
-                wavelength_logits(rep.samples, name)
-                if name in WAVELENGTH_NAMES
-                else WARP_LOGITS
-                if name in WARP_NAMES
-                else 1
-            )
-            if m < 1:
-                raise ValueError(f"Objective: PS{rep.samples} has no inner wavelengths to learn")
-            lo += [a] * m
-            hi += [b] * m
-            coords += (
-                [name]
-                if m == 1 and name not in (*WAVELENGTH_NAMES, *WARP_NAMES)
-                else [f"{name}[{j}]" for j in range(m)]
-            )
-        self.bounds = {n: (float(self.bounds[n][0]), float(self.bounds[n][1])) for n in self.free}
-        self.coords = tuple(coords)
-        self.lower, self.upper = np.asarray(lo), np.asarray(hi)
-        self.tail = validate_tail(self.tail)
-        ev = self.evaluator
-        # The value and value-and-gradient programs specialise on the kind (ev.rep, not the
-        # kind-as-data ev.core_rep): with every kernel as a lax.switch branch, forward and
-        # backward, the value-and-gradient program would compile markedly longer — what a
-        # first tune waits for. Objectives of one kind
-        # and shapes share them; batches (grid, screening) still run through the
-        # evaluator's kind-as-data program (value_batch).
-        self.static = (ev.rep, ev.white, self.free, tuple(self.fixed), _tail_key(self.tail))
-        self.data = {
-            "arrays": ev.arrays,
-            "fixed": jnp.asarray([self.fixed[k] for k in self.fixed], float),
-            "lower": jnp.asarray(self.lower),
-            "upper": jnp.asarray(self.upper),
-        }
-        if self.wavelengths is not None:
-            if set(self.free) & set(WAVELENGTH_NAMES):
-                raise ValueError("Objective: wavelengths are either learned or fixed, not both")
-            w = np.asarray(check_wavelengths(self.wavelengths, rep.samples), float)
-            self.wavelengths = tuple(float(x) for x in w)
-            self.data["wavelengths"] = jnp.asarray(w)
-        self._value_jit, self._vg_jit = _programs(self.static)
+    def __init__(
+        self,
+        evaluator: Evaluator,
+        free: Sequence[str],
+        bounds: Mapping[str, Sequence[float]] | None = None,
+        fixed: Mapping[str, float] | None = None,
+        tail: Mapping | None = None,
+        wavelengths: Sequence[float] | None = None,
+    ):
+        for name, value in _resolve(evaluator, free, bounds, fixed, tail, wavelengths).items():
+            object.__setattr__(self, name, value)
 
     @property
     def dim(self) -> int:
@@ -457,7 +528,7 @@ class Objective:
     def value(self, theta) -> float:
         """The objective at theta (compiled once per static key; counted)."""
         self.counts["value"] += 1
-        return float(self._value_jit(jnp.asarray(theta, float), self.data))
+        return float(_programs(self.static)[0](jnp.asarray(theta, float), self.data))
 
     def value_and_grad(self, theta) -> tuple[float, np.ndarray]:
         """Objective and its gradient at theta (counted as one of each)."""
@@ -467,27 +538,15 @@ class Objective:
         return float(v), np.asarray(g)
 
     def _vg(self, theta):
-        """The shared value-and-gradient executable (compiled once per static key and
-        shapes, with the solvers' XLA options) at theta."""
+        """The shared value-and-gradient executable (:func:`value_and_grad_executable`)
+        at theta."""
         theta = jnp.asarray(theta, float)
-        exe, _ = self._vg_executable(theta)
-        return exe(theta, self.data)
-
-    def _vg_executable(self, theta):
-        """(executable, seconds spent compiling it now: 0.0 when it already existed)."""
-        # full LLVM optimisation: solvers call it hundreds of times, so its run time is what
-        # counts. XLA:CPU's older loop emitters instead of its fusion emitters: quicker to
-        # compile at the same cost a call; the batched sweep programs keep the fusion
-        # emitters (they run faster with them)
-        options = VG_OPTIONS if jax.default_backend() == "cpu" else {}
-        return compiled(
-            ("value_and_grad", self.static), self._vg_jit, theta, self.data, options=options
-        )
+        return value_and_grad_executable(self.static, theta, self.data)(theta, self.data)
 
     def compile_value_and_grad(self) -> float:
         """Compile the shared value-and-gradient program now; the seconds it took (0.0 when
         it was compiled already). Nothing is evaluated or counted."""
-        return self._vg_executable(jnp.asarray(self.lower, float))[1]
+        return _vg_executable(self.static, jnp.asarray(self.lower, float), self.data)[1]
 
     def mean(self, theta) -> float:
         """The plain mean ΔE00 at theta, whatever the tail (not counted: a report value;

@@ -1,14 +1,17 @@
-"""What every solver returns (:class:`TuneResult`) and the pieces they share: deterministic
-start points, the on-bound test and the final re-evaluation."""
+"""What every solver is (:class:`Solver`) and returns (:class:`TuneResult`), and the pieces
+they share: deterministic start points, the on-bound test and the final re-evaluation."""
 
 from __future__ import annotations
 
+import abc
 import contextlib
 import dataclasses
+import math
 import threading
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
+import equinox as eqx
 import jax
 import numpy as np
 
@@ -21,9 +24,10 @@ ON_BOUND_FRACTION = 1e-3
 NEAR_BOUND_FRACTION = 2e-2
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class TuneResult:
-    """The outcome of tuning one objective with one solver.
+    """The outcome of tuning one objective with one solver (frozen: a caller that adds to
+    it builds a new one, ``dataclasses.replace(result, baseline=...)``).
 
     ``mean`` is always the plain mean ΔE00 at the best point, re-evaluated (also when a
     tail objective was optimised, whose value is ``objective``). ``evaluations`` counts
@@ -35,7 +39,7 @@ class TuneResult:
 
     solver: str
     free: tuple[str, ...]
-    params: dict[str, float]
+    params: dict[str, Any]
     mean: float
     objective: float
     evaluations: int
@@ -43,23 +47,69 @@ class TuneResult:
     wall_s: float
     compile_s: float
     on_bound: bool
-    path: list[list[float]] = dataclasses.field(default_factory=list)
-    starts: list[list[float]] = dataclasses.field(default_factory=list)
-    per_start: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    path: tuple[tuple[float, ...], ...] = ()
+    starts: tuple[tuple[float, ...], ...] = ()
+    per_start: tuple[dict[str, Any], ...] = ()
     #: Evaluations spent screening radius levels before the gradient runs (in evaluations).
     screened: int = 0
     #: The solver's point (one value per objective coordinate, e.g. wavelength logits).
-    x: list[float] = dataclasses.field(default_factory=list)
+    x: tuple[float, ...] = ()
     #: What was evaluated at the best point, in SPEC §6 form (optimise.csv ``params``).
     evaluated: dict[str, Any] = dataclasses.field(default_factory=dict)
-    #: Honest baselines filled in by the study (unfiltered, start means, the flag).
-    baseline: dict[str, Any] = dataclasses.field(default_factory=dict)
+    #: Grid search with a float32 sweep: the largest |float32 − float64| objective
+    #: difference at the re-evaluated best points (None: no float32 sweep, or not a grid).
+    sweep_gap: float | None = None
+    #: Honest baselines added by the study (unfiltered, start means, the flag).
+    baseline: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        # sequences as tuples of floats: the iterates cannot be edited through a shared
+        # list, and two results compare by value
+        for name in ("path", "starts"):
+            rows = tuple(tuple(float(v) for v in row) for row in getattr(self, name))
+            object.__setattr__(self, name, rows)
+        object.__setattr__(self, "x", tuple(float(v) for v in self.x))
+        object.__setattr__(self, "free", tuple(self.free))
+        object.__setattr__(self, "per_start", tuple(self.per_start))
 
     @property
     def theta(self) -> np.ndarray:
         if self.x:
             return np.asarray(self.x)
         return np.asarray([self.params[n] for n in self.free])
+
+
+class Solver(eqx.Module):
+    """A multi-start solver: an immutable object whose fields are its options (as
+    ``optimistix.BFGS(rtol, atol)`` is), run on an objective from start points (S, d).
+
+    Each subclass declares its options with their defaults, so a misspelt option is a
+    TypeError and :func:`~._tune.solver_options` reads them from the class; ``name`` is the
+    registry key the result reports.
+    """
+
+    name: ClassVar[str]
+
+    def __check_init__(self):
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if field.name == "max_steps" and (
+                isinstance(value, bool) or not isinstance(value, int) or value < 1
+            ):
+                raise ValueError(f"{self.name}: max_steps must be an integer ≥ 1, got {value!r}")
+            if field.name in ("rtol", "atol", "gtol", "ftol") and not (
+                isinstance(value, int | float)
+                and not isinstance(value, bool)
+                and math.isfinite(value)
+                and value >= 0
+            ):
+                raise ValueError(
+                    f"{self.name}: {field.name} must be a finite number ≥ 0, got {value!r}"
+                )
+
+    @abc.abstractmethod
+    def run(self, objective: Objective, starts: np.ndarray) -> TuneResult:
+        """Minimise ``objective`` from each row of ``starts`` (S, d); the best start wins."""
 
 
 def _primes(count: int) -> list[int]:
@@ -155,12 +205,14 @@ def finish(
     wall_s: float,
     compile_s: float,
     gradient: bool = True,
+    paths: Sequence | None = None,
 ) -> tuple[TuneResult, int]:
     """Pick the best start by the solver's reported objective, re-evaluate it on the host
     (objective and plain mean; not added to the counts) and build the TuneResult.
     Returns it and the index of the best start. ``gradient=False`` (the grid) re-evaluates
     through the evaluator's batched program, which the sweep compiled, instead of the
-    value-and-gradient program (no gradient: ``on_bound`` from the position only)."""
+    value-and-gradient program (no gradient: ``on_bound`` from the position only).
+    ``paths`` (one per start, optional): the result's ``path`` is the best start's."""
     values = np.where(np.isfinite(values), values, np.inf)
     best = int(np.argmin(values))
     theta = np.clip(thetas[best], objective.lower, objective.upper)
@@ -183,9 +235,10 @@ def finish(
         wall_s=float(wall_s),
         compile_s=float(compile_s),
         on_bound=on_bound(objective, theta, gradient=grad),
-        starts=[list(map(float, s)) for s in starts],
+        path=() if paths is None else paths[best],
+        starts=starts,
         per_start=per_start,
-        x=[float(v) for v in theta],
+        x=theta,
         evaluated=objective.spec_params(theta),
     )
     return result, best
@@ -202,8 +255,10 @@ def finish_starts(
     converged: np.ndarray,
     wall_s: float,
     compile_s: float,
+    paths: Sequence | None = None,
 ) -> tuple[TuneResult, int]:
-    """:func:`finish` from per-start arrays (one entry per start) of a batched solver run."""
+    """:func:`finish` from per-start arrays (one entry per start) of a batched solver run
+    (``paths``: each start's iterates, or None)."""
     per_start = [
         {
             "start": list(map(float, s)),
@@ -228,6 +283,7 @@ def finish_starts(
         int(np.sum(gradient_evaluations)),
         wall_s,
         compile_s,
+        paths=paths,
     )
 
 

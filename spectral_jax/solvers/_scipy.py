@@ -20,23 +20,33 @@ per-iteration callback), starting at the start.
 from __future__ import annotations
 
 import time
+from typing import ClassVar
 
 import numpy as np
 
 from ._objective import Objective
-from ._result import TuneResult, finish_starts
+from ._result import Solver, TuneResult, finish_starts
 
 
-def scipy_lbfgsb(
-    objective: Objective,
-    starts: np.ndarray,
-    max_steps: int = 200,
-    gtol: float = 1e-6,
-    ftol: float = 1e-12,
-    record_path: bool = True,
-) -> TuneResult:
-    """Multi-start L-BFGS-B from ``starts`` (S, d); see the module docstring."""
+class ScipyLBFGSB(Solver):
+    """Multi-start L-BFGS-B (scipy) with the stop rule ``max_steps``, ``gtol``, ``ftol``;
+    ``record_path``: keep the best start's iterates. See the module docstring."""
+
+    name: ClassVar[str] = "scipy-lbfgsb"
+    max_steps: int = 200
+    gtol: float = 1e-6
+    ftol: float = 1e-12
+    record_path: bool = True
+
+    def run(self, objective: Objective, starts: np.ndarray) -> TuneResult:
+        return _lbfgsb(objective, starts, self)
+
+
+def _lbfgsb(objective: Objective, starts: np.ndarray, options: ScipyLBFGSB) -> TuneResult:
     from scipy.optimize import minimize  # on first use: a slow import that most runs skip
+
+    max_steps, gtol, ftol = options.max_steps, options.gtol, options.ftol
+    record_path = options.record_path
 
     lo, hi = objective.lower, objective.upper
     span = hi - lo
@@ -73,7 +83,7 @@ def scipy_lbfgsb(
         paths.append(path)
     wall_s = time.perf_counter() - t0
     nfev = np.asarray(nfev)
-    result, best = finish_starts(
+    result, _ = finish_starts(
         objective,
         "scipy-lbfgsb",
         starts,
@@ -84,7 +94,6 @@ def scipy_lbfgsb(
         np.asarray(converged),
         wall_s,
         compile_s,
+        paths=paths if record_path else None,
     )
-    if record_path:
-        result.path = paths[best]
     return result

@@ -16,42 +16,78 @@ in the radius, so there is no screening: the gradient solver moves the radius di
 
 from __future__ import annotations
 
-import inspect
-from collections.abc import Callable, Mapping, Sequence
+import dataclasses
+from collections.abc import Mapping, Sequence
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
 from .._limits import check_count, check_limit
 from ..filters import filter_spec, target_spacing
-from ._grid import grid_search, timed_batch
-from ._jaxopt import jaxopt_lbfgsb
+from ._grid import GridSearch, timed_batch
+from ._jaxopt import JaxoptLBFGSB
 from ._objective import Objective
-from ._optimistix import optimistix_bfgs, optimistix_lbfgs
-from ._result import TuneResult, halton, make_starts
-from ._scipy import scipy_lbfgsb
+from ._optimistix import MultiStartBFGS, MultiStartLBFGS
+from ._result import Solver, TuneResult, halton, make_starts
+from ._scipy import ScipyLBFGSB
 
-#: solver name → function(objective, starts (S, d), <its options>) -> TuneResult.
-#: ``optimistix-bfgs``/``-lbfgs`` and ``jaxopt-lbfgsb`` compile their whole loop (jaxopt's
-#: is slow to compile on CPU); ``scipy-lbfgsb`` runs on the host on the objective's
-#: shared compiled value-and-gradient (no compilation of its own).
-SOLVERS: dict[str, Callable[..., TuneResult]] = {
-    "optimistix-bfgs": optimistix_bfgs,
-    "optimistix-lbfgs": optimistix_lbfgs,
-    "scipy-lbfgsb": scipy_lbfgsb,
-    "jaxopt-lbfgsb": jaxopt_lbfgsb,
-    "grid": grid_search,
-}
+
+@dataclasses.dataclass(frozen=True)
+class SolverEntry:
+    """A solver of the registry: its class (whose fields are its options, with their
+    defaults) and the label reports show."""
+
+    solver: type[Solver]
+    label: str
+
+    @property
+    def name(self) -> str:
+        return self.solver.name
+
+    @property
+    def options(self) -> dict[str, Any]:
+        """Option name → default."""
+        return {f.name: f.default for f in dataclasses.fields(self.solver)}
+
+
+#: solver name (what configs and the CLI say) → :class:`SolverEntry`. ``optimistix-bfgs``/
+#: ``-lbfgs`` compile a small loop around the objective's shared value-and-gradient program
+#: (``inline``: the objective compiled in); ``jaxopt-lbfgsb`` compiles its whole loop (slow
+#: to compile on CPU); ``scipy-lbfgsb`` runs on the host on the shared program (no
+#: compilation of its own); ``grid`` sweeps the evaluator's batched program.
+SOLVERS: Mapping[str, SolverEntry] = MappingProxyType(
+    {
+        e.name: e
+        for e in (
+            SolverEntry(MultiStartBFGS, "BFGS (optimistix)"),
+            SolverEntry(MultiStartLBFGS, "L-BFGS (optimistix)"),
+            SolverEntry(ScipyLBFGSB, "L-BFGS-B (scipy)"),
+            SolverEntry(JaxoptLBFGSB, "L-BFGS-B (jaxopt)"),
+            SolverEntry(GridSearch, "grid search"),
+        )
+    }
+)
+
+
+def solver_options(solver: str) -> tuple[str, ...]:
+    """The options ``solver`` takes (its class's fields)."""
+    return tuple(SOLVERS[solver].options)
+
+
+def make_solver(solver: str, **options: Any) -> Solver:
+    """The solver ``solver`` (a :data:`SOLVERS` key) with ``options`` (those it takes; the
+    rest of its options keep their defaults). Options it does not take are ignored, so one
+    set of options can be given to every solver of a study."""
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}; valid: {', '.join(SOLVERS)}")
+    takes = SOLVERS[solver].options
+    return SOLVERS[solver].solver(**{k: v for k, v in options.items() if k in takes})
 
 
 def edge_discontinuous(kind: str) -> bool:
     """True if the kernel does not tend to 0 at its cut-off (``KernelSpec.continuous``)."""
     return not filter_spec(kind).continuous
-
-
-def solver_options(solver: str) -> tuple[str, ...]:
-    """The options ``solver`` takes besides the objective and the starts."""
-    params = inspect.signature(SOLVERS[solver]).parameters
-    return tuple(params)[2:]
 
 
 def radius_levels(objective: Objective) -> np.ndarray:
@@ -89,7 +125,7 @@ def level_starts(
     check_limit("chunk", chunk, "chunk")
     centre = tuple(make_starts(objective, 1, seed, start)[0].tolist())
     key = (int(keep), int(screen), int(seed), centre, int(chunk))
-    cache = objective.__dict__.setdefault("_level_starts", {})
+    cache = objective.memo.setdefault("level_starts", {})
     if key not in cache:
         cache[key] = _level_starts(objective, keep, screen, seed, start, chunk)
     chosen, count, wall_s, compile_s = cache[key]
@@ -120,22 +156,24 @@ def _level_starts(objective, keep, screen, seed, start, chunk):
 
 def tune(
     objective: Objective,
-    solver: str = "optimistix-bfgs",
+    solver: str | Solver = "optimistix-bfgs",
     starts: int | Sequence[Sequence[float]] | np.ndarray = 8,
     seed: int = 0,
-    max_steps: int = 200,
-    rtol: float = 1e-6,
-    atol: float = 1e-8,
-    gtol: float = 1e-6,
+    max_steps: int | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    gtol: float | None = None,
     start: Mapping[str, float] | None = None,
     grid: Mapping | None = None,
-    record_path: bool = True,
+    record_path: bool | None = None,
     chunk: int = 64,
     radius_levels: bool | str = "auto",
     screen: int = 4,
-    inline: bool = False,
+    inline: bool | None = None,
 ) -> TuneResult:
-    """Minimise ``objective`` with ``solver`` (a :data:`SOLVERS` key).
+    """Minimise ``objective`` with ``solver``: a :class:`~._result.Solver` (its options are
+    its fields, e.g. ``MultiStartBFGS(rtol=1e-7)``) or a :data:`SOLVERS` name, built by
+    :func:`make_solver` from the options given here (None: the solver's default).
 
     Gradient solvers start from :func:`make_starts` (``starts`` points, the first the given
     ``start`` or the box centre, the rest Halton points fixed by ``seed``), or — for an
@@ -148,16 +186,34 @@ def tune(
     the objective into the solver loop instead of calling its shared value-and-gradient
     program from the loop (slower to compile, no host round trip per step).
     """
-    if solver not in SOLVERS:
+    given = {
+        "max_steps": max_steps,
+        "rtol": rtol,
+        "atol": atol,
+        "gtol": gtol,
+        "record_path": record_path,
+        "inline": inline,
+        "grid": grid,
+    }
+    given = {k: v for k, v in given.items() if v is not None}
+    if isinstance(solver, Solver):
+        if given:
+            raise ValueError(
+                f"tune: {', '.join(sorted(given))} given with a solver object; set them on "
+                f"the solver ({type(solver).__name__}(...))"
+            )
+    elif solver not in SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; valid: {', '.join(SOLVERS)}")
-    if solver == "grid":
+    else:
+        solver = make_solver(solver, **given, chunk=chunk)
+    if isinstance(solver, GridSearch):
         if not objective.legacy:
             raise ValueError(
                 "the grid solver tunes one shared filter's scalar parameters only; separate "
                 "filters and learned wavelengths need a gradient solver "
                 f"({', '.join(s for s in SOLVERS if s != 'grid')})"
             )
-        return grid_search(objective, grid, chunk=chunk)
+        return solver.run(objective, None)
     # integrated weights are continuous in the radius for every kernel: no screening
     sampled = getattr(objective.evaluator.rep, "weights", "sampled") == "sampled"
     use_levels = (
@@ -168,25 +224,16 @@ def tune(
         and "radius" in objective.free
         and (radius_levels is True or edge_discontinuous(objective.kind))
     )
-    screened, s_wall, s_compile = 0, 0.0, 0.0
-    if use_levels:
-        points, screened, s_wall, s_compile = level_starts(
-            objective, int(starts), screen, seed, start, chunk
-        )
-    else:
-        points = make_starts(objective, starts, seed, start)
-    given = {
-        "max_steps": max_steps,
-        "rtol": rtol,
-        "atol": atol,
-        "gtol": gtol,
-        "record_path": record_path,
-        "inline": inline,
-    }
-    takes = solver_options(solver)
-    result = SOLVERS[solver](objective, points, **{k: v for k, v in given.items() if k in takes})
-    result.evaluations += screened
-    result.screened = screened
-    result.wall_s += s_wall
-    result.compile_s += s_compile
-    return result
+    if not use_levels:
+        return solver.run(objective, make_starts(objective, starts, seed, start))
+    points, screened, s_wall, s_compile = level_starts(
+        objective, int(starts), screen, seed, start, chunk
+    )
+    result = solver.run(objective, points)
+    return dataclasses.replace(
+        result,
+        evaluations=result.evaluations + screened,
+        screened=screened,
+        wall_s=result.wall_s + s_wall,
+        compile_s=result.compile_s + s_compile,
+    )

@@ -51,6 +51,7 @@ are in :mod:`._optimise_tables`, its Mitchell heat map in :mod:`.figures`
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pathlib
 import sys
@@ -281,7 +282,7 @@ def run_optimise(
                 grid=cfg.grid_spec(),
                 screen=cfg.screen,
             )
-            r.baseline = _baseline(objective, r, unfiltered[key])
+            r = dataclasses.replace(r, baseline=_baseline(objective, r, unfiltered[key]))
             results.append(r)
             rows.append(_row(n, label, illums, kind, r))
             for tname, test_ev in test_evaluators.items():
@@ -291,9 +292,15 @@ def run_optimise(
         target = f"{label}: {'+'.join(illums)}"
         done.setdefault((kind, n), []).append((target, results, list(spec.tune)))
         if beyond and results:
-            figures += _beyond_figures(
+            made, sweep = _beyond_figures(
                 cfg, kind, spec, n, label, illums, s, objective, results, fig_dir, tag
             )
+            figures += made
+            if sweep is not None:  # the best result carries its radius sweep to the report
+                i = min(range(len(results)), key=lambda j: results[j].mean)
+                results[i] = dataclasses.replace(
+                    results[i], baseline={**results[i].baseline, "sweep": sweep}
+                )
         if kind == "mitchell" and cfg.heatmap and {"b", "c"} <= set(spec.tune):
             safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
             prefix = f"optimise_{safe}_" if tag else "optimise_"
@@ -362,8 +369,9 @@ def _baseline(objective: Objective, r: TuneResult, unfiltered: float) -> dict:
 
 def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, fig_dir, tag):
     """Learned/Meyer wavelengths on the illuminants' spectra; for a shared integrated
-    filter, mean ΔE against the radius with sampled and integrated weights (in ``fig_dir``)."""
-    out = []
+    filter, mean ΔE against the radius with sampled and integrated weights (in ``fig_dir``).
+    Returns (figure paths, the radius sweep's data or None)."""
+    out, sweep = [], None
     safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
     stem = f"optimise_{safe + '_' if tag else ''}PS{n}_{kind}_" + safe_file_stem(
         label + "_" + "+".join(illums)
@@ -402,6 +410,5 @@ def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, fi
             fig_dir / f"{stem}_radius_sweep.png",
             f"PS{n} {spec.kind} ({label}), shape at the integrated optimum",
         )
-        best.baseline["sweep"] = sweep
         out.append(path)
-    return out
+    return out, sweep
