@@ -48,7 +48,7 @@ def test_bfgs_deterministic_and_inside_bounds(objective):
     assert a.evaluations == sum(p["evaluations"] for p in a.per_start) > 0
     assert b.compile_s == 0.0  # the second run reuses the executable
     lo, hi = objective.lower, objective.upper
-    for theta in [p["theta"] for p in a.per_start] + a.path:
+    for theta in [p["theta"] for p in a.per_start] + list(a.path):
         assert np.all((np.asarray(theta) > lo) & (np.asarray(theta) < hi))
     assert a.path[0] == pytest.approx(
         a.starts[int(np.argmin([p["objective"] for p in a.per_start]))], abs=1e-5
@@ -107,17 +107,35 @@ def test_jaxopt_lbfgsb_on_bound(objective):
 
 
 def test_every_solver_takes_only_its_own_options(objective):
-    from spectral_jax.solvers import SOLVERS, solver_options
+    """Options are the solver object's fields: a misspelt or foreign one is a TypeError, a
+    solver object is immutable, and tune with a name builds the registry's class."""
+    import dataclasses
+
+    from spectral_jax.solvers import SOLVERS, MultiStartBFGS, ScipyLBFGSB, solver_options
 
     assert set(SOLVERS) >= {"optimistix-bfgs", "optimistix-lbfgs", "scipy-lbfgsb", "grid"}
     assert "gtol" in solver_options("scipy-lbfgsb") and "rtol" not in solver_options("scipy-lbfgsb")
     assert "rtol" in solver_options("optimistix-lbfgs") and "gtol" not in solver_options(
         "optimistix-bfgs"
     )
+    assert SOLVERS["optimistix-bfgs"].options["rtol"] == MultiStartBFGS().rtol == 1e-6
     with pytest.raises(TypeError):
-        SOLVERS["scipy-lbfgsb"](objective, make_starts(objective, 1), rtol=1e-3)
+        SOLVERS["scipy-lbfgsb"].solver(rtol=1e-3)
     with pytest.raises(TypeError):
         tune(objective, "scipy-lbfgsb", starts=1, max_stpes=3)
+    solver = ScipyLBFGSB(max_steps=3)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        solver.max_steps = 4
+    with pytest.raises(ValueError, match="max_steps"):
+        MultiStartBFGS(max_steps=0)
+    with pytest.raises(ValueError, match="set them on the solver"):
+        tune(objective, solver, starts=1, gtol=1e-3)
+    # a solver object and its registry name give the same result, which is frozen
+    r = tune(objective, solver, starts=1)
+    same = tune(objective, "scipy-lbfgsb", starts=1, max_steps=3)
+    assert dataclasses.replace(r, wall_s=0.0) == dataclasses.replace(same, wall_s=0.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        r.mean = 0.0
 
 
 def test_optimistix_lbfgs_reaches_the_scipy_optimum(objective):
