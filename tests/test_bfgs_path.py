@@ -45,3 +45,24 @@ def test_recorded_path_equals_replay_and_minimise():
     assert res.per_start[best]["evaluations"] == int(sol.stats["num_steps"])
     assert res.per_start[best]["gradient_evaluations"] == int(sol.state.num_accepted_steps)
     assert jax.numpy.isfinite(sol.state.f_info.f)
+    # another objective of the same static key and shapes (other reflectances, other
+    # bounds) shares the compiled loop, whose callback gets each objective's own arrays:
+    # its answer is optimistix.minimise's on its own data, not the first objective's
+    _, r2 = sj.datasets.reflectances("builtin")
+    ev2 = Evaluator(PointSampling(8, "mitchell"), s, np.asarray(r2)[5::11][:30])
+    obj2 = Objective(ev2, ("radius", "b", "c"), {"radius": (0.5, 6.0), "b": (-2, 3), "c": (-3, 2)})
+    assert obj2.static == obj.static
+    res2 = tune(obj2, "optimistix-bfgs", starts=3, max_steps=STEPS, radius_levels=False)
+    assert res2.compile_s == 0.0  # loop and value-and-gradient programs shared
+    best2 = int(np.argmin([p["objective"] for p in res2.per_start]))
+    u2 = jnp.asarray(to_u(obj2, res2.starts[best2]))
+    sol2 = optx.minimise(
+        fn, optx.BFGS(rtol=1e-6, atol=1e-8), u2, args=obj2.data, max_steps=STEPS, throw=False
+    )
+    np.testing.assert_allclose(
+        res2.per_start[best2]["theta"], to_theta(sol2.value, obj2.data), rtol=0, atol=1e-9
+    )
+    assert res2.per_start[best2]["evaluations"] == int(sol2.stats["num_steps"])
+    assert res2.per_start[best2]["gradient_evaluations"] == int(sol2.state.num_accepted_steps)
+    # the value at the final point (another program computes it there: equal to rounding)
+    np.testing.assert_allclose(res2.per_start[best2]["objective"], sol2.state.f_info.f, rtol=1e-12)
