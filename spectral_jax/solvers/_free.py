@@ -48,9 +48,9 @@ ROW_MODES = (None, "penalty", "sum")
 ROLES = ("illuminants", "reflectances")
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class FreeTuneResult:
-    """The outcome of :func:`tune_free`.
+    """The outcome of :func:`tune_free` (frozen, as :class:`~._result.TuneResult`).
 
     ``params`` (Evaluator form) and ``filter`` (:func:`~spectral_jax.evaluation.evaluate`
     form) are the kept iterate: the best on validation, else the last. ``curve`` has one
