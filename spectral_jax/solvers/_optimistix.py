@@ -12,7 +12,9 @@ accepted iterates are recorded in a (max_steps + 1, d) buffer of the same run (t
 costs no extra program). Nothing of the solver's state is read: a step was accepted when
 it moved ``y`` (``step`` returns the last accepted point), when it is the first (optimistix
 accepts its start) or when it ended the run (``terminate`` is only set on an accepted
-step); the final value is the objective at the final ``y``.
+step). The objective's value is also its auxiliary output, which ``step`` returns for its
+input point: the final value is what one more step returns (the value optimistix computed
+there, exactly); that step's move is discarded and its evaluation not counted.
 
 Objective on the host (default): the compiled loop holds optimistix's own algebra (a few
 (d, d) matrices) and calls the objective through ``jax.pure_callback`` to the objective's
@@ -153,8 +155,7 @@ def _programs(static, minimiser, max_steps: int, rtol: float, atol: float, inlin
         f0 = jnp.zeros((), u0.dtype)
         init = (u0, dyn0, zero, zero, jnp.asarray(1), path0, f0, no, no)
         carry = jax.lax.while_loop(lambda c: jnp.logical_not(c[-1]), body, init)
-        y, dyn, k, accepted, _, path, f, _, _ = carry
-        n_path = carry[4]
+        y, dyn, k, accepted, n_path, path, f, _, _ = carry
         done, result = terminate(y, dyn)
         return y, f, k, accepted, done & (result == optx.RESULTS.successful), path, n_path
 
