@@ -162,7 +162,9 @@ def _programs(static, minimiser, max_steps: int, rtol: float, atol: float, inlin
     return jax.jit(jax.vmap(one, in_axes=(0, None)) if inline else one)
 
 
-def _minimise(solver: _MultiStart, objective: Objective, starts: np.ndarray) -> TuneResult:
+def _executable(solver: _MultiStart, objective: Objective, u0: np.ndarray):
+    """(the compiled run for ``objective`` and start(s) of ``u0``'s shape, seconds spent
+    compiling now)."""
     # the loop's executable is keyed by the objective's static key, not the objective: its
     # arrays are arguments, so objectives of one key and shapes share it
     key = (
@@ -173,24 +175,27 @@ def _minimise(solver: _MultiStart, objective: Objective, starts: np.ndarray) -> 
         float(solver.atol),
         bool(solver.inline),
     )
-    run = _programs(*key)
+    run, data = _programs(*key), objective.data
+    if solver.inline:
+        return compiled((solver.name, key), run, jnp.asarray(u0), data)
+    # the loop holds optimistix's algebra only; each step calls the objective's shared
+    # value-and-gradient program. The two are independent, so they compile at once (the
+    # loop in a helper thread: XLA compiles without the GIL); the compile time is the wall
+    # time of both
+    t0, u_first = time.perf_counter(), jnp.asarray(u0.reshape(-1, u0.shape[-1])[0])
+    with ThreadPoolExecutor(1, "spectral-jax-loop") as pool:
+        loop = pool.submit(
+            contextvars.copy_context().run, compiled, (solver.name, key), run, u_first, data
+        )
+        vg_s = objective.compile_value_and_grad()
+        exe, loop_s = loop.result()
+    return exe, (time.perf_counter() - t0 if vg_s or loop_s else 0.0)
+
+
+def _minimise(solver: _MultiStart, objective: Objective, starts: np.ndarray) -> TuneResult:
     u0 = np.stack([to_u(objective, s) for s in starts])
     data = objective.data
-    if solver.inline:
-        exe, compile_s = compiled((solver.name, key), run, jnp.asarray(u0), data)
-    else:
-        # the loop holds optimistix's algebra only; each step calls the objective's shared
-        # value-and-gradient program. The two are independent, so they compile at once (the
-        # loop in a helper thread: XLA compiles without the GIL); this run's compile time
-        # is the wall time of both
-        t0, u_first = time.perf_counter(), jnp.asarray(u0[0])
-        with ThreadPoolExecutor(1, "spectral-jax-loop") as pool:
-            loop = pool.submit(
-                contextvars.copy_context().run, compiled, (solver.name, key), run, u_first, data
-            )
-            vg_s = objective.compile_value_and_grad()
-            exe, loop_s = loop.result()
-        compile_s = time.perf_counter() - t0 if vg_s or loop_s else 0.0
+    exe, compile_s = _executable(solver, objective, u0)
     t0 = time.perf_counter()
     if solver.inline:
         out = [np.asarray(x) for x in jax.block_until_ready(exe(jnp.asarray(u0), data))]
@@ -234,6 +239,13 @@ class _MultiStart(Solver):
 
     def run(self, objective: Objective, starts: np.ndarray) -> TuneResult:
         return _minimise(self, objective, np.atleast_2d(np.asarray(starts, float)))
+
+    def compile(self, objective: Objective) -> float:
+        """Compile the loop and the objective's value-and-gradient program now (not for
+        ``inline``, whose program depends on the number of starts); the seconds it took."""
+        if self.inline:
+            return 0.0
+        return _executable(self, objective, np.zeros((1, objective.dim)))[1]
 
 
 class MultiStartBFGS(_MultiStart):

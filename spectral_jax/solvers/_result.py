@@ -111,6 +111,11 @@ class Solver(eqx.Module):
     def run(self, objective: Objective, starts: np.ndarray) -> TuneResult:
         """Minimise ``objective`` from each row of ``starts`` (S, d); the best start wins."""
 
+    def compile(self, objective: Objective) -> float:
+        """Compile what :meth:`run` on ``objective`` will need, ahead (e.g. in a worker
+        thread); the seconds it took. This default has nothing to compile ahead."""
+        return 0.0
+
 
 def _primes(count: int) -> list[int]:
     """The first ``count`` primes (2, 3, 5, …)."""

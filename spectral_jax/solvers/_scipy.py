@@ -41,6 +41,11 @@ class ScipyLBFGSB(Solver):
     def run(self, objective: Objective, starts: np.ndarray) -> TuneResult:
         return _lbfgsb(objective, starts, self)
 
+    def compile(self, objective: Objective) -> float:
+        """Compile the objective's shared value-and-gradient program (all this solver
+        runs); the seconds it took."""
+        return objective.compile_value_and_grad()
+
 
 def _lbfgsb(objective: Objective, starts: np.ndarray, options: ScipyLBFGSB) -> TuneResult:
     from scipy.optimize import minimize  # on first use: a slow import that most runs skip

@@ -69,6 +69,7 @@ from ..solvers import (
     Objective,
     TuneResult,
     grid_in_bounds,
+    make_solver,
     sweep_objective,
     tune,
 )
@@ -196,12 +197,15 @@ def compile_ahead(
     groups: dict[str, list[str]],
     white: str,
 ) -> list:
-    """Callables that compile the section's value-and-gradient programs and its large
+    """Callables that compile the section's value-and-gradient programs, what its solvers
+    compile around them (:meth:`~spectral_jax.solvers.Solver.compile`) and its large
     grids' float32 sweep programs (one per distinct objective key), for a runner to run in
     worker threads while it sweeps; the tunes then find them compiled
     (``solvers._result.compiled`` is thread-safe; jit caches are shared)."""
     cfg = as_section(section)
     gradient = any(s != "grid" for s in cfg.solvers)
+    options = {"max_steps": cfg.max_steps, "rtol": cfg.rtol, "atol": cfg.atol, "gtol": cfg.gtol}
+    solvers = [make_solver(name, **options) for name in cfg.solvers]
     gen = cfg.generalise
     train = _subset(reflectances, gen.train) if gen else np.asarray(reflectances[1])
     jobs, seen = [], set()
@@ -217,6 +221,8 @@ def compile_ahead(
             objective = _objective_for(cfg, n, kind, illums, train, white)[0]
             if gradient:
                 objective.compile_value_and_grad()
+            for solver in solvers:  # e.g. the optimistix loop around that program
+                solver.compile(objective)
             if "grid" in cfg.solvers and objective.legacy:
                 if len(grid_in_bounds(objective, cfg.grid_spec())[1]) >= AUTO_FLOAT32_POINTS:
                     centre = (objective.lower + objective.upper) / 2
