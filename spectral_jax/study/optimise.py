@@ -51,6 +51,7 @@ are in :mod:`._optimise_tables`, its Mitchell heat map in :mod:`.figures`
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pathlib
 import sys
@@ -68,6 +69,7 @@ from ..solvers import (
     Objective,
     TuneResult,
     grid_in_bounds,
+    make_solver,
     sweep_objective,
     tune,
 )
@@ -193,12 +195,15 @@ def compile_ahead(
     groups: dict[str, list[str]],
     white: str,
 ) -> list:
-    """Callables that compile the section's value-and-gradient programs and its large
+    """Callables that compile the section's value-and-gradient programs, what its solvers
+    compile around them (:meth:`~spectral_jax.solvers.Solver.compile`) and its large
     grids' float32 sweep programs (one per distinct objective key), for a runner to run in
     worker threads while it sweeps; the tunes then find them compiled
     (``solvers._result.compiled`` is thread-safe; jit caches are shared)."""
     cfg = as_section(section)
     gradient = any(s != "grid" for s in cfg.solvers)
+    options = {"max_steps": cfg.max_steps, "rtol": cfg.rtol, "atol": cfg.atol, "gtol": cfg.gtol}
+    solvers = [make_solver(name, **options) for name in cfg.solvers]
     gen = cfg.generalise
     train = _subset(reflectances, gen.train) if gen else np.asarray(reflectances[1])
     jobs, seen = [], set()
@@ -214,6 +219,8 @@ def compile_ahead(
             objective = _objective_for(cfg, n, kind, illums, train, white)[0]
             if gradient:
                 objective.compile_value_and_grad()
+            for solver in solvers:  # e.g. the optimistix loop around that program
+                solver.compile(objective)
             if "grid" in cfg.solvers and objective.legacy:
                 if len(grid_in_bounds(objective, cfg.grid_spec())[1]) >= AUTO_FLOAT32_POINTS:
                     centre = (objective.lower + objective.upper) / 2
@@ -281,7 +288,7 @@ def run_optimise(
                 grid=cfg.grid_spec(),
                 screen=cfg.screen,
             )
-            r.baseline = _baseline(objective, r, unfiltered[key])
+            r = dataclasses.replace(r, baseline=_baseline(objective, r, unfiltered[key]))
             results.append(r)
             rows.append(_row(n, label, illums, kind, r, "MESE" if warp else "PS"))
             for tname, test_ev in test_evaluators.items():
@@ -291,9 +298,15 @@ def run_optimise(
         target = f"{label}: {'+'.join(illums)}"
         done.setdefault((kind, n), []).append((target, results, list(spec.tune)))
         if beyond and results:
-            figures += _beyond_figures(
+            made, sweep = _beyond_figures(
                 cfg, kind, spec, n, label, illums, s, objective, results, fig_dir, tag
             )
+            figures += made
+            if sweep is not None:  # the best result carries its radius sweep to the report
+                i = min(range(len(results)), key=lambda j: results[j].mean)
+                results[i] = dataclasses.replace(
+                    results[i], baseline={**results[i].baseline, "sweep": sweep}
+                )
         if kind == "mitchell" and cfg.heatmap and {"b", "c"} <= set(spec.tune):
             safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
             prefix = f"optimise_{safe}_" if tag else "optimise_"
@@ -368,8 +381,9 @@ def _baseline(objective: Objective, r: TuneResult, unfiltered: float) -> dict:
 
 def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, fig_dir, tag):
     """Learned/Meyer wavelengths on the illuminants' spectra; for a shared integrated
-    filter, mean ΔE against the radius with sampled and integrated weights (in ``fig_dir``)."""
-    out = []
+    filter, mean ΔE against the radius with sampled and integrated weights (in ``fig_dir``).
+    Returns (figure paths, the radius sweep's data or None)."""
+    out, sweep = [], None
     safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
     stem = f"optimise_{safe + '_' if tag else ''}PS{n}_{kind}_" + safe_file_stem(
         label + "_" + "+".join(illums)
@@ -408,6 +422,5 @@ def _beyond_figures(cfg, kind, spec, n, label, illums, s, objective, results, fi
             fig_dir / f"{stem}_radius_sweep.png",
             f"PS{n} {spec.kind} ({label}), shape at the integrated optimum",
         )
-        best.baseline["sweep"] = sweep
         out.append(path)
-    return out
+    return out, sweep
