@@ -16,11 +16,28 @@ invalid config or output directory, 128 + signum interrupted (130 SIGINT, 143 SI
 
 from __future__ import annotations
 
-import argparse
-import contextlib
 import os
+import signal
 import sys
-from collections.abc import Sequence
+
+
+def _early_signal(signum, frame) -> None:  # pragma: no cover - a separate process
+    """Until :func:`main` installs :data:`SIGNALS`: nothing is held yet, so end at once with
+    the one line and 128 + signum (was the default action: no message, rc −15)."""
+    name = signal.Signals(signum).name
+    os.write(2, f"\nspectral-jax: interrupted by {name}\n".encode())
+    os._exit(128 + signum)
+
+
+# Run as a program (``python -m spectral_jax.cli`` or the console script): obey a signal from
+# the module's first line on. Imported in-process (tests, notebooks) it leaves signals alone.
+if __name__ == "__main__" or os.path.basename(sys.argv[0] if sys.argv else "") == "spectral-jax":
+    for _sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(_sig, _early_signal)
+
+import argparse  # noqa: E402
+import contextlib  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -164,12 +181,69 @@ def _add_xla_flags(environ=os.environ) -> None:
         environ["XLA_FLAGS"] = " ".join([flags, *extra]).strip()
 
 
+#: The pre-flight of a user's ``XLA_FLAGS``: XLA parses them when its first client starts
+#: and aborts the process on a flag it does not know (exit 1, no Python exception); a CPU
+#: client in a child process meets the same parse (one flag registry for every backend).
+_XLA_FLAGS_PROBE = "import jaxlib._jax as j; j.get_tfrt_cpu_client(asynchronous=True)"
+
+
+def _probe_xla_flags(environ=os.environ):
+    """Start the pre-flight of ``XLA_FLAGS`` (None when unset): a child process, run while
+    this one imports JAX; :func:`_xla_flags_error` reads its verdict."""
+    import subprocess
+
+    if not environ.get("XLA_FLAGS", "").strip():
+        return None
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-c", _XLA_FLAGS_PROBE],
+            env=dict(environ),
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            errors="replace",
+        )
+    except OSError:
+        return None
+
+
+def _xla_flags_error(probe, flags: str) -> str | None:
+    """The one-line reason XLA refused ``XLA_FLAGS`` (the user's ``flags``) in the
+    pre-flight, else None (also when the probe itself could not run: then the flags are left
+    to JAX itself)."""
+    import re
+    import subprocess
+
+    if probe is None:
+        return None
+    try:
+        _, err = probe.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        probe.kill()
+        probe.communicate()
+        return None
+    if probe.returncode == 0:
+        return None
+    # XLA's own log lines ("F1218 15:40:38.730496  32547 parse_flags_from_env.cc:234] …"):
+    # an E line names the bad value, the F line the abort
+    logged = [m.group(1) for m in re.finditer(r"^[EF]\d{4} [^\]]*\] (.*)$", err, re.M)]
+    if not logged:
+        return None  # not XLA's abort (e.g. no jaxlib internals of that name): no verdict
+    return f"XLA_FLAGS {flags[:200]!r} refused by XLA: {logged[0][:300]}"
+
+
 def _setup_jax(args: argparse.Namespace) -> None:
     """Import JAX (only now: --help and config-key errors do not wait for it), run in
     float64 unless ``--no-x64`` (``bench`` always: it measures both) and turn the
     persistent compilation cache on unless ``--no-cache``. Adds :data:`CLI_XLA_FLAGS`
-    first (no effect if this process's JAX backend already started)."""
+    first (no effect if this process's JAX backend already started). A user's
+    ``XLA_FLAGS`` is tried first in a child process (:func:`_probe_xla_flags`): flags XLA
+    would abort on are exit 2 with one line naming ``XLA_FLAGS``, before any output
+    directory is touched."""
+    user_flags = os.environ.get("XLA_FLAGS", "").strip()
     _add_xla_flags()
+    probe = _probe_xla_flags() if user_flags and "jax" not in sys.modules else None
     import jax
 
     from ._cache import disable_compilation_cache, enable_compilation_cache
@@ -177,6 +251,9 @@ def _setup_jax(args: argparse.Namespace) -> None:
     jax.config.update("jax_enable_x64", bool(getattr(args, "x64", True)))
     if getattr(args, "no_cache", False) or enable_compilation_cache() is None:
         disable_compilation_cache()
+    refused = _xla_flags_error(probe, user_flags)
+    if refused is not None:
+        raise BackendUnavailable(refused)
     try:  # start the backend now, before any output directory is locked or written
         jax.devices()
     except RuntimeError as e:  # e.g. JAX_PLATFORMS=tpu on a machine without one
@@ -305,7 +382,10 @@ def _plan(args: argparse.Namespace) -> int:
         return _error(f"--write-scene {args.write_scene}: expected a .xml path")
     if args.write_scene and not args.scene:
         return _error("--write-scene needs a SCENE.xml")
-    _setup_jax(args)
+    try:
+        _setup_jax(args)
+    except BackendUnavailable as e:
+        return _error(e)
     from .planner import plan, read_scene, scene_with, write_plan, write_scene
 
     try:  # the scene is read whole before anything is written
