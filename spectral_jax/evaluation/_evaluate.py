@@ -34,6 +34,8 @@ from ..filters import (
     filter_defaults,
     free_params,
     indexed_params,
+    named_params,
+    undefined_factor,
 )
 from ..representations import Representation, representation
 from ._modes import WHITE_MODES
@@ -413,7 +415,7 @@ def split_filter(filter: Mapping | None, samples: int | None = None) -> tuple[st
         if _is_concrete(v) and not np.all(np.isfinite(np.asarray(v, dtype=float))):
             raise ValueError(f"filter {kind!r}: parameter {name}={v!r} is not finite")
     # the domains declared with the kernels (filters.FILTER_DOMAINS; traced values are
-    # checked inside the resampling matrix by equinox.error_if)
+    # checked inside the resampling matrix: filters.undefined_factor)
     check_filter_params(kind, params, "filter", MAX_RADIUS)
     return kind, {**defaults, **params}
 
@@ -704,9 +706,37 @@ class Evaluator(eqx.Module):
         return {k: jax.tree.map(lambda v, k=k: cast(v, k), v) for k, v in params.items()}
 
     def delta_e(self, params: Mapping | None = None):
-        """ΔE00 (I, K) for one parameter set (dict of scalars; ``{}`` for none)."""
+        """ΔE00 (I, K) for one parameter set (dict of scalars; ``{}`` for none).
+
+        Concrete filter values outside their domains are a ValueError naming the parameter
+        (checked on the host first); a violation the program meets (traced values under
+        ``jit``/``vmap``, or a support that holds no dense node or cancels) gives NaN ΔE and
+        gradients and one ``filters.FilterDomainWarning`` line."""
         params = self._canonical(params or {})
+        self._check_domains(params)
         return _delta_e(self.core_rep, self.white, params, self.arrays)
+
+    def _check_domains(self, params: dict) -> None:
+        """The NumPy domain check of concrete filter values (no program runs for it)."""
+        rep = self.core_rep
+        if not hasattr(rep, "filter_of"):
+            return
+        params = _host_values(params)  # jax.grad's tracers outside jit hold their values
+        if params is None:
+            return
+        for role in ("illuminants", "reflectances"):
+            kind = rep.filter_of(role)[0]
+            if kind is None or kind == FREE:
+                continue
+            p = rep.filter_params(params, role)
+            if kind == INDEXED:
+                if np.ndim(p.get("kind_index", 0)) != 0:
+                    continue  # a batch's arrays: the batched program flags them
+                kind, named = named_params(int(p.pop("kind_index")), p.pop("shape"))
+                p = {**p, **named}
+            if any(np.ndim(v) for v in p.values()):
+                continue
+            check_filter_params(kind, p, "filter", getattr(rep, "max_radius", None))
 
     def delta_e_once(self, params: Mapping | None = None):
         """:meth:`delta_e` from a program compiled for a few calls (:data:`ONCE_COMPILER_OPTIONS`
@@ -718,6 +748,7 @@ class Evaluator(eqx.Module):
         params = self._canonical(params or {})
         if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(params)):
             return _delta_e(self.core_rep, self.white, params, self.arrays)
+        self._check_domains(params)
         options = ONCE_COMPILER_OPTIONS if jax.default_backend() == "cpu" else {}
         program = _single_program(self.core_rep, self.white)
         key = ("delta_e_once", self.core_rep, self.white)
@@ -753,7 +784,8 @@ class Evaluator(eqx.Module):
         for bit. For several hosts call ``jax.distributed.initialize()`` first and give each
         process its share of the sets (:func:`spectral_jax.solvers.grid_search` does).
         Traced parameters (under ``jit``/``grad``) run as one traced program instead (an
-        undefined set is then an ``equinox.error_if`` runtime error).
+        undefined set is then NaN in value and gradient, with one
+        ``filters.FilterDomainWarning`` line).
         """
         out, flags = self._batch(params, chunk, reduce, devices)
         if flags is not None and flags.any():
@@ -847,12 +879,13 @@ class Evaluator(eqx.Module):
             )
         d, mean, bad = _delta_e_batch(self.core_rep, self.white, params, shared, self.arrays, chunk)
         out = mean if reduce == "mean" else d
-        out = eqx.error_if(
-            out,
-            jnp.any(bad),
-            "a parameter set's filter weights are undefined (a parameter outside its domain or "
-            "a target sample's support with no dense node); no unfiltered fallback",
-        )
+        # NaN already where a set is flagged; the factor warns once and makes the gradients
+        # NaN too (filters.undefined_factor: a traced batch has no host to raise on)
+        factor = undefined_factor(bad, f"{self.rep.method}{self.rep.samples}")
+        floats = [v for v in jax.tree.leaves(params) if jnp.issubdtype(v.dtype, jnp.floating)]
+        probe = sum(jnp.sum((v - jax.lax.stop_gradient(v)).reshape(padded, -1), 1) for v in floats)
+        per_set = (padded,) + (1,) * (out.ndim - 1)
+        out = out * factor.reshape(per_set) + (probe * (factor - 1)).reshape(per_set)
         return out[:size]
 
 
@@ -918,8 +951,9 @@ def evaluate(
 
     Bad input is a one-line ValueError: names, shapes, kinds (real numbers only, no
     strings), filter domains and supports — also under ``jax.grad``, whose tracers carry
-    their values. Under ``jax.jit``/``jax.vmap`` a filter value outside its domain is caught
-    inside the program (``equinox.error_if``: a ``JaxRuntimeError`` holding the reason).
+    their values. Under ``jax.jit``/``jax.vmap`` the values are abstract: a filter value
+    outside its domain makes that result and its gradients NaN, with one
+    ``filters.FilterDomainWarning`` line naming the parameter (docs/config.md).
 
     Precision: the Python API computes in JAX's default float — float32 unless the program
     enabled x64 (``jax.config.update("jax_enable_x64", True)``), while the CLI runs in
@@ -953,6 +987,6 @@ def evaluate(
     if kind is not None and host is not None:
         # on the host, before any program runs: a domain or support violation is then one
         # ValueError line, also under jax.grad (its tracers carry their values); under jit
-        # or vmap the values are abstract and the program's equinox.error_if reports it
+        # or vmap the values are abstract: NaN and a FilterDomainWarning (undefined_factor)
         rep.sampling_matrix(host, dt)
     return Evaluator(rep, illum, refl, white, dtype=dtype).delta_e(params)

@@ -75,6 +75,7 @@ _NAMES = {
     ),
     **dict.fromkeys(
         (
+            "FilterDomainWarning",
             "collect_filter_violations",
             "empty_support_message",
             "kernel_offsets",
@@ -83,7 +84,9 @@ _NAMES = {
             "padded_geometry",
             "resample",
             "resampling_matrix",
+            "nan_gradient",
             "sample_bucket",
+            "undefined_factor",
         ),
         "_resample",
     ),

@@ -19,7 +19,6 @@ import math
 import threading
 from collections.abc import Iterator
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -190,8 +189,10 @@ def resampling_matrix(
     sample's kernel must reach a dense node and its sum must not cancel to rounding noise
     (|Σk| > 1e-6·Σ|k| and Σ|k| > 1e-9 of the peak, at least 64 and 1000 ulps of the dtype:
     :func:`support_thresholds`). With concrete values a violation is a ValueError naming the
-    parameter; traced (under ``jit``/``grad``/``vmap``) an ``equinox.error_if`` runtime error.
-    Never a silent unfiltered result: "no filter" is ``kind=None`` (linear interpolation).
+    parameter; traced (under ``jit``/``grad``/``vmap``) NaN weights, so NaN ΔE and
+    gradients, and one :class:`FilterDomainWarning` line (:func:`undefined_factor`; a
+    solver's objective collects a flag instead: :func:`collect_filter_violations`). Never an
+    unfiltered result: "no filter" is ``kind=None`` (linear interpolation).
     ``weights``: ``"sampled"`` (the kernel at the 5 nm nodes, the thesis's) or
     ``"integrated"`` (the kernel integrated against each node's hat; SPEC §4).
     ``wavelengths``: None for ``linspace(380, 780, n)``, else the (n,) target positions
@@ -296,14 +297,105 @@ def resampling_matrix(
     if collectors:  # a solver's objective: flag it, keep every value and gradient finite
         collectors[-1].append(bad)
         return jnp.where(ok, out, fallback)
-    return eqx.error_if(
-        out,
-        bad,
-        f"filter {kind!r} on PS{n if row is None else f'-N (N <= {n})'}: a parameter is "
-        "outside its domain (filters."
-        f"FILTER_DOMAINS, 0 < radius <= max_radius {float(max_radius):g}) or a target "
-        "sample's support holds no dense node (radius too small); no unfiltered fallback",
+    where = f"PS{n if row is None else f'-N (N <= {n})'}"
+    factor = undefined_factor(bad, where, kind, float(max_radius), radius, params)
+    return out * factor + nan_gradient(factor, radius, params)
+
+
+class FilterDomainWarning(RuntimeWarning):
+    """A filter parameter outside its domain, or a target sample's support with no dense
+    node, met inside a compiled program (``jax.jit``, ``jax.vmap``, an ``Evaluator`` call)
+    where the value is not known on the host: that result and its gradients are NaN."""
+
+
+#: The end of the warning: what the NaN means.
+_NAN_NOTE = "its weights, ΔE and gradients are NaN (no unfiltered fallback)"
+
+#: Warnings registry of :func:`undefined_factor`: a message is shown once per process (as
+#: Python shows a warning once per location), not once per program that meets it.
+_WARNED: dict = {}
+
+
+def nan_gradient(factor, *values):
+    """Zero where ``factor`` (:func:`undefined_factor`) is 1, NaN where it is NaN, with a
+    NaN gradient there with respect to every float leaf of ``values``: added to a result it
+    makes an undefined set's gradient NaN even where the result's own gradient is masked to
+    zero (a ``where`` that selected the safe branch)."""
+    leaves = [
+        v for v in jax.tree.leaves(values) if jnp.issubdtype(jnp.result_type(v), jnp.floating)
+    ]
+    if not leaves:
+        return jnp.zeros_like(factor)
+    probe = sum(jnp.sum(v - jax.lax.stop_gradient(v)) for v in leaves)
+    return probe * (factor - 1)
+
+
+def undefined_factor(bad, where: str, kind=None, max_radius=None, radius=None, params=None):
+    """NaN where the traced flag ``bad`` is set, else 1 (same shape as ``bad``): a result
+    multiplied by it is NaN in value *and* gradient (``0·NaN`` too) for an undefined set.
+
+    A host callback (run only when some set is flagged) computes it and issues one
+    :class:`FilterDomainWarning` line naming the parameter and value where it can (the
+    domain check of ``kind`` on the values, also under ``vmap``: one call for the whole
+    batch). Was ``equinox.error_if``, whose runtime error under ``jax.jit`` reaches the user
+    as a logged traceback and "INTERNAL: CpuCallback error". The callback's inputs carry no
+    gradient; the factor is a constant of differentiation."""
+    import warnings
+
+    dtype = jnp.result_type(radius if radius is not None else jnp.float32, jnp.float32)
+    values = jax.lax.stop_gradient({"radius": radius, **dict(params or {})})
+
+    def host(flag, values):
+        flag = np.asarray(flag, bool)
+        if flag.any():
+            warnings.warn_explicit(
+                f"filter on {where}: {_reason(flag, kind, max_radius, values)}; {_NAN_NOTE}",
+                FilterDomainWarning,
+                "spectral_jax",  # no source line to print: the warning is one line
+                0,
+                module="spectral_jax.filters",
+                registry=_WARNED,
+            )
+        return np.where(flag, np.nan, 1.0).astype(dtype)
+
+    def call():
+        return jax.pure_callback(
+            host,
+            jax.ShapeDtypeStruct(jnp.shape(bad), dtype),
+            bad,
+            values if radius is not None else {},
+            vmap_method="broadcast_all",
+        )
+
+    # the host is called only when some set is flagged (under vmap the branches become a
+    # select: one call for the whole batch)
+    return jax.lax.cond(jnp.any(bad), call, lambda: jnp.ones(jnp.shape(bad), dtype))
+
+
+def _reason(flag: np.ndarray, kind, max_radius, values: dict) -> str:
+    """Why the first flagged set is undefined: the domain check's words where it fails."""
+    generic = (
+        f"{'' if kind in (None, INDEXED) else f'{kind}: '}a parameter is outside its domain "
+        "(filters.FILTER_DOMAINS, 0 < radius <= "
+        f"max_radius{'' if max_radius is None else f' {max_radius:g}'}) or a target sample's "
+        "support holds no dense node or cancels"
     )
+    if kind is None or not values:
+        return generic
+    try:
+        i = int(np.argmax(flag.reshape(-1)))
+        one = {k: np.asarray(v).reshape(flag.size, -1)[i] for k, v in values.items()}
+        one = {k: (v[0] if v.size == 1 else v) for k, v in one.items()}
+        if kind == INDEXED:
+            kind, named = named_params(int(one.pop("kind_index")), one.pop("shape"))
+            one = {**one, **named}
+        check_filter_params(kind, one, "filter", max_radius)
+    except ValueError as e:
+        return str(e).removeprefix("filter: ")
+    except Exception:  # naming is a courtesy: never fail the callback over it
+        return generic
+    shown = ", ".join(f"{k}={float(np.asarray(v)):g}" for k, v in one.items() if np.size(v) == 1)
+    return f"{kind} ({shown}): a target sample's support holds no dense node or cancels"
 
 
 #: Active collectors of :func:`collect_filter_violations` (innermost last; trace time only).
