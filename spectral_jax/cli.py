@@ -479,8 +479,10 @@ def _run(args: argparse.Namespace) -> int:
 #: KeyboardInterrupt: temp files removed, run.json "interrupted", lock released) before the
 #: watchdog ends it: the main thread may be inside native code that does not return to
 #: Python (a compile, one long XLA call, a render) or the exception may have been swallowed
-#: (raised inside a garbage-collector callback). Under the 2 s the CLI promises.
-GRACE_S = 1.0
+#: (raised inside a garbage-collector callback). Half a second: the emergency cleanups
+#: after it (run.json and the manifest written and fsynced, files hashed) and the exit
+#: must fit in the 2 s the CLI promises on a loaded machine too.
+GRACE_S = 0.5
 _EXIT_CODES = {2: 130, 15: 143, 1: 129}  # SIGINT, SIGTERM, SIGHUP → 128 + signum
 
 
