@@ -313,11 +313,15 @@ def test_fifos_devices_and_directories_are_refused_as_input_files(cfg, tmp_path,
 
 @pytest.mark.parametrize(
     "env, expect",
-    [({"JAX_PLATFORMS": "tpu"}, "JAX backend unavailable"), ({"XLA_FLAGS": "--no_such"}, None)],
+    [
+        ({"JAX_PLATFORMS": "tpu"}, "JAX backend unavailable"),
+        ({"XLA_FLAGS": "--no_such"}, "XLA_FLAGS '--no_such' refused by XLA: Unknown flag"),
+    ],
 )
 def test_backend_failures_leave_nothing_behind(cfg, tmp_path, env, expect):
     """The backend starts before --out is touched: an unavailable platform is one line and
-    exit 2; XLA's abort on a garbage flag (uncatchable) leaves no directory and no lock."""
+    exit 2; XLA_FLAGS XLA would abort on (uncatchable in-process) are tried in a child
+    process first: one line naming XLA_FLAGS, exit 2, no directory, no lock."""
     import subprocess
     import sys
 

@@ -102,6 +102,34 @@ def test_signal_at_start_up(cfg, tmp_path, sig):
     assert not (tmp_path / "run" / LOCK_NAME).exists()
 
 
+def test_signals_obeyed_from_the_modules_first_line_when_run_as_a_program():
+    """Run as a program (the console script's name), importing the CLI module installs the
+    early handler before anything else is imported (a SIGTERM in the first ~0.2 s was the
+    default action: rc -15, no message); imported in-process it leaves signals alone."""
+    probe = (
+        "import signal, sys; sys.argv[0] = {name!r}; import spectral_jax.cli; "
+        "print(getattr(signal.getsignal(signal.SIGTERM), '__name__', 'default'))"
+    )
+    for name, expect in (("spectral-jax", "_early_signal"), ("python", "default")):
+        out = subprocess.run(
+            [sys.executable, "-c", probe.format(name=name)], capture_output=True, text=True
+        )
+        assert out.stdout.strip() == expect, out.stderr
+    # the handler itself: one line and 128 + signum, from a process that imported nothing else
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import os, signal, sys; sys.argv[0] = 'spectral-jax'; import spectral_jax.cli; "
+            "os.kill(os.getpid(), signal.SIGTERM); signal.pause()",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 143 and _one_line(p.stderr.strip(), signal.SIGTERM), p.stderr
+
+
 def test_watchdog_ends_a_main_thread_stuck_in_native_code(tmp_path):
     """One XLA call that does not return for a minute: the Python-level handler cannot run
     until it does, so the watchdog runs the registered cleanup and exits with 143."""

@@ -268,8 +268,9 @@ def test_undefined_filter_is_a_penalty_for_solvers_and_an_error_elsewhere(refl):
     assert np.isnan(obj.mean(bad))
     good = np.array([2.5, -1.0, 0.5])
     assert 0 < obj.value(good) < 50 and obj.mean(good) == pytest.approx(obj.value(good))
-    with pytest.raises(Exception, match="no unfiltered fallback"):  # equinox.error_if
-        ev.delta_e({"radius": bad[0], "b": 3.0, "c": 1.0}).block_until_ready()
+    # inside the program (values in their domains, the support cancels): NaN and a warning
+    with pytest.warns(sj.filters.FilterDomainWarning, match="cancels.*no unfiltered fallback"):
+        assert np.all(np.isnan(np.asarray(ev.delta_e({"radius": bad[0], "b": 3.0, "c": 1.0}))))
     # the batched program flags exactly the sets the eager check refuses (NaN there), and
     # batch raises naming one
     r3 = sj.filters.extent_to_radius(3, 16)

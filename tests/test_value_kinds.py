@@ -62,6 +62,28 @@ def test_out_of_domain_under_grad_is_one_value_error(f, x, expect):
     assert "\n" not in str(info.value)
 
 
+def test_out_of_domain_inside_jit_and_vmap_is_nan_and_one_warning():
+    """Inside a compiled program the value is abstract: that set's result and gradient are
+    NaN and one FilterDomainWarning line names the parameter (was equinox.error_if: a logged
+    traceback and 'INTERNAL: CpuCallback error'); a defined set of the same batch keeps a
+    finite value and gradient. One program: jit of vmap of grad."""
+    import jax
+    import jax.numpy as jnp
+
+    def loss(r):
+        return jnp.mean(sj.evaluate("PS", 8, ["A"], "ohta24", filter={"kind": "tent", "radius": r}))
+
+    with pytest.warns(sj.filters.FilterDomainWarning) as seen:
+        v, g = jax.jit(jax.vmap(jax.value_and_grad(loss)))(jnp.array([2.0, -1.0, 40.0]))
+        v, g = np.asarray(v), np.asarray(g)
+    messages = {str(w.message) for w in seen}
+    assert len(messages) == 1, messages  # one line, however many matrices met it
+    (msg,) = messages
+    assert "\n" not in msg and "tent radius=-1 is outside its domain" in msg and "NaN" in msg
+    assert np.all(np.isnan(v[1:])) and np.all(np.isnan(g[1:]))
+    assert 0 < v[0] < 50 and np.isfinite(g[0]) and g[0] != 0
+
+
 # -- YAML: numbers per YAML 1.2, booleans never numbers, huge values shown compactly ------
 
 BASE = """\
