@@ -1,7 +1,11 @@
 # ruff: noqa: E501  (case descriptions and API snippets are kept on one line each)
-"""Every hostile or careless input of issue #10, run for real; prints a markdown table.
+"""Every hostile or careless input of issues #10 and #26, run for real; prints markdown tables.
 
-    python experiments/hostile_inputs.py [--work /tmp/hostile] [--issue26]
+    python experiments/hostile_inputs.py [--work /tmp/hostile] [--issue26 [--write]]
+
+``--issue26`` runs only issue #26's cases, each judged against the promise (exit status,
+one line, no traceback, time, nothing outside ``--out`` touched); ``--write`` also writes
+them to docs/hostile.md. Exit 1 if any of them fails.
 
 Each CLI case runs ``python -m spectral_jax.cli`` in a subprocess and records the exit code,
 the stderr's last line (and whether it holds a traceback), the wall time, and whether the
@@ -96,13 +100,25 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--work", default="/tmp/hostile")
     ap.add_argument("--issue26", action="store_true", help="only the cases of issue #26")
+    ap.add_argument(
+        "--write",
+        action="store_true",
+        help="write the issue #26 cases' table to docs/hostile.md (with --issue26)",
+    )
     args = ap.parse_args()
     work = Path(args.work)
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
     if args.issue26:
         issue26(work)
-        return 0
+        if args.write:
+            write_doc(
+                ROOT / "docs" / "hostile.md",
+                "python experiments/hostile_inputs.py --issue26 --write",
+            )
+        failed = [c["case"] for c in CASES if not c["ok"]]
+        print(f"\n{len(CASES) - len(failed)} of {len(CASES)} cases pass; failing: {failed}")
+        return 1 if failed else 0
     print("| case | what it does now | wall, files |\n|---|---|---|")
 
     # -- 1. budgets ---------------------------------------------------------------------
@@ -467,19 +483,194 @@ def _tree(d: Path) -> dict:
     return {str(p.relative_to(d)): p.read_bytes() for p in d.rglob("*") if p.is_file()}
 
 
-def _signal_case(work: Path, name: str, config: str, sig: int, delay: float) -> None:
+# -- issue #26: every case with a verdict ----------------------------------------------------
+
+#: The promise every refusal keeps: an exit status, one stderr line, no traceback, within
+#: this many seconds (process start and JAX import included), nothing outside touched.
+LIMIT_S = 5.0
+
+#: (case, exit status or API outcome, stderr/stdout line, wall and CPU seconds, outside files
+#: intact, verdict) of each issue #26 case, in order.
+CASES: list[dict] = []
+
+
+def _run(args, env=None, timeout=120, stdin=None) -> dict:
+    """One CLI process: exit code, stderr lines, traceback seen, wall and CPU seconds."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.run(
+            [PY, "-m", "spectral_jax.cli", *map(str, args)],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            errors="replace",
+            timeout=timeout,
+            env=None if env is None else {**os.environ, **env},
+        )
+        code, err, out = p.returncode, p.stderr, p.stdout
+    except subprocess.TimeoutExpired as e:
+        code, err, out = "HANG", (e.stderr or b"").decode(errors="replace"), ""
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    lines = [line for line in err.strip().splitlines() if line.strip()]
+    return {
+        "code": code,
+        "lines": lines,
+        "tb": "Traceback" in err,
+        "wall": wall,
+        "cpu": cpu,
+        "stdout": out,
+    }
+
+
+class _Outside:
+    """Files outside every ``--out``: checked unchanged after each case."""
+
+    def __init__(self, work: Path):
+        self.dir = work / "i26_outside"
+        self.dir.mkdir(exist_ok=True)
+        (self.dir / "x.txt").write_text("keep")
+        (self.dir / "sub").mkdir(exist_ok=True)
+        (self.dir / "sub" / "y.csv").write_text("a\n1\n")
+        self.before = _tree(self.dir)
+
+    def intact(self) -> bool:
+        return self.dir.exists() and _tree(self.dir) == self.before
+
+
+def record(case: str, outcome: str, line: str, wall: float, cpu: float | None, ok: bool, why=""):
+    CASES.append(
+        {
+            "case": case,
+            "outcome": outcome,
+            "line": line.replace("|", "\\|").replace("\n", " ⏎ ")[:240],
+            "wall": wall,
+            "cpu": cpu,
+            "ok": ok,
+            "why": why,
+        }
+    )
+    mark = "pass" if ok else f"FAIL ({why})"
+    cpu_text = "" if cpu is None else f", {cpu:.1f} s CPU"
+    print(f"| {case} | {outcome} | `{line[:160]}` | {wall:.1f} s{cpu_text} | {mark} |", flush=True)
+
+
+def cli_case(
+    outside: _Outside,
+    case: str,
+    args,
+    codes=(2,),
+    env=None,
+    extra_ok: bool = True,
+    extra_why: str = "",
+    lines: int | None = 1,
+    limit: float | None = LIMIT_S,
+    result: dict | None = None,
+) -> dict:
+    """Run (or take ``result``), judge by the promise, record."""
+    r = result if result is not None else _run(args, env=env)
+    why = []
+    if r["code"] not in codes:
+        why.append(f"exit {r['code']}, want {'/'.join(map(str, codes))}")
+    if r["tb"]:
+        why.append("traceback")
+    if lines is not None and len(r["lines"]) != lines:
+        why.append(f"{len(r['lines'])} stderr lines")
+    if limit is not None and r["wall"] > limit:
+        why.append(f"over {limit:g} s")
+    if not outside.intact():
+        why.append("OUTSIDE FILES CHANGED")
+    if not extra_ok:
+        why.append(extra_why)
+    last = r["lines"][-1] if r["lines"] else (r["stdout"].strip().splitlines() or [""])[-1]
+    record(case, f"exit {r['code']}", last, r["wall"], r["cpu"], not why, "; ".join(why))
+    return r
+
+
+def config_case(outside, work: Path, name: str, case: str, config: str, codes=(2,), **kw):
+    """A config refused (or run) by ``run``: no output directory left when refused."""
+    cfg = _write(work, f"{name}.yaml", config)
+    out = work / f"out_{name}"
+    r = _run(["run", cfg, "--out", out, "--no-progress"])
+    left = out.exists() and any(out.iterdir()) if r["code"] == 2 else False
+    return cli_case(
+        outside,
+        case,
+        None,
+        codes,
+        result=r,
+        extra_ok=not left,
+        extra_why=f"left {sorted(p.name for p in out.iterdir())[:3] if left else ''} in --out",
+        **kw,
+    )
+
+
+def api_verdict(outside, case: str, code: str, expect: str, x64: bool = True) -> None:
+    """A Python snippet that prints one line; the case passes if the line starts with
+    ``expect`` (the snippet catches what it expects) and the process printed no
+    traceback."""
+    prog = ("import jax; jax.config.update('jax_enable_x64', True)\n" if x64 else "") + code
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.run([PY, "-c", prog], cwd=ROOT, capture_output=True, text=True, timeout=300)
+        out, err = p.stdout.strip(), p.stderr
+    except subprocess.TimeoutExpired:
+        out, err = "HANG", ""
+    wall = time.perf_counter() - t0
+    line = (out.splitlines() or [""])[-1]
+    why = []
+    if not line.startswith(expect):
+        why.append(f"want `{expect}`")
+    if "Traceback" in err or "Traceback" in out:
+        why.append("traceback")
+    if not outside.intact():
+        why.append("OUTSIDE FILES CHANGED")
+    record(case, "Python", line, wall, None, not why, "; ".join(why))
+
+
+def _signal_case(outside, work: Path, name: str, config: str, sig: int, when: str) -> None:
+    """SIGINT/SIGTERM at a phase of the run, not after a fixed delay: ``when`` is a time
+    after the start (``"0.3"`` s) or ``"run.json"`` (evaluation starting: the directory
+    held) or ``"rows"`` (rows written to results.partial.jsonl, mid-evaluation) or
+    ``"render"`` (run.json written by a render-only config, then 3 s into rendering). The
+    config is far too long to finish first; if it did, the case fails as not exercised."""
     import signal as _signal
 
-    cfg = work / f"{name}.yaml"
-    cfg.write_text(config)
+    cfg = _write(work, f"{name}.yaml", config)
     out = work / f"out_{name}"
     cmd = [PY, "-m", "spectral_jax.cli", "run", str(cfg), "--out", str(out), "--no-progress"]
     p = subprocess.Popen(
         cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
     )
-    time.sleep(delay)
+    t_start = time.perf_counter()
+
+    def ready() -> bool:
+        if when[0].isdigit():
+            return time.perf_counter() - t_start >= float(when)
+        if when == "rows":
+            part = out / "results.partial.jsonl"
+            return part.exists() and part.stat().st_size > 0
+        if not (out / "run.json").exists():
+            return False
+        if when == "render":
+            return time.perf_counter() - ready.t_json >= 3.0 if ready.t_json else False
+        return True
+
+    ready.t_json = None
+    deadline = t_start + 300
+    while p.poll() is None and not ready() and time.perf_counter() < deadline:
+        if when == "render" and ready.t_json is None and (out / "run.json").exists():
+            ready.t_json = time.perf_counter()
+        time.sleep(0.005 if when[0].isdigit() else 0.05)
+    alive = p.poll() is None
+    at = time.perf_counter() - t_start
     t0 = time.perf_counter()
-    p.send_signal(sig)
+    if alive:
+        p.send_signal(sig)
     try:
         _, err = p.communicate(timeout=30)
     except subprocess.TimeoutExpired:
@@ -492,26 +683,53 @@ def _signal_case(work: Path, name: str, config: str, sig: int, delay: float) -> 
         else "no run.json"
     )
     lock = (out / ".spectral-jax.lock").exists()
-    lines = err.strip().splitlines()
-    row(
-        f"{_signal.Signals(sig).name} after {delay:g} s ({name})",
-        f"rc {p.returncode} in {dt:.2f} s; {len(lines)} stderr line(s): `{(lines or [''])[-1][:120]}`",
-        f"run.json {state}; lock {'LEFT' if lock else 'released'}",
+    lines = [line for line in err.strip().splitlines() if line.strip()]
+    want = 128 + sig
+    why = []
+    if not alive:
+        why.append("the run ended before the signal: case not exercised")
+    if p.returncode != want:
+        why.append(f"rc {p.returncode}, want {want}")
+    if dt > 2.0:
+        why.append(f"{dt:.2f} s to exit (over 2 s)")
+    if len(lines) != 1 or "Traceback" in err:
+        why.append(f"{len(lines)} stderr lines")
+    if state not in ("interrupted", "no run.json"):
+        why.append(f"run.json {state}")
+    if lock:
+        why.append("lock LEFT")
+    if not outside.intact():
+        why.append("OUTSIDE FILES CHANGED")
+    label = {
+        "rows": "mid-evaluation (rows written)",
+        "run.json": "as evaluation starts (run.json written)",
+        "render": "3 s into a render",
+    }.get(when, f"{float(when):g} s after the start")
+    record(
+        f"{_signal.Signals(sig).name} {label}",
+        f"rc {p.returncode} after {dt:.2f} s (sent at {at:.1f} s); run.json {state}; lock "
+        f"{'LEFT' if lock else 'released'}",
+        (lines or [""])[-1],
+        dt,
+        None,
+        not why,
+        "; ".join(why),
     )
 
 
 def issue26(work: Path) -> None:
     """The cases of issue #26 (deletion confined, resume key, signals, blocking files, caps,
-    float32 gradients)."""
+    float32 gradients, compiled out-of-domain values, XLA_FLAGS), each judged."""
     import signal as _signal
 
-    print("\n| issue #26 case | what it does now | notes |\n|---|---|---|")
+    print(
+        "\n| issue #26 case | outcome | last line | wall | verdict |\n|---|---|---|---|---|",
+        flush=True,
+    )
+    outside = _Outside(work)
     done = work / "i26_done"
-    _cli(["run", _write(work, "i26.yaml", BASE), "--out", done, "--no-progress"])
-    outside = work / "i26_outside"
-    outside.mkdir()
-    (outside / "x.txt").write_text("keep")
-    for entry in ("../i26_outside/x.txt", str(outside / "x.txt")):
+    _run(["run", _write(work, "i26.yaml", BASE), "--out", done, "--no-progress"], timeout=600)
+    for entry in ("../i26_outside/x.txt", str(outside.dir / "x.txt"), "../i26_outside/sub/y.csv"):
         d = work / "i26_m"
         shutil.rmtree(d, ignore_errors=True)
         shutil.copytree(done, d)
@@ -519,14 +737,25 @@ def issue26(work: Path) -> None:
         m["files"][entry] = None
         (d / ".spectral-jax-manifest.json").write_text(json.dumps(m))
         before = _tree(d)
-        code, last, tb, wall, _ = _cli(
-            ["run", work / "i26.yaml", "--out", d, "--force", "--no-progress"]
-        )
-        row(
+        r = _run(["run", work / "i26.yaml", "--out", d, "--force", "--no-progress"])
+        cli_case(
+            outside,
             f"manifest entry `{entry[-40:]}` + `--force`",
-            f"exit {code}{' TRACEBACK' if tb else ''}: `{last[:200]}`",
-            f"outside file {'kept' if (outside / 'x.txt').exists() else 'DELETED'}; run dir {'unchanged' if _tree(d) == before else 'CHANGED'}",
+            None,
+            result=r,
+            extra_ok=_tree(d) == before,
+            extra_why="run dir CHANGED",
         )
+    # a symlink in the manifest pointing outside
+    d = work / "i26_link"
+    shutil.rmtree(d, ignore_errors=True)
+    shutil.copytree(done, d)
+    (d / "link.txt").symlink_to(outside.dir / "x.txt")
+    m = json.loads((d / ".spectral-jax-manifest.json").read_text())
+    m["files"]["link.txt"] = None
+    (d / ".spectral-jax-manifest.json").write_text(json.dumps(m))
+    r = _run(["run", work / "i26.yaml", "--out", d, "--force", "--no-progress"])
+    cli_case(outside, "manifest entry a symlink to an outside file + `--force`", None, result=r)
     # files a user writes into DIR while a run writes there
     d = work / "i26_during"
     cfg = _write(
@@ -546,62 +775,83 @@ def issue26(work: Path) -> None:
     (d / "analysis").mkdir()
     (d / "analysis" / "keep.csv").write_text("a\n")
     p.wait()
-    code, last, tb, wall, _ = _cli(["run", cfg, "--out", d, "--force", "--no-progress"])
+    r = _run(["run", cfg, "--out", d, "--force", "--no-progress"], timeout=600)
     kept = (d / "my_notes.txt").exists() and (d / "analysis" / "keep.csv").exists()
-    row(
-        "user files written during a run, then `--force`",
-        f"exit {code}",
-        "user files kept" if kept else "user files DELETED",
+    cli_case(
+        outside,
+        "user files written during a run, then `--force` (a full run: no time limit)",
+        None,
+        codes=(0,),
+        result=r,
+        lines=None,
+        limit=None,
+        extra_ok=kept,
+        extra_why="user files DELETED",
     )
     # nested run directories
     x = work / "i26_X"
-    _cli(["run", work / "i26.yaml", "--out", x / "sub", "--no-progress"])
+    _run(["run", work / "i26.yaml", "--out", x / "sub", "--no-progress"], timeout=600)
     sub = _tree(x / "sub")
-    _cli(["run", work / "i26_slow.yaml", "--out", x, "--no-progress"])
-    code, last, tb, wall, _ = _cli(
-        ["run", work / "i26_slow.yaml", "--out", x, "--force", "--no-progress"]
-    )
-    row(
-        "run into X/sub, another config into X, X `--force`",
-        f"exit {code}",
-        "X/sub unchanged" if _tree(x / "sub") == sub else "X/sub CHANGED",
+    _run(["run", work / "i26_slow.yaml", "--out", x, "--no-progress"], timeout=600)
+    r = _run(["run", work / "i26_slow.yaml", "--out", x, "--force", "--no-progress"], timeout=600)
+    cli_case(
+        outside,
+        "run into X/sub, another config into X, X `--force` (full runs: no time limit)",
+        None,
+        codes=(0,),
+        result=r,
+        lines=None,
+        limit=None,
+        extra_ok=_tree(x / "sub") == sub,
+        extra_why="X/sub CHANGED",
     )
     # bench --out
     a_file = work / "i26_file.txt"
     a_file.write_text("mine")
-    code, last, tb, wall, _ = _cli(["bench", "--quick", "--out", a_file])
-    row(
-        "`bench --out EXISTING_FILE`",
-        f"exit {code}{' TRACEBACK' if tb else ''}: `{last[:160]}`",
-        f"{wall:.1f} s",
-    )
+    cli_case(outside, "`bench --out EXISTING_FILE`", ["bench", "--quick", "--out", a_file])
     b = work / "i26_bench"
     b.mkdir()
     (b / "report.md").write_text("my report")
-    code, last, tb, wall, _ = _cli(["bench", "--quick", "--out", b])
-    row(
+    r = _run(["bench", "--quick", "--out", b])
+    cli_case(
+        outside,
         "`bench --quick --out D` with the user's D/report.md",
-        f"exit {code}: `{last[:160]}`",
-        "report.md kept"
-        if (b / "report.md").read_text() == "my report"
-        else "report.md OVERWRITTEN",
+        None,
+        result=r,
+        extra_ok=(b / "report.md").read_text() == "my report",
+        extra_why="report.md OVERWRITTEN",
     )
-    # resume under the other precision
-    r = work / "i26_prec"
-    _cli(["run", work / "i26.yaml", "--out", r, "--no-x64", "--no-progress"])
-    code, last, tb, wall, _ = _cli(["run", work / "i26.yaml", "--out", r, "--no-progress"])
-    row("run under `--no-x64`, rerun without", f"exit {code}: `{last[:200]}`", f"{wall:.1f} s")
-    # signals
-    for sig, delay in ((_signal.SIGTERM, 0.5), (_signal.SIGINT, 3.0), (_signal.SIGTERM, 6.0)):
-        _signal_case(
-            work,
-            f"i26_sig{delay:g}",
-            BASE.replace("radius: [1.0, 2.0]", "radius: {grid: [0.5, 6.0, 0.01]}"),
-            sig,
-            delay,
+    # resume under the other precision, both ways
+    for first, second, label in (
+        (["--no-x64"], [], "run under `--no-x64`, rerun without"),
+        ([], ["--no-x64"], "run in float64, rerun under `--no-x64`"),
+    ):
+        r_dir = work / f"i26_prec{len(first)}"
+        _run(["run", work / "i26.yaml", "--out", r_dir, "--no-progress", *first], timeout=600)
+        before = _tree(r_dir)
+        r = _run(["run", work / "i26.yaml", "--out", r_dir, "--no-progress", *second])
+        cli_case(
+            outside,
+            label,
+            None,
+            result=r,
+            extra_ok=_tree(r_dir) == before,
+            extra_why="run dir CHANGED",
         )
+    # signals at each phase (a run far too long to finish first)
+    long_run = BASE.replace("radius: [1.0, 2.0]", "radius: {grid: [0.5, 6.0, 0.001]}")
+    for sig, when in (
+        (_signal.SIGTERM, "0.3"),
+        (_signal.SIGINT, "0.6"),
+        (_signal.SIGTERM, "1.0"),
+        (_signal.SIGTERM, "run.json"),
+        (_signal.SIGINT, "run.json"),
+        (_signal.SIGTERM, "rows"),
+        (_signal.SIGINT, "rows"),
+    ):
+        _signal_case(outside, work, f"i26_sig_{sig}_{when}", long_run, sig, when)
     render = "name: r\nilluminants:\n  F: [FL2]\nrender:\n  reflectances: ohta24\n  illuminants: [FL2]\n  products: [interpolants]\n  spp: 262144\n  seeds: [0]\n  representations: [{name: PS16, method: PS, samples: 16}]\n"
-    _signal_case(work, "i26_render", render, _signal.SIGTERM, 14.0)
+    _signal_case(outside, work, "i26_render", render, _signal.SIGTERM, "render")
     # blocking and odd input files
     fifo = work / "i26.csv"
     os.mkfifo(fifo)
@@ -609,18 +859,11 @@ def issue26(work: Path) -> None:
     (work / "dir.csv").mkdir()
     (work / "loop.csv").symlink_to(work / "loop.csv")
     for path in (fifo, work / "zero.csv", work / "dir.csv", work / "loop.csv"):
-        try:
-            code, last, tb, wall, _ = _cli(
-                ["choose", "--illuminants", "FL2", "--budget", "1", "--reflectances", path],
-                timeout=20,
-            )
-            row(
-                f"`choose --reflectances {path.name or path}`",
-                f"exit {code}: `{last[:160]}`",
-                f"{wall:.1f} s",
-            )
-        except subprocess.TimeoutExpired:
-            row(f"`choose --reflectances {path.name}`", "HANG (killed after 20 s)", "")
+        cli_case(
+            outside,
+            f"`choose --reflectances {path.name}` ({'FIFO' if path == fifo else path.name})",
+            ["choose", "--illuminants", "FL2", "--budget", "1", "--reflectances", path],
+        )
 
     # CSV spectra: a NUL in a name, wavelengths shifted off the nodes
     def _spectra_csv(path: Path, shift: float, names: list[str]) -> Path:
@@ -629,18 +872,35 @@ def issue26(work: Path) -> None:
         path.write_text("\n".join(rows) + "\n")
         return path
 
-    for case, shift, names in (
-        ("CSV reflectance name with a NUL byte", 0.0, ["a\x00b", "c"]),
-        ("CSV wavelengths shifted by 1e-7 nm (within the node tolerance)", 1e-7, ["a", "b"]),
-        ("CSV wavelengths shifted by 1e-5 nm", 1e-5, ["a", "b"]),
+    for i, (case, shift, names, codes) in enumerate(
+        (
+            ("CSV reflectance name with a NUL byte", 0.0, ["a\x00b", "c"], (2,)),
+            ("CSV wavelengths shifted by 1e-5 nm (off the nodes)", 1e-5, ["a", "b"], (2,)),
+        )
     ):
-        csv_path = _spectra_csv(work / f"i26_csv{len(ROWS)}.csv", shift, names)
-        run_case(
+        csv_path = _spectra_csv(work / f"i26_csv{i}.csv", shift, names)
+        config_case(
+            outside,
             work,
-            f"i26_csv{len(ROWS)}",
+            f"i26_csv{i}",
             case,
             BASE.replace("reflectances: ohta24", f"reflectances: {csv_path}"),
+            codes,
         )
+    shifted = _spectra_csv(work / "i26_csv_ok.csv", 1e-7, ["a", "b"])
+    cfg = _write(
+        work, "i26_csv_ok.yaml", BASE.replace("reflectances: ohta24", f"reflectances: {shifted}")
+    )
+    r = _run(["run", cfg, "--out", work / "out_i26_csv_ok", "--no-progress"], timeout=600)
+    cli_case(
+        outside,
+        "CSV wavelengths shifted by 1e-7 nm (within the node tolerance: runs; no time limit)",
+        None,
+        codes=(0,),
+        result=r,
+        lines=None,
+        limit=None,
+    )
     # configs that cannot run: refused at validation (no run.json), by key path
     nan_csv = work / "i26_nan.csv"
     nan_csv.write_text(
@@ -650,20 +910,25 @@ def issue26(work: Path) -> None:
         BASE.split("scenarios:")[0]
         + "optimise:\n  samples: 8\n  solvers: [grid]\n  heatmap: false\n"
     )
-    for case, text in {
-        "`tune: [b]` without radius": opt_grid
-        + "  filters: {mitchell: {tune: [b]}}\n  grid: {b: [-1, 1, 1]}\n",
-        "bounds that exclude every grid point": opt_grid
-        + "  filters: {mitchell: {tune: [radius, b], bounds: {b: [5, 6]}}}\n  grid: {extent: [3, 5, 2], b: [-1, 1, 1]}\n",
-        "render CSV with NaN": render.replace("reflectances: ohta24", f"reflectances: {nan_csv}"),
-        "`generalise.test` CSV with NaN": opt_grid
-        + f"  filters: {{tent: {{tune: [radius]}}}}\n  grid: {{extent: [3, 5, 2]}}\n  generalise: {{train: ohta24, test: [{nan_csv}]}}\n",
-    }.items():
-        run_case(work, f"i26_v{len(ROWS)}", case, text)
+    for i, (case, text) in enumerate(
+        {
+            "`tune: [b]` without radius": opt_grid
+            + "  filters: {mitchell: {tune: [b]}}\n  grid: {b: [-1, 1, 1]}\n",
+            "bounds that exclude every grid point": opt_grid
+            + "  filters: {mitchell: {tune: [radius, b], bounds: {b: [5, 6]}}}\n  grid: {extent: [3, 5, 2], b: [-1, 1, 1]}\n",
+            "render CSV with NaN": render.replace(
+                "reflectances: ohta24", f"reflectances: {nan_csv}"
+            ),
+            "`generalise.test` CSV with NaN": opt_grid
+            + f"  filters: {{tent: {{tune: [radius]}}}}\n  grid: {{extent: [3, 5, 2]}}\n  generalise: {{train: ohta24, test: [{nan_csv}]}}\n",
+        }.items()
+    ):
+        config_case(outside, work, f"i26_v{i}", case, text)
     # a full disk while results.json is written (os.fsync fails from then on)
     disk = work / "i26_full"
-    api_case(
-        "disk full while writing results.json",
+    api_verdict(
+        outside,
+        "disk full while writing results.json (exit 2, run.json failed, no temp/lock, rerun 0)",
         "import contextlib, errno, io, json, os, tempfile\nfrom pathlib import Path\nfrom spectral_jax.cli import main\n"
         "full, mk, fs = [False], tempfile.mkstemp, os.fsync\n"
         "def mkstemp(*a, **k):\n    full[0] |= str(k.get('prefix', '')).startswith('.results.json.')\n    return mk(*a, **k)\n"
@@ -675,7 +940,9 @@ def issue26(work: Path) -> None:
         "state = json.loads((out / 'run.json').read_text())['state']\n"
         "left = sorted(p.name for p in out.iterdir() if p.name.endswith(('.tmp', '.lock')))\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n    again = main(['run', str(cfg), '--out', str(out), '--no-progress'])\n"
-        "print(f'exit {code}: {err.getvalue().strip()} / run.json {state}; temp/lock files left: {left}; rerun exit {again}')\n",
+        "ok = code == 2 and state == 'failed' and not left and again == 0 and err.getvalue().strip().count(chr(10)) == 0\n"
+        "print(('ok: ' if ok else 'WRONG: ') + f'exit {code}: {err.getvalue().strip()} / run.json {state}; temp/lock files left: {left}; rerun exit {again}')\n",
+        "ok: ",
     )
     # caps, schema
     opt = BASE + "optimise:\n  filters: {mitchell: {}}\n"
@@ -683,18 +950,22 @@ def issue26(work: Path) -> None:
         f"{q}: &{q} [{', '.join([f'*{p}'] * 9)}]\n"
         for p, q in zip("abcdefgh", "bcdefghi", strict=True)
     )
+    bomb_map = "x: {" + bomb.replace("\n", ", ").rstrip(", ") + "}\n"
     caps = {
         "render `samples: 5000`": render.replace("samples: 16", "samples: 5000"),
         "`chunk: 1000000000`": BASE + "chunk: 1000000000\n",
         "`optimise.starts: 1000000000`": opt + "  starts: 1000000000\n",
         "`optimise.screen: 1000000000`": opt + "  screen: 1000000000\n",
         "`optimise.seed: 1.0e+30`": opt + "  seed: 1.0e+30\n",
-        "514-byte alias bomb in `description`": "x: {"
-        + bomb.replace("\n", ", ").rstrip(", ")
-        + "}\n"
+        "514-byte alias bomb in `description`": bomb_map
         + BASE.replace("name: h", "name: h\ndescription: *i"),
+        "alias bomb in `reflectances`": bomb_map
+        + BASE.replace("reflectances: ohta24", "reflectances: *i"),
+        "alias bomb in `radius: {grid: …}`": bomb_map
+        + BASE.replace("radius: [1.0, 2.0]", "radius: {grid: *i}"),
         "20,000 nested `[`": BASE + "description: " + "[" * 20000 + "]" * 20000 + "\n",
         "5,000-deep block sequence": BASE + "description:\n  " + "- " * 5000 + "x\n",
+        "5,000-deep flow mapping": BASE + "description: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n",
         "`? [a, b]` as a key": BASE + "? [a, b]\n: 1\n",
         "`samples: 1.0e+300`": BASE.replace("samples: 16", "samples: 1.0e+300"),
         "`samples: 1e300`": BASE.replace("samples: 16", "samples: 1e300"),
@@ -714,11 +985,58 @@ def issue26(work: Path) -> None:
         "`radius: 1:30` (YAML 1.1 sexagesimal)": BASE.replace("radius: [1.0, 2.0]", "radius: 1:30"),
     }
     for i, (case, text) in enumerate(caps.items()):
-        run_case(work, f"i26_cap{i}", case, text)
-    code, last, tb, wall, _ = _cli(
-        ["choose", "--illuminants", "FL2", "--budget", "1", "--candidates", "PS99999999"]
+        config_case(outside, work, f"i26_cap{i}", case, text)
+    merge = "defaults: &d {method: PS, samples: 16}\n" + BASE.replace(
+        "  - name: s\n    method: PS\n    samples: 16\n", "  - name: s\n    <<: *d\n"
     )
-    row("`choose --candidates PS99999999`", f"exit {code}: `{last[:160]}`", f"{wall:.1f} s")
+    r = _run(
+        ["run", _write(work, "i26_merge.yaml", merge), "--out", work / "o_merge", "--no-progress"],
+        timeout=600,
+    )
+    cli_case(
+        outside,
+        "merge key `<<: *anchor` (runs; no time limit)",
+        None,
+        codes=(0,),
+        result=r,
+        lines=None,
+        limit=None,
+    )
+    for case, args in (
+        ("`choose --candidates PS99999999`", ["--candidates", "PS99999999"]),
+        ("`choose --candidates RS100000`", ["--candidates", "RS100000"]),
+    ):
+        cli_case(outside, case, ["choose", "--illuminants", "FL2", "--budget", "1", *args])
+    cli_case(
+        outside,
+        "`--limit config_bytes=1e300`",
+        ["run", work / "i26.yaml", "--out", work / "o_lim", "--limit", "config_bytes=1e300"],
+    )
+    cli_case(
+        outside,
+        "`--limit scenarios=0.5`",
+        ["run", work / "i26.yaml", "--out", work / "o_lim", "--limit", "scenarios=0.5"],
+    )
+    # the environment: a backend that does not exist, flags XLA aborts on
+    for case, env in (
+        ("`JAX_PLATFORMS=tpu`", {"JAX_PLATFORMS": "tpu"}),
+        ("`XLA_FLAGS=--no_such_flag=1`", {"XLA_FLAGS": "--no_such_flag=1"}),
+        ("`XLA_FLAGS=garbage` (no dashes)", {"XLA_FLAGS": "garbage"}),
+        (
+            "`XLA_FLAGS=--xla_cpu_prefer_vector_width=abc` (a bad value)",
+            {"XLA_FLAGS": "--xla_cpu_prefer_vector_width=abc"},
+        ),
+    ):
+        out = work / "o_env"
+        r = _run(["run", work / "i26.yaml", "--out", out, "--no-progress"], env=env)
+        cli_case(
+            outside,
+            case,
+            None,
+            result=r,
+            extra_ok=not out.exists(),
+            extra_why="--out created",
+        )
     # caps and overflow, Python API
     api = "import numpy as np, spectral_jax as sj\n"
     for case, code_text in {
@@ -726,7 +1044,9 @@ def issue26(work: Path) -> None:
         "`sj.evaluate('RS', 100000, …)`": "sj.evaluate('RS', 100000, ['A'], 'ohta24')",
         "1e38 float32 reflectances": "sj.evaluate('PS', 8, ['A'], np.full((2, 81), 1e38, np.float32))",
         "1e300 float64 reflectances": "sj.evaluate('PS', 8, ['A'], np.full((2, 81), 1e300))",
+        "1e38 float32 illuminant": "sj.evaluate('PS', 8, np.full((1, 81), 1e38, np.float32), 'ohta24')",
         "complex reflectances": "sj.evaluate('PS', 8, ['A'], np.ones((2, 81), complex))",
+        "object-array reflectances": "sj.evaluate('PS', 8, ['A'], np.ones((2, 81), object))",
         "`['A', np.ones(81)]` as illuminants": "sj.evaluate('PS', 8, ['A', np.ones(81)], 'ohta24')",
         "string `b: '0.3'`": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'mitchell', 'radius': 2.0, 'b': '0.3'})",
         "string `radius: '2.0'`": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': '2.0'})",
@@ -734,31 +1054,126 @@ def issue26(work: Path) -> None:
         "object-array radius": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': np.array(2.0, dtype=object)})",
         "2-D radius": "sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': np.ones((2, 2))})",
         "`Evaluator.batch` with a string array": "sj.Evaluator(sj.representation('PS', 8, filter='tent'), ['FL2'], 'ohta24').batch({'radius': np.array(['2.0'])})",
+        "`Evaluator.batch` with empty arrays": "sj.Evaluator(sj.representation('PS', 8, filter='tent'), ['FL2'], 'ohta24').batch({'radius': np.array([])})",
+        "`Evaluator.batch` with a 2-D radius": "sj.Evaluator(sj.representation('PS', 8, filter='tent'), ['FL2'], 'ohta24').batch({'radius': np.ones((2, 2))})",
+        "`Evaluator.delta_e` at radius −1 (eager)": "sj.Evaluator(sj.representation('PS', 8, filter='tent'), ['FL2'], 'ohta24').delta_e({'radius': -1.0})",
+        "`sj.evaluate` at Mitchell b = 3, c = 1, extent 3 (a support that cancels)": "sj.evaluate('PS', 16, ['FL2'], 'ohta24', filter={'kind': 'mitchell', 'extent': 3, 'b': 3.0, 'c': 1.0})",
     }.items():
-        api_case(
+        api_verdict(
+            outside,
             case,
             api
             + f"try:\n    {code_text}\n    print('ACCEPTED')\nexcept ValueError as e:\n    print('ValueError:', e)\n",
+            "ValueError:",
         )
-    for case, wrap in (
-        ("`jax.grad` of `sj.evaluate` at radius −1", "jax.grad(f)"),
-        ("`jax.jit` of `sj.evaluate` at radius −1 (documented: runtime error)", "jax.jit(f)"),
+    # out of domain under transforms: eager grad a ValueError; jit/vmap NaN and one warning
+    api_verdict(
+        outside,
+        "`jax.grad` of `sj.evaluate` at radius −1",
+        api + "import jax, jax.numpy as jnp\n"
+        "f = lambda r: jnp.mean(sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': r}))\n"
+        "try:\n    jax.grad(f)(-1.0)\n    print('ACCEPTED')\nexcept ValueError as e:\n    print('ValueError:', e)\n",
+        "ValueError:",
+    )
+    nan_rule = (
+        api + "import io, contextlib, warnings, jax, jax.numpy as jnp\n"
+        "f = lambda r: jnp.mean(sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': r}))\n"
+        "err = io.StringIO()\n"
+        "with contextlib.redirect_stderr(err):\n"
+        "    v, g = {call}\n"
+        "    v, g = np.asarray(v), np.asarray(g)\n"
+        "lines = [l for l in err.getvalue().splitlines() if l.strip()]\n"
+        "ok = np.all(np.isnan(v[{bad}])) and np.all(np.isnan(g[{bad}])) and len(lines) == 1 and 'FilterDomainWarning' in lines[0] and 'radius=' in lines[0]\n"
+        "print(('NaN value and gradient; 1 line: ' if ok else f'WRONG: v={{v}} g={{g}} {{len(lines)}} lines: ') + ' / '.join(lines)[:300])\n"
+    )
+    for case, call, bad in (
+        (
+            "`jax.jit(jax.value_and_grad(f))` at radius −1",
+            "jax.jit(jax.value_and_grad(f))(-1.0)",
+            "...",
+        ),
+        (
+            "`jax.vmap(jax.value_and_grad(f))` at radii [2, −1, 40]",
+            "jax.vmap(jax.value_and_grad(f))(jnp.array([2.0, -1.0, 40.0]))",
+            "1:",
+        ),
+        (
+            "`jax.grad(jax.jit(f))` at radius 40",
+            "(jax.jit(f)(40.0), jax.grad(jax.jit(f))(40.0))",
+            "...",
+        ),
     ):
-        api_case(
-            case,
-            api + "import jax, jax.numpy as jnp\n"
-            "f = lambda r: jnp.mean(sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': r}))\n"
-            f"try:\n    {wrap}(-1.0)\n    print('ACCEPTED')\nexcept Exception as e:\n"
-            "    print(type(e).__name__ + ':', str(e).splitlines()[0])\n",
+        api_verdict(
+            outside, case, nan_rule.format(call=call, bad=bad), "NaN value and gradient; 1 line: "
         )
-    api_case(
-        "Gaussian r = 2, PS16, FL2, ohta24: d/dα at α = 1e-6, float32 vs float64",
+    grad_cmp = (
         api
         + "import jax, jax.numpy as jnp\nfrom spectral_jax.evaluation import resolve_illuminants, resolve_reflectances\n"
         "ill = np.asarray(resolve_illuminants(['FL2'])[1]); refl = np.asarray(resolve_reflectances('ohta24')[1])\n"
-        "g = lambda dt: float(jax.grad(lambda a: jnp.mean(sj.evaluate('PS', 16, ill.astype(dt), refl.astype(dt), filter={'kind': 'gaussian', 'radius': 2.0, 'alpha': a})))(jnp.asarray(1e-6, dt)))\n"
-        "print(f'float32 {g(np.float32):.5f}, float64 {g(np.float64):.5f}')\n",
+        "def g(dt, f, name, x):\n"
+        "    def loss(v):\n"
+        "        return jnp.mean(sj.evaluate('PS', 16, ill.astype(dt), refl.astype(dt), filter={**f, name: v}))\n"
+        "    return float(jax.grad(loss)(jnp.asarray(x, dt)))\n"
+        "a, b = g(np.float32, {f}, {name!r}, {x}), g(np.float64, {f}, {name!r}, {x})\n"
+        "rel = abs(a - b) / abs(b)\n"
+        "print(('within 1e-2: ' if rel <= 1e-2 else 'OFF: ') + f'float32 {{a:.5f}}, float64 {{b:.5f}}, relative gap {{rel:.2e}}')\n"
     )
+    for case, f, name, x in (
+        (
+            "Gaussian r = 2, PS16, FL2, ohta24: d/dα at α = 1e-6, float32 vs float64",
+            "{'kind': 'gaussian', 'radius': 2.0}",
+            "alpha",
+            1e-6,
+        ),
+        (
+            "Gaussian r = 2: d/dα at α = 1e-5, float32 vs float64",
+            "{'kind': 'gaussian', 'radius': 2.0}",
+            "alpha",
+            1e-5,
+        ),
+        (
+            "Mitchell extent 3, c = 1: d/db at b = 2.97 (edge of the documented float32 domain)",
+            "{'kind': 'mitchell', 'extent': 3, 'c': 1.0}",
+            "b",
+            2.97,
+        ),
+    ):
+        api_verdict(outside, case, grad_cmp.format(f=f, name=name, x=x), "within 1e-2: ")
+
+
+def write_doc(path: Path, command: str) -> None:
+    """docs/hostile.md from :data:`CASES` (generated: regenerate, do not edit)."""
+    import platform
+
+    passed = sum(c["ok"] for c in CASES)
+    load = os.getloadavg() if hasattr(os, "getloadavg") else None
+    lines = [
+        "# Hostile inputs (issue #26)",
+        "",
+        f"Generated by `{command}` — do not edit; rerun it. Each case runs for real (the CLI in",
+        "a subprocess, API snippets in their own process). The promise judged: the expected exit",
+        "status (2 for a refusal, 130/143 for SIGINT/SIGTERM, 0 where the input is valid), one",
+        f"stderr line and no traceback, within {LIMIT_S:g} s of wall time (process start and the",
+        "JAX import included; signals: within 2 s of the signal), no output directory left by a",
+        "refusal, and files outside every `--out` (a sentinel directory, checked after every",
+        "case) unchanged. API cases pass when their one line is the expected outcome (a",
+        "`ValueError`, or the documented NaN rule with one `FilterDomainWarning` line).",
+        "",
+        f"**{passed} of {len(CASES)} cases pass.** Machine: {platform.machine()}, "
+        f"{os.cpu_count()} CPUs"
+        + (f", load average {load[0]:.1f} at the end (shared with other work)" if load else "")
+        + "; wall times include waiting for the CPU.",
+        "",
+        "| case | outcome | last line | wall | verdict |",
+        "|---|---|---|---|---|",
+    ]
+    for c in CASES:
+        cpu = "" if c["cpu"] is None else f" ({c['cpu']:.1f} s CPU)"
+        verdict = "pass" if c["ok"] else f"**FAIL**: {c['why']}"
+        lines.append(
+            f"| {c['case']} | {c['outcome']} | `{c['line']}` | {c['wall']:.1f} s{cpu} | {verdict} |"
+        )
+    path.write_text("\n".join(lines) + "\n")
 
 
 def _write(work: Path, name: str, text: str) -> Path:
