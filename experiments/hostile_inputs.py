@@ -674,6 +674,7 @@ def _signal_case(outside, work: Path, name: str, config: str, sig: int, when: st
         time.sleep(0.005 if when[0].isdigit() else 0.05)
     alive = p.poll() is None
     at = time.perf_counter() - t_start
+    caught = _catches(p.pid, sig)
     t0 = time.perf_counter()
     if alive:
         p.send_signal(sig)
@@ -706,11 +707,14 @@ def _signal_case(outside, work: Path, name: str, config: str, sig: int, when: st
         why.append("lock LEFT")
     if not outside.intact():
         why.append("OUTSIDE FILES CHANGED")
-    label = {
+    labels = {
         "rows": "mid-evaluation (rows written)",
         "run.json": "as evaluation starts (run.json written)",
         "render": "3 s into a render",
-    }.get(when, f"{float(when):g} s after the start")
+    }
+    label = labels[when] if when in labels else f"{float(when):g} s after the start"
+    if not caught and alive:
+        why.append("Python had not yet run the package's first line (SIGTERM not caught yet)")
     record(
         f"{_signal.Signals(sig).name} {label}",
         f"rc {p.returncode} after {dt:.2f} s (sent at {at:.1f} s); run.json {state}; lock "
@@ -721,6 +725,18 @@ def _signal_case(outside, work: Path, name: str, config: str, sig: int, when: st
         not why,
         "; ".join(why),
     )
+
+
+def _catches(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler for ``sig`` now (/proc's SigCgt mask; True
+    where there is no /proc)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("SigCgt:"):
+                return bool(int(line.split()[1], 16) >> (sig - 1) & 1)
+    except OSError:
+        pass
+    return True
 
 
 def issue26(work: Path) -> None:
