@@ -231,7 +231,7 @@ def test_delta_e_once_equals_delta_e_compiled_once_for_every_kind(evaluators):
     once = float(np.mean(np.asarray(lanczos.delta_e_once({"radius": 1.5}))))
     assert once == pytest.approx(float(lanczos.mean({"radius": 1.5})), rel=1e-13)
     assert delta_e_traces() == before and len(_EXECUTABLES) == programs
-    with pytest.raises(Exception, match="outside|domain|support"):
+    with pytest.raises(ValueError, match="radius=-1 is outside its domain"):  # on the host
         ev.delta_e_once({"radius": -1.0, "b": 0.0, "c": 0.0})
 
 

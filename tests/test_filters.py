@@ -188,8 +188,8 @@ def test_tiny_radius_is_an_error_not_linear(kind):
     with pytest.raises(ValueError, match="PS16 needs radius > 0.0625"):
         _mat(kind, 16, 1e-3)
     f = jax.jit(lambda r: F.resampling_matrix(kind, 16, r).sum())
-    with pytest.raises(Exception, match="no dense node"):
-        jax.block_until_ready(f(1e-3))
+    with pytest.warns(F.FilterDomainWarning, match="no dense node"):  # traced: NaN, one line
+        assert np.isnan(f(1e-3))
     # just above the bound every sample reaches a node: weights rows sum to 1 in range
     ok = np.asarray(f(F._resample.min_radius(16) * 1.01))
     assert np.isfinite(ok)
@@ -207,16 +207,16 @@ def test_shape_outside_domain(kind, params, bad):
     with pytest.raises(ValueError, match=f"{bad}=.* outside its domain"):
         _mat(kind, 16, 2.0, **params)
     f = jax.jit(lambda p: F.resampling_matrix(kind, 16, 2.0, **p).sum())
-    with pytest.raises(Exception, match="outside its domain"):
-        jax.block_until_ready(f({k: jnp.asarray(v) for k, v in params.items()}))
+    with pytest.warns(F.FilterDomainWarning, match=f"{bad}=.* outside its domain"):
+        assert np.isnan(f({k: jnp.asarray(v) for k, v in params.items()}))
 
 
 def test_radius_domain_checked_under_grad():
     g = jax.grad(lambda r: F.resampling_matrix("tent", 16, r)[3, 20])
     assert np.isfinite(g(2.0))
-    for r in (40.0, -1.0):
-        with pytest.raises(Exception, match="outside its domain"):
-            jax.block_until_ready(g(r))
+    for r in (40.0, -1.0):  # traced: a NaN gradient (not a masked zero) and one line
+        with pytest.warns(F.FilterDomainWarning, match=f"radius={r:g} is outside its domain"):
+            assert np.isnan(g(r))
 
 
 def test_nan_propagates():

@@ -253,7 +253,8 @@ def test_padded_pipeline_equals_evaluator():
 
 
 def test_domains_under_trace_and_at_evaluate():
-    """Bad parameters raise in sj.evaluate (ValueError) and in a jitted Evaluator."""
+    """Bad parameters raise in sj.evaluate and Evaluator (ValueError, on the host); a
+    support the program finds empty is NaN with one FilterDomainWarning line."""
     with pytest.raises(ValueError, match="alpha=-1 is outside its domain"):
         sj.evaluate(
             "PS", 16, ["FL2"], "ohta24", filter={"kind": "gaussian", "radius": 2.0, "alpha": -1.0}
@@ -270,9 +271,12 @@ def test_domains_under_trace_and_at_evaluate():
     )
     g = jax.grad(lambda r: ev.delta_e({"radius": r, "b": 0.3, "c": 0.3}).mean())
     assert np.isfinite(g(2.0))
-    for r in (40.0, -1.0, 0.01):
-        with pytest.raises(Exception, match="outside its domain|no dense node"):
-            jax.block_until_ready(g(r))
+    for r in (40.0, -1.0):  # jax.grad's tracers hold their values: checked on the host
+        with pytest.raises(ValueError, match=f"radius={r:g} is outside its domain"):
+            g(r)
+    # in its domain, but too small for PS16's support: met inside the program (NaN, a line)
+    with pytest.warns(sj.filters.FilterDomainWarning, match="no dense node"):
+        assert np.isnan(g(0.01))
 
 
 def test_zero_luminance_illuminant_is_an_error():
