@@ -1154,10 +1154,10 @@ def issue26(work: Path) -> None:
             1e-5,
         ),
         (
-            "Mitchell extent 3, c = 1: d/db at b = 2.97 (edge of the documented float32 domain)",
+            "Mitchell extent 3, c = 1: d/db at b = 2.95 (edge of the documented float32 domain)",
             "{'kind': 'mitchell', 'extent': 3, 'c': 1.0}",
             "b",
-            2.97,
+            2.95,
         ),
     ):
         api_verdict(outside, case, grad_cmp.format(f=f, name=name, x=x), "within 1e-2: ")
