@@ -1008,9 +1008,7 @@ def issue26(work: Path) -> None:
     }
     for i, (case, text) in enumerate(caps.items()):
         config_case(outside, work, f"i26_cap{i}", case, text)
-    merge = "defaults: &d {method: PS, samples: 16}\n" + BASE.replace(
-        "  - name: s\n    method: PS\n    samples: 16\n", "  - name: s\n    <<: *d\n"
-    )
+    merge = BASE.replace("  - name: s\n", "  - &s\n    name: s\n") + "  - <<: *s\n    name: s2\n"
     r = _run(
         ["run", _write(work, "i26_merge.yaml", merge), "--out", work / "o_merge", "--no-progress"],
         timeout=600,
@@ -1031,8 +1029,11 @@ def issue26(work: Path) -> None:
         cli_case(outside, case, ["choose", "--illuminants", "FL2", "--budget", "1", *args])
     cli_case(
         outside,
-        "`--limit config_bytes=1e300`",
+        "`--limit config_bytes=1e300` (a cap raised beyond any file: accepted, runs; no limit)",
         ["run", work / "i26.yaml", "--out", work / "o_lim", "--limit", "config_bytes=1e300"],
+        codes=(0,),
+        lines=None,
+        limit=None,
     )
     cli_case(
         outside,
@@ -1099,7 +1100,7 @@ def issue26(work: Path) -> None:
     )
     nan_rule = (
         api + "import io, contextlib, warnings, jax, jax.numpy as jnp\n"
-        "f = lambda r: jnp.mean(sj.evaluate('PS', 8, ['A'], 'ohta24', filter={'kind': 'tent', 'radius': r}))\n"
+        "f = lambda r: jnp.mean(sj.evaluate('PS', 8, ['A'], 'ohta24', filter={{'kind': 'tent', 'radius': r}}))\n"
         "err = io.StringIO()\n"
         "with contextlib.redirect_stderr(err):\n"
         "    v, g = {call}\n"
@@ -1134,7 +1135,7 @@ def issue26(work: Path) -> None:
         "ill = np.asarray(resolve_illuminants(['FL2'])[1]); refl = np.asarray(resolve_reflectances('ohta24')[1])\n"
         "def g(dt, f, name, x):\n"
         "    def loss(v):\n"
-        "        return jnp.mean(sj.evaluate('PS', 16, ill.astype(dt), refl.astype(dt), filter={**f, name: v}))\n"
+        "        return jnp.mean(sj.evaluate('PS', 16, ill.astype(dt), refl.astype(dt), filter={{**f, name: v}}))\n"
         "    return float(jax.grad(loss)(jnp.asarray(x, dt)))\n"
         "a, b = g(np.float32, {f}, {name!r}, {x}), g(np.float64, {f}, {name!r}, {x})\n"
         "rel = abs(a - b) / abs(b)\n"
