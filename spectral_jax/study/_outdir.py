@@ -292,11 +292,14 @@ class Manifest:
             self.files[rel] = file_sha256(self.root / rel)
             self.save()
 
-    def finish(self) -> None:
-        """Hash this run's files not hashed yet (appended files, a worker's writes)."""
+    def finish(self, state: bool = True) -> None:
+        """Hash this run's files not hashed yet (appended files, a worker's writes).
+        ``state=False`` (a signal's emergency exit, which must end within 2 s): the resume
+        state files stay unhashed (null: checked as paths only, as they always are; the
+        resumed run hashes them) — a thesis-sized ``results.partial.jsonl`` is tens of MB."""
         changed = False
         for rel in sorted(self._this_run):
-            if self.files.get(rel) is not None:
+            if self.files.get(rel) is not None or (not state and rel in self.state_files):
                 continue
             p = self.root / rel
             with contextlib.suppress(OSError):
@@ -413,7 +416,7 @@ def owned_directory(out: str | os.PathLike, force: bool = False, fixed: tuple[st
         tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
 
         def emergency() -> None:
-            manifest.finish()
+            manifest.finish(state=False)
             lock.release()
 
         try:

@@ -855,7 +855,7 @@ def run_study(
             manifest.claim(out / "run.json")  # ours (checked), so its new hash is recorded
             atomic_write_json(out / "run.json", {**meta, **stop, "config": cfg.to_dict()})
             manifest.written(out / "run.json")
-        manifest.finish()
+        manifest.finish(state=False)
         lock.release()
 
     with RunLock(out) as lock, override_limits(dict(cfg.limits)), emergency_cleanup(emergency):
