@@ -1182,7 +1182,8 @@ def write_doc(path: Path, command: str) -> None:
         "shown; signals: exit within 2 s of the signal, wall clock), no output directory left by a",
         "refusal, and files outside every `--out` (a sentinel directory, checked after every",
         "case) unchanged. API cases pass when their one line is the expected outcome (a",
-        "`ValueError`, or the documented NaN rule with one `FilterDomainWarning` line).",
+        "`ValueError`, or the documented NaN rule with one `FilterDomainWarning` line); they",
+        "are not timed (several compile a program: their wall times are shown).",
         "",
         f"**{passed} of {len(CASES)} cases pass**"
         f" ({sum(c['wall'] <= LIMIT_S for c in CASES)} within {LIMIT_S:g} s of wall time too)."
