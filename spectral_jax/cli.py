@@ -31,7 +31,10 @@ def _early_signal(signum, frame) -> None:  # pragma: no cover - a separate proce
 
 # Run as a program (``python -m spectral_jax.cli`` or the console script): obey a signal from
 # the module's first line on. Imported in-process (tests, notebooks) it leaves signals alone.
-if __name__ == "__main__" or os.path.basename(sys.argv[0] if sys.argv else "") == "spectral-jax":
+_AS_PROGRAM = __name__ == "__main__" or (
+    os.path.basename(sys.argv[0] if sys.argv else "") == "spectral-jax"
+)
+if _AS_PROGRAM:
     for _sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(_sig, _early_signal)
 
@@ -667,6 +670,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             with contextlib.suppress(Exception):
                 stream.flush()
         os._exit(SIGNALS.code())
+    if _AS_PROGRAM:
+        # the command is done and its outputs complete: what is left is the interpreter's
+        # exit, whose finalisation resets handlers to the default (a SIGTERM there was rc
+        # -15 with no message after a finished run); ignored instead, the exit status says
+        # what happened
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, signal.SIG_IGN)
     return code
 
 

@@ -128,6 +128,19 @@ def test_signals_obeyed_from_the_modules_first_line_when_run_as_a_program():
         timeout=60,
     )
     assert p.returncode == 143 and _one_line(p.stderr.strip(), signal.SIGTERM), p.stderr
+    # a command done: the interpreter's exit ignores signals (its finalisation resets
+    # handlers to the default: a late SIGTERM was rc -15 with no message after a finished
+    # run); in-process, main() leaves the caller's handlers as they were
+    done = (
+        "import signal, sys; sys.argv[0] = {name!r}; import spectral_jax.cli as c; "
+        "c._dispatch = lambda a: 0; c.main(['run', 'x.yaml', '--out', 'y']); "
+        "print(signal.getsignal(signal.SIGTERM) == signal.SIG_IGN)"
+    )
+    for name, expect in (("spectral-jax", "True"), ("python", "False")):
+        out = subprocess.run(
+            [sys.executable, "-c", done.format(name=name)], capture_output=True, text=True
+        )
+        assert out.stdout.strip() == expect, out.stderr
 
 
 def test_watchdog_ends_a_main_thread_stuck_in_native_code(tmp_path):
