@@ -94,6 +94,8 @@ def test_objective_over_separate_filters_and_wavelengths(scene):
         tune(ob, "grid")
 
 
+# slow: a full BFGS tune; the other Objective/tune tests here keep the integrated path in make test
+@pytest.mark.slow
 def test_integrated_lanczos_is_tuned_by_gradient_without_screening(scene):
     illum, refl = scene
     ev = sj.Evaluator(PointSampling(8, "lanczos", weights="integrated"), illum, refl)

@@ -335,6 +335,8 @@ def test_parameter_types_share_one_program():
     assert delta_e_traces() == before
 
 
+# slow: one float32 program per method; test_float32_agrees_with_float64 stays in make test
+@pytest.mark.slow
 def test_float32_inputs_stay_float32_for_every_method():
     _, r = sj.datasets.reflectances("ohta24")
     s = jnp.asarray(sj.datasets.illuminant("FL2"), jnp.float32)[None]

@@ -109,6 +109,7 @@ def test_generalise_to_a_user_csv(tmp_path):
     assert f"{expected:.4f}" in out["markdown"]
 
 
+@pytest.mark.slow  # a second optimise run; test_run_optimise_tiny keeps the section in make test
 def test_tuning_for_the_renderer_product(tmp_path):
     """product: interpolants tunes what Mitsuba/pbrt compute; its mean is sj.evaluate's."""
     labels, r = sj.datasets.reflectances("ohta24")

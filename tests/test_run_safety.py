@@ -222,6 +222,8 @@ def _rows(path: Path) -> list[dict]:
         return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(fh)]
 
 
+# slow: a whole run twice; test_signals, test_study_run keep resume = uninterrupted in make test
+@pytest.mark.slow
 def test_sigkill_at_a_random_moment_then_resume_equals_uninterrupted(cfg, base, tmp_path):
     out = tmp_path / "killed"
     cmd = [
