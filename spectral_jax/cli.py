@@ -533,7 +533,7 @@ def _run(args: argparse.Namespace) -> int:
 #: Python (a compile, one long XLA call, a render) or the exception may have been swallowed
 #: (raised inside a garbage-collector callback). Half a second: the emergency cleanups
 #: after it (run.json and the manifest written and fsynced, files hashed) and the exit
-#: must fit in the 2 s the CLI promises on a loaded machine too.
+#: must fit in the CLI's signal promise (docs/config.md) as well.
 GRACE_S = 0.5
 _EXIT_CODES = {2: 130, 15: 143, 1: 129}  # SIGINT, SIGTERM, SIGHUP → 128 + signum
 

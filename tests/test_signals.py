@@ -104,8 +104,9 @@ def test_signal_at_start_up(cfg, tmp_path, sig):
 
 def test_signals_obeyed_from_the_modules_first_line_when_run_as_a_program():
     """Run as a program (the console script's name), importing the CLI module installs the
-    early handler before anything else is imported (a SIGTERM in the first ~0.2 s was the
-    default action: rc -15, no message); imported in-process it leaves signals alone."""
+    early handler before anything else is imported (without it, a SIGTERM before the CLI's own
+    handlers got the default action: rc -15, no message); imported in-process it leaves
+    signals alone."""
     probe = (
         "import signal, sys; sys.argv[0] = {name!r}; import spectral_jax.cli; "
         "print(getattr(signal.getsignal(signal.SIGTERM), '__name__', 'default'))"
