@@ -34,6 +34,10 @@ def test_fixture_covers_every_shipped_config():
 
 @pytest.mark.parametrize("name", sorted(FIXTURE))
 def test_config_validates_to_the_same_normalised_config(name):
+    munsell = ROOT.parent / "shared" / "datasets" / "munsell_matte_uef_1nm.csv.gz"
+    if name != "RICH" and munsell.name in (ROOT / "configs" / name).read_text(encoding="utf-8"):
+        if not munsell.is_file():
+            pytest.skip(f"{name} reads {munsell}: absent (a clean clone outside the workspace)")
     c = validate_config(RICH) if name == "RICH" else load_config(ROOT / "configs" / name)
     resolved = json.dumps(c.to_dict(), sort_keys=True, separators=(",", ":"), ensure_ascii=False)
     assert _digest(resolved) == FIXTURE[name]["dict_sha256"]
