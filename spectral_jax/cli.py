@@ -554,6 +554,7 @@ class _Signals:
         self._in_gc = False
         self._previous: dict = {}
         self._wakeup = None
+        self._unraisablehook = None
 
     def install(self) -> None:
         import gc
@@ -578,6 +579,11 @@ class _Signals:
         # before and after every other callback (JAX's among them) runs
         gc.callbacks.insert(0, self._gc_start)
         gc.callbacks.append(self._gc_stop)
+        # the signal's exception raised where CPython cannot propagate it (a weakref
+        # callback such as the import system's module-lock one, a __del__) reaches this
+        # hook instead of the main thread: not printed, and the watchdog sends it again
+        self._unraisablehook = sys.unraisablehook
+        sys.unraisablehook = self._unraisable
         threading.Thread(
             target=self._watch,
             args=(r, threading.main_thread().ident),
@@ -607,6 +613,9 @@ class _Signals:
             with contextlib.suppress(ValueError):
                 gc.callbacks.remove(cb)
         self._in_gc = False
+        if self._unraisablehook is not None:
+            sys.unraisablehook = self._unraisablehook
+            self._unraisablehook = None
         if self._wakeup is not None:
             r, w, previous = self._wakeup
             signal.set_wakeup_fd(previous)
@@ -614,6 +623,13 @@ class _Signals:
                 w.send(b"\0")  # no signal has number 0: the watchdog just ends
             w.close()
             self._wakeup = None
+
+    def _unraisable(self, unraisable) -> None:
+        if self.signum is not None and isinstance(unraisable.exc_value, KeyboardInterrupt):
+            self.raised = False
+            self.deferred = True
+            return
+        (self._unraisablehook or sys.__unraisablehook__)(unraisable)
 
     def _handler(self, signum, frame):
         if self.raised:

@@ -178,3 +178,49 @@ def test_watchdog_ends_a_main_thread_stuck_in_native_code(tmp_path):
     assert p.returncode == 143 and dt < 2.0, (p.returncode, dt, err)
     assert _one_line(err.strip(), signal.SIGTERM), err
     assert marker.read_text() == "ok"
+
+
+def test_signal_inside_a_weakref_callback_is_sent_again(tmp_path):
+    """A signal whose KeyboardInterrupt is raised inside a weakref callback (the import
+    system's module-lock one, in CI) is unraisable: CPython prints "Exception ignored" and
+    drops it. The CLI's hook must swallow that print and have the watchdog send it again,
+    so the main thread still unwinds and stderr keeps its one line."""
+    script = tmp_path / "weakref_signal.py"
+    script.write_text(
+        textwrap.dedent(
+            """
+            import os, signal, sys, time, weakref
+            from spectral_jax import cli
+            from spectral_jax.study import _outdir
+
+            _outdir._EMERGENCY.append(lambda: None)  # a run holds an output folder
+            cli.SIGNALS.install()
+
+            class Box:
+                pass
+
+            def callback(_ref):
+                os.kill(os.getpid(), signal.SIGTERM)
+                for _ in range(1000):  # the handler runs here, inside the callback
+                    pass
+
+            box = Box()
+            ref = weakref.ref(box, callback)
+            try:
+                del box
+                t_end = time.monotonic() + 0.4
+                while time.monotonic() < t_end:
+                    time.sleep(0.005)
+                print("not resent")
+            except KeyboardInterrupt:
+                print("unwound")
+            sys.stdout.flush()
+            os._exit(0)
+            """
+        )
+    )
+    p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+    assert p.stdout.strip() == "unwound" and "Exception ignored" not in p.stderr, (
+        p.stdout,
+        p.stderr,
+    )
