@@ -37,14 +37,16 @@ data-snapshot: $(STAMP)
 	$(BIN)/python -c "from spectral_jax.datasets._builtin import write_snapshot; print(write_snapshot())"
 
 lint: $(STAMP)
-	$(BIN)/ruff check spectral_jax tests experiments
-	$(BIN)/ruff format --check spectral_jax tests experiments
+	$(BIN)/ruff check spectral_jax benchmarks tests experiments
+	$(BIN)/ruff format --check spectral_jax benchmarks tests experiments
 
 format: $(STAMP)
-	$(BIN)/ruff format spectral_jax tests experiments
+	$(BIN)/ruff format spectral_jax benchmarks tests experiments
 
+# speed and accuracy (benchmarks/, outside the package; README section 7); e.g.
+# BENCH_FLAGS=--quick, or BENCH_FLAGS='--only frontier'
 bench: $(STAMP)
-	$(BIN)/spectral-jax bench --out runs/bench $(BENCH_FLAGS)
+	$(BIN)/python -m benchmarks --out runs/bench $(BENCH_FLAGS)
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

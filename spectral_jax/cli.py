@@ -8,8 +8,9 @@
 
 ``run`` and ``choose`` compute in float64 (``jax_enable_x64``) by default, so results
 match SPEC §5 to three decimals; ``--no-x64`` computes in float32 (JAX's default, what the
-Python API uses unless x64 is enabled), and run.json and report.md record which. ``bench``
-measures float32 against float64 itself and always enables x64. Exit status: 0 done, 2
+Python API uses unless x64 is enabled), and run.json and report.md record which. The
+benchmarks (``make bench``, ``benchmarks/`` outside the package) set JAX up through
+:func:`setup_jax`. Exit status: 0 done, 2
 invalid config or output directory, 128 + signum interrupted (130 SIGINT, 143 SIGTERM,
 129 SIGHUP; rerun to resume).
 """
@@ -121,59 +122,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _add_cache_flag(pl)
     _add_x64_flag(pl, "")
-    be = sub.add_parser(
-        "bench", help="measure speed and accuracy (report.md, frontier.png, bench.json)"
-    )
-    be.add_argument("--out", default="runs/bench", help="output directory (default runs/bench)")
-    be.add_argument("--quick", action="store_true", help="fewer sizes and repeats (< 1 min)")
-    be.add_argument(
-        "--force", action="store_true", help="delete this tool's earlier files in --out first"
-    )
-    be.add_argument(
-        "--scale-k",
-        type=int,
-        default=None,
-        metavar="K",
-        help="spectra of section 7's synthetic texture (default 10⁶; --quick 10⁵)",
-    )
-    _add_cache_flag(be)
     return p
-
-
-def _bench(args: argparse.Namespace) -> int:
-    from .study import ConfigError, check_out_path
-
-    if args.scale_k is not None and args.scale_k < 1:
-        return _error(ConfigError(f"--scale-k: expected a positive integer, got {args.scale_k}"))
-    try:  # an unusable --out is answered before JAX starts
-        check_out_path(args.out)
-    except ConfigError as e:
-        return _error(e)
-    try:
-        _setup_jax(args)
-    except BackendUnavailable as e:
-        return _error(e)
-    from .bench import run_bench
-
-    try:
-        res = run_bench(args.out, quick=args.quick, force=args.force, scale_k=args.scale_k)
-    except (ConfigError, OSError) as e:  # foreign files, a busy directory: one line
-        return _error(e)
-    nj = res["numpy_vs_jax"]
-    sc = res["scale"]
-    for name, r in sc["methods"].items():
-        print(
-            f"{name} at K={sc['K']:,} (chunks of {sc['chunk']:,}): "
-            f"{r['s_per_pair_big_best_chunk'] * 1e9:.1f} ns per pair (best chunk), "
-            f"{r['ratio_vs_K342']:.2f}× K=342; "
-            f"peak RSS {r['peak_rss_after_mib']:.0f} MiB"
-        )
-    print(
-        f"evaluator vs numpy/colour-science (K={nj['K']}): {nj['f64']['ratio_vs_numpy']:.1f}× "
-        f"float64, {nj['f32']['ratio_vs_numpy']:.1f}× float32; wall {res['wall_s']:.1f} s "
-        f"→ {args.out}/report.md"
-    )
-    return 0
 
 
 def _add_cache_flag(p: argparse.ArgumentParser) -> None:
@@ -274,7 +223,7 @@ def _xla_flags_error(probe, flags: str) -> str | None:
 
 def _setup_jax(args: argparse.Namespace) -> None:
     """Import JAX (only now: --help and config-key errors do not wait for it), run in
-    float64 unless ``--no-x64`` (``bench`` always: it measures both) and turn the
+    float64 unless ``--no-x64`` and turn the
     persistent compilation cache on unless ``--no-cache``. Adds :data:`CLI_XLA_FLAGS`
     first (no effect if this process's JAX backend already started). A user's
     ``XLA_FLAGS`` is tried first in a child process (:func:`_probe_xla_flags`): flags XLA
@@ -302,6 +251,15 @@ def _setup_jax(args: argparse.Namespace) -> None:
 
 class BackendUnavailable(ValueError):
     """JAX cannot start the requested backend (one line, exit 2)."""
+
+
+def setup_jax(x64: bool = True, cache: bool = True) -> None:
+    """Set JAX up as the commands do, for a program on the package's public API (the
+    benchmarks of ``make bench``): :data:`CLI_XLA_FLAGS` added, float64 unless ``x64`` is
+    False, the persistent compilation cache unless ``cache`` is False. Call it before
+    anything starts JAX's backend; BackendUnavailable (one line) where JAX cannot start
+    or XLA refuses the user's ``XLA_FLAGS``."""
+    _setup_jax(argparse.Namespace(command=None, x64=x64, no_cache=not cache))
 
 
 def _parse_candidates(text: str) -> tuple[tuple[str, tuple[int, ...]], ...]:
@@ -752,8 +710,6 @@ def _dispatch(args: argparse.Namespace) -> int:
         return _choose(args)
     if args.command == "plan":
         return _plan(args)
-    if args.command == "bench":
-        return _bench(args)
     return 2  # pragma: no cover - argparse rejects unknown commands
 
 

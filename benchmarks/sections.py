@@ -1,49 +1,35 @@
-"""``spectral-jax bench``: speed and accuracy measured in one run, written as a report.
-
-Sections (each measured here, on this machine, in this run):
-
-1. **numpy/colour-science way vs the JAX evaluator** (PS16 + Mitchell under F, K = 342):
-   the same computation written with numpy matrices and ``colour.XYZ_to_Lab`` /
-   ``colour.delta_E(..., "CIE 2000")``, data loaded once and vectorised over reflectances,
-   one parameter set at a time, against ``Evaluator.batch`` in float64 and float32; the
-   ratio of steady-state times, the compile time (first call) and the largest ΔE
-   difference between the two ways.
-2. **float32 vs float64**: speed, and the largest |ΔE| gap (per pair and of the mean) over
-   random parameter sets.
-3. **Per-stage time** (filter weights; encode + product + to-XYZ, folded into one product
-   R @ G; XYZ → Lab; CIEDE2000) and the **transcendental-count bound**: the elementwise
-   transcendental and division operations of the compiled program counted from its
-   optimised HLO, times their unit cost measured here, against the measured time per
-   parameter set.
-4. **K and N scaling** (342 → 10,000 spectra; PS4 … PS32), **peak memory** (max RSS).
-5. **Sharding**: the batched evaluator on 1 device vs all local devices (efficiency).
-6. **Speed/accuracy frontier**: every method and size (PS also with its Mitchell filter
-   tuned by a float32 grid sweep whose best points are re-evaluated in float64) as mean and
-   q97.5 ΔE00 and the measured time per (illuminant, reflectance) pair, NF and F; a table
-   and a Pareto plot (``frontier.png``).
-
-7. **A large material set**: K spectra of a synthetic hyperspectral texture (10⁶ in full
-   mode) evaluated chunk by chunk over K (``evaluation.delta_e_chunked``) for PS16 Mitchell
-   and MESE-8: the per-pair cost against K = 342, and the resident memory (peak RSS).
-
-Writes ``report.md``, ``frontier.png`` and ``bench.json`` to ``--out``. ``--quick`` uses
-fewer sizes and repetitions (well under a minute on 2 CPU cores with a warm compilation
-cache).
+"""The measurements of ``make bench``, one function per report section (see the package
+doc). Each returns a JSON-able dict; :mod:`benchmarks.bench` runs them and
+:mod:`benchmarks.report` writes them out. Only spectral_jax's public names are used.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import re
 import resource
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
+import colour
+import jax
+import jax.numpy as jnp
 import numpy as np
+
+from spectral_jax.colorimetry import ciede2000, xyz_to_lab
+from spectral_jax.datasets import MixtureTexture, cmfs, reflectances
+from spectral_jax.evaluation import (
+    Evaluator,
+    delta_e_chunked,
+    delta_e_from,
+    resolve_illuminants,
+)
+from spectral_jax.filters import MAX_RADIUS, kernel_offsets
+from spectral_jax.representations import representation
+from spectral_jax.representations.point import fold_xyz, reconstruction_xyz
+from spectral_jax.solvers import Objective, grid_search
 
 GROUPS = {"NF": ["A", "B", "C"], "F": ["FL2", "FL7", "FL11"]}
 #: The reference scenario of sections 1–3.
@@ -73,14 +59,10 @@ def _best_time(fn: Callable[[], Any], repeats: int) -> float:
 
 
 def _block(x):
-    import jax
-
     return jax.block_until_ready(x)
 
 
-def _machine() -> dict:
-    import jax
-
+def machine() -> dict:
     try:
         load = os.getloadavg()
     except OSError:
@@ -104,8 +86,6 @@ def _machine() -> dict:
 
 def _numpy_mitchell_matrix(n: int, radius: float, b: float, c: float) -> np.ndarray:
     """The (n, 81) PS-n Mitchell weights, in numpy (edge ``zero``, sampled weights)."""
-    from .filters import MAX_RADIUS, kernel_offsets
-
     x, inside = kernel_offsets(n, float(MAX_RADIUS))
     t = np.abs(2.0 * x / radius)
     t2, t3 = t * t, t * t * t
@@ -119,12 +99,6 @@ class NumpyWay:
     """ΔE00 (I, K) of PS-n + Mitchell with numpy and colour-science, data prepared once."""
 
     def __init__(self, illuminants: np.ndarray, reflectances: np.ndarray, n: int = 16):
-        import colour
-
-        from .datasets import cmfs
-        from .representations.point import reconstruction_xyz
-
-        self.colour = colour
         self.n = n
         self.S = np.asarray(illuminants, float)
         self.R = np.asarray(reflectances, float)
@@ -140,13 +114,11 @@ class NumpyWay:
         w = _numpy_mitchell_matrix(self.n, radius, b, c)
         s, r = self.S @ w.T, self.R @ w.T
         xyz = self.k[:, None, None] * ((s[:, None, :] * r[None]) @ self.recon)
-        lab = self.colour.XYZ_to_Lab(xyz / 100.0, self.xy)
-        return self.colour.delta_E(self.lab_ref, lab, method="CIE 2000")
+        lab = colour.XYZ_to_Lab(xyz / 100.0, self.xy)
+        return colour.delta_E(self.lab_ref, lab, method="CIE 2000")
 
 
 def _params(p: int, dtype, seed: int = 0) -> dict:
-    import jax.numpy as jnp
-
     rng = np.random.default_rng(seed)
     return {
         "radius": jnp.asarray(rng.uniform(1.5, 4.0, p), dtype),
@@ -157,11 +129,6 @@ def _params(p: int, dtype, seed: int = 0) -> dict:
 
 def compare_numpy(refl, ill, sizes: dict) -> dict:
     """Section 1 and 2: numpy way vs JAX f64/f32, and the f32–f64 gap."""
-    import jax.numpy as jnp
-
-    from .evaluation import Evaluator
-    from .representations import representation
-
     rep = representation("PS", 16, filter="mitchell")
     ref = NumpyWay(ill, refl)
     ref(**REFERENCE)  # warm (imports, caches)
@@ -211,9 +178,6 @@ def _unit_costs(dtype, n: int = 1 << 14, terms: int = 16) -> dict[str, float]:
     without the operation — so memory traffic and the adds cancel instead of hiding the
     operation's own cost.
     """
-    import jax
-    import jax.numpy as jnp
-
     x = jnp.asarray(np.random.default_rng(0).uniform(0.1, 2.0, n), dtype)
     y = x[::-1]
     ops = {
@@ -258,14 +222,6 @@ def hlo_transcendentals(compiled_text: str) -> dict[str, int]:
 
 
 def _stages_one(refl, ill, sizes: dict, dtype) -> dict:
-    import jax
-    import jax.numpy as jnp
-
-    from .colorimetry import ciede2000, xyz_to_lab
-    from .evaluation import Evaluator, delta_e_from
-    from .representations import representation
-    from .representations.point import fold_xyz, reconstruction_xyz
-
     rep = representation("PS", 16, filter="mitchell")
     ev = Evaluator(rep, jnp.asarray(ill, dtype), jnp.asarray(refl, dtype))
     p = sizes["P_stage"]
@@ -321,8 +277,6 @@ def _stages_one(refl, ill, sizes: dict, dtype) -> dict:
 
 def stages_and_bound(refl, ill, sizes: dict) -> dict:
     """Section 3: per-stage time of the batched pipeline and the transcendental bound."""
-    import jax.numpy as jnp
-
     out = {}
     for name in sizes["stage_dtypes"]:
         out[name] = _stages_one(
@@ -348,11 +302,6 @@ def _mixed_spectra(refl: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
 
 def scaling(refl, ill, sizes: dict) -> dict:
     """Section 4: time per pair against K (PS16 Mitchell) and per set against N."""
-    import jax.numpy as jnp
-
-    from .evaluation import Evaluator
-    from .representations import representation
-
     rep = representation("PS", 16, filter="mitchell")
     by_k = {}
     for k in sizes["K"]:
@@ -379,12 +328,6 @@ def scaling(refl, ill, sizes: dict) -> dict:
 
 def sharding_efficiency(refl, ill, sizes: dict) -> dict:
     """Section 5: Evaluator.batch on one device vs all local devices."""
-    import jax
-    import jax.numpy as jnp
-
-    from .evaluation import Evaluator
-    from .representations import representation
-
     n = jax.local_device_count()
     if n == 1:
         return {"local_devices": 1}
@@ -452,10 +395,6 @@ def scale(ill, sizes: dict) -> dict:
     built-in reflectances, made chunk by chunk) through ``delta_e_chunked``: per-pair cost
     against the same representation's ``Evaluator.delta_e`` at K = 342 (builtin), the
     texture's own making timed apart, peak and current RSS."""
-    from .datasets import MixtureTexture, reflectances
-    from .evaluation import Evaluator, delta_e_chunked
-    from .representations import representation
-
     k_big, chunk = sizes["scale_K"], sizes["scale_chunk"]
     width = 1000 if k_big >= 1000 else k_big
     texture = MixtureTexture(-(-k_big // width), width, seed=0)
@@ -528,10 +467,6 @@ def scale(ill, sizes: dict) -> dict:
 
 def _tuned_mitchell(n: int, ill, refl, grid: dict) -> tuple[dict, float | None]:
     """Mitchell (radius, b, c) for PS-n by a float32 grid sweep + float64 refinement."""
-    from .evaluation import Evaluator
-    from .representations import representation
-    from .solvers import Objective, grid_search
-
     ev = Evaluator(representation("PS", n, filter="mitchell"), ill, refl)
     bounds = {k: (min(v[0], v[1]) - 1e-9, max(v[0], v[1]) + 1e-9) for k, v in grid.items()}
     obj = Objective(ev, ("radius", "b", "c"), bounds)
@@ -541,11 +476,6 @@ def _tuned_mitchell(n: int, ill, refl, grid: dict) -> tuple[dict, float | None]:
 
 def frontier(refl, sizes: dict) -> list[dict]:
     """Section 6: every method and size, NF and F: mean, q97.5 and time per pair."""
-    import jax.numpy as jnp
-
-    from .evaluation import Evaluator, resolve_illuminants
-    from .representations import representation
-
     rows = []
     for group, names in GROUPS.items():
         _, ill = resolve_illuminants(names)
@@ -576,352 +506,3 @@ def frontier(refl, sizes: dict) -> list[dict]:
                     }
                 )
     return rows
-
-
-def pareto(rows: list[dict]) -> set[int]:
-    """Indices of rows on the (time, mean) Pareto front within each group."""
-    keep = set()
-    for i, r in enumerate(rows):
-        dominated = any(
-            o["group"] == r["group"]
-            and o["s_per_pair"] <= r["s_per_pair"]
-            and o["mean"] <= r["mean"]
-            and (o["s_per_pair"] < r["s_per_pair"] or o["mean"] < r["mean"])
-            for o in rows
-        )
-        if not dominated:
-            keep.add(i)
-    return keep
-
-
-def plot_frontier(rows: list[dict], path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    front = pareto(rows)
-    fig, axes = plt.subplots(1, len(GROUPS), figsize=(6.2 * len(GROUPS), 4.6), squeeze=False)
-    for ax, group in zip(axes[0], GROUPS, strict=True):
-        idx = [i for i, r in enumerate(rows) if r["group"] == group]
-        for i in idx:
-            r = rows[i]
-            x, y = r["s_per_pair"] * 1e9, max(r["mean"], 1e-4)
-            ax.scatter(x, y, color="C3" if i in front else "C0", s=28, zorder=3)
-            ax.annotate(r["method"], (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
-        fr = sorted((rows[i] for i in idx if i in front), key=lambda r: r["s_per_pair"])
-        ax.plot([r["s_per_pair"] * 1e9 for r in fr], [max(r["mean"], 1e-4) for r in fr], "C3-")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("time per (illuminant, reflectance) pair [ns], JAX, float64")
-        ax.set_ylabel("mean ΔE00")
-        ax.set_title(f"{group} ({', '.join(GROUPS[group])}): red = Pareto front")
-        ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    from .study import atomic_write_with
-
-    atomic_write_with(path, lambda fh: fig.savefig(fh, format="png", dpi=110))
-    plt.close(fig)
-    return path
-
-
-# ----------------------------------------------------------------------------------------
-# driver and report
-# ----------------------------------------------------------------------------------------
-
-
-def bench_sizes(quick: bool, smoke: bool = False) -> dict:
-    """What ``bench`` measures at each level (``smoke``: tiny, for the unit test)."""
-    if smoke:
-        return {
-            "set": "ohta24",
-            "P": 16,
-            "P_stage": 16,
-            "P_scale": 16,
-            "np_repeats": 1,
-            "repeats": 1,
-            "K": [24],
-            "N": [16],
-            "methods": [("RS", 8)],
-            "grid": None,
-            "stage_dtypes": ["f64"],
-            "scale_K": 600,
-            "scale_chunk": 342,  # the K = 342 check's program serves the texture too
-            "scale_methods": ("PS",),
-        }
-    if quick:
-        return {
-            "set": "builtin",
-            "P": 256,
-            "P_stage": 256,  # whole blocks: Evaluator.batch pads to BLOCK = 256 sets
-            "P_scale": 256,
-            "np_repeats": 3,
-            "repeats": 3,
-            "K": [342, 3000],
-            "N": [8, 16],
-            "methods": [("PS", 8), ("PS", 16), ("RS", 16), ("RE", 16), ("CS", 7), ("LIN", 8)],
-            "grid": {"radius": (1.5, 3.5, 0.5), "b": (-2.0, 1.0, 0.5), "c": (-1.0, 1.0, 0.5)},
-            "stage_dtypes": ["f64", "f32"],
-            "scale_K": 100_000,
-            "scale_chunk": 1024,
-        }
-    return {
-        "set": "builtin",
-        "P": 1024,
-        "P_stage": 256,
-        "P_scale": 256,
-        "np_repeats": 5,
-        "repeats": 5,
-        "K": [342, 1000, 3000, 10000],
-        "N": [4, 8, 16, 32],
-        "methods": [("PS", n) for n in (4, 8, 16, 32)]
-        + [("RS", n) for n in (8, 16, 32)]
-        + [("RE", n) for n in (8, 16, 32)]
-        + [("CS", m) for m in (5, 7, 11, 15)]
-        + [("LIN", n) for n in (3, 5, 8)],
-        "grid": {"radius": (1.0, 4.0, 0.25), "b": (-3.0, 2.0, 0.25), "c": (-2.0, 2.0, 0.25)},
-        "stage_dtypes": ["f64", "f32"],
-        "scale_K": 1_000_000,
-        "scale_chunk": 1024,
-    }
-
-
-#: What ``bench`` writes; like ``run``'s outputs, listed in the directory's manifest, and a
-#: foreign file at one of these names is never replaced.
-BENCH_OUTPUTS = ("report.md", "bench.json", "frontier.png")
-
-
-def run_bench(
-    out_dir: str | Path,
-    quick: bool = False,
-    smoke: bool = False,
-    force: bool = False,
-    scale_k: int | None = None,
-) -> dict:
-    """Run every section, write ``report.md``, ``frontier.png``, ``bench.json``; return
-    the results. JAX must already be configured (the CLI enables float64). ``out_dir``
-    follows ``run``'s rules (:func:`spectral_jax.study.owned_directory`): checked, locked,
-    a foreign file at an output name refused (RunDirError) before anything is measured;
-    ``force`` first deletes this tool's earlier files there. ``scale_k`` replaces section
-    7's texture size."""
-    from .study import owned_directory
-
-    with owned_directory(out_dir, force, BENCH_OUTPUTS) as manifest:
-        return _run_bench(manifest.out, quick, smoke, scale_k)
-
-
-def _run_bench(out: Path, quick: bool, smoke: bool, scale_k: int | None = None) -> dict:
-    import jax.numpy as jnp
-
-    from .datasets import reflectances
-    from .evaluation import resolve_illuminants
-    from .study import atomic_write_text
-
-    sizes = bench_sizes(quick, smoke)
-    if scale_k is not None:  # section 7's texture size (``--scale-k``)
-        sizes["scale_K"] = int(scale_k)
-    t_start = time.perf_counter()
-    _, refl = reflectances(sizes["set"])
-    refl = jnp.asarray(refl)
-    _, ill = resolve_illuminants(GROUPS["F"])
-    res: dict[str, Any] = {
-        "machine": _machine(),
-        "mode": "smoke" if smoke else "quick" if quick else "full",
-        "sizes": {k: v for k, v in sizes.items() if k != "methods"},
-    }
-    timings = {}
-    for name, fn in (
-        ("numpy_vs_jax", lambda: compare_numpy(np.asarray(refl), np.asarray(ill), sizes)),
-        ("stages", lambda: stages_and_bound(refl, jnp.asarray(ill), sizes)),
-        ("scaling", lambda: scaling(np.asarray(refl), jnp.asarray(ill), sizes)),
-        ("sharding", lambda: sharding_efficiency(refl, jnp.asarray(ill), sizes)),
-        ("frontier", lambda: frontier(refl, sizes)),
-        ("scale", lambda: scale(jnp.asarray(ill), sizes)),
-    ):
-        t0 = time.perf_counter()
-        res[name] = fn()
-        timings[name] = time.perf_counter() - t0
-    res["section_wall_s"] = timings
-    res["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    res["wall_s"] = time.perf_counter() - t_start
-    plot_frontier(res["frontier"], out / "frontier.png")
-    atomic_write_text(out / "bench.json", json.dumps(res, indent=1, default=str) + "\n")
-    atomic_write_text(out / "report.md", report_markdown(res))
-    return res
-
-
-def scale_markdown(sc: dict) -> list[str]:
-    """Section 7 of the report."""
-    lines = [
-        f"## 7. A large material set: K = {sc['K']:,} spectra, chunked over K",
-        "",
-        f"A synthetic hyperspectral texture (`datasets.MixtureTexture`: smooth mixtures of 16 "
-        f"built-in reflectances; {sc['dense_set_mib']:.0f} MiB if held as float64) made "
-        f"chunk by chunk ({sc['chunk']:,} spectra) and evaluated with "
-        f"`evaluation.delta_e_chunked` under F; making the texture took {sc['texture_s']:.2f} s "
-        "(timed as it was made, and taken off the per-pair cost). K = 342: `Evaluator.delta_e` on "
-        "`builtin` (its reference precomputed), and `delta_e_chunked` on the same 342 "
-        "(reference and test in one program).",
-        "",
-        "Per pair: the best of the calls at K = 342 against the best full chunk at K = "
-        f"{sc['K']:,} (the least disturbed by other work on the machine), their medians "
-        "beside; `whole` is the big run's wall time less the texture's, over all its pairs.",
-        "",
-        "| representation | ns per pair, K = 342 (Evaluator; best / median) | K = 342 "
-        f"(chunked call) | K = {sc['K']:,} (chunk; best / median) | ratio (best / median) | "
-        "whole run [ns per pair] (ratio) | mean ΔE00 | q97.5 | RSS before → after [MiB] | "
-        "peak RSS before → after [MiB] |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for name, r in sc["methods"].items():
-        lines.append(
-            f"| {name} | {r['s_per_pair_K342_evaluator'] * 1e9:.1f} / "
-            f"{r['s_per_pair_K342_evaluator_median'] * 1e9:.1f} | "
-            f"{r['s_per_pair_K342_chunked'] * 1e9:.1f} | "
-            f"{r['s_per_pair_big_best_chunk'] * 1e9:.1f} / "
-            f"{r['s_per_pair_big_median_chunk'] * 1e9:.1f} | **{r['ratio_vs_K342']:.2f}×** / "
-            f"{r['ratio_vs_K342_median']:.2f}× | "
-            f"{r['s_per_pair_big'] * 1e9:.1f} ({r['ratio_vs_K342_whole']:.2f}×) | "
-            f"{r['mean']:.3f} | {r['q97_5']:.3f} | "
-            f"{r['rss_before_mib']:.0f} → {r['rss_after_mib']:.0f} | "
-            f"{r['peak_rss_before_mib']:.0f} → {r['peak_rss_after_mib']:.0f} |"
-        )
-    lines += [
-        "",
-        "Chunked at K = 342 equals the evaluator to "
-        + ", ".join(
-            f"{r['chunked_equals_evaluator_K342']:.1e} ({n})" for n, r in sc["methods"].items()
-        )
-        + " (largest |ΔE| difference).",
-        "",
-    ]
-    return lines
-
-
-def _f(x: float, digits: int = 3) -> str:
-    return f"{x:.{digits}g}"
-
-
-def report_markdown(res: dict) -> str:
-    m, nj = res["machine"], res["numpy_vs_jax"]
-    lines = [
-        "# spectral-jax bench",
-        "",
-        f"Mode `{res['mode']}`; device `{m['device']}` ({m['local_devices']} local device(s)), "
-        f"{m['cpu_count']} CPU cores, load average {m['loadavg_1_5_15']} at the end; "
-        f"jax {m['jax']}, Python {m['python']}. Wall time {res['wall_s']:.1f} s; peak RSS "
-        f"{res['peak_rss_mib']:.0f} MiB. Every number below was measured in this run.",
-        "",
-        f"## 1. numpy/colour-science way vs the JAX evaluator (PS16 Mitchell, F, K = {nj['K']})",
-        "",
-        "| way | s per parameter set | ratio vs numpy | first call (compile + run) [s] |",
-        "| --- | --- | --- | --- |",
-        f"| numpy + colour-science | {_f(nj['numpy_s_per_set'])} | 1 | — |",
-    ]
-    for name in ("f64", "f32"):
-        r = nj[name]
-        lines.append(
-            f"| JAX `Evaluator.batch` {name} | {_f(r['steady_s_per_set'])} | "
-            f"**{r['ratio_vs_numpy']:.1f}×** | {r['first_call_s']:.2f} |"
-        )
-    g = nj["f32_f64"]
-    lines += [
-        "",
-        f"Largest |ΔE| between the numpy way and JAX (float64): {nj['max_abs_diff_vs_numpy']:.2e}.",
-        "",
-        "## 2. float32 vs float64",
-        "",
-        f"float32 is {g['speedup_f32']:.2f}× faster; over {g['parameter_sets']} random "
-        f"parameter sets (r ∈ [1.5, 4], b ∈ [−2, 2], c ∈ [−1.5, 1.5]) the mean ΔE differs by "
-        f"at most {g['max_gap_mean']:.2e}, a single pair by at most {g['max_gap_pair']:.2e} "
-        f"({g['pairs_checked']} pairs).",
-        "",
-        "## 3. Per-stage time and the transcendental bound (per parameter set)",
-        "",
-    ]
-    st = res["stages"]
-    names = list(st["f64"]["stages_s_per_set"])
-    if "f32" not in st:
-        st = {**st, "f32": st["f64"]}  # smoke mode measures float64 only
-    lines += ["| stage | float64 [µs] | float32 [µs] |", "| --- | --- | --- |"]
-    for n in names:
-        lines.append(
-            f"| {n} | {st['f64']['stages_s_per_set'][n] * 1e6:.1f} | "
-            f"{st['f32']['stages_s_per_set'][n] * 1e6:.1f} |"
-        )
-    lines.append(
-        f"| whole batched evaluator | {st['f64']['batch_s_per_set'] * 1e6:.1f} | "
-        f"{st['f32']['batch_s_per_set'] * 1e6:.1f} |"
-    )
-    lines += ["", "| op (elements per pair) | float64 | float32 | unit cost f64 / f32 [ns] |"]
-    lines += ["| --- | --- | --- | --- |"]
-    ops = sorted(
-        set(st["f64"]["transcendentals_per_pair"]) | set(st["f32"]["transcendentals_per_pair"])
-    )
-    for op in ops:
-        a = st["f64"]["transcendentals_per_pair"].get(op, 0)
-        b = st["f32"]["transcendentals_per_pair"].get(op, 0)
-        ua = st["f64"]["unit_cost_ns"].get(op, float("nan"))
-        ub = st["f32"]["unit_cost_ns"].get(op, float("nan"))
-        lines.append(f"| {op} | {a:.1f} | {b:.1f} | {ua:.2f} / {ub:.2f} |")
-    lines += [
-        "",
-        f"Bound (Σ count × unit cost): float64 {st['f64']['bound_s_per_set'] * 1e6:.1f} µs "
-        f"per set = {st['f64']['fraction_of_bound']:.0%} of the measured time; float32 "
-        f"{st['f32']['bound_s_per_set'] * 1e6:.1f} µs = {st['f32']['fraction_of_bound']:.0%}. "
-        "(The atan2 and sine of CIEDE2000 are polynomial here, so XLA counts them as "
-        "multiply-adds and divisions.)",
-        "",
-        "## 4. Scaling",
-        "",
-        "| K (spectra) | ns per pair | relative to the smallest K |",
-        "| --- | --- | --- |",
-    ]
-    sc = res["scaling"]
-    for k, v in sc["s_per_pair_by_K"].items():
-        lines.append(f"| {k} | {v * 1e9:.1f} | {sc['relative_per_pair_by_K'][k]:.2f} |")
-    lines += ["", "| PS-N (Mitchell) | µs per parameter set (K as above, F) |", "| --- | --- |"]
-    for n, v in sc["s_per_set_by_N"].items():
-        lines.append(f"| PS{n} | {v * 1e6:.1f} |")
-    sh = res["sharding"]
-    lines += ["", "## 5. Sharding over local devices", ""]
-    if sh["local_devices"] == 1:
-        lines.append(
-            "One local device. Run `XLA_FLAGS=--xla_force_host_platform_device_count=2 "
-            "spectral-jax bench` (CPU) or on several GPUs to measure the scaling."
-        )
-    else:
-        lines.append(
-            f"{sh['local_devices']} devices: {sh['s_one_device']:.3f} s on one, "
-            f"{sh['s_all_devices']:.3f} s on all: speedup {sh['speedup']:.2f}×, efficiency "
-            f"{sh['efficiency']:.0%}; equal to one device: {sh['equal_to_one_device']}."
-        )
-    lines += [
-        "",
-        "## 6. Speed/accuracy frontier",
-        "",
-        "Time per (illuminant, reflectance) pair of the whole evaluation (encode, product, "
-        "XYZ, Lab, ΔE00; float64, `Evaluator.delta_e`). PS Mitchell (tuned): a float32 grid "
-        "sweep over (radius, b, c), its best points re-evaluated in float64 (the gap is the "
-        "largest |f32 − f64| seen there). Bold: on the Pareto front of its group.",
-        "",
-        "| group | method | mean ΔE00 | q97.5 | ns per pair | tuned params | f32 gap |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    front = pareto(res["frontier"])
-    for i, r in enumerate(res["frontier"]):
-        name = f"**{r['method']}**" if i in front else r["method"]
-        gap = "" if r["f32_sweep_gap"] is None else f"{r['f32_sweep_gap']:.1e}"
-        params = ", ".join(f"{k}={v:g}" for k, v in r["params"].items())
-        lines.append(
-            f"| {r['group']} | {name} | {r['mean']:.3f} | {r['q97_5']:.3f} | "
-            f"{r['s_per_pair'] * 1e9:.1f} | {params} | {gap} |"
-        )
-    lines += ["", "![frontier](frontier.png)", ""]
-    lines += scale_markdown(res["scale"])
-    lines += [
-        "Section wall times [s]: "
-        + ", ".join(f"{k} {v:.1f}" for k, v in res["section_wall_s"].items()),
-        "",
-    ]
-    return "\n".join(lines)
