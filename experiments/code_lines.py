@@ -8,9 +8,11 @@ first statement of a module, class or function). Blank lines, comment lines and 
 not count; a line holding code and a trailing comment counts once.
 
 Packages: ``datasets``, ``colorimetry``, ``filters``, ``representations``, ``evaluation``,
-``solvers`` are the science core; ``study``, ``planner``, ``render``, ``cli``, ``bench`` and
-the top-level modules (``spectral_jax/*.py`` other than those two) are the application. The
+``solvers`` are the science core; ``study``, ``planner``, ``render``, ``cli`` and the
+top-level modules (``spectral_jax/*.py`` other than ``cli.py``) are the application. The
 script prints a markdown table and the ratio application / core (issue 22 asks for ≤ 0.75).
+The benchmarks (``benchmarks/``, ``make bench``) are outside the package and in neither
+total; a line after the table gives their size.
 """
 
 from __future__ import annotations
@@ -22,7 +24,9 @@ import tokenize
 from pathlib import Path
 
 CORE = ("datasets", "colorimetry", "filters", "representations", "evaluation", "solvers")
-APPLICATION = ("study", "planner", "render", "cli", "bench", "top-level")
+APPLICATION = ("study", "planner", "render", "cli", "top-level")
+#: folders of the repository outside the package, reported apart (in no total)
+OUTSIDE = ("benchmarks",)
 
 _SKIP = {
     tokenize.COMMENT,
@@ -72,7 +76,7 @@ def package_of(path: Path, package_root: Path) -> str:
     if len(parts) > 1:
         return parts[0]
     stem = path.stem
-    return stem if stem in ("cli", "bench") else "top-level"
+    return stem if stem == "cli" else "top-level"
 
 
 def count(package_root: Path) -> dict[str, tuple[int, int]]:
@@ -117,6 +121,10 @@ def main(argv: list[str] | None = None) -> None:
     )
     args = parser.parse_args(argv)
     print(table(count(args.root / "spectral_jax")))
+    for folder in OUTSIDE:
+        paths = sorted((args.root / folder).rglob("*.py"))
+        lines = sum(code_lines(p.read_text(encoding="utf-8")) for p in paths)
+        print(f"outside the package, in no total: {folder}/ {len(paths)} files, {lines} code lines")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,9 @@ Layers, bottom to top (a module may import its own layer and those below it, nev
 
     top-level helpers (spectral_jax/_grid.py, _lazy.py, _limits.py, _compiled.py, _cache.py)
     → datasets → colorimetry → filters → representations → evaluation → solvers
-    → the facade (spectral_jax/__init__.py) → render → study → planner → bench → cli
+    → the facade (spectral_jax/__init__.py) → render → study → planner → cli
+
+and, outside the package, ``benchmarks/`` (``make bench``) on public names only.
 
 ``render`` (the Mitsuba bridge) sits below ``study``: the study's ``render:`` section
 (config keys, render.csv, its figures) is part of the study and calls the bridge, and the
@@ -28,6 +30,8 @@ from pathlib import Path
 
 PACKAGE = "spectral_jax"
 ROOT = Path(__file__).resolve().parent.parent / PACKAGE
+#: applications outside the package: they may import only its public names
+OUTSIDE = (ROOT.parent / "benchmarks",)
 
 #: package (first name below spectral_jax) → layer; the top-level helper modules are 0
 LAYERS = {
@@ -41,8 +45,7 @@ LAYERS = {
     "render": 8,
     "study": 9,
     "planner": 10,
-    "bench": 11,
-    "cli": 12,
+    "cli": 11,
 }
 TOP_LEVEL_HELPERS = ("_cache", "_compiled", "_grid", "_lazy", "_limits")
 #: the one module that imports by name: PEP 562 lazy exports of a package's own submodules
@@ -276,6 +279,35 @@ def test_no_private_imports_across_packages() -> None:
     assert private_imports() == []
 
 
+def outside_private_imports() -> list[str]:
+    """Imports, in the files of :data:`OUTSIDE`, of a private spectral_jax module or name."""
+    out = []
+    for folder in OUTSIDE:
+        for path in sorted(folder.rglob("*.py")):
+            where = path.relative_to(ROOT.parent).as_posix()
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, ast.Import):
+                    found = [(a.name, None) for a in node.names]
+                elif isinstance(node, ast.ImportFrom) and not node.level:
+                    found = [(node.module or "", a.name) for a in node.names]
+                else:
+                    continue
+                for target, imported in found:
+                    if target.split(".")[0] != PACKAGE:
+                        continue
+                    assert target in modules(), f"{where}:{node.lineno}: no module {target}"
+                    if private_owner(target) is not None:
+                        out.append(f"{where}:{node.lineno} imports {target}")
+                    if imported is not None and imported.startswith("_"):
+                        out.append(f"{where}:{node.lineno} imports {imported} of {target}")
+    return out
+
+
+def test_outside_the_package_only_public_names() -> None:
+    assert any(f.is_dir() for f in OUTSIDE)
+    assert outside_private_imports() == []
+
+
 def test_no_loading_by_name() -> None:
     assert loads_by_name() == []
 
@@ -289,6 +321,7 @@ if __name__ == "__main__":  # counts, for the record: python tests/test_layering
         ("upward imports", upward_imports()),
         ("private cross-package imports", private_imports()),
         ("loads by name", loads_by_name()),
+        ("private imports from outside the package", outside_private_imports()),
     ):
         print(f"{title}: {len(rows)}")
         for row in rows:

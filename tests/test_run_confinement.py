@@ -214,22 +214,6 @@ def test_claim_refuses_writing_through_a_symlink(done, tmp_path):
     assert list(target.iterdir()) == []
 
 
-def test_bench_out_follows_the_run_rules(tmp_path, capsys):
-    a_file = tmp_path / "file.txt"
-    a_file.write_text("mine")
-    code, err = _cli(capsys, "bench", "--quick", "--out", a_file)
-    assert code == 2 and _one_line(err) and "exists and is not a directory" in err
-    assert a_file.read_text() == "mine"
-    for name in ("report.md", "bench.json"):
-        d = tmp_path / f"d_{name}"
-        d.mkdir()
-        (d / name).write_text("the user's")
-        code, err = _cli(capsys, "bench", "--quick", "--out", d)
-        assert code == 2 and _one_line(err) and "not written by spectral-jax" in err, err
-        assert (d / name).read_text() == "the user's"
-        assert sorted(p.name for p in d.iterdir()) == [name]
-
-
 @pytest.mark.parametrize(
     "field, value",
     [("x64", False), ("device_kind", "gpu:NVIDIA H100"), ("spectral_jax", "0.0.1")],
