@@ -10,7 +10,7 @@
 # The sweeps run in float32 (sweep_dtype auto), their best sets again in float64; PS4, PS8
 # and PS16 share one compiled program (sample buckets, README "Compilation"). Wall times of
 # the whole run (54 groups, compilation and ~110 MB of output included): docs/timings.md
-# (experiments/timings.py); evaluator throughput: `spectral-jax bench`. See docs/config.md.
+# (experiments/timings.py); evaluator throughput: `make bench`. See docs/config.md.
 # Run:  spectral-jax run configs/thesis_filters.yaml --out runs/thesis_filters
 name: thesis_filters
 description: >-

@@ -498,15 +498,16 @@ WALL_CAP_S = 60.0
 CASES: list[dict] = []
 
 
-def _run(args, env=None, timeout=120, stdin=None) -> dict:
-    """One CLI process: exit code, stderr lines, traceback seen, wall and CPU seconds."""
+def _run(args, env=None, timeout=120, stdin=None, module="spectral_jax.cli") -> dict:
+    """One CLI process (``python -m module``; ``benchmarks`` for ``make bench``'s command):
+    exit code, stderr lines, traceback seen, wall and CPU seconds."""
     import resource
 
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     try:
         p = subprocess.run(
-            [PY, "-m", "spectral_jax.cli", *map(str, args)],
+            [PY, "-m", module, *map(str, args)],
             cwd=ROOT,
             capture_output=True,
             text=True,
@@ -827,17 +828,18 @@ def issue26(work: Path) -> None:
         extra_ok=_tree(x / "sub") == sub,
         extra_why="X/sub CHANGED",
     )
-    # bench --out
+    # make bench's --out (python -m benchmarks)
     a_file = work / "i26_file.txt"
     a_file.write_text("mine")
-    cli_case(outside, "`bench --out EXISTING_FILE`", ["bench", "--quick", "--out", a_file])
+    r = _run(["--quick", "--out", a_file], module="benchmarks")
+    cli_case(outside, "`python -m benchmarks --out EXISTING_FILE`", None, result=r)
     b = work / "i26_bench"
     b.mkdir()
     (b / "report.md").write_text("my report")
-    r = _run(["bench", "--quick", "--out", b])
+    r = _run(["--quick", "--out", b], module="benchmarks")
     cli_case(
         outside,
-        "`bench --quick --out D` with the user's D/report.md",
+        "`python -m benchmarks --quick --out D` with the user's D/report.md",
         None,
         result=r,
         extra_ok=(b / "report.md").read_text() == "my report",

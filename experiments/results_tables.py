@@ -2,7 +2,7 @@
 written from a run's own files (so the numbers there come from a command, not a hand).
 
     spectral-jax run configs/quickstart.yaml --out /tmp/qs
-    spectral-jax bench --quick --out /tmp/bench
+    python -m benchmarks --quick --only numpy_vs_jax --out /tmp/bench   # make bench's code
     python experiments/results_tables.py --quickstart /tmp/qs --bench /tmp/bench --write
 
 Without ``--write`` the two markdown blocks are printed.
@@ -65,14 +65,14 @@ def quickstart_block(run: Path) -> str:
 
 
 def bench_block(out: Path) -> str:
-    """Section 1–2 of a ``spectral-jax bench`` run, from ``out/bench.json``."""
+    """Section 1–2 of a ``make bench`` (``python -m benchmarks``) run, from ``out/bench.json``."""
     d = json.loads((out / "bench.json").read_text(encoding="utf-8"))
     nj, m = d["numpy_vs_jax"], d["machine"]
     gap = nj["f32_f64"]
     load = "/".join(f"{x:.1f}" for x in m["loadavg_1_5_15"])
     return "\n".join(
         [
-            f"`spectral-jax bench --{d['mode']}` ({_stamp(out / 'bench.json')}, git {_git()}, "
+            f"`python -m benchmarks --{d['mode']}` ({_stamp(out / 'bench.json')}, git {_git()}, "
             f"{m['cpu_count']}-core CPU, load average {load} at its end), PS16 + Mitchell under "
             f"F, K = {nj['K']} ({nj['I'] * nj['K']:,} pairs per parameter set):",
             "",
@@ -106,7 +106,9 @@ def replace_block(text: str, name: str, block: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quickstart", type=Path, help="a finished quickstart run directory")
-    p.add_argument("--bench", type=Path, help="a `spectral-jax bench` output directory")
+    p.add_argument(
+        "--bench", type=Path, help="a `make bench` (python -m benchmarks) output directory"
+    )
     p.add_argument("--write", action="store_true", help="update docs/results.md")
     args = p.parse_args(argv)
     blocks = {}

@@ -141,7 +141,7 @@ MECHANISMS_INTRO = """\
 
 Each row is a mechanism whose comment in the code says only why it exists. The wall times
 above are what `experiments/timings.py` measures; the per-program costs are what
-`spectral-jax bench` measures and writes to `runs/bench/report.md` (`make bench`). A row
+`make bench` (`benchmarks/`) measures and writes to `runs/bench/report.md`. A row
 without a command here has none in the repository yet: measure it before relying on it.
 
 """
@@ -166,7 +166,7 @@ _MECHANISM_ROWS = (
     (
         "float32 sweeps from `AUTO_FLOAT32_POINTS` points, re-checked in float64",
         "`solvers/_grid.py`, `study/runner.py`",
-        "`spectral-jax bench` (float32 against float64 per parameter set, and the gap)",
+        "`make bench` (float32 against float64 per parameter set, and the gap)",
     ),
     (
         "XLA level 0 for programs asked a few times (`ONCE_COMPILER_OPTIONS`, "
@@ -188,7 +188,7 @@ _MECHANISM_ROWS = (
     (
         "512-bit vectors on CPU (`CLI_XLA_FLAGS`)",
         "`cli.py`",
-        "`spectral-jax bench` run with and without `XLA_FLAGS=--xla_cpu_prefer_vector_width=256`",
+        "`make bench` run with and without `XLA_FLAGS=--xla_cpu_prefer_vector_width=256`",
     ),
     (
         "the data snapshot `builtin.npz` instead of colour-science at start-up",
@@ -213,7 +213,7 @@ _MECHANISM_ROWS = (
     (
         "cube root and atan2 written out (`_cbrt_positive`, `_atan2`)",
         "`colorimetry/`",
-        "`spectral-jax bench` (per-stage time and the transcendental bound)",
+        "`make bench` (per-stage time and the transcendental bound)",
     ),
 )
 MECHANISMS = "\n".join(

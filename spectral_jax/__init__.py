@@ -4,7 +4,8 @@ Layers, bottom to top (each imports only those below it, by their public names; 
 tests/test_layering.py): ``datasets`` (data in) → ``colorimetry`` → ``filters`` →
 ``representations`` → ``evaluation`` → ``solvers`` — the library — then ``render`` (the
 Mitsuba bridge), ``study`` (configs, runs, reports), ``planner`` (``spectral-jax plan``: a
-scene's representation, on the library's public API), ``bench`` and ``cli``. Conventions:
+scene's representation, on the library's public API) and ``cli``; the benchmarks
+(``benchmarks/``, ``make bench``) are outside the package, on its public API. Conventions:
 SPEC.md (docs/).
 
 Submodules and the names below are imported on first use (PEP 562), so ``import

@@ -77,7 +77,7 @@ SYNC_INTERVAL_S = 1.0
 
 
 #: Float32 sweeps, float64 answers (``sweep_dtype``): a sweep's sets within this much of its
-#: lowest float32 mean (10× the largest float32–float64 gap of a mean seen in ``bench``),
+#: lowest float32 mean (10× the largest float32–float64 gap of a mean seen in ``make bench``),
 #: at most :data:`REEVALUATE_MAX` of them, are evaluated again in float64, so each sweep's
 #: best row — what the report's tables and the headline rows show — is a float64 number.
 REEVALUATE_MARGIN = 1e-3
