@@ -958,7 +958,8 @@ def evaluate(
     Precision: the Python API computes in JAX's default float — float32 unless the program
     enabled x64 (``jax.config.update("jax_enable_x64", True)``), while the CLI runs in
     float64 (``--no-x64`` for float32). ``dtype="float32"``/``"float64"`` chooses per call
-    (:func:`compute_dtype`). float32 agrees with float64 to ~5e-4 ΔE00 (README).
+    (:func:`compute_dtype`). How far float32 lands from float64 is measured by ``make bench``
+    (README 'float32 accuracy').
     """
     filter_options, params = resolve_filter(filter, samples)
     kind = filter_options.get("filter") or filter_options.get("separate")

@@ -40,7 +40,7 @@ def variant(row: Mapping[str, Any], drop: Iterable[str] = ()) -> str:
     params, white, drop = row["params"], row.get("white", "reference"), tuple(drop)
     # the value's type is part of the key: 1, 1.0 and True are equal but print differently
     items = tuple((k, v, type(v)) for k, v in params.items() if k not in _FILTER_PARAM_SET)
-    try:  # asked ~7× per row of 10⁵-row sweeps, which share a few option sets
+    try:  # asked several times per row of sweeps with very many rows, which share a few option sets
         return _variant(row["method"], white, items, drop)
     except TypeError:  # an unhashable option value (a list of wavelengths)
         return _variant.__wrapped__(row["method"], white, items, drop)

@@ -302,7 +302,8 @@ def mitchell_heatmap(
     params["b"] = np.tile(bb.ravel(), len(slices))
     params["c"] = np.tile(cc.ravel(), len(slices))
     # a picture: swept as grid search sweeps (float32 from AUTO_FLOAT32_POINTS sets, the
-    # program the grid compiled; |f32 − f64| ≤ ~1e-4 in a mean, README), not the answers
+    # program the grid compiled; its float32 gap is far below what a picture shows, README
+    # 'float32 accuracy'), not the answers
     dtype = "float32" if len(params["b"]) >= AUTO_FLOAT32_POINTS else None
     ev = sweep_objective(objective, dtype).evaluator
     means = np.asarray(ev.batch(params, chunk=64), float).reshape(-1, *bb.shape)
