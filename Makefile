@@ -26,11 +26,11 @@ demo-plan: $(STAMP)
 	@echo "Reports: $(PLAN_OUT)/colorchecker/report.md $(PLAN_OUT)/rgb_and_bitmap/report.md"
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder --durations=10
 
 # the slow variants that `make test` deselects (pytest's `slow` marker, pyproject.toml)
 test-slow: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m slow
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder -m slow
 
 # rewrite spectral_jax/datasets/builtin.npz from the installed colour-science (data/README.md)
 data-snapshot: $(STAMP)

@@ -23,3 +23,28 @@ import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_rank_promotion", "raise")
+
+
+# The files that take longest (compile-heavy: each builds many distinct programs), first:
+# with two xdist workers and `--dist loadfile --no-loadscope-reorder` (Makefile), a long
+# file started last would leave one worker idle while the other finishes it. Order only;
+# every file still runs.
+LONGEST_FIRST = (
+    "test_solvers.py",
+    "test_padded.py",
+    "test_stability.py",
+    "test_beyond.py",
+    "test_evaluate.py",
+    "test_study_run.py",
+    "test_sigmoid.py",
+    "test_run_confinement.py",
+    "test_tune_free.py",
+    "test_optimise_section.py",
+    "test_filters.py",
+    "test_render.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: order kept

@@ -130,10 +130,18 @@ def test_padded_evaluator_equals_own_and_compiles_once(data):
     # one batched program for the padded PS4, PS8 and PS16
     assert _delta_e_batch._cache_size() - before == 1
 
+
+@pytest.mark.slow  # two gradient programs; only sweeps (no gradients) pad in the library
+def test_padded_gradient_equals_own(data):
+    ill, refl = data
+    rep = representation("PS", 16, filter="mitchell")
+    own, pad = Evaluator(rep, ill, refl), Evaluator(rep, ill, refl, pad_samples=True)
+    one = {"radius": 2.2, "b": 0.4, "c": -0.3}
+
     def mean_of(ev):
         return jax.grad(lambda r: jnp.mean(ev.delta_e({**one, "radius": r})))
 
-    grads = [mean_of(ev)(one["radius"]) for ev in (pad, own)]  # PS16: through the padding
+    grads = [mean_of(ev)(one["radius"]) for ev in (pad, own)]  # through the padding
     assert np.isfinite(grads[0]) and np.allclose(grads[0], grads[1], rtol=1e-9, atol=0)
 
 
