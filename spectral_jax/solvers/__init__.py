@@ -6,6 +6,7 @@ a frozen :class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream
 behind :mod:`._jaxopt`."""
 
 from ._free import FreeTuneResult, free_filter_mapping, tune_free
+from ._held_out import HELD_OUT_KNOBS, FreeCandidate, HeldOutResult, KnobScore, HeldOutSplit, held_out
 from ._grid import (
     AUTO_FLOAT32_POINTS,
     THESIS_GRID,
@@ -37,6 +38,12 @@ from ._tune import SOLVERS, SolverEntry, make_solver, solver_options, tune
 __all__ = [
     "AUTO_FLOAT32_POINTS",
     "FreeTuneResult",
+    "HELD_OUT_KNOBS",
+    "FreeCandidate",
+    "HeldOutResult",
+    "KnobScore",
+    "HeldOutSplit",
+    "held_out",
     "GridSearch",
     "JaxoptLBFGSB",
     "MultiStartBFGS",

@@ -319,6 +319,8 @@ class StudyConfig:
     chunk: int
     batch_size: int
     render: FrozenDict | None = None
+    #: the resolved ``learned:`` section (:func:`~._learned.resolve_learned`), frozen
+    learned: FrozenDict | None = None
     limits: FrozenDict = dataclasses.field(default_factory=FrozenDict)
     #: "auto", "float32" or "float64": what parameter sweeps compute in (runner).
     sweep_dtype: str = "auto"
@@ -348,6 +350,8 @@ class StudyConfig:
         }
         if self.render is not None:  # only when present: other configs keep their hash
             out["render"] = thaw(self.render)
+        if self.learned is not None:  # likewise
+            out["learned"] = thaw(self.learned)
         if self.sweep_dtype != "auto":  # likewise: only when set
             out["sweep_dtype"] = self.sweep_dtype
         out["limits"] = dict(self.limits)

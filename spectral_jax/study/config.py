@@ -98,6 +98,13 @@ def _optimise(v: Any) -> Any:
     return None if v is None else _validate(Optimise, v)
 
 
+def _learned(v: Any) -> Any:
+    """The ``learned:`` section's model (:mod:`._learned`, imported only when given)."""
+    from ._learned import Learned
+
+    return None if v is None else _validate(Learned, v)
+
+
 def _render(v: Any) -> Any:
     """The ``render:`` section's model (:mod:`._render`, imported only when given)."""
     from ._render import Render
@@ -114,11 +121,12 @@ class Study(Model):
     name: text()
     description: text("text") = ""
     reflectances: _v(_reflectance_names) = "builtin"
-    illuminants: _v(_illuminant_groups, dict)
+    illuminants: _v(_illuminant_groups, dict) = None
     white: one_of(WHITE_MODES, "white") = "reference"
     scenarios: Annotated[list[Scenario], BeforeValidator(_scenario_list)] = []
     optimise: _v(_optimise) = None
     render: _v(_render) = None
+    learned: _v(_learned) = None
     chunk: capped("chunk") = DEFAULT_CHUNK
     batch_size: _v(positive_int, int) = DEFAULT_BATCH_SIZE
     sweep_dtype: one_of(SWEEP_DTYPES, "dtype") = "auto"
@@ -127,9 +135,11 @@ class Study(Model):
     @model_validator(mode="after")
     def _rules(self):
         given = self.model_fields_set
-        if not {"scenarios", "optimise", "render"} & given:
+        if "illuminants" not in given and "learned" not in given:  # learned: names its own
+            raise Invalid("missing required key 'illuminants'")
+        if not {"scenarios", "optimise", "render", "learned"} & given:
             raise Invalid("missing required key 'scenarios' (or an 'optimise' or 'render' section)")
-        if not self.scenarios and not {"optimise", "render"} & given:
+        if not self.scenarios and not {"optimise", "render", "learned"} & given:
             raise Invalid(
                 "needs at least one scenario (or an 'optimise' or 'render' section)",
                 ".scenarios",
@@ -256,13 +266,18 @@ def _resolve(m: Study, raw: Mapping, base_dir: Path) -> StudyConfig:
 
         optimise = resolve_optimise(m.optimise, raw["optimise"])
     refl = _reflectances(m.reflectances, base_dir)
-    illuminants = _illuminants(m.illuminants)
+    illuminants = _illuminants(m.illuminants or {})
     render = None
     if m.render is not None:  # only when present: other configs keep their hash
         from ._render import resolve_render
 
         groups = {k: list(v) for k, v in illuminants.items()}
         render = freeze(resolve_render(m.render, groups, base_dir))
+    learned = None
+    if m.learned is not None:  # only when present: other configs keep their hash
+        from ._learned import resolve_learned
+
+        learned = freeze(resolve_learned(m.learned, base_dir))
     config = StudyConfig(
         name=m.name,
         description=m.description,
@@ -275,6 +290,7 @@ def _resolve(m: Study, raw: Mapping, base_dir: Path) -> StudyConfig:
         batch_size=m.batch_size,
         sweep_dtype=m.sweep_dtype,
         render=render,
+        learned=learned,
     )
     check_representations(config)
     check_unique_names(config)

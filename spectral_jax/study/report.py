@@ -142,7 +142,7 @@ def _header(config: StudyConfig, meta: Mapping) -> str:
     # reflectance sets nor its illuminant groups (its section names what it rendered)
     scenarios = bool(meta.get("scenarios")) or bool(meta.get("rows"))
     evaluated = scenarios or config.optimise is not None
-    lines = [f"# {config.name}", "", config.description or "", ""]
+    lines = [f"# {config.name}", "", *([config.description, ""] if config.description else [])]
     if evaluated:
         lines.append(
             f"- reflectances: {sets}; illuminant groups (all pairs of a group pooled): {groups}"

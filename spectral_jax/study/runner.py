@@ -813,6 +813,8 @@ def _write_outputs(
     report += _skipped_markdown(ctx.get("skipped", []))
     if ctx.get("render") is not None:  # the render: section (spectral_jax.study._render)
         report += "\n" + ctx["render"]["markdown"] + "\n"
+    if ctx.get("learned") is not None:  # the learned: section (spectral_jax.study._learned)
+        report += "\n" + ctx["learned"]["markdown"]
     atomic_write_text(out / "report.md", report)
 
 
@@ -934,6 +936,10 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
         from ._render import run_render
 
         ctx["render"] = run_render(thaw(cfg.render), out, progress)
+    if cfg.learned is not None:
+        from ._learned import run_learned
+
+        ctx["learned"] = run_learned(thaw(cfg.learned), out, progress)
     rows = _ordered_rows(scenarios, cfg, done)
     ctx["skipped"] = _skipped(done)
     meta |= {
