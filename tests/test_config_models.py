@@ -57,6 +57,7 @@ def _models():
         TunedEntry,
         is_beyond,
     )
+    from spectral_jax.study._learned import Learned, LearnedFree, LearnedSplit
     from spectral_jax.study._render import RENDER_REPRESENTATIONS, Render
     from spectral_jax.study.config import Study
 
@@ -73,9 +74,15 @@ def _models():
         (BeyondEntry_, "illuminants"): Side,
         (BeyondEntry_, "reflectances"): Side,
         (Render, "representations"): lambda _, spec: RENDER_REPRESENTATIONS[spec["method"]],
+        (Study, "learned"): Learned,
+        (Learned, "train"): LearnedSplit,
+        (Learned, "validation"): LearnedSplit,
+        (Learned, "test"): LearnedSplit,
+        (Learned, "free"): LearnedFree,
     }
     every = [Study, Scenario, FilterSweep, Optimise, TunedEntry, BeyondEntry_, Side, Grid]
     every += [Heatmap, GeneraliseModel, Render, *RENDER_REPRESENTATIONS.values()]
+    every += [Learned, LearnedSplit, LearnedFree]
     return children, every
 
 
@@ -163,7 +170,7 @@ def _scen(**fields):
     return _with(scenarios=[{"name": "s", "method": "PS", "samples": 8, **fields}])
 
 
-KEYS = "name, description, reflectances, illuminants, white, scenarios, optimise, render"
+KEYS = "name, description, reflectances, illuminants, white, scenarios, optimise, render, learned"
 #: (config, message): the messages of the validator before the models (commit fccb4f4)
 MESSAGES = [
     (

@@ -44,6 +44,7 @@ def run(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow  # compiles the kernel tuner, tune_free and the scoring programs
 def test_tiny_learned_run_is_consistent(run):
     res = json.loads((run / "learned.json").read_text())["results"]
     assert [r["samples"] for r in res] == [8]

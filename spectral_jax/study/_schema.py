@@ -319,8 +319,9 @@ class StudyConfig:
     chunk: int
     batch_size: int
     render: FrozenDict | None = None
-    #: the resolved ``learned:`` section (:func:`~._learned.resolve_learned`), frozen
-    learned: FrozenDict | None = None
+    #: the resolved ``learned:`` section (:func:`~._learned.resolve_learned`), frozen (out
+    #: of the repr, so the repr of a config without it is what it was; to_dict has it)
+    learned: FrozenDict | None = dataclasses.field(default=None, repr=False)
     limits: FrozenDict = dataclasses.field(default_factory=FrozenDict)
     #: "auto", "float32" or "float64": what parameter sweeps compute in (runner).
     sweep_dtype: str = "auto"
