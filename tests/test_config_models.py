@@ -46,6 +46,7 @@ def test_config_validates_to_the_same_normalised_config(name):
 
 # -- docs/config.md is checked against the models ---------------------------------------------
 def _models():
+    from spectral_jax.study._learned import Learned, LearnedFree, LearnedSplit
     from spectral_jax.study._models import FilterSweep, Scenario
     from spectral_jax.study._optimise_schema import (
         BeyondEntry_,
@@ -57,7 +58,6 @@ def _models():
         TunedEntry,
         is_beyond,
     )
-    from spectral_jax.study._learned import Learned, LearnedFree, LearnedSplit
     from spectral_jax.study._render import RENDER_REPRESENTATIONS, Render
     from spectral_jax.study.config import Study
 

@@ -152,3 +152,16 @@ def test_a_learned_config_needs_no_illuminant_groups():
     assert c.to_dict()["illuminants"] == {} and c.learned["skipped"]
     with pytest.raises(ConfigError, match="missing required key 'illuminants'"):
         validate_config({"name": "x", "scenarios": [{"name": "a", "method": "PS", "samples": 8}]})
+
+
+def test_held_out_refuses_bad_knobs_before_tuning():
+    from spectral_jax.solvers import HeldOutSplit, held_out
+
+    refl = np.asarray(sj.datasets.reflectances("ohta24")[1])
+    s = HeldOutSplit(("A",), {"ohta24": refl})
+    with pytest.raises(ValueError, match="unknown knob 'mitchel'"):
+        held_out(8, s, s, {"test": s}, knobs=["mitchel"])
+    with pytest.raises(ValueError, match="knob 'separate_free' needs knob 'free'"):
+        held_out(8, s, s, {"test": s}, knobs=["separate_free"])
+    with pytest.raises(ValueError, match="late_factor must be ≥ 1"):
+        held_out(8, s, s, {"test": s}, knobs=["mitchell"], late_factor=0.5)

@@ -6,7 +6,6 @@ a frozen :class:`TuneResult`. One solver per file; jaxopt (unmaintained upstream
 behind :mod:`._jaxopt`."""
 
 from ._free import FreeTuneResult, free_filter_mapping, tune_free
-from ._held_out import HELD_OUT_KNOBS, FreeCandidate, HeldOutResult, KnobScore, HeldOutSplit, held_out
 from ._grid import (
     AUTO_FLOAT32_POINTS,
     THESIS_GRID,
@@ -16,6 +15,14 @@ from ._grid import (
     grid_points,
     grid_search,
     sweep_objective,
+)
+from ._held_out import (
+    HELD_OUT_KNOBS,
+    FreeCandidate,
+    HeldOutResult,
+    HeldOutSplit,
+    KnobScore,
+    held_out,
 )
 from ._jaxopt import JaxoptLBFGSB
 from ._objective import (

@@ -150,7 +150,9 @@ def check_knobs(knobs: Sequence[str]) -> tuple[str, ...]:
     return tuple(k for k in HELD_OUT_KNOBS if k in knobs or k == "mitchell")
 
 
-def _scores(rep, params, splits: Mapping[str, HeldOutSplit]) -> dict[str, dict[str, dict[str, float]]]:
+def _scores(
+    rep, params, splits: Mapping[str, HeldOutSplit]
+) -> dict[str, dict[str, dict[str, float]]]:
     out: dict[str, dict[str, dict[str, float]]] = {}
     for name, split in splits.items():
         out[name] = {}
@@ -357,9 +359,7 @@ def held_out(
             rerun = True
             say(f"PS{n} free: rerun to {late_steps} iterations")
         late_it = max(it for it in long.checkpoints if it <= late_steps)
-        same = bool(
-            np.allclose(long.checkpoints[stop]["weights"], c.weights, rtol=0, atol=1e-9)
-        )
+        same = bool(np.allclose(long.checkpoints[stop]["weights"], c.weights, rtol=0, atol=1e-9))
         w = c.weights
         chosen = {
             "smoothness": c.smoothness,
@@ -414,8 +414,11 @@ def held_out(
                     label=f"separate free-form (lights | materials; smoothness {ch_s:g}, "
                     f"stop {rs.best_iteration})",
                     parameters=2 * int(w.size),
-                    params={"smoothness": ch_s, "stop": rs.best_iteration,
-                            "iterations": rs.iterations},  # fmt: skip
+                    params={
+                        "smoothness": ch_s,
+                        "stop": rs.best_iteration,
+                        "iterations": rs.iterations,
+                    },  # fmt: skip
                     filter=rs.filter,
                     wavelengths=None,
                     scores=_scores(sep_free, rs.params, splits),
@@ -441,8 +444,11 @@ def held_out(
                     label=f"free-form at the learned wavelengths (smoothness {ch_s:g}, "
                     f"stop {rw.best_iteration})",
                     parameters=int(w.size) + n - 2,
-                    params={"smoothness": ch_s, "stop": rw.best_iteration,
-                            "iterations": rw.iterations},  # fmt: skip
+                    params={
+                        "smoothness": ch_s,
+                        "stop": rw.best_iteration,
+                        "iterations": rw.iterations,
+                    },  # fmt: skip
                     filter=rw.filter,
                     wavelengths=wl,
                     scores=_scores(free_rep, rw.params, splits),

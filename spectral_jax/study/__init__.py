@@ -41,6 +41,8 @@ _NAMES = {
     "pareto_front": "_frontier",
     "read_frontier": "_frontier",
     "plan_groups": "scenarios",
+    "LEARNED_COLUMNS": "_learned",
+    "learned_markdown": "_learned",
 }
 
 
@@ -49,6 +51,7 @@ __getattr__, __dir__ = lazy_exports(__name__, _NAMES)
 
 __all__ = [
     "FRONTIER_COLUMNS",
+    "LEARNED_COLUMNS",
     "OPTIMISE_COLUMNS",
     "RESULT_COLUMNS",
     "ConfigError",
@@ -67,6 +70,7 @@ __all__ = [
     "expand_scenarios",
     "frontier_cheapest_text",
     "frontier_pivot_table",
+    "learned_markdown",
     "load_config",
     "owned_directory",
     "pareto_front",

@@ -19,7 +19,6 @@ from ``learned.json`` alone. A test material set given as a CSV path with
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import sys
 from collections.abc import Mapping
@@ -46,7 +45,10 @@ KNOB_NAMES = (
     "separate_free",
     "free_learned_wavelengths",
 )
-KNOB_NEEDS = {"separate_free": ("free",), "free_learned_wavelengths": ("free", "learned_wavelengths")}
+KNOB_NEEDS = {
+    "separate_free": ("free",),
+    "free_learned_wavelengths": ("free", "learned_wavelengths"),
+}
 LEARNED_COLUMNS = (
     "samples",
     "knob",
@@ -220,7 +222,11 @@ def _source(spec: str, where: str, base_dir: Path, skip: bool) -> dict | None:
     except ValueError as e:
         raise ConfigError(f"{where}: {e}") from None
     stem = path.name.removesuffix(".gz").removesuffix(".csv").removesuffix(".CSV")
-    return {"name": stem, "source": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    return {
+        "name": stem,
+        "source": str(path),
+        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+    }
 
 
 def resolve_learned(m: Learned, base_dir: Path) -> dict:
@@ -361,6 +367,7 @@ def run_learned(section: Mapping, out_dir: str | Path, progress: bool = False) -
     """Run a resolved ``learned:`` section into ``out_dir`` (module docstring). Returns
     ``results`` (one JSON-able result per size), ``markdown`` and ``figures``."""
     from ..solvers import held_out
+
     out = Path(out_dir)
     train = _split(section["train"])
     validation = _split(section["validation"])
@@ -415,8 +422,9 @@ def write_learned_figures(res: Mapping, out: Path) -> list[Path]:
     free-form knob)."""
     if not res["long_curve"]:
         return []
-    from . import _mpl  # noqa: F401  (the Agg backend)
     import matplotlib.pyplot as plt
+
+    from . import _mpl  # noqa: F401  (the Agg backend)
 
     n, ch = res["samples"], res["chosen"]
     s = ch["smoothness"]
@@ -502,17 +510,20 @@ def _col_name(split: str, set_name: str) -> str:
     return split if split in ("train", "validation") else f"test {set_name}"
 
 
-def learned_markdown(results: list[Mapping], section: Mapping, base: Path) -> str:
+def learned_markdown(results: list[Mapping], section: Mapping, base: Path, prefix: str = "") -> str:
     """The report's section for the ``learned:`` results (one per size): the must-show
     table per test light (learned vs the tuned Mitchell, their ratio and the error at
     ``late_factor`` × the stop), the smoothness choice, the what-generalises table (knob,
     parameters, train, validation, test; NF and F), per-light tables of every split and
-    material set, and the figures; only the parts the run produced."""
+    material set, and the figures (in ``base``, linked as ``prefix`` + name); only the
+    parts the run produced."""
     tr, va, te = section["train"], section["validation"], section["test"]
 
     def names(split):
-        return ", ".join(split["illuminants"]) + " × " + ", ".join(
-            f"`{s['name']}`" for s in split["reflectances"]
+        return (
+            ", ".join(split["illuminants"])
+            + " × "
+            + ", ".join(f"`{s['name']}`" for s in split["reflectances"])
         )
 
     free = section["free"]
@@ -531,8 +542,11 @@ def learned_markdown(results: list[Mapping], section: Mapping, base: Path) -> st
         "per light over the set's materials; F = the CIE F series, NF = every other light). "
         "The free-form prefilter stops at its validation minimum (checked every "
         f"{free['validate_every']} L-BFGS iterations"
-        + (f"; a run ends after {free['patience']} checks without improvement" if free["patience"]
-           else "")  # fmt: skip
+        + (
+            f"; a run ends after {free['patience']} checks without improvement"
+            if free["patience"]
+            else ""
+        )  # fmt: skip
         + "); its smoothness (a penalty on each row's second differences) is chosen from "
         f"{', '.join(f'{s:g}' for s in free['smoothness'])} on the validation data by the "
         "one-standard-error rule (the largest smoothness whose validation mean is within one "
@@ -540,12 +554,47 @@ def learned_markdown(results: list[Mapping], section: Mapping, base: Path) -> st
         "`learned.csv`, `learned_curve.csv`, `learned.json`.",
         "",
     ]
+    summary = [
+        f"- PS{res['samples']}, free-form prefilter (smoothness {res['chosen']['smoothness']:g} "
+        f"chosen on validation, early stop at iteration {res['chosen']['stop']}) — {v}"
+        for res in results
+        for v in verdicts(res)
+    ]
+    if summary:
+        lines += ["### Summary", "", *summary, ""]
     for res in results:
-        lines += _size_markdown(res, base)
+        lines += _size_markdown(res, base, prefix)
     return "\n".join(lines).rstrip() + "\n"
 
 
-def _size_markdown(res: Mapping, base: Path) -> list[str]:
+def verdicts(res: Mapping) -> list[str]:
+    """One line per test material set: is the learned prefilter below the tuned Mitchell
+    under every test light, with a mean at most half of it; and its mean at
+    ``late_factor`` × the stop (none without the free-form knob)."""
+    by = {k["knob"]: k for k in res["knobs"]}
+    if "free" not in by:
+        return []
+    ch = res["chosen"]
+    mitchell, learned, late = by["mitchell"]["scores"], by["free"]["scores"], by["late"]["scores"]
+    out = []
+    for sp, s in _columns(res):
+        if sp in ("train", "validation"):
+            continue
+        lights = list(mitchell[sp][s])
+        m, lv, la = _mean(mitchell[sp][s]), _mean(learned[sp][s]), _mean(late[sp][s])
+        below_ = sum(learned[sp][s][k] < mitchell[sp][s][k] for k in lights)
+        ok = below_ == len(lights) and lv <= 0.5 * m
+        out.append(
+            f"{s}: learned below the tuned Mitchell under {below_} of {len(lights)} test lights; "
+            f"mean {lv:.4f} against {m:.4f}, ratio {lv / m:.3f} ({'meets' if ok else 'misses'} "
+            f"“every light below and mean ≤ 0.5×”); at {ch['late_factor']:g}× the stop "
+            f"({ch['late_iteration']} iterations) the mean is {la:.4f} ({la / lv:.2f}× the "
+            "early-stopped one)."
+        )
+    return out
+
+
+def _size_markdown(res: Mapping, base: Path, prefix: str = "") -> list[str]:
     n = res["samples"]
     knobs = res["knobs"]
     by = {k["knob"]: k for k in knobs}
@@ -581,19 +630,11 @@ def _size_markdown(res: Mapping, base: Path) -> list[str]:
                 m, lv, la = mitchell[sp][s][light], learned[sp][s][light], late[sp][s][light]
                 row += [f"{m:.4f}", f"{lv:.4f}", f"{lv / m:.3f}", f"{la:.4f}"]
             body.append(row)
-        row, verdict = ["mean"], []
+        row = ["mean"]
         for sp, s in tests:
             m, lv, la = _mean(mitchell[sp][s]), _mean(learned[sp][s]), _mean(late[sp][s])
             row += [f"**{m:.4f}**", f"**{lv:.4f}**", f"**{lv / m:.3f}**", f"**{la:.4f}**"]
-            below_ = sum(learned[sp][s][k] < mitchell[sp][s][k] for k in test_lights)
-            ok = below_ == len(test_lights) and lv <= 0.5 * m
-            verdict.append(
-                f"- {s}: learned below the tuned Mitchell under {below_} of {len(test_lights)} "
-                f"test lights; mean ratio {lv / m:.3f} ({'meets' if ok else 'misses'} "
-                "“every light below and mean ≤ 0.5×”); at "
-                f"{ch['late_factor']:g}× the stop the mean is {la:.4f} ({la / lv:.2f}× the "
-                "early-stopped one)."
-            )
+        verdict = [f"- {v}" for v in verdicts(res)]
         lines += _table(head, [*body, row]) + ["", *verdict, ""]
         lines += [
             f"#### Early stopping: the smoothness chosen on validation (PS{n})",
@@ -654,8 +695,11 @@ def _size_markdown(res: Mapping, base: Path) -> list[str]:
         lights = list(knobs[0]["scores"][sp][s])
         lines += [f"Per light, {_col_name(sp, s)}, every knob (PS{n}):", ""]
         body = [
-            [k["label"], *[f"{k['scores'][sp][s][x]:.4f}" for x in lights],
-             f"{_mean(k['scores'][sp][s]):.4f}"]  # fmt: skip
+            [
+                k["label"],
+                *[f"{k['scores'][sp][s][x]:.4f}" for x in lights],
+                f"{_mean(k['scores'][sp][s]):.4f}",
+            ]  # fmt: skip
             for k in knobs
         ]
         lines += _table(["knob", *lights, "mean"], body) + [""]
@@ -679,5 +723,5 @@ def _size_markdown(res: Mapping, base: Path) -> list[str]:
                                                       "Mitchell")):  # fmt: skip
         path = base / f"learned_{name}_ps{n}.png"
         if path.exists():
-            lines += [f"![PS{n} {what}]({path.relative_to(base).as_posix()})", ""]
+            lines += [f"![PS{n} {what}]({prefix}{path.relative_to(base).as_posix()})", ""]
     return lines
