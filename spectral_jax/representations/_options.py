@@ -295,3 +295,41 @@ def check_options(method: str, samples: int, **options: Any) -> Any:
         return METHOD_OPTIONS[key](samples=int(samples), **options)
     except TypeError as e:
         raise ValueError(f"method {key}: {e}") from None
+
+
+#: The knobs of PS-N that :func:`spectral_jax.solvers.held_out` tunes under a held-out
+#: protocol, in the order it tunes (and reports) them; jax-free so a config can name them.
+HELD_OUT_KNOBS = (
+    "mitchell",
+    "lanczos",
+    "separate_mitchell",
+    "learned_wavelengths",
+    "free",
+    "separate_free",
+    "free_learned_wavelengths",
+)
+#: knob → the knobs it needs tuned first (its start or its smoothness).
+KNOB_NEEDS = {
+    "separate_free": ("free",),
+    "free_learned_wavelengths": ("free", "learned_wavelengths"),
+}
+
+
+def check_knobs(knobs: Any, at: str = "knobs") -> tuple[str, ...]:
+    """``knobs`` (names of :data:`HELD_OUT_KNOBS`) in that order, ``mitchell`` (the
+    reference every other knob starts from) added; else a ValueError whose message starts
+    with ``at`` and the bad element (``knobs[1]: knob 'separate_free' needs knob 'free'``)."""
+    if isinstance(knobs, str) or not isinstance(knobs, list | tuple) or not knobs:
+        raise ValueError(f"{at}: expected a non-empty list of knob names, got {knobs!r}")
+    for i, k in enumerate(knobs):
+        if k not in HELD_OUT_KNOBS:
+            close = difflib.get_close_matches(str(k), HELD_OUT_KNOBS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(
+                f"{at}[{i}]: unknown knob {k!r}{hint} (valid: {', '.join(HELD_OUT_KNOBS)})"
+            )
+    for i, k in enumerate(knobs):
+        for need in KNOB_NEEDS.get(k, ()):
+            if need not in knobs:
+                raise ValueError(f"{at}[{i}]: knob {k!r} needs knob {need!r} in the list")
+    return tuple(k for k in HELD_OUT_KNOBS if k in knobs or k == "mitchell")

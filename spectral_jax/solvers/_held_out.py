@@ -39,26 +39,11 @@ import numpy as np
 
 from ..evaluation import Evaluator
 from ..filters import free_weights_from
-from ..representations import PointSampling
+from ..representations import HELD_OUT_KNOBS, PointSampling, check_knobs
 from ._free import FreeTuneResult, free_filter_mapping, tune_free
 from ._objective import Objective, default_bounds
 from ._tune import tune
 
-#: The knobs :func:`held_out` knows, in the order it tunes (and reports) them.
-HELD_OUT_KNOBS = (
-    "mitchell",
-    "lanczos",
-    "separate_mitchell",
-    "learned_wavelengths",
-    "free",
-    "separate_free",
-    "free_learned_wavelengths",
-)
-#: knob → the knobs it needs tuned first (its start or its smoothness).
-NEEDS = {
-    "separate_free": ("free",),
-    "free_learned_wavelengths": ("free", "learned_wavelengths"),
-}
 #: Box of the wavelength logits of the ``learned_wavelengths`` knob.
 LOGIT_BOX = (-4.0, 4.0)
 
@@ -137,19 +122,6 @@ class HeldOutResult:
         raise ValueError(f"held_out: knob {name!r} was not tuned")
 
 
-def check_knobs(knobs: Sequence[str]) -> tuple[str, ...]:
-    """``knobs`` in :data:`HELD_OUT_KNOBS` order, ``mitchell`` added (the reference); ValueError
-    naming an unknown knob or a missing dependency."""
-    for k in knobs:
-        if k not in HELD_OUT_KNOBS:
-            raise ValueError(f"held_out: unknown knob {k!r} (valid: {', '.join(HELD_OUT_KNOBS)})")
-    for k in knobs:
-        for need in NEEDS.get(k, ()):
-            if need not in knobs:
-                raise ValueError(f"held_out: knob {k!r} needs knob {need!r}")
-    return tuple(k for k in HELD_OUT_KNOBS if k in knobs or k == "mitchell")
-
-
 def _scores(
     rep, params, splits: Mapping[str, HeldOutSplit]
 ) -> dict[str, dict[str, dict[str, float]]]:
@@ -212,7 +184,7 @@ def held_out(
     ``validate_every`` and ``patience`` go to :func:`~._free.tune_free`; ``starts`` and
     ``kernel_steps`` to the kernel knobs' :func:`~._tune.tune`. ``log`` (a callable taking
     a line) hears progress. See the module docstring."""
-    knobs = check_knobs(knobs)
+    knobs = check_knobs(list(knobs), "held_out: knobs")
     n = int(samples)
     if not smoothness:
         raise ValueError("held_out: smoothness needs at least one candidate")

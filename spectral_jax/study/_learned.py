@@ -18,7 +18,6 @@ from ``learned.json`` alone. A test material set given as a CSV path with
 
 from __future__ import annotations
 
-import hashlib
 import os
 import sys
 from collections.abc import Mapping
@@ -29,26 +28,12 @@ import numpy as np
 from pydantic import model_validator
 
 from .._limits import finite_number
-from ..datasets import REFLECTANCE_SETS, illuminant_names, is_csv_path, reflectances
+from ..datasets import illuminant_names, is_csv_path, reflectances
+from ..representations import HELD_OUT_KNOBS, check_knobs
 from ._errors import ConfigError, Invalid, below, choice, did_you_mean, expect
 from ._io import atomic_write_json, atomic_write_text, csv_text, save_png
-from ._models import Model, _v, capped, numbers, positive_int, shown, within_cap
+from ._models import Model, _v, capped, lifted, numbers, positive_int, shown, within_cap
 
-#: Knob names, in the order they are tuned (kept jax-free: checked against the library's
-#: tuple on use, :func:`run_learned`).
-KNOB_NAMES = (
-    "mitchell",
-    "lanczos",
-    "separate_mitchell",
-    "learned_wavelengths",
-    "free",
-    "separate_free",
-    "free_learned_wavelengths",
-)
-KNOB_NEEDS = {
-    "separate_free": ("free",),
-    "free_learned_wavelengths": ("free", "learned_wavelengths"),
-}
 LEARNED_COLUMNS = (
     "samples",
     "knob",
@@ -142,17 +127,7 @@ class LearnedFree(Model):
 
 
 def _knobs(v: Any) -> tuple[str, ...]:
-    expect(v, list, "a list of knob names")
-    if not v:
-        raise Invalid("empty list")
-    for i, k in enumerate(v):
-        with below(f"[{i}]"):
-            choice(k, KNOB_NAMES, "knob")
-    for i, k in enumerate(v):
-        for need in KNOB_NEEDS.get(k, ()):
-            if need not in v:
-                raise Invalid(f"knob {k!r} needs knob {need!r} in the list", f"[{i}]")
-    return tuple(k for k in KNOB_NAMES if k in v)
+    return lifted(check_knobs, v, at="")
 
 
 def _sizes(v: Any) -> tuple[int, ...]:
@@ -186,7 +161,7 @@ class Learned(Model):
     train: LearnedSplit
     validation: LearnedSplit
     test: LearnedSplit
-    knobs: _v(_knobs, tuple) = KNOB_NAMES
+    knobs: _v(_knobs, tuple) = HELD_OUT_KNOBS
     starts: capped("starts") = 6
     kernel_steps: _v(positive_int, int) = 200
     free: _v(_free) = None
@@ -203,36 +178,21 @@ class Learned(Model):
         return self
 
 
-def _source(spec: str, where: str, base_dir: Path, skip: bool) -> dict | None:
-    """One material set → {name, source, sha256}, or None for an absent CSV with skip."""
-    if spec in REFLECTANCE_SETS:
-        return {"name": spec, "source": spec, "sha256": None}
-    if not is_csv_path(spec):
-        raise ConfigError(
-            f"{where}: unknown reflectance set {spec!r}{did_you_mean(spec, REFLECTANCE_SETS)} "
-            f"(valid: {', '.join(REFLECTANCE_SETS)}, or a path to a .csv/.csv.gz file)"
-        )
-    path = Path(os.path.abspath(base_dir / spec))
-    if not os.path.lexists(path):
-        if skip:
-            return None
-        raise ConfigError(f"{where}: CSV file not found: {path}")
-    try:
-        reflectances(str(path))
-    except ValueError as e:
-        raise ConfigError(f"{where}: {e}") from None
-    stem = path.name.removesuffix(".gz").removesuffix(".csv").removesuffix(".CSV")
-    return {
-        "name": stem,
-        "source": str(path),
-        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
-    }
+def _source(spec: str, where: str, base_dir: Path, skip: bool, resolve) -> dict | None:
+    """One material set → {name, source, sha256} by ``resolve`` (the top-level
+    ``reflectances``' resolver), or None for an absent CSV with ``missing: skip``."""
+    if skip and is_csv_path(spec) and not os.path.lexists(os.path.abspath(base_dir / spec)):
+        return None
+    src = resolve(spec, where, base_dir)
+    return {"name": src.name, "source": src.source, "sha256": src.sha256}
 
 
-def resolve_learned(m: Learned, base_dir: Path) -> dict:
+def resolve_learned(m: Learned, base_dir: Path, resolve_source) -> dict:
     """The validated section → its resolved, JSON-able form (part of the config hash):
     illuminant names checked, CSV paths absolute with their sha256, absent test CSVs with
-    ``missing: skip`` listed under ``skipped``."""
+    ``missing: skip`` listed under ``skipped``. ``resolve_source(spec, where, base_dir)``
+    resolves one material set as the config's top-level ``reflectances`` are (a
+    :class:`~._schema.ReflectanceSource`)."""
     valid = illuminant_names()
     splits, skipped = {}, []
     for name in SPLITS:
@@ -245,7 +205,13 @@ def resolve_learned(m: Learned, base_dir: Path) -> dict:
                 )
         sets = []
         for i, s in enumerate(split.reflectances):
-            src = _source(s, f"learned.{name}.reflectances[{i}]", base_dir, split.missing == "skip")
+            src = _source(
+                s,
+                f"learned.{name}.reflectances[{i}]",
+                base_dir,
+                split.missing == "skip",
+                resolve_source,
+            )
             if src is None:
                 skipped.append(str(Path(os.path.abspath(base_dir / s))))
             else:

@@ -277,7 +277,7 @@ def _resolve(m: Study, raw: Mapping, base_dir: Path) -> StudyConfig:
     if m.learned is not None:  # only when present: other configs keep their hash
         from ._learned import resolve_learned
 
-        learned = freeze(resolve_learned(m.learned, base_dir))
+        learned = freeze(resolve_learned(m.learned, base_dir, _reflectance_source))
     config = StudyConfig(
         name=m.name,
         description=m.description,
