@@ -27,7 +27,8 @@ COPIED = ("learned.csv", "learned_curve.csv", "learned.json")
 
 HISTORY = (
     "How the protocol was fixed (so the reader can judge): an earlier run "
-    "(`experiments/learned_prefilter.py`, no smoothness, stop by validation) missed the "
+    "(`experiments/learned_prefilter.py`, since replaced by the study's `learned:` section; "
+    "no smoothness, stop by validation) missed the "
     "must-show under C by 0.002 ΔE00 on the test set, and one with smoothness 1 met it. "
     "The one-standard-error rule and the smoothness candidates were then fixed from "
     "validation numbers only (smoothness 0 and 1 differ by less than one standard error "
