@@ -112,6 +112,13 @@ def test_tiny_learned_run_is_consistent(run):
     assert f"early-stopping point: iteration {ch['stop']}" in report
     for fig in ("learned_curve_ps8.png", "learned_rows_ps8.png"):
         assert f"]({fig})" in report and (run / fig).stat().st_size > 1000
+    # a rerun into the finished directory resumes from learned.partial.json: same numbers,
+    # and a partial file of another config is not used
+    before = (run / "learned.csv").read_bytes()
+    partial = json.loads((run / "learned.partial.json").read_text())
+    assert [r["samples"] for r in partial["results"]] == [8]
+    run_study(TINY, run, progress=False, base_dir=run)
+    assert (run / "learned.csv").read_bytes() == before
 
 
 @pytest.mark.parametrize(

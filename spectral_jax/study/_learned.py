@@ -18,6 +18,7 @@ from ``learned.json`` alone. A test material set given as a CSV path with
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 from collections.abc import Mapping
@@ -329,9 +330,17 @@ def _curve_rows(res: Mapping) -> list[dict]:
     return rows
 
 
-def run_learned(section: Mapping, out_dir: str | Path, progress: bool = False) -> dict[str, Any]:
+def run_learned(
+    section: Mapping,
+    out_dir: str | Path,
+    progress: bool = False,
+    cache: Path | None = None,
+    key: str | None = None,
+) -> dict[str, Any]:
     """Run a resolved ``learned:`` section into ``out_dir`` (module docstring). Returns
-    ``results`` (one JSON-able result per size), ``markdown`` and ``figures``."""
+    ``results`` (one JSON-able result per size), ``markdown`` and ``figures``. With
+    ``cache`` (a JSON file) each finished size is saved there under ``key`` (the config
+    hash), and the sizes it holds for that key are not tuned again (a resumed run)."""
     from ..solvers import held_out
 
     out = Path(out_dir)
@@ -344,8 +353,19 @@ def run_learned(section: Mapping, out_dir: str | Path, progress: bool = False) -
     }
     free = section["free"]
     log = (lambda line: print(line, file=sys.stderr, flush=True)) if progress else None
+    done: dict[int, dict] = {}
+    if cache is not None and cache.exists():
+        try:
+            saved = json.loads(cache.read_text(encoding="utf-8"))
+            if saved.get("config_hash") == key:
+                done = {int(r["samples"]): r for r in saved.get("results", [])}
+        except (ValueError, KeyError, TypeError):
+            done = {}
     results = []
     for n in section["samples"]:
+        if n in done:
+            results.append(done[n])
+            continue
         r = held_out(
             n,
             train,
@@ -365,6 +385,8 @@ def run_learned(section: Mapping, out_dir: str | Path, progress: bool = False) -
             log=log,
         )
         results.append(_result_json(r))
+        if cache is not None:
+            atomic_write_json(cache, {"config_hash": key, "results": results})
     atomic_write_json(out / "learned.json", {"section": dict(section), "results": results})
     rows = [row for res in results for row in _csv_rows(res)]
     atomic_write_text(out / "learned.csv", csv_text(rows, LEARNED_COLUMNS))

@@ -68,6 +68,8 @@ from .scenarios import Group, Scenario, expand_scenarios, plan_groups, row_label
 
 PARTIAL = "results.partial.jsonl"
 OPTIMISE_PARTIAL = "optimise.partial.json"
+#: the ``learned:`` section's finished sizes (:func:`~._learned.run_learned` resumes from it)
+LEARNED_PARTIAL = "learned.partial.json"
 #: Groups with at most this many distinct parameter sets keep their per-pair ΔE (box plots);
 #: bigger ones keep it only for the lowest-mean setting of each batch (so for the best).
 PAIRS_LIMIT = 50
@@ -93,6 +95,7 @@ FIXED_OUTPUTS = (
     "run.json",
     PARTIAL,
     OPTIMISE_PARTIAL,
+    LEARNED_PARTIAL,
     "results.csv",
     "results.json",
     "report.md",
@@ -252,7 +255,8 @@ def _prepare_out_dir(
             f"{out} holds results of a different config (hash {sorted(other)[0][:12]}…, this "
             f"config {digest[:12]}…); pass --force to start over or choose another --out"
         )
-    if key is not None and (records or (out / OPTIMISE_PARTIAL).exists()):
+    cached = (out / OPTIMISE_PARTIAL).exists() or (out / LEARNED_PARTIAL).exists()
+    if key is not None and (records or cached):
         _check_resume_key(out, saved, key)
     repair_jsonl(partial)
     return {(r["name"], r["label"]): r for r in records}
@@ -867,7 +871,7 @@ def run_study(
     with RunLock(out) as lock, override_limits(dict(cfg.limits)), emergency_cleanup(emergency):
         remove_stale_temps(out)
         manifest = Manifest(out)
-        manifest.state_files |= {PARTIAL, OPTIMISE_PARTIAL}
+        manifest.state_files |= {PARTIAL, OPTIMISE_PARTIAL, LEARNED_PARTIAL}
         env = environment()
         done = _prepare_out_dir(out, digest, force, manifest, resume_key(digest, env))
         tokens = WRITE_GUARD.set(manifest.claim), WRITE_DONE.set(manifest.written)
@@ -939,7 +943,9 @@ def _run_locked(cfg, digest, out, done, meta, progress, t_start) -> RunResult:
     if cfg.learned is not None:
         from ._learned import run_learned
 
-        ctx["learned"] = run_learned(thaw(cfg.learned), out, progress)
+        ctx["learned"] = run_learned(
+            thaw(cfg.learned), out, progress, cache=out / LEARNED_PARTIAL, key=digest
+        )
     rows = _ordered_rows(scenarios, cfg, done)
     ctx["skipped"] = _skipped(done)
     meta |= {
