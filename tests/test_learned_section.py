@@ -112,13 +112,18 @@ def test_tiny_learned_run_is_consistent(run):
     assert f"early-stopping point: iteration {ch['stop']}" in report
     for fig in ("learned_curve_ps8.png", "learned_rows_ps8.png"):
         assert f"]({fig})" in report and (run / fig).stat().st_size > 1000
-    # a rerun into the finished directory resumes from learned.partial.json: same numbers,
-    # and a partial file of another config is not used
-    before = (run / "learned.csv").read_bytes()
-    partial = json.loads((run / "learned.partial.json").read_text())
+    # a rerun into the finished directory resumes from learned.partial.json: nothing is
+    # tuned again (a number changed there comes out in learned.csv)
+    path = run / "learned.partial.json"
+    partial = json.loads(path.read_text())
     assert [r["samples"] for r in partial["results"]] == [8]
+    partial["results"][0]["knobs"][0]["scores"]["train"]["ohta24"]["FL2"] = 123.0
+    path.write_text(json.dumps(partial))
     run_study(TINY, run, progress=False, base_dir=run)
-    assert (run / "learned.csv").read_bytes() == before
+    again = _csv(run / "learned.csv")
+    assert len(again) == len(rows)
+    fl2 = [x for x in again if x["knob"] == "mitchell" and x["split"] == "train"]
+    assert [float(x["de00"]) for x in fl2 if x["light"] == "FL2"] == [123.0]
 
 
 @pytest.mark.parametrize(
