@@ -485,7 +485,8 @@ def _group_means(d: Mapping[str, float]) -> tuple[str, str]:
 
 def _table(header: list[str], body: list[list]) -> list[str]:
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    return lines + ["| " + " | ".join(str(c) for c in row) + " |" for row in body]
+    cell = lambda c: str(c).replace("|", "\\|")  # noqa: E731  (a label's "|" is no column)
+    return lines + ["| " + " | ".join(cell(c) for c in row) + " |" for row in body]
 
 
 def _columns(res: Mapping) -> list[tuple[str, str]]:
@@ -644,7 +645,9 @@ def _size_markdown(res: Mapping, base: Path, prefix: str = "") -> list[str]:
                 f"{c['validation_se']:.4f}",
             ]
             for sp, s in tests:  # after the choice, for the reader only
-                cells.append(f"{_mean(c['test'][sp][s]):.4f}")
+                d = c["test"][sp][s]
+                below_ = sum(d[x] < mitchell[sp][s][x] for x in d)
+                cells.append(f"{_mean(d):.4f} ({below_} of {len(d)} below)")
             body.append(cells)
         head = ["smoothness", "stop", "iterations run", "train", "validation", "± 1 SE"]
         head += [f"{s} mean (chose nothing)" for _, s in tests]
@@ -652,6 +655,19 @@ def _size_markdown(res: Mapping, base: Path, prefix: str = "") -> list[str]:
         top = max(c["smoothness"] for c in res["candidates"])
         if ch["smoothness"] == top and len(res["candidates"]) > 1:
             lines += ["", "The chosen smoothness is the largest candidate (a grid edge)."]
+        for sp, s in tests:
+            never = [
+                x
+                for x in mitchell[sp][s]
+                if all(c["test"][sp][s][x] >= mitchell[sp][s][x] for c in res["candidates"])
+            ]
+            if never:
+                lines += [
+                    "",
+                    f"Under {', '.join(never)} no smoothness candidate's free-form prefilter "
+                    f"is below the tuned Mitchell on {s}: no choice of the smoothness meets "
+                    "“every light below” there.",
+                ]
         lines.append("")
     head = ["knob", "parameters"]
     for sp, s in cols:
