@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import spectral_jax as sj
-from spectral_jax.study import ConfigError, run_study, validate_config
+from spectral_jax.study import ConfigError, run_study, run_summary, validate_config
 
 TINY = {
     "name": "tiny_learned",
@@ -119,7 +119,8 @@ def test_tiny_learned_run_is_consistent(run):
     assert [r["samples"] for r in partial["results"]] == [8]
     partial["results"][0]["knobs"][0]["scores"]["train"]["ohta24"]["FL2"] = 123.0
     path.write_text(json.dumps(partial))
-    run_study(TINY, run, progress=False, base_dir=run)
+    result = run_study(TINY, run, progress=False, base_dir=run)
+    assert run_summary(result) == f"held-out knobs → learned.csv; report → {run}/report.md"
     again = _csv(run / "learned.csv")
     assert len(again) == len(rows)
     fl2 = [x for x in again if x["knob"] == "mitchell" and x["split"] == "train"]

@@ -616,7 +616,10 @@ def run_summary(result) -> str:
     """The line the command line prints after a run: what it wrote, and where (only the files
     this run produced: no "0 rows" after a render-only run)."""
     out, parts = result.out_dir, []
-    if result.rows or not (result.optimise is not None or result.config.render is not None):
+    learned = getattr(result.config, "learned", None) is not None
+    if result.rows or not (
+        result.optimise is not None or result.config.render is not None or learned
+    ):
         parts.append(
             f"{len(result.rows)} rows ({result.evaluated} evaluated, {result.resumed} resumed) "
             "→ results.csv"
@@ -625,6 +628,8 @@ def run_summary(result) -> str:
         parts.append(f"{len(result.optimise.get('rows') or [])} tuned → optimise.csv")
     if result.config.render is not None:
         parts.append("render → render.csv")
+    if learned:
+        parts.append("held-out knobs → learned.csv")
     return f"{'; '.join(parts)}; report → {out}/report.md"
 
 
