@@ -40,7 +40,8 @@ def _csv(path):
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("learned")
-    run_study(TINY, out, progress=False, base_dir=out)
+    # the CLI's figure worker: figures are saved in another process while the report is written
+    run_study(TINY, out, progress=False, base_dir=out, figure_worker=True)
     return out
 
 

@@ -397,7 +397,7 @@ def run_learned(
         figures += write_learned_figures(res, out)
     return {
         "results": results,
-        "markdown": learned_markdown(results, section, out),
+        "markdown": learned_markdown(results, section, out, figures=figures),
         "figures": [str(p) for p in figures],
     }
 
@@ -499,13 +499,21 @@ def _col_name(split: str, set_name: str) -> str:
     return split if split in ("train", "validation") else f"test {set_name}"
 
 
-def learned_markdown(results: list[Mapping], section: Mapping, base: Path, prefix: str = "") -> str:
+def learned_markdown(
+    results: list[Mapping],
+    section: Mapping,
+    base: Path,
+    prefix: str = "",
+    figures: list[Path] | None = None,
+) -> str:
     """The report's section for the ``learned:`` results (one per size): the must-show
     table per test light (learned vs the tuned Mitchell, their ratio and the error at
     ``late_factor`` × the stop), the smoothness choice, the what-generalises table (knob,
     parameters, train, validation, test; NF and F), per-light tables of every split and
-    material set, and the figures (in ``base``, linked as ``prefix`` + name); only the
+    material set, and the figures (in ``base``, linked as ``prefix`` + name: those of
+    ``figures``, else those on disk; a figure painter may still be saving them); only the
     parts the run produced."""
+    drawn = None if figures is None else {Path(f).name for f in figures}
     tr, va, te = section["train"], section["validation"], section["test"]
 
     def names(split):
@@ -552,7 +560,7 @@ def learned_markdown(results: list[Mapping], section: Mapping, base: Path, prefi
     if summary:
         lines += ["### Summary", "", *summary, ""]
     for res in results:
-        lines += _size_markdown(res, base, prefix)
+        lines += _size_markdown(res, base, prefix, drawn)
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -583,7 +591,7 @@ def verdicts(res: Mapping) -> list[str]:
     return out
 
 
-def _size_markdown(res: Mapping, base: Path, prefix: str = "") -> list[str]:
+def _size_markdown(res: Mapping, base: Path, prefix: str, drawn: set[str] | None) -> list[str]:
     n = res["samples"]
     knobs = res["knobs"]
     by = {k["knob"]: k for k in knobs}
@@ -726,6 +734,7 @@ def _size_markdown(res: Mapping, base: Path, prefix: str = "") -> list[str]:
     for name, what in (("curve", "iteration curve"), ("rows", "learned rows beside the tuned "
                                                       "Mitchell")):  # fmt: skip
         path = base / f"learned_{name}_ps{n}.png"
-        if path.exists():
+        made = path.exists() if drawn is None else path.name in drawn
+        if made:
             lines += [f"![PS{n} {what}]({prefix}{path.relative_to(base).as_posix()})", ""]
     return lines
