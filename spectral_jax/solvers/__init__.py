@@ -16,6 +16,14 @@ from ._grid import (
     grid_search,
     sweep_objective,
 )
+from ._held_out import (
+    HELD_OUT_KNOBS,
+    FreeCandidate,
+    HeldOutResult,
+    HeldOutSplit,
+    KnobScore,
+    held_out,
+)
 from ._jaxopt import JaxoptLBFGSB
 from ._objective import (
     TAIL_KINDS,
@@ -37,6 +45,12 @@ from ._tune import SOLVERS, SolverEntry, make_solver, solver_options, tune
 __all__ = [
     "AUTO_FLOAT32_POINTS",
     "FreeTuneResult",
+    "HELD_OUT_KNOBS",
+    "FreeCandidate",
+    "HeldOutResult",
+    "KnobScore",
+    "HeldOutSplit",
+    "held_out",
     "GridSearch",
     "JaxoptLBFGSB",
     "MultiStartBFGS",

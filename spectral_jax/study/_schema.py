@@ -319,6 +319,9 @@ class StudyConfig:
     chunk: int
     batch_size: int
     render: FrozenDict | None = None
+    #: the resolved ``learned:`` section (:func:`~._learned.resolve_learned`), frozen (out
+    #: of the repr, so the repr of a config without it is what it was; to_dict has it)
+    learned: FrozenDict | None = dataclasses.field(default=None, repr=False)
     limits: FrozenDict = dataclasses.field(default_factory=FrozenDict)
     #: "auto", "float32" or "float64": what parameter sweeps compute in (runner).
     sweep_dtype: str = "auto"
@@ -348,6 +351,8 @@ class StudyConfig:
         }
         if self.render is not None:  # only when present: other configs keep their hash
             out["render"] = thaw(self.render)
+        if self.learned is not None:  # likewise
+            out["learned"] = thaw(self.learned)
         if self.sweep_dtype != "auto":  # likewise: only when set
             out["sweep_dtype"] = self.sweep_dtype
         out["limits"] = dict(self.limits)
