@@ -199,6 +199,33 @@ def test_every_kind_shares_one_program(evaluators):
     assert _delta_e_batch._cache_size() - before_batch <= 1
 
 
+def test_filter_parameter_object_is_the_keyword_path(evaluators):
+    """``filters.Mitchell`` (one set, or a batch of (P,) fields) evaluates as today's
+    ``{"radius", "b", "c"}`` mapping: the same program (no new compilation), the same ΔE,
+    and its kind-as-data weights equal the named kernel's keyword path (b ≠ c, so swapped
+    slots would show)."""
+    from spectral_jax import filters
+    from spectral_jax.evaluation._evaluate import _delta_e_batch
+
+    ev = evaluators("mitchell")
+    sets = [filters.Mitchell(1.8, b=-1.0, c=0.5), filters.Mitchell(2.6, b=0.4, c=-0.3)]
+    batch = filters.stack_filters(sets)
+    ref = np.asarray(ev.batch({"radius": batch.radius, "b": batch.b, "c": batch.c}))
+    compiled, traces = _delta_e_batch._cache_size(), delta_e_traces()
+    np.testing.assert_array_equal(np.asarray(ev.batch(batch)), ref)
+    for s, mean in zip(sets, ref, strict=True):
+        one = float(ev.mean(s))
+        assert one == pytest.approx(float(ev.mean(s.named())), abs=0)
+        assert one == pytest.approx(mean, abs=1e-12)
+        named = np.asarray(ev.rep.sampling_matrix(s.named(), jnp.float64))  # kind static
+        slots = filters.indexed_params(s.kind, s.named())
+        data = np.asarray(ev.core_rep.sampling_matrix(slots, jnp.float64))  # kind as data
+        np.testing.assert_allclose(data, named, rtol=0, atol=1e-13)
+    assert _delta_e_batch._cache_size() == compiled and delta_e_traces() - traces <= 1
+    with pytest.raises(ValueError, match=r"^filter: parameters of a 'tent' filter given to PS16"):
+        ev.delta_e(filters.Tent(1.0))
+
+
 def test_batch_chunks_equal_single_means(evaluators):
     ev = evaluators("mitchell")
     rng = np.random.default_rng(0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -348,3 +350,79 @@ def test_float32_flags_the_kernel_that_is_zero_at_every_node_as_float64_does():
             out, flags = ev.batch_flagged(params, reduce="mean")
             assert flags.tolist() == [True, False], (n, dtype)
             assert np.isnan(np.asarray(out)[0]) and np.isfinite(np.asarray(out)[1])
+
+
+# -- one parameter form per kind ------------------------------------------------------------
+def test_parameter_classes_are_the_registry():
+    """One class per registry kind, its fields radius then the shape parameters in slot
+    order with the registry's defaults; a JAX pytree whose leaves are those fields."""
+    assert tuple(F.FILTER_PARAMS) == KINDS
+    for kind, cls in F.FILTER_PARAMS.items():
+        assert cls is getattr(F, kind.capitalize()) and cls.kind == kind
+        assert cls.names == F.filter_parameter_names(kind)
+        p = cls(0.75)
+        assert p.shape_params() == F.filter_defaults(kind)
+        assert jax.tree.leaves(p) == [0.75, *F.filter_defaults(kind).values()]
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            p.radius = 1.0  # immutable
+    m = F.Mitchell(2.5, b=-1.0, c=0.5)
+    assert m == F.Mitchell(radius=2.5, b=-1.0, c=0.5) and hash(m) == hash(m.replace())
+    assert F.make_filter("mitchell", {"radius": 2.5, "b": -1.0, "c": 0.5}) == m
+    with pytest.raises(ValueError, match=r"^filter 'mitchell': unknown parameter\(s\) \['tau'\]"):
+        F.make_filter("mitchell", {"radius": 2.5, "tau": 1.0})
+
+
+def test_parameter_object_vmaps_and_matches_the_kernel_keywords():
+    """A stacked batch is the same class with (P,) fields: vmapping the kernel over it gives
+    the keyword path's values set by set (b ≠ c, so swapped fields would show)."""
+    sets = [F.Mitchell(r, b=b, c=c) for r, b, c in [(1.5, -1.0, 0.5), (2.5, 0.25, -0.75)]]
+    batch = F.stack_filters(sets)
+    assert type(batch) is F.Mitchell and batch.b.shape == (2,)
+    x = jnp.linspace(-3.0, 3.0, 13)
+    got = jax.vmap(lambda p: F.kernel(p.kind, x, p.radius, **p.shape_params()))(batch)
+    for row, s in zip(got, sets, strict=True):
+        ref = F.kernel_mitchell(x, s.radius, b=s.b, c=s.c)
+        np.testing.assert_array_equal(np.asarray(row), np.asarray(ref))
+    with pytest.raises(ValueError, match="one kind per batch"):
+        F.stack_filters([F.Mitchell(1.0), F.Tent(1.0)])
+
+
+@pytest.mark.parametrize(
+    ("obj", "text"),
+    [
+        (F.Mitchell(2.5, b=2000.0), "mitchell b=2000 is outside its domain [-1000, 1000]"),
+        (F.Lanczos(2.5, tau=0.0), "lanczos tau=0 is outside its domain [1e-06, 1000]"),
+        (F.Tent(0.0), "tent radius=0 is outside its domain (0, 12]"),
+        (F.Gaussian(np.array([1.0, 13.0])), "gaussian radius=13 is outside its domain (0, 12]"),
+    ],
+)
+def test_parameter_domain_is_checked_in_one_place(obj, text):
+    """The class's check is the one domain check: one line naming the field, the same words
+    from the Python API's mapping and from a study config's model."""
+    with pytest.raises(ValueError) as e:
+        obj.check()
+    assert str(e.value).startswith(f"filter: {text}") and "\n" not in str(e.value)
+    if np.ndim(obj.radius) == 0:
+        from spectral_jax.evaluation import split_filter
+
+        with pytest.raises(ValueError) as api:
+            split_filter({"kind": obj.kind, **obj.named()})
+        assert str(api.value) == str(e.value)
+        with pytest.raises(ValueError) as api:
+            split_filter(obj)
+        assert str(api.value) == str(e.value)
+    from spectral_jax.study import ConfigError, validate_config
+
+    bad = next(k for k in obj.names if text.split()[1].startswith(f"{k}="))
+    if bad != "radius":
+        cfg = {
+            "name": "t",
+            "illuminants": {"F": ["FL2"]},
+            "scenarios": [
+                {"name": "s", "method": "PS", "samples": 16,
+                 "filter": {"kind": obj.kind, "radius": 2.5, bad: float(getattr(obj, bad))}}
+            ],
+        }  # fmt: skip
+        with pytest.raises(ConfigError) as c:
+            validate_config(cfg)
+        assert str(c.value).endswith(text + f" (filters.FILTER_DOMAINS[{obj.kind!r}])")

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from spectral_jax.filters import Mitchell
 from spectral_jax.study import ConfigError, config_hash, expand_scenarios, validate_config
 from spectral_jax.study._schema import FrozenDict, OptimiseSection, ReflectanceSource
 from spectral_jax.study._values import grid_values
@@ -193,7 +194,7 @@ def test_expansion_counts_and_names():
     assert "filtered/PS4/lanczos/r=0.13125,tau=2" in names and "filtered/PS4/box/r=0.05625" in names
     assert "filtered/PS4/gaussian/r=0.05625,alpha=1" in names
     s = next(s for s in scenarios if s.name == "filtered/PS16/mitchell/r=0.46875,b=-1,c=0.5")
-    assert s.params == (("radius", 0.46875), ("b", -1.0), ("c", 0.5))
+    assert s.params == Mitchell(radius=0.46875, b=-1.0, c=0.5)
     assert s.params_dict() == {
         "product": "samples",
         "edge": "zero",

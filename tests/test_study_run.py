@@ -311,7 +311,7 @@ def test_float32_sweeps_float64_answers(tmp_path, reference_run):
     s = next(
         s for s in runner_mod.expand_scenarios(validate_config(TINY)) if s.name == best["name"]
     )
-    direct = Evaluator(s.representation(), ill, refl).delta_e(dict(s.params))
+    direct = Evaluator(s.representation(), ill, refl).delta_e(s.params)
     assert best["mean"] == pytest.approx(float(np.mean(np.asarray(direct))), rel=1e-12)
     meta = json.loads((tmp_path / "run.json").read_text())
     info = meta["sweep_float32"]
@@ -340,10 +340,11 @@ def test_reevaluation_finishes_a_set_shared_by_scenarios_after_a_torn_append(tmp
     rows and a stub evaluator: no JAX."""
     from types import SimpleNamespace
 
+    from spectral_jax.filters import Tent
     from spectral_jax.study.scenarios import Group, Scenario
 
     def scen(name, r):
-        return Scenario(name, name[0], "PS", 8, filter="tent", params=(("radius", r),))
+        return Scenario(name, name[0], "PS", 8, filter="tent", params=Tent(r))
 
     names = [("a/3", 3.0), ("a/1", 1.0), ("b/1", 1.0), ("a/2", 2.0)]  # the NaN one first
     g = Group("ohta24", "F", "F", (), [scen(n, r) for n, r in names])
@@ -354,9 +355,9 @@ def test_reevaluation_finishes_a_set_shared_by_scenarios_after_a_torn_append(tmp
         ("a/2", "F"): {**f32, "mean": 1.0005},
         ("a/3", "F"): {**f32, "mean": float("nan")},
     }
-    assert runner_mod._reevaluation_todo(g, done) == [(("radius", 1.0),), (("radius", 2.0),)]
+    assert runner_mod._reevaluation_todo(g, done) == [Tent(1.0), Tent(2.0)]
     float64_means = {1.0: 1.0002, 2.0: 1.0006}
-    ev = SimpleNamespace(delta_e_once=lambda p: np.full((2, 3), float64_means[p["radius"]]))
+    ev = SimpleNamespace(delta_e_once=lambda p: np.full((2, 3), float64_means[p.radius]))
     ctx = {
         "config": SimpleNamespace(illuminants={"F": ("FL2", "FL11")}),
         "hash": "h",
@@ -378,16 +379,16 @@ def test_reevaluation_keeps_going_until_the_best_row_is_float64(tmp_path):
     the best float64 one; the sweep's lowest row ends float64. Synthetic rows, no JAX."""
     from types import SimpleNamespace
 
+    from spectral_jax.filters import Tent
     from spectral_jax.study.scenarios import Group, Scenario
 
     n = runner_mod.REEVALUATE_MAX + 4
     scen = [
-        Scenario(f"t/{i}", "t", "PS", 8, filter="tent", params=(("radius", float(i)),))
-        for i in range(n)
+        Scenario(f"t/{i}", "t", "PS", 8, filter="tent", params=Tent(float(i))) for i in range(n)
     ]
     g = Group("ohta24", "F", "F", (), scen)
     done = {(s.name, "F"): {"dtype": "float32", "mean": 1.0 + 1e-6 * i} for i, s in enumerate(scen)}
-    ev = SimpleNamespace(delta_e_once=lambda p: np.full((2, 3), 1.0 + 1e-6 * p["radius"] + 2e-5))
+    ev = SimpleNamespace(delta_e_once=lambda p: np.full((2, 3), 1.0 + 1e-6 * p.radius + 2e-5))
     ctx = {
         "config": SimpleNamespace(illuminants={"F": ("FL2", "FL11")}),
         "hash": "h",

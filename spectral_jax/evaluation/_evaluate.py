@@ -28,12 +28,14 @@ from ..filters import (
     FREE,
     INDEXED,
     MAX_RADIUS,
+    FilterParams,
     check_filter_params,
     collect_filter_violations,
     extent_to_radius,
     filter_defaults,
     free_params,
     indexed_params,
+    make_filter,
     named_params,
     undefined_factor,
 )
@@ -383,41 +385,43 @@ def resolve_illuminants(illuminants) -> tuple[list[str], Any]:
     return [f"S{i}" for i in range(arr.shape[0])], arr
 
 
-def split_filter(filter: Mapping | None, samples: int | None = None) -> tuple[str | None, dict]:
-    """``{"kind": "mitchell", "radius": 2.5, "b": -1, "c": .5}`` → ("mitchell", params).
+def split_filter(
+    filter: Mapping | FilterParams | None, samples: int | None = None
+) -> tuple[str | None, dict]:
+    """``{"kind": "mitchell", "radius": 2.5, "b": -1, "c": .5}`` or
+    ``filters.Mitchell(2.5, b=-1, c=.5)`` → ("mitchell", params).
 
     Give exactly one of ``radius`` (target sample spacings) and ``extent`` (the thesis's e,
     dense 5 nm samples; mapped to ``radius = 2.5 · e / Δ_N`` of PS-``samples``, SPEC §4)."""
     if filter is None:
         return None, {}
+    if isinstance(filter, FilterParams):
+        return filter.kind, _checked_filter(filter).named()
     if not isinstance(filter, Mapping) or "kind" not in filter:
         raise ValueError(f"filter must be None or a mapping with a 'kind' key, got {filter!r}")
     kind = filter["kind"]
     if kind == FREE:  # the (N, 81) matrix itself (SPEC §4)
         return FREE, free_params(filter, samples)
-    defaults = filter_defaults(kind)
     params = {k: v for k, v in filter.items() if k != "kind"}
     if "extent" in params:
         params["radius"] = _extent_radius(kind, params, samples)
-    allowed = {"radius", *defaults}
-    unknown = set(params) - allowed
-    if unknown:
-        raise ValueError(
-            f"filter {kind!r}: unknown parameter(s) {sorted(unknown)}; valid: {sorted(allowed)}"
-        )
-    if "radius" not in params:
+    if "radius" not in params and not set(params) - {"radius", *filter_defaults(kind)}:
         raise ValueError(
             f"filter {kind!r}: give 'radius' (in target sample spacings) or 'extent' (the "
             "thesis's extent e in dense 5 nm samples)"
         )
-    for name, v in params.items():
-        check_real(v, f"filter {kind!r}: parameter {name}")
+    return kind, _checked_filter(make_filter(kind, params)).named()
+
+
+def _checked_filter(p: FilterParams) -> FilterParams:
+    """A filter's parameter object with real, finite values inside its domains (the
+    kind's :meth:`~spectral_jax.filters.FilterParams.check`; traced values are checked
+    inside the resampling matrix: ``filters.undefined_factor``)."""
+    for name, v in p.named().items():
+        check_real(v, f"filter {p.kind!r}: parameter {name}")
         if _is_concrete(v) and not np.all(np.isfinite(np.asarray(v, dtype=float))):
-            raise ValueError(f"filter {kind!r}: parameter {name}={v!r} is not finite")
-    # the domains declared with the kernels (filters.FILTER_DOMAINS; traced values are
-    # checked inside the resampling matrix: filters.undefined_factor)
-    check_filter_params(kind, params, "filter", MAX_RADIUS)
-    return kind, {**defaults, **params}
+            raise ValueError(f"filter {p.kind!r}: parameter {name}={v!r} is not finite")
+    return p.check("filter", MAX_RADIUS)
 
 
 def _host_values(params: Mapping) -> dict | None:
@@ -486,6 +490,9 @@ def resolve_filter(filter: Mapping | None, *args) -> tuple[dict, dict]:
     def one(f, where):
         if f is None:
             return (None, "sampled"), {}
+        if isinstance(f, FilterParams):  # sampled weights (a mapping chooses others)
+            kind, params = split_filter(f)
+            return (kind, "sampled"), params
         if not isinstance(f, Mapping):
             raise ValueError(f"{where} must be None or a filter mapping, got {f!r}")
         if f.get("kind") == FREE:  # its "weights" is the matrix, not a weight mode
@@ -676,12 +683,39 @@ class Evaluator(eqx.Module):
     def state(self):
         return self.arrays.state
 
-    def _canonical(self, params: Mapping) -> dict:
+    def _named(self, params: Mapping | FilterParams) -> dict:
+        """The parameters as the representation's dict: a filter's parameter object
+        (``filters.Mitchell(radius, b, c)``, one set or a batch; for separate filters the
+        value of a role) becomes its named fields once its kind is the representation's."""
+        if isinstance(params, FilterParams):
+            return self._filter_kind_checked(params, None).named()
+        return {
+            k: self._filter_kind_checked(v, k).named() if isinstance(v, FilterParams) else v
+            for k, v in params.items()
+        }
+
+    def _filter_kind_checked(self, p: FilterParams, role: str | None) -> FilterParams:
+        filter_of = getattr(self.rep, "filter_of", None)
+        shared = getattr(self.rep, "separate", None) is None
+        want = None
+        if filter_of is not None and (role is None) == shared and role in (None, *FILTER_ROLES):
+            want = filter_of(role or "reflectances")[0]
+        if want != p.kind:
+            where = "filter" if role is None else f"filter.{role}"
+            raise ValueError(
+                f"{where}: parameters of a {p.kind!r} filter given to "
+                f"{self.rep.method}{self.rep.samples} whose filter there is {want!r}"
+            )
+        return p
+
+    def _canonical(self, params: Mapping | FilterParams) -> dict:
         """Parameters as arrays of the evaluator's float dtype (not weakly typed), so a
         Python float, an int, np.float64 or a float32 array of the same value all hit one
-        compiled program."""
+        compiled program. A filter's parameter object becomes the representation's dict
+        here (:meth:`_named`), and, where the kind is data, its private layout
+        (``kind_index`` and ``shape`` slots: one program for every kind)."""
         dtype = jnp.result_type(self.reflectances.dtype, jnp.float32)
-        params = dict(params)
+        params = self._named(params)
         checked = getattr(self.rep, "checked_params", None)
         if checked is not None:  # e.g. a free filter's (N, 81) weights
             params = checked(params)
@@ -705,7 +739,7 @@ class Evaluator(eqx.Module):
 
         return {k: jax.tree.map(lambda v, k=k: cast(v, k), v) for k, v in params.items()}
 
-    def delta_e(self, params: Mapping | None = None):
+    def delta_e(self, params: Mapping | FilterParams | None = None):
         """ΔE00 (I, K) for one parameter set (dict of scalars; ``{}`` for none).
 
         Concrete filter values outside their domains are a ValueError naming the parameter
@@ -738,7 +772,7 @@ class Evaluator(eqx.Module):
                 continue
             check_filter_params(kind, p, "filter", getattr(rep, "max_radius", None))
 
-    def delta_e_once(self, params: Mapping | None = None):
+    def delta_e_once(self, params: Mapping | FilterParams | None = None):
         """:meth:`delta_e` from a program compiled for a few calls (:data:`ONCE_COMPILER_OPTIONS`
         on CPU: less compile time, more run time), shared across threads; equal
         to :meth:`delta_e` to ~1e-15 relative in float64 (another compilation of the same
@@ -755,12 +789,12 @@ class Evaluator(eqx.Module):
         exe, _ = compiled(key, program, params, self.arrays, options=options)
         return exe(params, self.arrays)
 
-    def mean(self, params: Mapping | None = None):
+    def mean(self, params: Mapping | FilterParams | None = None):
         return jnp.mean(self.delta_e(params))
 
     def batch(
         self,
-        params: Mapping,
+        params: Mapping | FilterParams,
         chunk: int = 64,
         reduce: str | None = "mean",
         devices: int | None = None,
@@ -789,6 +823,7 @@ class Evaluator(eqx.Module):
         """
         out, flags = self._batch(params, chunk, reduce, devices)
         if flags is not None and flags.any():
+            params = self._named(params)
             i = int(np.flatnonzero(flags)[0])
             shown = ", ".join(
                 f"{k}={float(np.asarray(v)[i]):g}" for k, v in params.items() if np.ndim(v) == 1
@@ -804,7 +839,7 @@ class Evaluator(eqx.Module):
 
     def batch_flagged(
         self,
-        params: Mapping,
+        params: Mapping | FilterParams,
         chunk: int = 64,
         reduce: str | None = "mean",
         devices: int | None = None,
@@ -819,7 +854,7 @@ class Evaluator(eqx.Module):
             raise ValueError("batch_flagged takes concrete parameters (not traced)")
         return out, flags
 
-    def _batch(self, params: Mapping, chunk: int, reduce, devices):
+    def _batch(self, params: Mapping | FilterParams, chunk: int, reduce, devices):
         params = self._canonical(params)
         _check_batch_shapes(params)
         size = int(jax.tree.leaves(params)[0].shape[0])
@@ -922,7 +957,7 @@ def evaluate(
     samples: int,
     illuminants,
     reflectances="builtin",
-    filter: Mapping | None = None,
+    filter: Mapping | FilterParams | None = None,
     white: str = "reference",
     product: str = "samples",
     wavelengths=None,

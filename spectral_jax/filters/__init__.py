@@ -10,6 +10,7 @@ kernels and the resampling operator import JAX. Names are imported on first use 
 from __future__ import annotations
 
 from .._lazy import lazy_exports
+from ._params import PARAM_CLASS_NAMES  # one class per registry kind (jax-free)
 
 #: public name → the submodule that defines it
 _NAMES = {
@@ -30,8 +31,6 @@ _NAMES = {
             "THESIS_GRID",
             "WEIGHT_MODES",
             "KernelSpec",
-            "check_filter_params",
-            "check_tuning_domain",
             "default_radius_bounds",
             "extent_to_radius",
             "filter_defaults",
@@ -54,6 +53,7 @@ _NAMES = {
             "kernel_hamming",
             "kernel_hann",
             "kernel_indexed",
+            "kernel_of",
             "kernel_lanczos",
             "kernel_mitchell",
             "kernel_tent",
@@ -61,6 +61,19 @@ _NAMES = {
             "named_params",
         ),
         "_kernels",
+    ),
+    **dict.fromkeys(
+        (
+            "FILTER_PARAMS",
+            "FilterParams",
+            "check_filter_params",
+            "check_tuning_domain",
+            "filter_class",
+            "make_filter",
+            "stack_filters",
+            *PARAM_CLASS_NAMES,
+        ),
+        "_params",
     ),
     "integrated_weights": "_integrated",
     **dict.fromkeys(

@@ -14,6 +14,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._params import (  # noqa: F401 - check_* re-exported (their home is ._params)
+    FilterParams,
+    check_filter_params,
+    check_tuning_domain,
+    register_pytrees,
+)
 from ._spec import (  # noqa: F401 - the registry's home (jax-free), re-exported here
     FILTER_DOMAINS,
     FILTER_SPECS,
@@ -25,15 +31,14 @@ from ._spec import (  # noqa: F401 - the registry's home (jax-free), re-exported
     SLACK,
     THESIS_EXTENTS,
     KernelSpec,
-    check_filter_params,
-    check_tuning_domain,
     filter_defaults,
     filter_parameter_names,
     filter_spec,
     is_tracer,
     kind_index,
-    parameter_domain,
 )
+
+register_pytrees()  # the parameter classes are pytrees wherever the kernels run
 
 
 def _safe_r(r):
@@ -327,3 +332,16 @@ def domain_violation_indexed(index, radius, shape, max_radius: float):
     hi = jnp.asarray(_SLOT_HI, shape.dtype)[index]
     inside = (shape >= lo - SLACK * jnp.abs(lo)) & (shape <= hi + SLACK * jnp.abs(hi))
     return jnp.any(bad) | ~jnp.all(inside)
+
+
+@jax.jit
+def _kernel_as_data(index, x, radius, shape):
+    return kernel_indexed(index, x, radius, shape)
+
+
+def kernel_of(params: FilterParams, x):
+    """The kernel of a parameter object (``Mitchell(radius, b, c)``, …) at ``x`` (target
+    spacings): every kind and every value through one compiled program (the kind as data,
+    :func:`kernel_indexed`), so plotting all kinds compiles once."""
+    q = indexed_params(params.kind, params.named())
+    return _kernel_as_data(q["kind_index"], x, q["radius"], q["shape"])

@@ -171,60 +171,10 @@ def kind_index(kind: str) -> int:
 SLACK = 1e-6
 
 
-def parameter_domain(kind: str, name: str, max_radius: float | None = None) -> tuple:
-    """``(lo, hi, lo_open)`` of parameter ``name`` of filter ``kind``."""
-    filter_spec(kind)
-    if name == "radius":
-        return 0.0, float(MAX_RADIUS if max_radius is None else max_radius), True
-    try:
-        lo, hi = FILTER_DOMAINS[kind][name]
-    except KeyError:
-        raise ValueError(f"filter {kind!r} has no parameter {name!r}") from None
-    return lo, hi, False
-
-
-def _domain_text(lo: float, hi: float, lo_open: bool) -> str:
-    return f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-
-
 def is_tracer(x) -> bool:
     """True for a JAX tracer (never when JAX is not imported: then nothing is traced)."""
     jax = sys.modules.get("jax")
     return jax is not None and isinstance(x, jax.core.Tracer)
-
-
-def check_filter_params(
-    kind: str, params: Mapping, where: str = "filter", max_radius: float | None = None
-) -> None:
-    """Raise ValueError naming the parameter, its value and its domain when a concrete value
-    lies outside it (traced values are skipped: ``domain_violation`` checks those)."""
-    for name, value in params.items():
-        if name == "kind" or is_tracer(value):
-            continue
-        lo, hi, lo_open = parameter_domain(kind, name, max_radius)
-        v = np.asarray(value, dtype=float)
-        lo_t, hi_t = lo - SLACK * abs(lo), hi + SLACK * abs(hi)  # float32 rounding of a bound
-        ok = np.isfinite(v) & (v <= hi_t) & ((v > lo) if lo_open else (v >= lo_t))
-        if not np.all(ok):
-            bad = v[~ok].ravel()[0] if v.ndim else float(v)
-            raise ValueError(
-                f"{where}: {kind} {name}={float(bad):g} is outside its domain "
-                f"{_domain_text(lo, hi, lo_open)}"
-                + (
-                    " (filters.MAX_RADIUS / max_radius: the extended grid's reach)"
-                    if name == "radius"
-                    else f" (filters.FILTER_DOMAINS[{kind!r}])"
-                )
-            )
-
-
-def check_tuning_domain(kind: str, bounds: Mapping, fixed: Mapping, where: str) -> None:
-    """A tuning box (``name → (lo, hi)``) and fixed values of ``kind`` inside the kernel's
-    domain, else a ValueError naming ``<where>.bounds.<name>`` or ``<where>.fixed``."""
-    for name, (lo, hi) in bounds.items():
-        check_filter_params(kind, {name: lo}, f"{where}.bounds.{name}")
-        check_filter_params(kind, {name: hi}, f"{where}.bounds.{name}")
-    check_filter_params(kind, dict(fixed), f"{where}.fixed")
 
 
 # -- PS-N grid facts (SPEC §4) ------------------------------------------------------------

@@ -486,7 +486,8 @@ def run_candidates(config, scenarios, rows: Sequence[Mapping], opt: Mapping | No
         if key in best and best[key].stats["mean"] <= r["mean"]:
             continue
         source = "" if s.filter is None else f"{s.filter} (given)"
-        best[key] = Candidate(r["label"], rep, dict(s.params), source, r, "")
+        params = s.params.named() if s.params is not None else {}
+        best[key] = Candidate(r["label"], rep, params, source, r, "")
     out = list(best.values())
     if opt is None or config.optimise is None:
         return out

@@ -36,10 +36,10 @@ from .._limits import check_count, finite_number, over_cap, shown
 from ..evaluation import WHITE_MODES
 from ..filters import (
     EDGE_MODES,
+    FILTER_PARAMS,
     FILTER_SPECS,
     MAX_RADIUS,
     SHAPE_TAKERS,
-    check_filter_params,
     extent_to_radius,
     min_radius,
     radius_to_extent,
@@ -285,7 +285,7 @@ class _FilterSweep(Model):
                     f".{key}",
                 )
             for kind in set(takers) & set(self.kind):  # the domain declared with the kernel
-                lifted(check_filter_params, kind, {key: list(values)}, at=f".{key}")
+                lifted(FILTER_PARAMS[kind].check_fields, {key: list(values)}, at=f".{key}")
         return self
 
     @property

@@ -19,7 +19,6 @@
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -101,22 +100,12 @@ def _panels(samples: list[int]):
     return fig, dict(zip(samples, axes[0], strict=True))
 
 
-@functools.cache
-def _kernel_curve():
-    import jax
-
-    from ..filters import kernel_indexed
-
-    return jax.jit(kernel_indexed)
-
-
 def _curve(kind: str, radius: float, params: Mapping) -> tuple[np.ndarray, np.ndarray]:
     """(x, kernel(x)) over the support of ``kind`` at ``radius`` (801 points)."""
-    from ..filters import indexed_params
+    from ..filters import kernel_of, make_filter
 
     x = np.linspace(-radius * 1.05, radius * 1.05, 801)
-    q = indexed_params(kind, {"radius": radius, **params})
-    return x, np.asarray(_kernel_curve()(q["kind_index"], x, q["radius"], q["shape"]))
+    return x, np.asarray(kernel_of(make_filter(kind, {"radius": radius, **params}), x))
 
 
 def warm_filter_shapes() -> None:
@@ -127,7 +116,7 @@ def warm_filter_shapes() -> None:
 
 def filter_shapes(best_rows: Mapping[tuple, Mapping], label: str, path: Path) -> Path | None:
     """Each filter kind at its best parameters (per N), kernel against x (every kind through
-    one compiled program: the kind is data, :func:`~spectral_jax.filters.kernel_indexed`)."""
+    one compiled program: :func:`~spectral_jax.filters.kernel_of`)."""
     best = {k: r for k, r in best_rows.items() if k[0] == label}
     if not best:
         return None

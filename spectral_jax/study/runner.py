@@ -35,7 +35,7 @@ from ..evaluation import (
     resolve_reflectances,
     summary_statistics_batch,
 )
-from ..filters import check_filter_params, empty_support_message
+from ..filters import FilterParams, empty_support_message, stack_filters
 from ._columns import OPTIMISE_COLUMNS, RESULT_COLUMNS
 from ._errors import ConfigError
 from ._io import (
@@ -258,7 +258,9 @@ def _prepare_out_dir(
     return {(r["name"], r["label"]): r for r in records}
 
 
-def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, pad_to: int):
+def _evaluate_checked(
+    g: Group, ev: Evaluator, batch: list[FilterParams | None], chunk: int, pad_to: int
+):
     """ΔE of a batch's good parameter sets, and the sets whose filter weights are undefined
     (a kernel summing to zero at every dense node of some target sample, e.g. Mitchell b = 3,
     c = 1 at the thesis's extent 3) with their reason: flagged by the batched program itself
@@ -269,13 +271,11 @@ def _evaluate_checked(g: Group, ev: Evaluator, batch: list[tuple], chunk: int, p
     rep = ev.rep
     bad: dict[tuple, str] = {}
     for p in (p for p, f in zip(batch, flagged, strict=True) if f):
-        params = dict(p)
-        radius = params.pop("radius")
         try:  # host-side (an eager resampling matrix would compile many small programs)
-            check_filter_params(rep.filter, {"radius": radius, **params}, "filter", rep.max_radius)
+            p.check("filter", rep.max_radius)
         except ValueError as e:  # a config error, not a degenerate kernel
             raise ConfigError(f"{g.scenarios[0].name}: {e}") from None
-        bad[p] = empty_support_message(rep.filter, rep.samples, float(radius), params)
+        bad[p] = empty_support_message(rep.filter, rep.samples, float(p.radius), p.shape_params())
     keep = ~flagged
     return (de[keep] if keep.any() else None), bad
 
@@ -295,22 +295,14 @@ def _row(s: Scenario, label: str, illuminants: list[str], stats: dict, wall: flo
     }
 
 
-def _columns(param_sets: list[tuple]) -> dict[str, np.ndarray]:
-    """Parameter sets (tuples of (name, value)) as one (P,) column per name."""
-    names = [k for k, _ in param_sets[0]]
-    return {n: np.array([dict(p)[n] for p in param_sets], dtype=float) for n in names}
-
-
-def _evaluate_batch(ev: Evaluator, param_sets: list[tuple], chunk: int, pad_to: int):
-    """(ΔE (P, I, K), flags (P,)) for P parameter sets in one ``Evaluator.batch_flagged``
-    call (padded to pad_to)."""
-    if not param_sets[0]:
+def _evaluate_batch(ev: Evaluator, param_sets: list[FilterParams | None], chunk: int, pad_to: int):
+    """(ΔE (P, I, K), flags (P,)) for P filter parameter sets in one
+    ``Evaluator.batch_flagged`` call (padded to pad_to by repeating the last set)."""
+    if param_sets[0] is None:  # unfiltered: one set, no parameters
         return np.asarray(ev.delta_e_once({}))[None], np.zeros(1, bool)
-    cols = _columns(param_sets)
     pad = max(0, pad_to - len(param_sets))
-    if pad:
-        cols = {n: np.concatenate([v, np.repeat(v[-1:], pad)]) for n, v in cols.items()}
-    out, flags = ev.batch_flagged(cols, chunk=chunk, reduce=None)
+    batch = stack_filters(param_sets + param_sets[-1:] * pad)
+    out, flags = ev.batch_flagged(batch, chunk=chunk, reduce=None)
     return np.asarray(out)[: len(param_sets)], flags[: len(param_sets)]
 
 
@@ -343,7 +335,7 @@ def _progress_bar(total: int, initial: int, enabled: bool):
     )
 
 
-def _todo(g: Group, done: dict) -> list[tuple]:
+def _todo(g: Group, done: dict) -> list[FilterParams | None]:
     """The group's distinct parameter sets that some scenario still needs."""
     return [
         p for p, ss in g.unique_params.items() if any((s.name, g.row_label) not in done for s in ss)
@@ -390,48 +382,46 @@ def _group_evaluator(g: Group, ctx: dict, float32: bool = False) -> Evaluator:
             illuminants,
             reflectances,
             g.scenarios[0].white,
-            pad_samples=_pads_samples(g),
+            pad_samples=True,  # a scenario's parameters are a filter's, never wavelengths
         )
     except ValueError as e:  # data-dependent preparation, e.g. LIN-n with < n spectra
         raise ConfigError(f"{g.scenarios[0].name} ({g.row_label}): {e}") from None
 
 
-def _warm_group(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Evaluator:
+def _warm_group(
+    g: Group, ctx: dict, first: FilterParams | None, compile_program: bool
+) -> Evaluator:
     """The group's evaluator, with its program compiled by evaluating its first parameter
     set when ``compile_program`` (any batch size runs the same program: Evaluator.batch)."""
     ev = _group_evaluator(g, ctx, _swept32(g, ctx))
     if compile_program:
         # an error here (e.g. a degenerate first set) is the group's own run's to report
         with contextlib.suppress(Exception):
-            if first:  # the batched program (one whatever the batch size), else the single
-                ev.batch_flagged(_columns([first]), chunk=ctx["config"].chunk, reduce=None)
+            if first is not None:  # the batched program (one whatever the batch size)
+                ev.batch_flagged(stack_filters([first]), chunk=ctx["config"].chunk, reduce=None)
             else:
                 ev.delta_e_once({})
     return ev
 
 
-def _pads_samples(g: Group) -> bool:
-    """Whether the group's PS-N runs as its sample bucket's program (PS4…PS16 share one:
-    ``Evaluator(pad_samples=True)``): unless a parameter set places the wavelengths."""
-    return not any(k == "wavelengths" for p in g.unique_params for k, _ in p)
-
-
-def _program_key(g: Group, ctx: dict, first: tuple) -> tuple:
+def _program_key(g: Group, ctx: dict, first: FilterParams | None) -> tuple:
     """What decides a group's compiled program: representation (a sampled filter's kind is
     data; PS-N of a sample bucket runs as the bucket's), white, data shapes, and whether it
     has parameters."""
-    core = core_representation(g.scenarios[0].representation(), _pads_samples(g))
+    core = core_representation(g.scenarios[0].representation(), pad_samples=True)
     n_ill = len(ctx["config"].illuminants[g.label])
-    return (core, g.scenarios[0].white, n_ill, g.set_name, bool(first), _swept32(g, ctx))
+    return (core, g.scenarios[0].white, n_ill, g.set_name, first is not None, _swept32(g, ctx))
 
 
-def _warm_reevaluation(g: Group, ctx: dict, first: tuple, compile_program: bool) -> Evaluator:
+def _warm_reevaluation(
+    g: Group, ctx: dict, first: FilterParams | None, compile_program: bool
+) -> Evaluator:
     """A float32 sweep's float64 evaluator for :func:`_reevaluate_sweeps`, its single-set
     program compiled when ``compile_program`` (one per representation and data shapes)."""
     ev = _group_evaluator(g, ctx)
     if compile_program:
         with contextlib.suppress(Exception):
-            ev.delta_e_once(dict(first))
+            ev.delta_e_once(first or {})
     return ev
 
 
@@ -590,7 +580,7 @@ def _write_batch(g, ctx, done, bar, batch, de, bad, elapsed, names, dtype) -> in
     return len(records)
 
 
-def _reevaluation_todo(g: Group, done: dict) -> list[tuple]:
+def _reevaluation_todo(g: Group, done: dict) -> list[FilterParams | None]:
     """The parameter sets of float32 sweep ``g`` to evaluate in float64: those within
     :data:`REEVALUATE_MARGIN` of its lowest float32 mean (at most :data:`REEVALUATE_MAX`,
     lowest first), then any whose float32 mean is below the lowest float64 mean so far (so
@@ -667,7 +657,7 @@ def _reevaluate(g: Group, ctx: dict, done: dict, ev, todo: list, failed: set) ->
     for p in todo:
         t0 = time.perf_counter()
         try:
-            de = np.asarray(ev.delta_e_once(dict(p)), dtype=float)
+            de = np.asarray(ev.delta_e_once(p or {}), dtype=float)
         except (ValueError, RuntimeError):
             failed.add(p)
             continue

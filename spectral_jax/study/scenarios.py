@@ -21,7 +21,7 @@ import itertools
 from collections.abc import Iterator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
-from ..filters import filter_defaults
+from ..filters import FilterParams, filter_class, filter_defaults
 from ..representations import METHOD_OPTIONS, check_options
 from ._errors import ConfigError
 from ._schema import FilterEntry, ScenarioEntry, StudyConfig
@@ -45,7 +45,8 @@ class Scenario:
     options: tuple[tuple[str, Any], ...] = ()
     white: str = "reference"
     filter: str | None = None
-    params: tuple[tuple[str, float], ...] = ()
+    #: the filter's parameters (``filters.Mitchell(radius, b, c)``, …), None unfiltered
+    params: FilterParams | None = None
 
     @property
     def rep_key(self) -> tuple:
@@ -57,7 +58,7 @@ class Scenario:
 
     def params_dict(self) -> dict[str, Any]:
         """Options and filter parameters as the ``params`` JSON of a results row."""
-        return {**dict(self.options), **dict(self.params)}
+        return {**dict(self.options), **(self.params.named() if self.params else {})}
 
 
 def build_representation(
@@ -84,21 +85,19 @@ def _name_part(values: Mapping[str, Any], abbrev: Mapping[str, str] | None = Non
     return ",".join(f"{abbrev.get(k, k)}={format_number(v)}" for k, v in values.items())
 
 
-def _filter_variants(
-    filters: Sequence[FilterEntry], samples: int
-) -> Iterator[tuple[str | None, dict[str, float]]]:
-    """(kind, params) for every filter kind × the parameters that kind takes, at N."""
+def _filter_variants(filters: Sequence[FilterEntry], samples: int) -> Iterator[FilterParams | None]:
+    """The parameter object of every filter kind × the parameters that kind takes, at N
+    (None: no filter)."""
     if not filters:
-        yield None, {}
+        yield None
         return
     for f in filters:
         for kind in f.kinds:
-            defaults = filter_defaults(kind)
-            names = ["radius", *defaults]
+            cls, defaults = filter_class(kind), filter_defaults(kind)
             given = {**f.params, "radius": f.radii(samples)}
-            lists = [given.get(n, [defaults.get(n)]) for n in names]
-            for params in _product(names, lists):
-                yield kind, params
+            lists = [given.get(n, [defaults.get(n)]) for n in cls.names]
+            for params in _product(list(cls.names), lists):
+                yield cls(**params)
 
 
 def expand_entry(entry: ScenarioEntry) -> list[Scenario]:
@@ -119,11 +118,12 @@ def expand_entry(entry: ScenarioEntry) -> list[Scenario]:
                     base = f"{entry.name}/{method}{samples}"
                     if shown:
                         base += "/" + _name_part(shown)
-                    for kind, params in _filter_variants(entry.filters, samples):
+                    for params in _filter_variants(entry.filters, samples):
+                        kind = None if params is None else params.kind
                         name = (
                             base
-                            if kind is None
-                            else (f"{base}/{kind}/{_name_part(params, PARAM_ABBREV)}")
+                            if params is None
+                            else (f"{base}/{kind}/{_name_part(params.named(), PARAM_ABBREV)}")
                         )
                         out.append(
                             Scenario(
@@ -134,7 +134,7 @@ def expand_entry(entry: ScenarioEntry) -> list[Scenario]:
                                 options=tuple(opts.items()),
                                 white=white,
                                 filter=kind,
-                                params=tuple(params.items()),
+                                params=params,
                             )
                         )
     return out
@@ -213,7 +213,7 @@ class Group:
     scenarios: list[Scenario]
 
     @functools.cached_property
-    def unique_params(self) -> dict[tuple, list[Scenario]]:
+    def unique_params(self) -> dict[FilterParams | None, list[Scenario]]:
         """Distinct parameter sets → their scenarios (computed once, after planning)."""
         out: dict[tuple, list[Scenario]] = {}
         for s in self.scenarios:
