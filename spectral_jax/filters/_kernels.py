@@ -214,14 +214,14 @@ def kernel(kind: str, x, radius, **params):
 
 
 def domain_violation(kind: str, radius, params: dict, max_radius: float):
-    """Traced boolean: some parameter is NaN or outside its domain (for ``eqx.error_if``)."""
-    radius = jnp.asarray(radius)
-    bad = ~((radius > 0) & (radius <= max_radius * (1 + SLACK)))
-    for name, (lo, hi) in FILTER_DOMAINS[kind].items():
-        if name in params:
-            v = jnp.asarray(params[name])
-            bad = bad | ~((v >= lo - SLACK * abs(lo)) & (v <= hi + SLACK * abs(hi)))
-    return jnp.any(bad)
+    """Traced boolean: some parameter is NaN or outside its domain (for ``eqx.error_if``):
+    :func:`domain_violation_indexed` of the kind's slots (missing parameters at their
+    in-domain defaults), so the traced check reads the registry's domains in one place."""
+    spec = filter_spec(kind)
+    slots = [jnp.asarray(params.get(n, d)) for n, d in spec.defaults.items()]
+    slots += [jnp.zeros((), jnp.asarray(radius).dtype)] * (SHAPE_SLOTS - len(slots))
+    shape = jnp.stack(jnp.broadcast_arrays(*slots), axis=-1)
+    return domain_violation_indexed(kind_index(kind), radius, shape, max_radius)
 
 
 # -- the kind as data --------------------------------------------------------------------------
