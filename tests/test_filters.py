@@ -383,6 +383,11 @@ def test_parameter_object_vmaps_and_matches_the_kernel_keywords():
     for row, s in zip(got, sets, strict=True):
         ref = F.kernel_mitchell(x, s.radius, b=s.b, c=s.c)
         np.testing.assert_array_equal(np.asarray(row), np.asarray(ref))
+    # a gradient with respect to the object is the same class, field by field the keywords'
+    g = jax.grad(lambda p: F.kernel(p.kind, 0.3, p.radius, **p.shape_params()))(sets[0])
+    ref = jax.grad(lambda r, b, c: F.kernel_mitchell(0.3, r, b=b, c=c), (0, 1, 2))(1.5, -1.0, 0.5)
+    assert type(g) is F.Mitchell
+    np.testing.assert_allclose(jax.tree.leaves(g), ref, rtol=1e-15)
     with pytest.raises(ValueError, match="one kind per batch"):
         F.stack_filters([F.Mitchell(1.0), F.Tent(1.0)])
 
