@@ -50,18 +50,19 @@ def _models():
     from spectral_jax.study._models import FilterSweep, Scenario
     from spectral_jax.study._optimise_schema import (
         BeyondEntry_,
+        FreeEntry_,
         GeneraliseModel,
         Grid,
         Heatmap,
         Optimise,
         Side,
         TunedEntry,
-        is_beyond,
+        entry_model,
     )
     from spectral_jax.study._render import RENDER_REPRESENTATIONS, Render
     from spectral_jax.study.config import Study
 
-    entry = lambda name, spec: BeyondEntry_ if is_beyond(name, spec) else TunedEntry  # noqa: E731
+    entry = lambda name, spec: entry_model(spec)  # noqa: E731
     children = {  # (model, key) → the model of its value (None: its keys are data)
         (Study, "scenarios"): Scenario,
         (Study, "optimise"): Optimise,
@@ -80,7 +81,8 @@ def _models():
         (Learned, "test"): LearnedSplit,
         (Learned, "free"): LearnedFree,
     }
-    every = [Study, Scenario, FilterSweep, Optimise, TunedEntry, BeyondEntry_, Side, Grid]
+    every = [Study, Scenario, FilterSweep, Optimise, TunedEntry, BeyondEntry_, FreeEntry_, Side]
+    every += [Grid]
     every += [Heatmap, GeneraliseModel, Render, *RENDER_REPRESENTATIONS.values()]
     every += [Learned, LearnedSplit, LearnedFree]
     return children, every
@@ -243,6 +245,16 @@ MESSAGES = [
         "optimise.filters.x."
         "illuminants.kind: unknown filter 'mitchel' (valid: box, tent, welch, gaussian, "
         "mitchell, lanczos, hann, hamming, none)",
+    ),
+    (
+        _opt(filters={"mitchell": None, "lp": {"kind": "free", "from": "mitchel"}}),
+        "optimise.filters.lp.from: unknown entry 'mitchel'; did you mean 'mitchell'? "
+        "(valid: mitchell)",
+    ),
+    (
+        _opt(filters={"mitchell": None, "lp": {"kind": "free", "from": "mitchell", "steps": 9}}),
+        "optimise.filters.lp: unknown key 'steps'; did you mean 'max_steps'? (valid keys: kind, "
+        "from, smoothness, rows, rows_weight, bandwidth, max_steps)",
     ),
     (
         _ren(sp=64),

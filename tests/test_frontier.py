@@ -187,3 +187,56 @@ def test_tiny_run_frontier(tmp_path, warp):
     else:
         assert "| F | dense | **RS4** |" in report
     assert (tmp_path / "figures" / "frontier.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_free_prefilter_entry_is_a_frontier_candidate(tmp_path):
+    """Issue 24, item 5: a ``kind: free`` optimise entry starts at the tuned Mitchell's
+    weights (its start mean is Mitchell's tuned mean), is tuned in-sample, writes its
+    matrix beside optimise.csv (its row's mean is what ``sj.evaluate`` gives for that
+    matrix) and is on the frontier as PS-N with N stored values."""
+    lights = ["FL2", "FL11"]
+    config = {
+        "name": "tiny_free",
+        "reflectances": "ohta24",
+        "illuminants": {"F": lights},
+        "scenarios": [
+            {"name": "ps", "method": "PS", "samples": 8},
+            {"name": "rs", "method": "RS", "samples": 8, "lights": "dense"},
+        ],
+        "optimise": {
+            "samples": [8],
+            "filters": {  # listed before its source: the source is tuned first all the same
+                "learned_prefilter": {"kind": "free", "from": "mitchell", "max_steps": 5},
+                "mitchell": {"start": {"radius": 2.5, "b": 0.33, "c": 0.33}},
+            },
+            "solvers": ["optimistix-bfgs"],
+            "starts": 1,
+            "max_steps": 3,
+            "heatmap": False,
+        },
+    }
+    res = run_study(config, tmp_path, progress=False)
+    rows = {r["filter"]: r for r in res.optimise["rows"]}
+    free, mitchell = rows["learned_prefilter"], rows["mitchell"]
+    summary = json.loads(free["params"])
+    assert summary["shape"] == [8, 81] and summary["steps"] == 5
+    assert summary["from"] == "mitchell" and summary["fitted"] == "in-sample"
+    saved = json.loads((tmp_path / summary["matrix"]).read_text())
+    w = np.asarray(saved["filter"]["weights"])
+    assert w.shape == (8, 81) and saved["filter"]["kind"] == "free"
+    _, refl = sj.datasets.reflectances("ohta24")
+    independent = sj.evaluate("PS", 8, lights, refl, filter={"kind": "free", "weights": w})
+    assert free["mean"] == pytest.approx(float(independent.mean()), abs=1e-10)
+    # the start is the tuned Mitchell itself, and L-BFGS improves on it
+    start = sj.filters.free_weights_from("mitchell", 8, json.loads(mitchell["params"]))
+    start_mean = sj.evaluate("PS", 8, lights, refl, filter={"kind": "free", "weights": start})
+    assert free["start_mean"] == pytest.approx(mitchell["mean"], abs=1e-10)
+    assert free["start_mean"] == pytest.approx(float(start_mean.mean()), abs=1e-10)
+    assert free["mean"] < 0.9 * mitchell["mean"] and not free["worse_than_baseline"]
+    with open(tmp_path / "frontier.csv", newline="") as fh:
+        points = {r["representation"]: r for r in csv.DictReader(fh)}
+    point = points["PS8 learned prefilter (from mitchell, in-sample)"]
+    assert float(point["stored"]) == 8 and point["lights"] == "sampled"
+    assert float(point["mean"]) == pytest.approx(free["mean"], abs=1e-10)
+    assert "8×81 matrix" in point["params"]
+    assert "### Free-form prefilters" in (tmp_path / "report.md").read_text()

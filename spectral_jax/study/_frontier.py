@@ -453,8 +453,10 @@ def params_text(params: Mapping) -> str:
 def _tuned_source(name: str, entry) -> str:
     """What a tuned optimise entry adds to its representation's name."""
     from . import _beyond
-    from ._schema import BeyondEntry
+    from ._schema import BeyondEntry, FreeEntry
 
+    if isinstance(entry, FreeEntry):
+        return f"learned prefilter (from {entry.source}, in-sample)"
     if isinstance(entry, BeyondEntry):
         if _beyond.entry_is_warp(entry):
             return "learned warp"
@@ -470,12 +472,35 @@ def _tuned_source(name: str, entry) -> str:
     return f"{name} (tuned)"
 
 
-def run_candidates(config, scenarios, rows: Sequence[Mapping], opt: Mapping | None) -> list:
+def _free_candidate(r: Mapping, cfg, out_dir: Path | None) -> tuple[Any, dict, str]:
+    """(representation, params, shown) of a ``kind: free`` entry's row: PS-N with the
+    learned (N, 81) matrix read from the JSON file its params name (N stored values; the
+    matrix is the renderer's import step)."""
+    from ..filters import FREE
+    from ..representations import PointSampling
+
+    summary = json.loads(r["params"])
+    if out_dir is None:
+        raise ValueError(f"frontier: {r['filter']!r} needs the run directory for its matrix")
+    spec = json.loads((Path(out_dir) / summary["matrix"]).read_text(encoding="utf-8"))
+    rep = PointSampling(int(r["samples"]), FREE, cfg.edge, cfg.product)
+    rows, cols = summary["shape"]
+    shown = (
+        f"{rows}×{cols} matrix from {summary['from']}, smoothness {summary['smoothness']:g}, "
+        f"{summary['steps']} steps, in-sample ({summary['matrix']})"
+    )
+    return rep, {"weights": np.asarray(spec["filter"]["weights"], dtype=float)}, shown
+
+
+def run_candidates(
+    config, scenarios, rows: Sequence[Mapping], opt: Mapping | None, out_dir: Path | None = None
+) -> list:
     """Candidates of a run: each (label, representation)'s best scenario row, and each
-    tuned optimise entry's best solver per (N, label)."""
+    tuned optimise entry's best solver per (N, label); a free-form prefilter's matrix is
+    read from its file in ``out_dir`` (the run directory)."""
     from ..representations import PointSampling
     from . import _beyond
-    from ._schema import BeyondEntry
+    from ._schema import BeyondEntry, FreeEntry
 
     by_name = {s.name: s for s in scenarios}
     best: dict[tuple, Candidate] = {}
@@ -498,6 +523,10 @@ def run_candidates(config, scenarios, rows: Sequence[Mapping], opt: Mapping | No
             tuned[key] = r
     for (label, name, n), r in tuned.items():
         entry = cfg.filters[name]
+        if isinstance(entry, FreeEntry):
+            rep, params, shown = _free_candidate(r, cfg, out_dir)
+            out.append(Candidate(label, rep, params, _tuned_source(name, entry), None, shown))
+            continue
         if isinstance(entry, BeyondEntry):
             rep = _beyond.representation_for(entry, n, cfg.edge, cfg.product)
         else:
@@ -528,7 +557,8 @@ def write_frontier(ctx: Mapping, scenarios, rows, opt, out_dir: Path) -> str:
         for name in sets
         for label in config.illuminants
     }
-    points = build_points(run_candidates(config, scenarios, rows, opt), arrays.__getitem__)
+    candidates = run_candidates(config, scenarios, rows, opt, out_dir)
+    points = build_points(candidates, arrays.__getitem__)
     atomic_write_text(out_dir / "frontier.csv", frontier_csv(points))
     figure = frontier_figure(points, out_dir / "figures" / "frontier.png")
     return frontier_markdown(points, figure, out_dir)

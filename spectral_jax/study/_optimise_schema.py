@@ -21,6 +21,7 @@ from ..datasets import REFLECTANCE_SETS, is_csv_path, reflectances
 from ..filters import (
     EDGE_MODES,
     FILTER_SPECS,
+    FREE,
     MAX_RADIUS,
     SHAPE_PARAMETERS,
     THESIS_GRID,
@@ -38,6 +39,7 @@ from ._errors import ConfigError, Invalid, below, choice, did_you_mean, expect
 from ._models import Model, _v, _validate, capped, first_error, lifted, within_cap
 from ._schema import (
     BeyondEntry,
+    FreeEntry,
     FrozenDict,
     Generalise,
     GridAxis,
@@ -182,10 +184,59 @@ def is_beyond(name: str, spec: Any) -> bool:
     )
 
 
-#: The two forms of an entry, told apart by its keys.
+def _nonneg(v: Any) -> float:
+    expect(v, int | float, "a number")
+    if not finite_number(v) or v < 0:
+        raise Invalid(f"expected a finite number ≥ 0, got {shown(v)}")
+    return float(v)
+
+
+#: How a free entry treats its rows' sums (``spectral_jax.solvers.tune_free``'s ``rows``).
+FREE_ROW_MODES = ("penalty", "sum")
+
+#: A free-form prefilter entry (issue 24; ``kind: free``, any name): PS-N's (N, 81) matrix
+#: tuned by L-BFGS from the weights of the entry named in ``from`` (a Python keyword, so
+#: the model is built by name); ``smoothness``, ``rows``, ``rows_weight``, ``bandwidth``
+#: as ``tune_free`` takes them; ``max_steps`` (L-BFGS iterations; else the section's).
+FreeEntry_ = create_model(  # noqa: N816 - the schema of _schema.FreeEntry
+    "FreeEntry_",
+    __base__=Model,
+    __doc__="A ``kind: free`` entry: the free-form prefilter learned from another entry.",
+    **{
+        "kind": (_v(lambda v: choice(v, (FREE,), "value", 0.0), str), ...),
+        "from": (_v(lambda v: expect(v, str, "the name of another filters entry"), str), ...),
+        "smoothness": (_v(_nonneg, float), 0.0),
+        "rows": (_v(lambda v: None if v is None else choice(v, FREE_ROW_MODES, "value")), None),
+        "rows_weight": (_v(_nonneg, float), 1.0),
+        "bandwidth": (_v(lambda v: None if v is None else _nonneg(v)), None),
+        "max_steps": (_v(lambda v: None if v is None else _integer(v, 1)), None),
+    },
+)
+
+
+def is_free(spec: Any) -> bool:
+    """True for a ``filters`` entry with ``kind: free`` (the free-form prefilter)."""
+    return isinstance(spec, Mapping) and spec.get("kind") == FREE
+
+
+def entry_model(spec: Any) -> type:
+    """The model of a ``filters`` entry as written: :data:`FreeEntry_`,
+    :class:`BeyondEntry_` or :class:`TunedEntry`."""
+    if is_free(spec):
+        return FreeEntry_
+    return BeyondEntry_ if is_beyond("", spec) else TunedEntry
+
+
+def _form(v: Any) -> str:
+    return "<free>" if is_free(v) else "<beyond>" if is_beyond("", v) else "<thesis>"
+
+
+#: The three forms of an entry, told apart by its keys.
 FilterEntry = Annotated[
-    Annotated[TunedEntry, Tag("<thesis>")] | Annotated[BeyondEntry_, Tag("<beyond>")],
-    Discriminator(lambda v: "<beyond>" if is_beyond("", v) else "<thesis>"),
+    Annotated[TunedEntry, Tag("<thesis>")]
+    | Annotated[BeyondEntry_, Tag("<beyond>")]
+    | Annotated[FreeEntry_, Tag("<free>")],
+    Discriminator(_form),
 ]
 
 
@@ -447,6 +498,46 @@ def _entry(name: str, e, given: Any, samples: list[int]) -> TunedFilter | Beyond
     return (BeyondEntry if isinstance(e, BeyondEntry_) else TunedFilter)(**f, starts=e.starts)
 
 
+def _free_entry(name: str, e: Any, entries: Mapping) -> FreeEntry:
+    """A ``kind: free`` entry: its ``from`` names another entry whose representation is
+    PS-N with one kernel filter at uniform wavelengths (the matrix starts at its tuned
+    weights, :func:`spectral_jax.filters.free_weights_from`)."""
+    source = getattr(e, "from")
+    others = [k for k in entries if k != name]
+    if source not in others:
+        hint = did_you_mean(source, others, 0.0)
+        raise Invalid(
+            f"unknown entry {source!r}{hint} (valid: {', '.join(others) or 'none'})", ".from"
+        )
+    target = entries[source]
+    why = None
+    if target is None or isinstance(target, FreeEntry):
+        why = "is itself a free-form prefilter"
+    elif isinstance(target, BeyondEntry):
+        if tuple(target.tune) == ("warp",):
+            why = "is a MESE warp"
+        elif target.separate is not None:
+            why = "has separate filters"
+        elif target.kind is None:
+            why = "has no filter"
+        elif target.wavelengths != "uniform":
+            why = f"has {target.wavelengths} wavelengths"
+    if why is not None:
+        raise Invalid(
+            f"{source!r} {why}; name an entry with one kernel filter at uniform wavelengths",
+            ".from",
+        )
+    return FreeEntry(
+        name=name,
+        source=source,
+        smoothness=e.smoothness,
+        rows=e.rows,
+        rows_weight=e.rows_weight,
+        bandwidth=e.bandwidth,
+        max_steps=e.max_steps,
+    )
+
+
 def _set_or_csv(value: Any, where: str) -> str:
     """A built-in set name or an existing .csv/.csv.gz path (relative to the config file)."""
     if is_csv_path(value):
@@ -484,6 +575,9 @@ def resolve_optimise(m: Optimise, given: Mapping, where: str = "optimise") -> Op
     entries = {}
     for name, e in m.filters.items():
         at = f"{where}.filters.{name}"
+        if isinstance(e, FreeEntry_):  # after the loop: its source may come later
+            entries[name] = None
+            continue
         warp = isinstance(e, TunedEntry) and is_warp(given["filters"][name])
         try:
             if not isinstance(e, BeyondEntry_) and not warp:
@@ -497,6 +591,12 @@ def resolve_optimise(m: Optimise, given: Mapping, where: str = "optimise") -> Op
             entries[name] = _entry(name, e, given["filters"][name], samples)
         except Invalid as x:
             raise ConfigError(f"{at}{x.at}: {x}") from None
+    for name, e in m.filters.items():
+        if isinstance(e, FreeEntry_):
+            try:
+                entries[name] = _free_entry(name, e, entries)
+            except Invalid as x:
+                raise ConfigError(f"{where}.filters.{name}{x.at}: {x}") from None
     tail = None
     if m.tail is not None:  # checked by the solvers (they import JAX): only when given
         from ..solvers import validate_tail

@@ -195,6 +195,33 @@ class BeyondEntry:
 
 
 @dataclasses.dataclass(frozen=True)
+class FreeEntry:
+    """An ``optimise.filters`` entry with ``kind: free`` (issue 24): PS-N's free-form
+    prefilter, its (N, 81) matrix tuned by :func:`spectral_jax.solvers.tune_free` from the
+    weights of the entry named ``source`` (the config's ``from``; tuned first), on the
+    section's own data. ``max_steps`` None: the section's. Its stored values stay N."""
+
+    name: str
+    source: str
+    smoothness: float = 0.0
+    rows: str | None = None
+    rows_weight: float = 1.0
+    bandwidth: float | None = None
+    max_steps: int | None = None
+
+    def to_dict(self) -> dict:
+        return {
+            "kind": "free",
+            "from": self.source,
+            "smoothness": self.smoothness,
+            "rows": self.rows,
+            "rows_weight": self.rows_weight,
+            "bandwidth": self.bandwidth,
+            "max_steps": self.max_steps,
+        }
+
+
+@dataclasses.dataclass(frozen=True)
 class GridAxis:
     """One ``optimise.grid`` axis: ``range`` (start, stop, step; stop included), ``list``
     (explicit values, not three) or ``values`` (``{values: [...]}``, any length)."""
@@ -242,7 +269,7 @@ class OptimiseSection:
     samples: tuple[int, ...]
     product: str
     edge: str
-    filters: FrozenDict  # entry name → TunedFilter | BeyondEntry
+    filters: FrozenDict  # entry name → TunedFilter | BeyondEntry | FreeEntry
     per: tuple[str, ...]
     solvers: tuple[str, ...]
     starts: int
@@ -261,6 +288,11 @@ class OptimiseSection:
     def beyond(self) -> dict[str, BeyondEntry]:
         """The entries beyond the thesis schema, by name."""
         return {k: v for k, v in self.filters.items() if isinstance(v, BeyondEntry)}
+
+    @property
+    def free(self) -> dict[str, FreeEntry]:
+        """The free-form prefilter entries (``kind: free``), by name."""
+        return {k: v for k, v in self.filters.items() if isinstance(v, FreeEntry)}
 
     @property
     def tuned(self) -> dict[str, TunedFilter]:

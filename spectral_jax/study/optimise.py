@@ -62,7 +62,13 @@ import numpy as np
 from ..colorimetry import gauss_wavelengths
 from ..datasets import reflectances as load_reflectances
 from ..evaluation import Evaluator, resolve_illuminants
-from ..filters import DEFAULT_RADIUS_MAX, default_radius_bounds  # noqa: F401 - re-exported
+from ..filters import (  # noqa: F401 - DEFAULT_RADIUS_MAX re-exported
+    DEFAULT_RADIUS_MAX,
+    FREE,
+    default_radius_bounds,
+    filter_parameter_names,
+    free_weights_from,
+)
 from ..representations import PointSampling
 from ..solvers import (
     AUTO_FLOAT32_POINTS,
@@ -72,10 +78,11 @@ from ..solvers import (
     make_solver,
     sweep_objective,
     tune,
+    tune_free,
 )
 from . import _beyond
 from ._columns import OPTIMISE_COLUMNS
-from ._io import safe_file_stem
+from ._io import atomic_write_json, safe_file_stem
 from ._optimise_schema import (  # noqa: F401 - the schema, re-exported under its old home
     DEFAULT_BOUNDS,
     SOLVER_NAMES,
@@ -87,13 +94,17 @@ from ._optimise_tables import (
     optimise_markdown,
     side_by_side_table,
 )
-from ._schema import BeyondEntry, OptimiseSection
+from ._schema import BeyondEntry, FreeEntry, OptimiseSection
 from .figures import mitchell_heatmap
 
 #: The columns of optimise.csv (SPEC §6), in order.
 COLUMNS = OPTIMISE_COLUMNS
 #: Where the section's figures go, relative to the run directory (as the study's own).
 FIGURES_DIR = "figures"
+#: Where the free entries' learned matrices go (JSON), relative to the run directory.
+WEIGHTS_DIR = "weights"
+#: The ``solver`` of a free entry's optimise.csv row.
+FREE_SOLVER = "tune_free"
 #: The thesis side-by-side table (:mod:`._optimise_tables`), under its earlier name.
 _side_by_side_table = side_by_side_table
 
@@ -208,7 +219,7 @@ def compile_ahead(
     train = _subset(reflectances, gen.train) if gen else np.asarray(reflectances[1])
     jobs, seen = [], set()
     for n in cfg.samples:
-        for kind in cfg.filters:
+        for kind in (k for k in cfg.filters if k not in cfg.free):  # tune_free: no ahead
             for _, illums in _targets(groups, cfg.per):
                 if (n, kind, len(illums)) not in seen:  # the key decides the program
                     seen.add((n, kind, len(illums)))
@@ -255,12 +266,33 @@ def run_optimise(
     train = _subset(reflectances, gen.train) if gen else np.asarray(reflectances[1])
     tests = {t: _subset(reflectances, t) for t in gen.test} if gen else {}
     targets = _targets(groups, cfg.per)
-    jobs = [(n, kind, t) for n in cfg.samples for kind in cfg.filters for t in targets]
+    kinds = [k for k in cfg.filters if k not in cfg.free] + list(cfg.free)  # sources first
+    jobs = [(n, kind, t) for n in cfg.samples for kind in kinds for t in targets]
     jobs = progress_jobs(jobs, progress)
     rows, figures, heatmaps, done = [], [], [], {}
     gen_rows, skipped, unfiltered = [], [], {}
+    best_of, free_done = {}, []  # (entry, N, label, illuminants) → its best TuneResult
     for n, kind, (label, illums) in jobs:
         spec = cfg.filters[kind]
+        if isinstance(spec, FreeEntry):
+            src = best_of.get((spec.source, n, label, tuple(illums)))
+            key = (n, tuple(illums))
+            out = _free_job(cfg, spec, n, label, illums, src, train, tests, white, out_dir, tag)
+            if out is None:  # e.g. a grid-only section whose source has no grid
+                free_done.append({"filter": kind, "samples": n, "label": label,
+                                  "illuminants": "+".join(illums), "mean": None})  # fmt: skip
+                continue
+            row, test_means = out
+            row["unfiltered_mean"] = unfiltered.get(key)
+            base = [b for b in (row["unfiltered_mean"], row["start_mean"]) if b is not None]
+            row["worse_than_baseline"] = row["mean"] > min(base) + _BASELINE_SLACK
+            rows.append(row)
+            free_done.append(row)
+            gen_rows += [
+                (kind, n, "+".join(illums), row["solver"], row["mean"], t, m)
+                for t, m in test_means.items()
+            ]
+            continue
         beyond = isinstance(spec, BeyondEntry)
         objective, s, rep = _objective_for(cfg, n, kind, illums, train, white)
         warp = beyond and _beyond.entry_is_warp(spec)
@@ -291,6 +323,9 @@ def run_optimise(
             r = dataclasses.replace(r, baseline=_baseline(objective, r, unfiltered[key]))
             results.append(r)
             rows.append(_row(n, label, illums, kind, r, "MESE" if warp else "PS"))
+            old = best_of.get((kind, n, label, tuple(illums)))
+            if old is None or r.mean < old.mean:
+                best_of[(kind, n, label, tuple(illums))] = r
             for tname, test_ev in test_evaluators.items():
                 test_mean = float(test_ev.mean(objective.evaluator_params(r.theta)))
                 shown = pathlib.Path(tname).name  # a CSV by its file name
@@ -323,11 +358,144 @@ def run_optimise(
             )
             figures.append(heatmaps[-1])
     markdown = optimise_markdown(cfg, done, gen_rows, figures, out_dir, heatmaps, tag)
+    if free_done:
+        markdown += _free_markdown(cfg, free_done)
     if cfg.beyond:
         ps_done = {k: v for k, v in done.items() if not _is_warp_kind(cfg, k[0])}
         meyer = _meyer_means(cfg, ps_done, train, white)
         markdown += beyond_markdown(cfg, done, unfiltered, skipped, meyer, tag)
     return {"rows": rows, "markdown": markdown, "figures": figures}
+
+
+def free_weights_path(tag: str, n: int, name: str, label: str, illums) -> str:
+    """Where a free entry's learned matrix goes, relative to the run directory."""
+    safe = "".join(ch if ch.isalnum() or ch in "+-_." else "_" for ch in tag)
+    stem = safe_file_stem(label + "_" + "+".join(illums))
+    return f"{WEIGHTS_DIR}/optimise_{safe + '_' if tag else ''}PS{n}_{name}_{stem}.json"
+
+
+def _free_job(cfg, spec: FreeEntry, n, label, illums, src, train, tests, white, out_dir, tag):
+    """One ``kind: free`` job (issue 24): the (N, 81) matrix starts at the weights of the
+    source entry's best result on this target and is tuned by
+    :func:`~spectral_jax.solvers.tune_free` on the same spectra and lights (in-sample; no
+    validation set, so the last iterate is kept). Writes the matrix to its JSON sidecar;
+    returns (its optimise.csv row without the unfiltered baseline, {test set: mean}), or
+    None when the source has no result."""
+    if src is None:
+        return None
+    source = cfg.filters[spec.source]
+    kind = source.kind
+    weights = getattr(source, "weights", "sampled")
+    shape = {k: v for k, v in src.evaluated.items() if k in filter_parameter_names(kind)}
+    w0 = free_weights_from(kind, n, shape, cfg.edge, weights)
+    _, s = resolve_illuminants(list(illums))
+    rep = PointSampling(n, FREE, cfg.edge, cfg.product)
+    ev = Evaluator(rep, s, train, white)
+    r = tune_free(
+        ev,
+        {"weights": w0},
+        None,
+        smoothness=spec.smoothness,
+        rows=spec.rows,
+        rows_weight=spec.rows_weight,
+        bandwidth=spec.bandwidth,
+        tail=cfg.tail_dict(),
+        max_steps=spec.max_steps or cfg.max_steps,
+    )
+    w = np.asarray(r.params["weights"], dtype=float)
+    mean = float(ev.mean({"weights": w}))  # re-evaluated, as every tuned row's mean
+    test_means = {
+        pathlib.Path(t).name: float(Evaluator(rep, s, refl, white).mean({"weights": w}))
+        for t, refl in tests.items()
+    }
+    path = free_weights_path(tag, n, spec.name, label, illums)
+    summary = {
+        "from": spec.source,
+        "start": shape | ({} if weights == "sampled" else {"weights": weights}),
+        "matrix": path,
+        "shape": list(w.shape),
+        "smoothness": spec.smoothness,
+        "rows": spec.rows,
+        "bandwidth": spec.bandwidth,
+        "steps": r.iterations,
+        "stopped": r.stopped,
+        "fitted": "in-sample",
+    }
+    atomic_write_json(
+        pathlib.Path(out_dir) / path,
+        {
+            **summary,
+            "samples": n,
+            "edge": cfg.edge,
+            "product": cfg.product,
+            "label": label,
+            "illuminants": list(illums),
+            "mean": mean,
+            "curve": r.curve,
+            "filter": {"kind": FREE, "weights": w.tolist()},
+        },
+    )
+    row = {
+        "method": "PS",
+        "samples": n,
+        "label": label,
+        "illuminants": "+".join(illums),
+        "filter": spec.name,
+        "solver": FREE_SOLVER,
+        "params": json.dumps(summary, sort_keys=True),
+        "mean": mean,
+        "evaluations": r.evaluations,
+        "wall_s": r.wall_s,
+        "compile_s": r.compile_s,
+        "on_bound": False,
+        "start_mean": r.curve[0]["train"],
+        "best_start_mean": r.curve[0]["train"],
+    }
+    return row, test_means
+
+
+def _free_markdown(cfg: OptimiseSection, done: list[dict]) -> str:
+    """The free-form prefilter entries' table: per target the start (the source entry's
+    tuned kernel), the learned matrix's mean, the unfiltered baseline and the run."""
+    parts = [
+        "",
+        "### Free-form prefilters (PS-N, `kind: free`)",
+        "",
+        "Each (N, 81) matrix starts at the weights of the entry it names (its best tuned "
+        "result on the same target) and is tuned by L-BFGS (`spectral_jax.solvers."
+        "tune_free`) on this section's spectra and lights: **in-sample** — no validation "
+        "set, the last iterate is kept (held-out scores and early stopping: a `learned:` "
+        "section, `configs/learned_prefilter.yaml`). Stored values stay N per spectrum; "
+        "the matrix belongs to the renderer's import step. Each matrix is in the JSON file "
+        "named in its row.",
+        "",
+        "| N | target | entry | from | start mean | learned mean | unfiltered | smoothness "
+        "| steps | evaluations | wall s | matrix |",
+        "|" + " --- |" * 12,
+    ]
+    for row in done:
+        target = f"{row['label']}: {row['illuminants']}"
+        spec = cfg.filters[row["filter"]]
+        if row["mean"] is None:
+            parts.append(
+                f"| {row['samples']} | {target} | {row['filter']} | {spec.source} | – | not "
+                "run: its source has no result | – | – | – | – | – | – |"
+            )
+            continue
+        p = json.loads(row["params"])
+        flag = " (worse_than_baseline)" if row["worse_than_baseline"] else ""
+        parts.append(
+            f"| {row['samples']} | {target} | {row['filter']} | {spec.source} | "
+            f"{row['start_mean']:.4f} | {row['mean']:.4f}{flag} | "
+            f"{_fmt(row['unfiltered_mean'])} | {p['smoothness']:g} | {p['steps']} "
+            f"({p['stopped']}) | {row['evaluations']} | {row['wall_s']:.2f} | "
+            f"`{p['matrix']}` |"
+        )
+    return "\n".join(parts) + "\n"
+
+
+def _fmt(v) -> str:
+    return "–" if v is None else f"{v:.4f}"
 
 
 def _is_warp_kind(cfg: OptimiseSection, kind: str) -> bool:
