@@ -7,7 +7,8 @@
 # reflectances (in-sample; held-out scores: configs/optimise_beyond_generalise.yaml and
 # experiments/learned_warp.py): PS-N with its Mitchell filter tuned, PS-N with the filter
 # and the N − 2 inner wavelengths learned (lights sampled, the thesis's setting), MESE-n
-# with its warp learned (`tune: [warp]`; lights dense). One BFGS start each (the given
+# with its warp learned (`tune: [warp]`; lights dense), PS-N with a learned prefilter
+# (`kind: free`, L-BFGS from the tuned Mitchell's weights; lights sampled). One BFGS start each (the given
 # start: the thesis's Mitchell start at uniform wavelengths, the linear warp) and at most
 # 100 steps keep the run affordable on two CPU cores; so does leaving out PS's
 # `product: interpolants` (in an earlier run of this config, with lights dense, within 0.04
@@ -57,6 +58,11 @@ optimise:
       start: {radius: 2.5, b: 0.33, c: 0.33}
     learned_warp:
       tune: [warp]                  # MESE-n, the 7 gap logits of the 9-knot warp
+    learned_prefilter:              # PS-N's whole N × 81 matrix (issue 24), from the tuned
+      kind: free                    # Mitchell's weights; stored values stay N (the matrix
+      from: mitchell                # is the renderer's import step); in-sample, no
+      smoothness: 1.0               # validation set: held-out scores and early stopping
+      max_steps: 200                # are configs/learned_prefilter.yaml's
   per: [label]
   solvers: [optimistix-bfgs]
   starts: 1
