@@ -209,7 +209,7 @@ def test_free_prefilter_entry_is_a_frontier_candidate(tmp_path):
                 "learned_prefilter": {"kind": "free", "from": "mitchell", "max_steps": 5},
                 "mitchell": {"start": {"radius": 2.5, "b": 0.33, "c": 0.33}},
             },
-            "solvers": ["optimistix-bfgs"],
+            "solvers": ["scipy-lbfgsb"],
             "starts": 1,
             "max_steps": 3,
             "heatmap": False,

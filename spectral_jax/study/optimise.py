@@ -16,6 +16,8 @@ Schema (every key optional except ``filters``; defaults shown)::
           fixed: {}               # values of parameters not tuned (else the kind's defaults)
         lanczos:  {tune: [radius, tau], bounds: {radius: [0.1, 10.5], tau: [0.05, 5]}}
         gaussian: {tune: [radius, alpha], bounds: {alpha: [1e-4, 5]}}
+        learned_prefilter:        # PS-N's (N, 81) matrix from the tuned entry it names
+          {kind: free, from: mitchell, smoothness: 1.0, max_steps: 200}   # (in-sample)
       per: [label, illuminant]    # label: each group jointly; illuminant: each one alone
       solvers: [optimistix-bfgs, jaxopt-lbfgsb, grid]
       starts: 8                   # gradient starts (centre/start + Halton, fixed by seed)
@@ -37,6 +39,10 @@ Schema (every key optional except ``filters``; defaults shown)::
       heatmap: {resolution: 41}   # Mitchell (b, c) slices, one per solver at its own radius
                                   #   (figures/optimise_PS<N>_mitchell_<target>.png); false: none
       generalise: {train: aces190, test: [cie2017]}   # tune on one set, score on others
+
+A ``kind: free`` entry (issue 24) runs after the entry it names, from that entry's best
+result per target (:func:`_free_job`); its row's ``params`` summarise the run and name the
+JSON file under ``weights/`` that holds the matrix.
 
 ``tail`` changes what is minimised; the reported ``mean`` is always the plain mean ΔE00.
 With ``generalise`` the tuning uses the ``train`` set (the spectra whose labels start with
@@ -466,8 +472,9 @@ def _free_markdown(cfg: OptimiseSection, done: list[dict]) -> str:
         "tune_free`) on this section's spectra and lights: **in-sample** — no validation "
         "set, the last iterate is kept (held-out scores and early stopping: a `learned:` "
         "section, `configs/learned_prefilter.yaml`). Stored values stay N per spectrum; "
-        "the matrix belongs to the renderer's import step. Each matrix is in the JSON file "
-        "named in its row.",
+        "the matrix belongs to the renderer's import step. Start mean: the first iterate, "
+        "the source's kernel weights (with `rows: sum` or a `bandwidth`, projected onto "
+        "them). Each matrix is in the JSON file named in its row.",
         "",
         "| N | target | entry | from | start mean | learned mean | unfiltered | smoothness "
         "| steps | evaluations | wall s | matrix |",
