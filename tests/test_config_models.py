@@ -257,6 +257,16 @@ MESSAGES = [
         "from, smoothness, rows, rows_weight, bandwidth, max_steps)",
     ),
     (
+        _opt(
+            filters={
+                "lm": {"kind": "mitchell", "wavelengths": "learned"},
+                "lp": {"kind": "free", "from": "lm"},
+            }
+        ),
+        "optimise.filters.lp.from: 'lm' has learned wavelengths; name an entry with one "
+        "kernel filter at uniform wavelengths",
+    ),
+    (
         _ren(sp=64),
         "render: unknown key 'sp'; did you mean 'spp'? (valid keys: reflectances, "
         "illuminants, products, spp, seeds, representations, figure)",
