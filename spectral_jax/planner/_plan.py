@@ -40,9 +40,10 @@ from ..evaluation import (
     resolve_reflectances,
     summary_statistics,
 )
-from ..filters import collect_filter_violations
+from ..filters import FREE, collect_filter_violations, free_weights_from
 from ..representations import PointSampling, representation
-from ..solvers import Objective, tune
+from ..solvers import Objective, tune, tune_free, value_and_grad_executable
+from ._programs import stored_program
 from ._scene import Scene, SceneSpectrum, read_scene
 
 #: Statistics a budget may bound.
@@ -59,26 +60,48 @@ SCREEN: tuple[tuple[str, tuple[int, ...]], ...] = (
 )
 #: Sizes of PS-N tried with a tuned filter, smallest first.
 TUNE_SIZES = (4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 32)
-#: Tuned PS-N variants: name → (filter kind, weights, learned wavelengths). The first is
-#: tuned at every size the walk reaches; the others only at a size where it came within
-#: their :data:`VARIANT_FACTOR` × the budget (a screening rule, not a bound: a variant at
-#: a size where the first is far off is not tuned; learned wavelengths gain most, so their
-#: factor is the widest).
-VARIANTS: dict[str, tuple[str, str, bool]] = {
-    "mitchell": ("mitchell", "sampled", False),
-    "mitchell+wavelengths": ("mitchell", "sampled", True),
-    "lanczos": ("lanczos", "sampled", False),
-    "mitchell/integrated": ("mitchell", "integrated", False),
+
+
+@dataclasses.dataclass(frozen=True)
+class Variant:
+    """A tuned candidate kind. ``method`` PS: ``filter`` is the kernel tuned (``"free"``:
+    the learned (N, 81) prefilter, :func:`~spectral_jax.solvers.tune_free`, started from
+    the lead's tuned kernel at its size), ``weights`` its weights, ``wavelengths`` learned
+    positions too. ``method`` MESE: the warp is learned (``filter`` None). ``factor``: a
+    variant other than the lead is tuned only where its gate — the lead (the first variant
+    asked for) at this size for PS, the untuned MESE-n for the warp — came within
+    ``factor`` × the budget (a screening rule, not a bound). ``starts``: solver starts
+    (a kernel's two or three shape parameters need few; learned positions have many more
+    local optima)."""
+
+    method: str
+    filter: str | None
+    weights: str = "sampled"
+    wavelengths: bool = False
+    factor: float = 1.0
+    starts: int = 2
+
+
+#: Tuned variants by name; the first asked for is the lead (tuned at every size reached).
+VARIANTS: dict[str, Variant] = {
+    "mitchell": Variant("PS", "mitchell"),
+    "mitchell+wavelengths": Variant("PS", "mitchell", wavelengths=True, factor=3.0, starts=4),
+    "lanczos": Variant("PS", "lanczos", factor=1.5),
+    "mitchell/integrated": Variant("PS", "mitchell", "integrated", factor=1.5),
+    "free": Variant("PS", "free", factor=3.0, starts=1),
+    "warp": Variant("MESE", None, factor=3.0),
 }
-VARIANT_FACTOR: dict[str, float] = {
-    "mitchell+wavelengths": 3.0,
-    "lanczos": 1.5,
-    "mitchell/integrated": 1.5,
-}
+#: Each variant's screening factor (:attr:`Variant.factor`).
+VARIANT_FACTOR: dict[str, float] = {k: v.factor for k, v in VARIANTS.items()}
+#: L-BFGS steps of the learned prefilter (its start is already a tuned kernel).
+FREE_STEPS = 100
 #: Box of learned wavelengths' logits (0: the uniform grid).
 WAVELENGTH_LOGITS = (-4.0, 4.0)
 #: Free parameters of each tuned kind.
 FREE_OF = {"mitchell": ("radius", "b", "c"), "lanczos": ("radius", "tau")}
+#: MESE's learned warp: the objective's free name and the phases a plan stores.
+WARP_FREE = ("warp",)
+WARP_VALUES = 9
 #: Methods that keep the lights dense whatever is asked.
 DENSE_ONLY = ("MESE", "SIGMOID")
 #: The objective's tail for each statistic (mean: none).
@@ -103,6 +126,8 @@ class Trial:
     in_sample: bool
     tuned: bool = False
     note: str = ""
+    variant: str | None = None
+    warp: list | None = None
 
     @property
     def stats(self) -> dict:
@@ -169,6 +194,7 @@ class Candidate:
 def _candidates(light_arr, mat_arr, lights: str, screen, tune_sizes, variants, skipped: list):
     out = []
     n_spectra = light_arr.shape[0] + mat_arr.shape[0]
+    mese_sizes = ()
     for method, sizes in screen:
         for n in sizes:
             if method == "LIN" and n > n_spectra:
@@ -178,21 +204,31 @@ def _candidates(light_arr, mat_arr, lights: str, screen, tune_sizes, variants, s
             rep = representation(method, n, **opts)
             total = _storage(rep, opts["lights"], light_arr, mat_arr)
             out.append(Candidate(rep.label, method, n, rep, opts["lights"], total, False))
-    for n in tune_sizes:
-        for name in variants:
-            kind, weights, learned = VARIANTS[name]
+        if method == "MESE":
+            mese_sizes = tuple(sizes)
+    for name in variants:
+        v = VARIANTS[name]
+        if v.method == "MESE":
+            for n in mese_sizes:
+                rep = representation("MESE", n, lights="dense")
+                # the warp's phases travel with the scene
+                total = _storage(rep, "dense", light_arr, mat_arr) + WARP_VALUES
+                label = f"MESE{n}+warp(tuned)"
+                out.append(Candidate(label, "MESE", n, rep, "dense", total, True, name))
+            continue
+        for n in tune_sizes:
             rep = representation(
-                "PS", n, filter=kind, weights=weights, product="interpolants", lights=lights
+                "PS", n, filter=v.filter, weights=v.weights, product="interpolants", lights=lights
             )
             # learned wavelengths travel with the scene: N positions
-            total = _storage(rep, lights, light_arr, mat_arr) + (n if learned else 0)
+            total = _storage(rep, lights, light_arr, mat_arr) + (n if v.wavelengths else 0)
             out.append(Candidate(f"PS{n}+{name}(tuned)", "PS", n, rep, lights, total, True, name))
-    return out
+    # the walk takes candidates of equal storage in this order: PS sizes before MESE
+    return sorted(out, key=lambda c: (c.tuned, c.method != "PS", c.size))
 
 
 def _evaluate(c: Candidate, light_arr, mat_arr) -> Trial:
-    # each screened program runs once: compiled for a single call (less compile time)
-    de = np.asarray(Evaluator(c.rep, light_arr, mat_arr).delta_e_once(), dtype=np.float64)
+    de = _delta_e(Evaluator(c.rep, light_arr, mat_arr), {}, c.label)
     return Trial(
         c.label,
         c.method,
@@ -221,31 +257,113 @@ def _flagged_delta_e(rep, white: str, params, arrays):
     return d, _flag(flags)
 
 
-def _tuned_delta_e(ev, params: dict, label: str) -> np.ndarray:
-    d, bad = _flagged_delta_e(ev.rep, ev.white, params, ev.arrays)
+#: XLA options of the ΔE programs on CPU: each runs once or twice, so compiling it is what
+#: counts (the evaluator's single-set programs make the same trade).
+_ONCE_OPTIONS = {"xla_backend_optimization_level": 0}
+
+
+def _delta_e(ev, params: dict, label: str) -> np.ndarray:
+    """ΔE00 (I, K) of ``ev`` at ``params`` from a stored program (:mod:`._programs`)."""
+    args = (params, ev.arrays)
+    options = _ONCE_OPTIONS if jax.default_backend() == "cpu" else None
+    exe = stored_program(
+        "delta_e",
+        (ev.rep, ev.white),
+        lambda: _flagged_delta_e.lower(ev.rep, ev.white, *args).compile(options),
+        args,
+    )
+    d, bad = exe(*args)
     if bool(bad):
         raise ValueError(f"{label}: the tuned filter is undefined at {params}")
     return np.asarray(d, dtype=np.float64)
 
 
-def _tuned(c: Candidate, light_arr, mat_arr, statistic: str, steps: int, starts: int) -> Trial:
-    kind, weights, learned = VARIANTS[c.variant]
+class _StoredObjective(Objective):
+    """:class:`~spectral_jax.solvers.Objective` whose shared value-and-gradient program
+    comes from the plan's store (:mod:`._programs`): a warm plan neither traces nor lowers
+    it. The solver, its counts and its results are the objective's own."""
+
+    def _stored_vg(self, theta):
+        return stored_program(
+            "value_and_grad",
+            self.static,
+            lambda: value_and_grad_executable(self.static, theta, self.data),
+            (theta, self.data),
+        )
+
+    def value_and_grad(self, theta) -> tuple[float, np.ndarray]:
+        self.counts["value"] += 1
+        self.counts["gradient"] += 1
+        theta = jnp.asarray(theta, float)
+        (v, _), g = self._stored_vg(theta)(theta, self.data)
+        return float(v), np.asarray(g)
+
+    def mean(self, theta) -> float:
+        theta = jnp.asarray(theta, float)
+        (_, m), _ = self._stored_vg(theta)(theta, self.data)
+        return float(m)
+
+    def compile_value_and_grad(self) -> float:
+        import time
+
+        t0 = time.perf_counter()
+        self._stored_vg(jnp.asarray(self.lower, float))
+        return time.perf_counter() - t0
+
+
+def _tuned(
+    c: Candidate,
+    light_arr,
+    mat_arr,
+    statistic: str,
+    steps: int,
+    starts: int | None,
+    start_from: Trial | None = None,
+) -> Trial:
+    """Tune candidate ``c`` on these lights and materials. ``starts`` None: the variant's
+    own (:attr:`Variant.starts`). A learned prefilter starts from ``start_from``'s kernel
+    (the lead tuned at this size)."""
+    v = VARIANTS[c.variant]
     ev = Evaluator(c.rep, light_arr, mat_arr)
-    free = (*FREE_OF[kind], *(("wavelengths",) if learned else ()))
-    bounds = {"wavelengths": WAVELENGTH_LOGITS} if learned else None
-    obj = Objective(ev, free, bounds=bounds, tail=TAILS[statistic])
-    # scipy's L-BFGS-B runs on the objective's shared value-and-gradient program: no
-    # solver loop of its own to compile
-    res = tune(obj, "scipy-lbfgsb", starts=starts, max_steps=steps, record_path=False)
-    params = obj.evaluator_params(res.theta)
-    spec = dict(res.evaluated)
-    spec.pop("wavelengths", None)
-    filt = {"kind": kind, **spec}
-    de = _tuned_delta_e(ev, params, c.label)
-    note = "a tuned parameter ended on its bound" if res.on_bound else ""
+    tail = TAILS[statistic]
+    n_starts = v.starts if starts is None else int(starts)
+    note, warp = "", None
+    if v.filter == FREE:
+        if start_from is None or start_from.filter is None:
+            raise ValueError(f"{c.label}: a learned prefilter starts from a tuned kernel")
+        kernel = {k: x for k, x in start_from.filter.items() if k not in ("kind", "weights")}
+        w0 = free_weights_from(
+            start_from.filter["kind"],
+            c.size,
+            kernel,
+            weights=VARIANTS[start_from.variant].weights,
+        )
+        res = tune_free(ev, {"weights": w0}, tail=tail, max_steps=FREE_STEPS)
+        params = {"weights": np.asarray(res.params["weights"], dtype=np.float64)}
+        filt = {"kind": FREE, "weights": [[float(x) for x in row] for row in params["weights"]]}
+        note = f"learned from {start_from.label}'s kernel ({res.iterations} L-BFGS steps)"
+    else:
+        if v.method == "MESE":
+            free, bounds = WARP_FREE, None
+        else:
+            free = (*FREE_OF[v.filter], *(("wavelengths",) if v.wavelengths else ()))
+            bounds = {"wavelengths": WAVELENGTH_LOGITS} if v.wavelengths else None
+        obj = _StoredObjective(ev, free, bounds=bounds, tail=tail)
+        # scipy's L-BFGS-B runs on the objective's shared value-and-gradient program: no
+        # solver loop of its own to compile
+        res = tune(obj, "scipy-lbfgsb", starts=n_starts, max_steps=steps, record_path=False)
+        params = obj.evaluator_params(res.theta)
+        if v.method == "MESE":
+            filt, warp = None, [float(x) for x in np.asarray(params["warp"])]
+        else:
+            spec = dict(res.evaluated)
+            spec.pop("wavelengths", None)
+            filt = {"kind": v.filter, **spec}
+        note = "a tuned parameter ended on its bound" if res.on_bound else ""
+    de = _delta_e(ev, params, c.label)
     return Trial(
         c.label,
-        "PS",
+        c.method,
         c.size,
         c.rep,
         params,
@@ -256,6 +374,8 @@ def _tuned(c: Candidate, light_arr, mat_arr, statistic: str, steps: int, starts:
         in_sample=True,
         tuned=True,
         note=note,
+        variant=c.variant,
+        warp=warp,
     )
 
 
@@ -263,39 +383,47 @@ def _walk(cands, budget, statistic, run, skipped: list, first: str) -> tuple[lis
     """Evaluate ``cands`` from the smallest storage up (untuned first at equal storage) and
     stop at the first that meets the budget; plain candidates go on until the cheapest
     plain one meeting it is known (the storage saved is measured against it). A tuned
-    variant other than the first runs only where the first, at its size, came within
-    its :data:`VARIANT_FACTOR` × the budget. Returns (evaluated trials, first fit, first plain
-    fit, candidates not evaluated); ``skipped`` gets the variants screened out."""
+    variant other than the lead ``first`` runs only where its gate (:class:`Variant`)
+    came within its factor × the budget. ``run(candidate, gate trial)`` evaluates one.
+    Returns (evaluated trials, first fit, first plain fit, candidates not evaluated);
+    ``skipped`` gets the variants screened out."""
     order = sorted(
         cands,
         key=lambda c: (c.stored_total, c.tuned, c.variant != first),
     )
     trials, passed = [], []
     lead: dict[int, Trial] = {}
+    plain_mese: dict[int, Trial] = {}
     best = best_plain = None
     for c in order:
         needed = best is None or (best_plain is None and c.method in PLAIN and not c.tuned)
         if not needed:
             passed.append(c)
             continue
+        gate = None
         if c.tuned and c.variant != first:
-            ref = lead.get(c.size)
-            value = None if ref is None else ref.stats[statistic]
-            factor = VARIANT_FACTOR.get(c.variant, 1.0)
-            if value is None or value > factor * budget:
-                why = "was not tuned" if value is None else f"scored {value:.3f} >"
+            v = VARIANTS[c.variant]
+            if v.method == "MESE":
+                gate, gate_label = plain_mese.get(c.size), f"MESE{c.size}"
+            else:
+                gate, gate_label = lead.get(c.size), f"PS{c.size}+{first}(tuned)"
+            value = None if gate is None else gate.stats[statistic]
+            if value is None or value > v.factor * budget:
+                why = "was not evaluated" if value is None else f"scored {value:.3f} >"
                 skipped.append(
                     (
                         c.label,
-                        f"PS{c.size}+{first}(tuned) {why} {factor:g} × the budget "
+                        f"{gate_label} {why} {v.factor:g} × the budget "
                         "(screening rule, not a bound)",
                     )
                 )
                 continue
-        t = run(c)
+        t = run(c, gate)
         trials.append(t)
         if c.tuned and c.variant == first:
             lead[c.size] = t
+        if c.method == "MESE" and not c.tuned:
+            plain_mese[c.size] = t
         if t.stats[statistic] <= budget:
             if best is None:
                 best = t
@@ -321,7 +449,11 @@ def _stored(trial: Trial, light_arr, mat_arr) -> tuple[tuple, tuple]:
         return mat_c, m_rec, light_c, rec(light_c, state)
 
     # one compiled program instead of one per eager operation
-    mat_c, m_rec, light_c, l_rec = jax.jit(encode)(p, jnp.asarray(light_arr), jnp.asarray(mat_arr))
+    args = (p, jnp.asarray(light_arr), jnp.asarray(mat_arr))
+    exe = stored_program(
+        "encode", (rep, dense), lambda: jax.jit(encode).lower(*args).compile(), args
+    )
+    mat_c, m_rec, light_c, l_rec = exe(*args)
 
     def rows(coeffs, recon):
         # one array per spectrum is what the method stores; a spiked method's pytree
@@ -371,7 +503,7 @@ def _stored_delta_e(chosen: Trial, light_arr, mat_arr, lights_st, mats_st) -> np
     wl = chosen.rep.sample_wavelengths(chosen.params or None)
     params["wavelengths"] = np.asarray(wl, dtype=np.float64)
     ev = Evaluator(rep, light_arr, mat_arr)
-    return np.asarray(ev.delta_e_once(params), dtype=np.float64)
+    return _delta_e(ev, params, "the constrained variant")
 
 
 def constrained_variant(chosen: Trial, sc: Scene, light_arr, mat_arr, lig, mats) -> dict | None:
@@ -417,11 +549,19 @@ def constrained_variant(chosen: Trial, sc: Scene, light_arr, mat_arr, lig, mats)
 
 
 def holdout_check(
-    chosen: Trial, sc: Scene, light_arr, mat_arr, statistic: str, steps: int, starts: int
+    chosen: Trial,
+    sc: Scene,
+    light_arr,
+    mat_arr,
+    statistic: str,
+    steps: int,
+    starts: int | None,
+    lead: str = "mitchell",
 ) -> dict:
     """What a new material may expect: the chosen candidate fitted (tuned, or its basis
     fitted) on every other material and scored on the rest, against its in-sample score
-    on those same materials."""
+    on those same materials. A learned prefilter starts from the ``lead`` variant tuned on
+    the fitted materials too: nothing of the scored ones reaches it."""
     k = mat_arr.shape[0]
     fit_i, score_i = np.arange(0, k, 2), np.arange(1, k, 2)
     out: dict[str, Any] = {
@@ -437,17 +577,41 @@ def holdout_check(
     if chosen.tuned:
         c = Candidate(
             chosen.label,
-            "PS",
+            chosen.method,
             chosen.size,
             chosen.rep,
             chosen.lights,
             chosen.stored_total,
             True,
-            _variant_of(chosen.label),
+            chosen.variant,
         )
-        half = _tuned(c, light_arr, fit_m, statistic, steps, starts)
-        de = _tuned_delta_e(Evaluator(chosen.rep, light_arr, score_m), half.params, c.label)
+        gate = None
+        if VARIANTS[chosen.variant].filter == FREE:
+            g = VARIANTS[lead]
+            rep = representation(
+                "PS",
+                chosen.size,
+                filter=g.filter,
+                weights=g.weights,
+                product="interpolants",
+                lights=chosen.lights,
+            )
+            lc = Candidate(
+                f"PS{chosen.size}+{lead}(tuned)",
+                "PS",
+                chosen.size,
+                rep,
+                chosen.lights,
+                chosen.stored_total,
+                True,
+                lead,
+            )
+            gate = _tuned(lc, light_arr, fit_m, statistic, steps, starts)
+        half = _tuned(c, light_arr, fit_m, statistic, steps, starts, gate)
+        de = _delta_e(Evaluator(chosen.rep, light_arr, score_m), half.params, c.label)
         out["filter"] = half.filter
+        if half.warp is not None:
+            out["warp"] = half.warp
         if "wavelengths" in half.params:
             out["wavelengths"] = [float(x) for x in np.asarray(half.params["wavelengths"])]
     else:  # a fitted basis (LIN): fitted on the lights and the fitted materials
@@ -464,10 +628,6 @@ def holdout_check(
         "in_sample_same_materials": {k2: ins[k2] for k2 in ("mean", "q97_5", "max")},
         "meets_budget_held_out": None,
     }
-
-
-def _variant_of(label: str) -> str:
-    return label.split("+", 1)[1].removesuffix("(tuned)")
 
 
 def scene_with(scene: Scene | None, illuminants=None, reflectances=None) -> Scene:
@@ -514,7 +674,7 @@ def plan(
     tune_sizes: Sequence[int] = TUNE_SIZES,
     variants: Sequence[str] = tuple(VARIANTS),
     steps: int = 60,
-    starts: int = 4,
+    starts: int | None = None,
     illuminants=None,
     reflectances=None,
     holdout: bool = False,
@@ -539,13 +699,22 @@ def plan(
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown or not variants:
         raise ValueError(f"variants {unknown or variants!r}; valid: {', '.join(VARIANTS)}")
+    lead = VARIANTS[variants[0]]
+    if lead.method != "PS" or lead.filter == FREE:
+        leads = [k for k, v in VARIANTS.items() if v.method == "PS" and v.filter != FREE]
+        raise ValueError(
+            f"variants: the first ({variants[0]!r}) leads and must tune a PS kernel; "
+            f"valid leads: {', '.join(leads)}"
+        )
+    if starts is not None and (isinstance(starts, bool) or int(starts) < 1):
+        raise ValueError(f"starts must be None or ≥ 1, got {starts!r}")
     cands = _candidates(
         light_arr, mat_arr, lights, screen, sorted(tune_sizes), tuple(variants), skipped
     )
 
-    def run(c: Candidate) -> Trial:
+    def run(c: Candidate, gate: Trial | None) -> Trial:
         if c.tuned:
-            return _tuned(c, light_arr, mat_arr, statistic, steps, starts)
+            return _tuned(c, light_arr, mat_arr, statistic, steps, starts, gate)
         return _evaluate(c, light_arr, mat_arr)
 
     trials, chosen, best_plain, passed = _walk(cands, budget, statistic, run, skipped, variants[0])
@@ -564,7 +733,7 @@ def plan(
         sc, budget, statistic, lights, chosen, best_plain, trials, tuned, skipped, not_evaluated
     )
     if holdout and chosen is not None:
-        h = holdout_check(chosen, sc, light_arr, mat_arr, statistic, steps, starts)
+        h = holdout_check(chosen, sc, light_arr, mat_arr, statistic, steps, starts, variants[0])
         if h["offered"]:
             h["meets_budget_held_out"] = bool(h["held_out"][statistic] <= budget)
         out["holdout"] = h
@@ -604,6 +773,7 @@ def _trial_row(t: Trial) -> dict:
         "in_sample": t.in_sample,
         "tuned": t.tuned,
         **({"filter": t.filter} if t.filter else {}),
+        **({"warp": t.warp} if t.warp else {}),
         **({"note": t.note} if t.note else {}),
     }
 
@@ -673,6 +843,8 @@ def _plan_dict(
         out = _parts(t.rep, t.lights, light_arr, mat_arr)
         if t.tuned and "wavelengths" in (t.params or {}):
             out["wavelengths"] = float(t.size)  # learned: stored once for the scene
+        if t.warp is not None:
+            out["warp"] = float(len(t.warp))  # MESE's learned phases, once for the scene
         return out
 
     out.update(
@@ -683,7 +855,7 @@ def _plan_dict(
         product="interpolants" if chosen.method == "PS" else None,
         wavelengths=wl,
         filter=chosen.filter,
-        warp=None,
+        warp=chosen.warp,
         stored=stored,
         stored_form=_stored_form(chosen),
         predicted={

@@ -27,6 +27,7 @@ from ._objective import (
     reduce_delta_e,
     smooth_quantile,
     validate_tail,
+    value_and_grad_executable,
     warp_from_logits,
 )
 from ._optimistix import MultiStartBFGS, MultiStartLBFGS
@@ -69,6 +70,7 @@ __all__ = [
     "tune_free",
     "free_filter_mapping",
     "validate_tail",
+    "value_and_grad_executable",
     "logits_from_warp",
     "warp_from_logits",
 ]

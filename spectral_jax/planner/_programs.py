@@ -1,0 +1,150 @@
+"""A plan's compiled programs, kept on disk as executables beside JAX's compilation cache.
+
+JAX's persistent cache stores compiled XLA, but finds an entry by the lowered program:
+every run traces and lowers each program again before it can look it up, and for a plan
+(a few dozen programs, each run a few hundred times at most) tracing and lowering is most of
+a warm run. Here a program is stored as a serialized executable
+(``jax.experimental.serialize_executable``) under a key computed without tracing: the
+program's name and static arguments, its arguments' tree, shapes and dtypes, the JAX
+version and configuration that shape a compilation (``XLA_FLAGS``, x64, backend, device)
+and a digest of this package's files (code and data), so an edit to any of them is a new
+key. A key that cannot be computed (a static argument of a kind :func:`_describe` does not
+know) is never stored: the program is compiled as usual. The store lives in
+``<jax_compilation_cache_dir>/planner`` and is off whenever that cache is
+(``--no-cache``); an entry that cannot be read is compiled again and rewritten.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import os
+import pickle
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import jax
+import numpy as np
+
+_MEMORY: dict = {}
+#: Bumped when the stored format changes.
+_FORMAT = 1
+
+
+@functools.cache
+def _package_digest() -> str:
+    """sha256 over every file of the package (relative path and bytes), caches skipped."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*")):
+        if path.is_dir() or "__pycache__" in path.parts or path.suffix in (".pyc", ".pyo"):
+            continue
+        h.update(str(path.relative_to(root)).encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+class _Unknown(Exception):
+    pass
+
+
+def _describe(x: Any) -> str:
+    """A text that determines ``x`` (a static argument): dataclasses by their class and
+    fields, containers by their items, arrays by dtype, shape and bytes; anything else
+    raises :class:`_Unknown` (its repr may not determine it)."""
+    if x is None or isinstance(x, bool | int | float | str | bytes):
+        return f"{type(x).__name__}:{x!r}"
+    if isinstance(x, tuple | list):
+        return f"{type(x).__name__}(" + ",".join(_describe(v) for v in x) + ")"
+    if isinstance(x, dict):
+        items = sorted((_describe(k), _describe(v)) for k, v in x.items())
+        return "dict(" + ",".join(f"{k}={v}" for k, v in items) + ")"
+    if isinstance(x, np.ndarray | np.generic | jax.Array):
+        a = np.asarray(x)
+        return f"array({a.dtype.str},{a.shape},{hashlib.sha256(a.tobytes()).hexdigest()})"
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        cls = type(x)
+        fields = ",".join(
+            f"{f.name}={_describe(getattr(x, f.name))}" for f in dataclasses.fields(x)
+        )
+        return f"{cls.__module__}.{cls.__qualname__}({fields})"
+    raise _Unknown(type(x).__qualname__)
+
+
+def _signature(args) -> tuple:
+    leaves, tree = jax.tree.flatten(args)
+    return tree, tuple(
+        (np.shape(x), np.dtype(getattr(x, "dtype", type(x))).str, bool(getattr(x, "weak_type", 0)))
+        for x in leaves
+    )
+
+
+def _store() -> Path | None:
+    if not jax.config.jax_enable_compilation_cache:
+        return None
+    d = jax.config.jax_compilation_cache_dir
+    return Path(d) / "planner" if d else None
+
+
+def _key(name: str, static, sig, options) -> str | None:
+    try:
+        described = _describe(static)
+    except _Unknown:
+        return None
+    dev = jax.devices()[0]
+    text = "\n".join(
+        [
+            str(_FORMAT),
+            name,
+            described,
+            str(sig[0]),
+            repr(sig[1]),
+            _describe(dict(options or {})),
+            jax.__version__,
+            os.environ.get("XLA_FLAGS", ""),
+            str(bool(jax.config.jax_enable_x64)),
+            dev.platform,
+            str(getattr(dev, "device_kind", "")),
+            _package_digest(),
+        ]
+    )
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def stored_program(name: str, static, compile_: Callable[[], Any], args: tuple) -> Callable:
+    """The executable of program ``name`` (static arguments ``static``, hashable) for
+    ``args``: from this process's memory, else from the store, else ``compile_()`` (a
+    ``jax.stages.Compiled`` for ``args``), then stored. Call it with ``*args``."""
+    from jax.experimental.serialize_executable import deserialize_and_load, serialize
+
+    sig = _signature(args)
+    mem = (name, static, sig)
+    if mem in _MEMORY:
+        return _MEMORY[mem]
+    store = _store()
+    key = None if store is None else _key(name, static, sig, None)
+    path = None if key is None else store / f"{name}-{key}.bin"
+    exe = None
+    if path is not None and path.is_file():
+        try:
+            blob, out_tree = pickle.loads(path.read_bytes())
+            exe = deserialize_and_load(blob, jax.tree.structure((args, {})), out_tree)
+        except Exception:  # noqa: BLE001 - a torn or foreign entry: compile it again
+            exe = None
+    if exe is None:
+        exe = compile_()
+        if path is not None:
+            try:
+                blob, _, out_tree = serialize(exe)
+                path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = path.with_suffix(f".{os.getpid()}.tmp")
+                tmp.write_bytes(pickle.dumps((blob, out_tree)))
+                os.replace(tmp, path)
+            except (OSError, ValueError, TypeError):
+                pass  # the store is an optimisation: a run never fails for it
+    _MEMORY[mem] = exe
+    return exe
