@@ -328,6 +328,100 @@ def test_plan_round_trips(scene, tmp_path, lights):
             assert len(rec["reconstructed"]) == 81
 
 
+def _pairs_of(q) -> np.ndarray:
+    return np.asarray([d for _, _, d in q["predicted"]["pairs"]])
+
+
+def _json_round_trip(p, tmp_path):
+    write_plan(p, tmp_path)
+    return json.loads((tmp_path / "plan.json").read_text())
+
+
+# the learned prefilter and the learned warp: each compiles its own tuning program
+@pytest.mark.slow
+def test_learned_prefilter_plan_round_trips(scene, tmp_path):
+    """A budget the tuned Mitchell misses but comes within the free variant's factor of:
+    the walk tunes the (N, 81) prefilter from that kernel, and plan.json's matrix (the
+    import step) re-evaluated by the library and integrated from the stored samples alone
+    reproduces the prediction."""
+    lead = _small_plan(scene, "dense")["predicted"]["mean"]
+    p = plan(
+        scene,
+        0.6 * lead,
+        "mean",
+        "dense",
+        screen=(),
+        tune_sizes=(4,),
+        steps=20,
+        starts=2,
+        variants=("mitchell", "free"),
+    )
+    q = _json_round_trip(p, tmp_path)
+    assert q["label"] == "PS4+free(tuned)" and q["in_sample"] is True
+    assert [c["label"] for c in q["candidates"]] == ["PS4+mitchell(tuned)", "PS4+free(tuned)"]
+    w = np.asarray(q["filter"]["weights"])
+    assert q["filter"]["kind"] == "free" and w.shape == (4, 81)
+    # the matrix is applied on import, not stored: PS4's storage, no extra values
+    assert q["storage"]["chosen_parts"] == {"per_light": 81, "per_material": 4, "basis": 0}
+    for m in scene.materials:
+        got = q["stored"]["materials"][m.name]["stored"]
+        np.testing.assert_allclose(got, w @ m.values, rtol=0, atol=1e-12)
+    pairs = _pairs_of(q)
+    assert pairs.mean() <= 0.6 * lead
+    de = sj.evaluate(
+        "PS",
+        4,
+        scene.light_array(),
+        scene.material_array(),
+        filter=q["filter"],
+        product=q["product"],
+        lights=q["lights"],
+        wavelengths=q["wavelengths"],
+    )
+    np.testing.assert_allclose(np.asarray(de).ravel(), pairs, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(_predicted_from_stored(q, scene), pairs, rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_learned_warp_plan_round_trips(scene, tmp_path):
+    """MESE4 with a learned warp, tuned where the untuned MESE4 came within its factor:
+    plan.json's warp re-evaluated by the library reproduces the prediction, and the warp's
+    phases are counted in the storage."""
+    first = plan(scene, 1e-6, "mean", "dense", screen=(("MESE", (4,)),), tune_sizes=())
+    plain = first["candidates"][0]
+    assert plain["label"] == "MESE4" and first["method"] is None
+    p = plan(
+        scene,
+        0.999 * plain["mean"],
+        "mean",
+        "dense",
+        screen=(("MESE", (4,)),),
+        tune_sizes=(),
+        steps=20,
+        starts=1,
+        variants=("mitchell", "warp"),
+    )
+    q = _json_round_trip(p, tmp_path)
+    assert q["label"] == "MESE4+warp(tuned)" and q["in_sample"] is True
+    assert len(q["warp"]) == 9 and q["filter"] is None and q["wavelengths"] is None
+    assert q["storage"]["chosen_parts"]["warp"] == 9
+    assert q["storage"]["chosen"] == plain["stored_total"] + 9
+    pairs = _pairs_of(q)
+    de = sj.evaluate(
+        "MESE", 4, scene.light_array(), scene.material_array(), lights="dense", warp=q["warp"]
+    )
+    np.testing.assert_allclose(np.asarray(de).ravel(), pairs, rtol=0, atol=1e-9)
+    # the warp changes the answer: the linear one gives the untuned score
+    assert pairs.mean() < plain["mean"]
+
+
+def test_variants_are_checked(scene):
+    with pytest.raises(ValueError, match="leads and must tune a PS kernel"):
+        plan(scene, 1.0, variants=("free", "mitchell"))
+    with pytest.raises(ValueError, match="variants"):
+        plan(scene, 1.0, variants=("bspline",))
+
+
 EXAMPLE = Path(__file__).resolve().parent.parent / "data" / "scenes" / "colorchecker_fl11_led.xml"
 
 

@@ -102,6 +102,8 @@ FREE_OF = {"mitchell": ("radius", "b", "c"), "lanczos": ("radius", "tau")}
 #: MESE's learned warp: the objective's free name and the phases a plan stores.
 WARP_FREE = ("warp",)
 WARP_VALUES = 9
+#: Box of the warp's logits (0: the linear warp), as the study's learned-warp entries.
+WARP_LOGITS_BOX = (-8.0, 8.0)
 #: Methods that keep the lights dense whatever is asked.
 DENSE_ONLY = ("MESE", "SIGMOID")
 #: The objective's tail for each statistic (mean: none).
@@ -344,7 +346,7 @@ def _tuned(
         note = f"learned from {start_from.label}'s kernel ({res.iterations} L-BFGS steps)"
     else:
         if v.method == "MESE":
-            free, bounds = WARP_FREE, None
+            free, bounds = WARP_FREE, {"warp": WARP_LOGITS_BOX}
         else:
             free = (*FREE_OF[v.filter], *(("wavelengths",) if v.wavelengths else ()))
             bounds = {"wavelengths": WAVELENGTH_LOGITS} if v.wavelengths else None

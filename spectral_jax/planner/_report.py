@@ -27,10 +27,27 @@ def plan_report(p: dict) -> str:
             + f"): predicted mean {pr['mean']:.3f}, q97.5 {pr['q97_5']:.3f}, max "
             f"{pr['max']:.3f} over {len(pr['pairs'])} (light, material) pairs.",
         ]
-        if p["filter"]:
+        if p["filter"] and p["filter"]["kind"] == "free":
+            w = p["filter"]["weights"]
+            lines.append(
+                f"Filter: a learned prefilter (kind free), a {len(w)} × {len(w[0])} matrix "
+                "(`filter.weights` in plan.json) taking each 5 nm spectrum to its stored "
+                "samples: the import step, applied when the scene is written, not stored "
+                "with it."
+            )
+        elif p["filter"]:
             f = p["filter"]
-            nums = ", ".join(f"{k} {v:.4g}" for k, v in f.items() if k != "kind")
+            nums = ", ".join(
+                f"{k} {v:.4g}" if isinstance(v, float | int) else f"{k} {v}"
+                for k, v in f.items()
+                if k != "kind"
+            )
             lines.append(f"Filter: {f['kind']} ({nums}).")
+        if p.get("warp"):
+            lines.append(
+                "Warp (MESE's learned phases at 380, 430, …, 780 nm; the decoder needs them): "
+                + ", ".join(f"{x:.4f}" for x in p["warp"])
+            )
         if p["wavelengths"]:
             lines.append("Wavelengths (nm): " + ", ".join(f"{w:.2f}" for w in p["wavelengths"]))
         if p["product"] is None:
