@@ -8,6 +8,7 @@ between the breakpoints, exact for the piecewise cubic integrand).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -581,3 +582,55 @@ def test_holdout_scores_materials_it_was_not_fitted_to(scene):
     )
     assert h["held_out"]["mean"] == pytest.approx(float(np.mean(de)), abs=1e-9)
     assert h["meets_budget_held_out"] == (h["held_out"]["mean"] <= 50.0)
+
+
+def test_stored_programs_load_without_compiling(tmp_path, monkeypatch):
+    """A plan's program stored once is loaded (not compiled) in a later process — here, with
+    the process's memory cleared — and gives the same values bit for bit; another static
+    argument or argument shape is another program; a torn entry is compiled again; a
+    static argument the key cannot describe is never stored."""
+    import jax
+    import jax.numpy as jnp
+
+    from spectral_jax.planner import _programs
+
+    monkeypatch.setattr(_programs, "_store", lambda: tmp_path)
+    monkeypatch.setattr(_programs, "_MEMORY", {})
+    calls = []
+
+    def compile_for(scale, args):
+        def go():
+            calls.append(scale)
+            return jax.jit(lambda x, y: (jnp.sin(x) * scale + y, jnp.sum(x))).lower(*args).compile()
+
+        return go
+
+    @dataclasses.dataclass(frozen=True)
+    class Static:
+        scale: float
+
+    args = (jnp.linspace(0.0, 1.0, 7), jnp.asarray(2.0))
+    first = _programs.stored_program("t", Static(3.0), compile_for(3.0, args), args)(*args)
+    assert calls == [3.0] and len(list(tmp_path.iterdir())) == 1
+    _programs._MEMORY.clear()
+    again = _programs.stored_program("t", Static(3.0), compile_for(3.0, args), args)(*args)
+    assert calls == [3.0]  # loaded from the store
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    _programs.stored_program("t", Static(4.0), compile_for(4.0, args), args)
+    longer = (jnp.linspace(0.0, 1.0, 8), jnp.asarray(2.0))
+    _programs.stored_program("t", Static(3.0), compile_for(3.0, longer), longer)
+    assert calls == [3.0, 4.0, 3.0] and len(list(tmp_path.iterdir())) == 3
+    for f in tmp_path.iterdir():
+        f.write_bytes(b"torn")
+    _programs._MEMORY.clear()
+    out = _programs.stored_program("t", Static(3.0), compile_for(3.0, args), args)(*args)
+    assert calls == [3.0, 4.0, 3.0, 3.0]
+    np.testing.assert_array_equal(np.asarray(out[0]), np.asarray(first[0]))
+
+    class Opaque:  # hashable, but its repr does not determine it
+        pass
+
+    n = len(list(tmp_path.iterdir()))
+    _programs.stored_program("t", Opaque(), compile_for(5.0, args), args)
+    assert len(list(tmp_path.iterdir())) == n

@@ -6,8 +6,8 @@ every run traces and lowers each program again before it can look it up, and for
 a warm run. Here a program is stored as a serialized executable
 (``jax.experimental.serialize_executable``) under a key computed without tracing: the
 program's name and static arguments, its arguments' tree, shapes and dtypes, the JAX
-version and configuration that shape a compilation (``XLA_FLAGS``, x64, backend, device)
-and a digest of this package's files (code and data), so an edit to any of them is a new
+version, its configuration and what else shapes a compilation (``XLA_FLAGS``, backend,
+device) and a digest of this package's files (code and data), so an edit to any of them is a new
 key. A key that cannot be computed (a static argument of a kind :func:`_describe` does not
 know) is never stored: the program is compiled as usual. The store lives in
 ``<jax_compilation_cache_dir>/planner`` and is off whenever that cache is
@@ -90,6 +90,15 @@ def _store() -> Path | None:
     return Path(d) / "planner" if d else None
 
 
+def _config() -> str:
+    """JAX's configuration (x64, matmul precision, …), less the caches' and logging's own
+    settings, which do not change a program."""
+    items = sorted(
+        (k, repr(v)) for k, v in jax.config.values.items() if "cache" not in k and "log" not in k
+    )
+    return repr(items)
+
+
 def _key(name: str, static, sig, options) -> str | None:
     try:
         described = _describe(static)
@@ -106,7 +115,7 @@ def _key(name: str, static, sig, options) -> str | None:
             _describe(dict(options or {})),
             jax.__version__,
             os.environ.get("XLA_FLAGS", ""),
-            str(bool(jax.config.jax_enable_x64)),
+            _config(),
             dev.platform,
             str(getattr(dev, "device_kind", "")),
             _package_digest(),
