@@ -356,9 +356,25 @@ def test_learned_prefilter_plan_round_trips(scene, tmp_path):
         steps=20,
         starts=2,
         variants=("mitchell", "free"),
+        holdout=True,
     )
     q = _json_round_trip(p, tmp_path)
     assert q["label"] == "PS4+free(tuned)" and q["in_sample"] is True
+    # held out: the kernel and the matrix learned on the fitted materials only, scored by
+    # the library on the others
+    h = q["holdout"]
+    assert h["offered"] and np.shape(h["filter"]["weights"]) == (4, 81)
+    scored = np.stack([m.values for m in scene.materials if m.name in h["scored_on"]])
+    held = sj.evaluate(
+        "PS",
+        4,
+        scene.light_array(),
+        scored,
+        filter=h["filter"],
+        product="interpolants",
+        lights="dense",
+    )
+    assert h["held_out"]["mean"] == pytest.approx(float(np.mean(held)), abs=1e-9)
     assert [c["label"] for c in q["candidates"]] == ["PS4+mitchell(tuned)", "PS4+free(tuned)"]
     w = np.asarray(q["filter"]["weights"])
     assert q["filter"]["kind"] == "free" and w.shape == (4, 81)
@@ -634,3 +650,11 @@ def test_stored_programs_load_without_compiling(tmp_path, monkeypatch):
     n = len(list(tmp_path.iterdir()))
     _programs.stored_program("t", Opaque(), compile_for(5.0, args), args)
     assert len(list(tmp_path.iterdir())) == n
+    # a program with a custom call (LAPACK's here) is compiled, never stored
+    m = (jnp.eye(3) * 2.0 + 0.1, jnp.ones(3))
+
+    def solve():
+        return jax.jit(jnp.linalg.solve).lower(*m).compile()
+
+    _programs.stored_program("lapack", Static(1.0), solve, m)
+    assert not any(f.name.startswith("lapack") for f in tmp_path.iterdir())

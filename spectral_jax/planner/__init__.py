@@ -23,6 +23,7 @@ _NAMES = {
     "SCREEN": "_plan",
     "TUNE_SIZES": "_plan",
     "VARIANTS": "_plan",
+    "Variant": "_plan",
     "VARIANT_FACTOR": "_plan",
     "plan": "_plan",
     "scene_with": "_plan",

@@ -5,18 +5,21 @@ and materials (:func:`~._scene.read_scene`) are evaluated in the renderer's sema
 ``product="interpolants"``: Mitsuba 3 and pbrt-v4 integrate the linear interpolants at
 traced wavelengths). Candidates are untuned — PS-N plain, RS, RE, CS, LIN (a basis fitted
 to the scene, its basis counted in storage), MESE-n, SIGMOID-3 (the last two with dense
-lights, all they offer) — and PS-N with a filter tuned for the scene
-(:class:`~spectral_jax.solvers.Objective` with the registry's default bounds;
-:data:`VARIANTS`). They are walked from the smallest storage up (untuned first at equal
+lights, all they offer) — and the tuned :data:`VARIANTS`: PS-N with a filter tuned for the
+scene (:class:`~spectral_jax.solvers.Objective` with the registry's default bounds), with
+learned wavelengths, with a learned (N, 81) prefilter
+(:func:`~spectral_jax.solvers.tune_free`, from the tuned lead kernel), and MESE-n with a
+learned warp. They are walked from the smallest storage up (untuned first at equal
 storage) and the walk stops at the first that meets the budget, so nothing storing more
 is evaluated or tuned; plain candidates go on until the cheapest plain one meeting the
 budget is known (the storage saved is measured against it). Storage counts every stored
 value of the scene: per light (81 when lights stay dense) and per material, plus LIN's
-basis and learned wavelengths. Tuned and fitted candidates are scored on the spectra they
-were fitted to (``in_sample``); :func:`holdout_check` scores them on materials they were
-not fitted to. What compiles is what a plan waits for: each screened program runs once
-(``Evaluator.delta_e_once``), and programs that hold a filter's domain check trace it into
-a flag so that they reach the persistent compilation cache.
+basis, learned wavelengths and a warp's phases (a learned prefilter is applied on import,
+not stored). Tuned and fitted candidates are scored on the spectra they were fitted to
+(``in_sample``); :func:`holdout_check` scores them on materials they were not fitted to.
+What compiles is what a plan waits for: each program is kept as an executable
+(:mod:`._programs`) that a rerun loads without tracing, and programs that hold a filter's
+domain check trace it into a flag (a runtime check could not be stored).
 """
 
 from __future__ import annotations
@@ -71,21 +74,20 @@ class Variant:
     variant other than the lead is tuned only where its gate — the lead (the first variant
     asked for) at this size for PS, the untuned MESE-n for the warp — came within
     ``factor`` × the budget (a screening rule, not a bound). ``starts``: solver starts
-    (a kernel's two or three shape parameters need few; learned positions have many more
-    local optima)."""
+    (the learned prefilter has one: its start is the tuned kernel)."""
 
     method: str
     filter: str | None
     weights: str = "sampled"
     wavelengths: bool = False
     factor: float = 1.0
-    starts: int = 2
+    starts: int = 4
 
 
 #: Tuned variants by name; the first asked for is the lead (tuned at every size reached).
 VARIANTS: dict[str, Variant] = {
     "mitchell": Variant("PS", "mitchell"),
-    "mitchell+wavelengths": Variant("PS", "mitchell", wavelengths=True, factor=3.0, starts=4),
+    "mitchell+wavelengths": Variant("PS", "mitchell", wavelengths=True, factor=3.0),
     "lanczos": Variant("PS", "lanczos", factor=1.5),
     "mitchell/integrated": Variant("PS", "mitchell", "integrated", factor=1.5),
     "free": Variant("PS", "free", factor=3.0, starts=1),
@@ -685,8 +687,10 @@ def plan(
     :class:`Scene` or None) under ``statistic`` of ΔE00 ≤ ``budget``; see the module
     docstring. ``illuminants``/``reflectances`` add lights and materials (:func:`scene_with`).
     ``holdout``: also fit the chosen candidate on half the materials and score it on the
-    other half (:func:`holdout_check`). Raises ValueError for a bad scene or argument (one
-    line naming it)."""
+    other half (:func:`holdout_check`). ``variants``: the tuned kinds tried, the first the
+    lead (a PS kernel); ``steps``/``starts``: the solver's iterations and starts per tune
+    (``starts`` None: each variant's own, :attr:`Variant.starts`). Raises ValueError for a
+    bad scene or argument (one line naming it)."""
     if statistic not in PLAN_STATISTICS:
         raise ValueError(f"statistic {statistic!r}; valid: {', '.join(PLAN_STATISTICS)}")
     if isinstance(budget, bool) or not isinstance(budget, int | float) or not budget > 0:

@@ -9,7 +9,8 @@ program's name and static arguments, its arguments' tree, shapes and dtypes, the
 version, its configuration and what else shapes a compilation (``XLA_FLAGS``, backend,
 device) and a digest of this package's files (code and data), so an edit to any of them is a new
 key. A key that cannot be computed (a static argument of a kind :func:`_describe` does not
-know) is never stored: the program is compiled as usual. The store lives in
+know) and a program with a custom call (:data:`_CUSTOM_CALL`) are never stored: they are
+compiled as usual (JAX's own cache still holds them). The store lives in
 ``<jax_compilation_cache_dir>/planner`` and is off whenever that cache is
 (``--no-cache``); an entry that cannot be read is compiled again and rewritten.
 """
@@ -29,6 +30,10 @@ import jax
 import numpy as np
 
 _MEMORY: dict = {}
+#: A program calling a custom target (LAPACK's, a host callback) is not stored: its
+#: handler is registered when a program using it is lowered, which a loaded one never is,
+#: so it would call a handler this process does not have.
+_CUSTOM_CALL = "custom_call_target="
 #: Bumped when the stored format changes.
 _FORMAT = 1
 
@@ -146,6 +151,8 @@ def stored_program(name: str, static, compile_: Callable[[], Any], args: tuple) 
             exe = None
     if exe is None:
         exe = compile_()
+        if path is not None and _CUSTOM_CALL in exe.as_text():
+            path = None  # its handler may be registered only by a lowering (see above)
         if path is not None:
             try:
                 blob, _, out_tree = serialize(exe)
