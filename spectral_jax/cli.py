@@ -216,8 +216,11 @@ def _add_xla_flags(environ=os.environ, more: dict | None = None) -> None:
 
 #: XLA flags ``plan`` adds as well (unless ``XLA_FLAGS`` sets them): its programs run a
 #: few hundred times at most on one scene's spectra, so compiling them is what takes time,
-#: and XLA's lowest optimisation level compiles them in a fraction of it.
-PLAN_XLA_FLAGS = {"xla_backend_optimization_level": "0"}
+#: and XLA's lowest optimisation level compiles them in a fraction of it. The solvers'
+#: option (``solvers.VG_OPTIONS``) is a flag too: the planner stores a program only where
+#: ``XLA_FLAGS`` holds the options it was compiled with (a loaded one is configured by
+#: them alone).
+PLAN_XLA_FLAGS = {"xla_backend_optimization_level": "0", "xla_cpu_use_fusion_emitters": "false"}
 
 
 #: The pre-flight of a user's ``XLA_FLAGS``: XLA parses them when its first client starts

@@ -50,6 +50,7 @@ def test_cli_xla_flags_added_unless_set():
     assert env["XLA_FLAGS"].split() == [
         "--xla_cpu_prefer_vector_width=512",
         "--xla_backend_optimization_level=0",
+        "--xla_cpu_use_fusion_emitters=false",
     ]
     env = {"XLA_FLAGS": "--xla_backend_optimization_level=2"}
     _add_xla_flags(env, PLAN_XLA_FLAGS)

@@ -45,7 +45,7 @@ from ..evaluation import (
 )
 from ..filters import FREE, collect_filter_violations, free_weights_from
 from ..representations import PointSampling, representation
-from ..solvers import Objective, tune, tune_free, value_and_grad_executable
+from ..solvers import VG_OPTIONS, Objective, tune, tune_free, value_and_grad_executable
 from ._programs import stored_program
 from ._scene import Scene, SceneSpectrum, read_scene
 
@@ -275,6 +275,7 @@ def _delta_e(ev, params: dict, label: str) -> np.ndarray:
         (ev.rep, ev.white),
         lambda: _flagged_delta_e.lower(ev.rep, ev.white, *args).compile(options),
         args,
+        options,
     )
     d, bad = exe(*args)
     if bool(bad):
@@ -288,12 +289,17 @@ class _StoredObjective(Objective):
     it. The solver, its counts and its results are the objective's own."""
 
     def _stored_vg(self, theta):
-        return stored_program(
-            "value_and_grad",
-            self.static,
-            lambda: value_and_grad_executable(self.static, theta, self.data),
-            (theta, self.data),
-        )
+        # one executable per objective (theta's shape is fixed): looked up once, not per call
+        exe = self.memo.get("stored_vg")
+        if exe is None:
+            exe = self.memo["stored_vg"] = stored_program(
+                "value_and_grad",
+                self.static,
+                lambda: value_and_grad_executable(self.static, theta, self.data),
+                (theta, self.data),
+                VG_OPTIONS if jax.default_backend() == "cpu" else None,
+            )
+        return exe
 
     def value_and_grad(self, theta) -> tuple[float, np.ndarray]:
         self.counts["value"] += 1

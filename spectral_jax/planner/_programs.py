@@ -12,7 +12,10 @@ key. A key that cannot be computed (a static argument of a kind :func:`_describe
 know) and a program with a custom call (:data:`_CUSTOM_CALL`) are never stored: they are
 compiled as usual (JAX's own cache still holds them). The store lives in
 ``<jax_compilation_cache_dir>/planner`` and is off whenever that cache is
-(``--no-cache``); an entry that cannot be read is compiled again and rewritten.
+(``--no-cache``); an entry that cannot be read is compiled again and rewritten. A loaded
+executable takes its XLA configuration from ``XLA_FLAGS`` only, so a program is stored only
+where ``XLA_FLAGS`` holds the options it was compiled with (the CLI's ``plan`` sets them)
+and only after the executable loaded back gave the same values.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import functools
 import hashlib
 import os
 import pickle
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -88,6 +91,14 @@ def _signature(args) -> tuple:
     )
 
 
+def _same(a, b) -> bool:
+    la, lb = jax.tree.leaves(a), jax.tree.leaves(b)
+    return len(la) == len(lb) and all(
+        np.array_equal(np.asarray(x), np.asarray(y), equal_nan=True)
+        for x, y in zip(la, lb, strict=True)
+    )
+
+
 def _store() -> Path | None:
     if not jax.config.jax_enable_compilation_cache:
         return None
@@ -129,18 +140,38 @@ def _key(name: str, static, sig, options) -> str | None:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def stored_program(name: str, static, compile_: Callable[[], Any], args: tuple) -> Callable:
+def _flags_hold(options: Mapping | None, environ=os.environ) -> bool:
+    """Whether ``XLA_FLAGS`` sets every compile option in ``options`` to its value. A
+    loaded executable is configured from ``XLA_FLAGS`` alone (the options a program was
+    compiled with do not travel with it), so only such programs are stored."""
+    given = dict(f[2:].split("=", 1) for f in environ.get("XLA_FLAGS", "").split() if "=" in f)
+    for k, v in (options or {}).items():
+        want = str(v).lower() if isinstance(v, bool) else str(v)
+        if given.get(k, "").lower() != want.lower():
+            return False
+    return True
+
+
+def stored_program(
+    name: str,
+    static,
+    compile_: Callable[[], Any],
+    args: tuple,
+    options: Mapping | None = None,
+) -> Callable:
     """The executable of program ``name`` (static arguments ``static``, hashable) for
     ``args``: from this process's memory, else from the store, else ``compile_()`` (a
-    ``jax.stages.Compiled`` for ``args``), then stored. Call it with ``*args``."""
+    ``jax.stages.Compiled`` for ``args``, compiled with XLA ``options``), then stored —
+    where ``XLA_FLAGS`` holds ``options`` (:func:`_flags_hold`) and the executable loaded
+    back gives the compiled one's values bit for bit. Call it with ``*args``."""
     from jax.experimental.serialize_executable import deserialize_and_load, serialize
 
     sig = _signature(args)
     mem = (name, static, sig)
     if mem in _MEMORY:
         return _MEMORY[mem]
-    store = _store()
-    key = None if store is None else _key(name, static, sig, None)
+    store = _store() if _flags_hold(options) else None
+    key = None if store is None else _key(name, static, sig, options)
     path = None if key is None else store / f"{name}-{key}.bin"
     exe = None
     if path is not None and path.is_file():
@@ -156,11 +187,13 @@ def stored_program(name: str, static, compile_: Callable[[], Any], args: tuple) 
         if path is not None:
             try:
                 blob, _, out_tree = serialize(exe)
-                path.parent.mkdir(parents=True, exist_ok=True)
-                tmp = path.with_suffix(f".{os.getpid()}.tmp")
-                tmp.write_bytes(pickle.dumps((blob, out_tree)))
-                os.replace(tmp, path)
-            except (OSError, ValueError, TypeError):
-                pass  # the store is an optimisation: a run never fails for it
+                back = deserialize_and_load(blob, jax.tree.structure((args, {})), out_tree)
+                if _same(back(*args), exe(*args)):
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+                    tmp.write_bytes(pickle.dumps((blob, out_tree)))
+                    os.replace(tmp, path)
+            except Exception:  # noqa: BLE001 - the store is an optimisation: never fail for it
+                pass
     _MEMORY[mem] = exe
     return exe

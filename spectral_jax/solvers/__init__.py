@@ -19,6 +19,7 @@ from ._grid import (
 from ._jaxopt import JaxoptLBFGSB
 from ._objective import (
     TAIL_KINDS,
+    VG_OPTIONS,
     Objective,
     default_bounds,
     logits_from_warp,
@@ -45,6 +46,7 @@ __all__ = [
     "ON_BOUND_FRACTION",
     "SOLVERS",
     "TAIL_KINDS",
+    "VG_OPTIONS",
     "THESIS_GRID",
     "Objective",
     "ScipyLBFGSB",
