@@ -8,6 +8,7 @@ between the breakpoints, exact for the piecewise cubic integrand).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -328,6 +329,116 @@ def test_plan_round_trips(scene, tmp_path, lights):
             assert len(rec["reconstructed"]) == 81
 
 
+def _pairs_of(q) -> np.ndarray:
+    return np.asarray([d for _, _, d in q["predicted"]["pairs"]])
+
+
+def _json_round_trip(p, tmp_path):
+    write_plan(p, tmp_path)
+    return json.loads((tmp_path / "plan.json").read_text())
+
+
+# the learned prefilter and the learned warp: each compiles its own tuning program
+@pytest.mark.slow
+def test_learned_prefilter_plan_round_trips(scene, tmp_path):
+    """A budget the tuned Mitchell misses but comes within the free variant's factor of:
+    the walk tunes the (N, 81) prefilter from that kernel, and plan.json's matrix (the
+    import step) re-evaluated by the library and integrated from the stored samples alone
+    reproduces the prediction."""
+    lead = _small_plan(scene, "dense")["predicted"]["mean"]
+    p = plan(
+        scene,
+        0.6 * lead,
+        "mean",
+        "dense",
+        screen=(),
+        tune_sizes=(4,),
+        steps=20,
+        starts=2,
+        variants=("mitchell", "free"),
+        holdout=True,
+    )
+    q = _json_round_trip(p, tmp_path)
+    assert q["label"] == "PS4+free(tuned)" and q["in_sample"] is True
+    # held out: the kernel and the matrix learned on the fitted materials only, scored by
+    # the library on the others
+    h = q["holdout"]
+    assert h["offered"] and np.shape(h["filter"]["weights"]) == (4, 81)
+    scored = np.stack([m.values for m in scene.materials if m.name in h["scored_on"]])
+    held = sj.evaluate(
+        "PS",
+        4,
+        scene.light_array(),
+        scored,
+        filter=h["filter"],
+        product="interpolants",
+        lights="dense",
+    )
+    assert h["held_out"]["mean"] == pytest.approx(float(np.mean(held)), abs=1e-9)
+    assert [c["label"] for c in q["candidates"]] == ["PS4+mitchell(tuned)", "PS4+free(tuned)"]
+    w = np.asarray(q["filter"]["weights"])
+    assert q["filter"]["kind"] == "free" and w.shape == (4, 81)
+    # the matrix is applied on import, not stored: PS4's storage, no extra values
+    assert q["storage"]["chosen_parts"] == {"per_light": 81, "per_material": 4, "basis": 0}
+    for m in scene.materials:
+        got = q["stored"]["materials"][m.name]["stored"]
+        np.testing.assert_allclose(got, w @ m.values, rtol=0, atol=1e-12)
+    pairs = _pairs_of(q)
+    assert pairs.mean() <= 0.6 * lead
+    de = sj.evaluate(
+        "PS",
+        4,
+        scene.light_array(),
+        scene.material_array(),
+        filter=q["filter"],
+        product=q["product"],
+        lights=q["lights"],
+        wavelengths=q["wavelengths"],
+    )
+    np.testing.assert_allclose(np.asarray(de).ravel(), pairs, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(_predicted_from_stored(q, scene), pairs, rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_learned_warp_plan_round_trips(scene, tmp_path):
+    """MESE4 with a learned warp, tuned where the untuned MESE4 came within its factor:
+    plan.json's warp re-evaluated by the library reproduces the prediction, and the warp's
+    phases are counted in the storage."""
+    first = plan(scene, 1e-6, "mean", "dense", screen=(("MESE", (4,)),), tune_sizes=())
+    plain = first["candidates"][0]
+    assert plain["label"] == "MESE4" and first["method"] is None
+    p = plan(
+        scene,
+        0.999 * plain["mean"],
+        "mean",
+        "dense",
+        screen=(("MESE", (4,)),),
+        tune_sizes=(),
+        steps=20,
+        starts=1,
+        variants=("mitchell", "warp"),
+    )
+    q = _json_round_trip(p, tmp_path)
+    assert q["label"] == "MESE4+warp(tuned)" and q["in_sample"] is True
+    assert len(q["warp"]) == 9 and q["filter"] is None and q["wavelengths"] is None
+    assert q["storage"]["chosen_parts"]["warp"] == 9
+    assert q["storage"]["chosen"] == plain["stored_total"] + 9
+    pairs = _pairs_of(q)
+    de = sj.evaluate(
+        "MESE", 4, scene.light_array(), scene.material_array(), lights="dense", warp=q["warp"]
+    )
+    np.testing.assert_allclose(np.asarray(de).ravel(), pairs, rtol=0, atol=1e-9)
+    # the warp changes the answer: the linear one gives the untuned score
+    assert pairs.mean() < plain["mean"]
+
+
+def test_variants_are_checked(scene):
+    with pytest.raises(ValueError, match="leads and must tune a PS kernel"):
+        plan(scene, 1.0, variants=("free", "mitchell"))
+    with pytest.raises(ValueError, match="variants"):
+        plan(scene, 1.0, variants=("bspline",))
+
+
 EXAMPLE = Path(__file__).resolve().parent.parent / "data" / "scenes" / "colorchecker_fl11_led.xml"
 
 
@@ -487,3 +598,63 @@ def test_holdout_scores_materials_it_was_not_fitted_to(scene):
     )
     assert h["held_out"]["mean"] == pytest.approx(float(np.mean(de)), abs=1e-9)
     assert h["meets_budget_held_out"] == (h["held_out"]["mean"] <= 50.0)
+
+
+def test_stored_programs_load_without_compiling(tmp_path, monkeypatch):
+    """A plan's program stored once is loaded (not compiled) in a later process — here, with
+    the process's memory cleared — and gives the same values bit for bit; another static
+    argument or argument shape is another program; a torn entry is compiled again; a
+    static argument the key cannot describe is never stored."""
+    import jax
+    import jax.numpy as jnp
+
+    from spectral_jax.planner import _programs
+
+    monkeypatch.setattr(_programs, "_store", lambda: tmp_path)
+    monkeypatch.setattr(_programs, "_MEMORY", {})
+    calls = []
+
+    def compile_for(scale, args):
+        def go():
+            calls.append(scale)
+            return jax.jit(lambda x, y: (jnp.sin(x) * scale + y, jnp.sum(x))).lower(*args).compile()
+
+        return go
+
+    @dataclasses.dataclass(frozen=True)
+    class Static:
+        scale: float
+
+    args = (jnp.linspace(0.0, 1.0, 7), jnp.asarray(2.0))
+    first = _programs.stored_program("t", Static(3.0), compile_for(3.0, args), args)(*args)
+    assert calls == [3.0] and len(list(tmp_path.iterdir())) == 1
+    _programs._MEMORY.clear()
+    again = _programs.stored_program("t", Static(3.0), compile_for(3.0, args), args)(*args)
+    assert calls == [3.0]  # loaded from the store
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    _programs.stored_program("t", Static(4.0), compile_for(4.0, args), args)
+    longer = (jnp.linspace(0.0, 1.0, 8), jnp.asarray(2.0))
+    _programs.stored_program("t", Static(3.0), compile_for(3.0, longer), longer)
+    assert calls == [3.0, 4.0, 3.0] and len(list(tmp_path.iterdir())) == 3
+    for f in tmp_path.iterdir():
+        f.write_bytes(b"torn")
+    _programs._MEMORY.clear()
+    out = _programs.stored_program("t", Static(3.0), compile_for(3.0, args), args)(*args)
+    assert calls == [3.0, 4.0, 3.0, 3.0]
+    np.testing.assert_array_equal(np.asarray(out[0]), np.asarray(first[0]))
+
+    class Opaque:  # hashable, but its repr does not determine it
+        pass
+
+    n = len(list(tmp_path.iterdir()))
+    _programs.stored_program("t", Opaque(), compile_for(5.0, args), args)
+    assert len(list(tmp_path.iterdir())) == n
+    # a program with a custom call (LAPACK's here) is compiled, never stored
+    m = (jnp.eye(3) * 2.0 + 0.1, jnp.ones(3))
+
+    def solve():
+        return jax.jit(jnp.linalg.solve).lower(*m).compile()
+
+    _programs.stored_program("lapack", Static(1.0), solve, m)
+    assert not any(f.name.startswith("lapack") for f in tmp_path.iterdir())

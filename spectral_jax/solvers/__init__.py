@@ -27,6 +27,7 @@ from ._held_out import (
 from ._jaxopt import JaxoptLBFGSB
 from ._objective import (
     TAIL_KINDS,
+    VG_OPTIONS,
     Objective,
     default_bounds,
     logits_from_warp,
@@ -35,6 +36,7 @@ from ._objective import (
     reduce_delta_e,
     smooth_quantile,
     validate_tail,
+    value_and_grad_executable,
     warp_from_logits,
 )
 from ._optimistix import MultiStartBFGS, MultiStartLBFGS
@@ -58,6 +60,7 @@ __all__ = [
     "ON_BOUND_FRACTION",
     "SOLVERS",
     "TAIL_KINDS",
+    "VG_OPTIONS",
     "THESIS_GRID",
     "Objective",
     "ScipyLBFGSB",
@@ -83,6 +86,7 @@ __all__ = [
     "tune_free",
     "free_filter_mapping",
     "validate_tail",
+    "value_and_grad_executable",
     "logits_from_warp",
     "warp_from_logits",
 ]
