@@ -12,6 +12,9 @@ Each figure is a fresh process (what a user waits for):
 - ``first tune``: ``import spectral_jax`` → one BFGS ``tune`` (6 starts, PS16 Mitchell, F,
   342 reflectances, float64), compile included, no persistent cache;
 - ``--help`` and a config with a misspelt key (exit 2);
+- ``plan``: ``spectral-jax plan data/scenes/colorchecker_fl11_led.xml --budget 1.0`` (and
+  ``--statistic q97_5``) cold (an empty compilation cache, which the run fills) and warm
+  (the same command again), with the CPU seconds (user + sys) beside the wall time;
 - with ``--configs NAME ...``: each ``configs/NAME.yaml`` cold (``--no-cache``).
 
 ``--write`` stores the table in ``docs/timings.md`` (the README points there). The load
@@ -64,12 +67,37 @@ def _timed(cmd: list[str], env: dict | None = None, expect: int = 0) -> tuple[fl
     return wall, f"{before} → {_load()}", p.stdout
 
 
+def _cpu_children() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _plan_rows(tmp: Path) -> list[tuple[str, float, str, str]]:
+    rows = []
+    scene = "data/scenes/colorchecker_fl11_led.xml"
+    for label, extra in (("mean", ()), ("q97.5", ("--statistic", "q97_5"))):
+        env = {**os.environ, "SPECTRAL_JAX_CACHE_DIR": str(tmp / f"plan-cache-{label}")}
+        for state in ("cold", "warm"):
+            cpu0 = _cpu_children()
+            out = tmp / f"plan-{label}-{state}"
+            cmd = [*CLI, "plan", scene, "--budget", "1.0", *extra, "--out", str(out)]
+            wall, load, _ = _timed(cmd, env)
+            cpu = _cpu_children() - cpu0
+            what = f"`plan` example scene, budget {label} ≤ 1.0, {state}"
+            rows.append((what, wall, f"{wall:.1f} s ({cpu:.1f} CPU-s)", load))
+    return rows
+
+
 def _run(config: str, out: Path, *extra: str, env=None):
     wall, load, _ = _timed([*CLI, "run", config, "--out", str(out), "--no-progress", *extra], env)
     return wall, load
 
 
-def measure(skip_thesis: bool, configs: list[str] = ()) -> list[tuple[str, float, str, str]]:
+def measure(
+    skip_thesis: bool, configs: list[str] = (), skip_plan: bool = False
+) -> list[tuple[str, float, str, str]]:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -96,6 +124,8 @@ def measure(skip_thesis: bool, configs: list[str] = ()) -> list[tuple[str, float
                 load,
             )
         )
+        if not skip_plan:
+            rows += _plan_rows(tmp)
         wall, load, _ = _timed([*CLI, "--help"])
         rows.append(("`spectral-jax --help`", wall, f"{wall:.2f} s", load))
         bad = tmp / "bad.yaml"
@@ -231,6 +261,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="write docs/timings.md")
     ap.add_argument("--skip-thesis", action="store_true", help="leave out thesis_filters")
+    ap.add_argument("--skip-plan", action="store_true", help="leave out the plan rows")
     ap.add_argument(
         "--configs",
         nargs="*",
@@ -245,12 +276,15 @@ def main() -> int:
     for name in args.configs:
         if not (ROOT / "configs" / f"{name}.yaml").is_file():
             ap.error(f"--configs: no configs/{name}.yaml")
-    rounds = [measure(args.skip_thesis, args.configs) for _ in range(max(1, args.rounds))]
+    rounds = [
+        measure(args.skip_thesis, args.configs, args.skip_plan) for _ in range(max(1, args.rounds))
+    ]
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     command = (
         "python experiments/timings.py --write"
         + (f" --rounds {len(rounds)}" if len(rounds) > 1 else "")
         + (f" --configs {' '.join(args.configs)}" if args.configs else "")
+        + (" --skip-plan" if args.skip_plan else "")
     )
     lines = [
         "# Measured wall times",
