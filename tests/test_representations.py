@@ -264,3 +264,30 @@ def test_options_are_the_representations_fields_and_checks():
         with pytest.raises(ValueError) as checked:
             check_options(*args, **kwargs)
         assert str(checked.value) == str(built.value)
+
+
+def test_linear_flag_means_a_bilinear_colour():
+    """``Representation.linear`` (read by the evaluator's bilinear product and its float32
+    scaling) is declared by each method; where it says linear, the colour is linear in the
+    reflectance: xyz(a·x + b·y) = a·xyz(x) + b·xyz(y) on random spectra, through the
+    method's own encode and product, with lights sampled and dense."""
+    from spectral_jax.representations import REPRESENTATION_METHODS, representation
+
+    rng = np.random.default_rng(7)
+    x, y = rng.uniform(0.05, 0.95, (2, 6, 81))
+    illum = jnp.asarray(rng.uniform(0.5, 1.5, (2, 81)))
+    flagged = [m for m, cls in REPRESENTATION_METHODS.items() if cls.linear]
+    assert sorted(flagged) == ["LIN", "PS", "RS"]
+    for method in flagged:
+        rep = representation(method, 9)
+        state = rep.bind({}, rep.prepare(illum, np.concatenate([x, y])))
+        lights = jax.tree.map(lambda a: a[:, None], rep.encode_illuminants(illum, {}, state))
+
+        def xyz(r, rep=rep, state=state, lights=lights):
+            coef = rep.encode_reflectances(jnp.asarray(r), {}, state)
+            sampled = rep.product_xyz(lights, jax.tree.map(lambda a: a[None], coef), state)
+            return np.asarray(sampled), np.asarray(rep.dense_light_xyz(illum, coef, state))
+
+        mixed, first, second = xyz(0.3 * x + 0.6 * y), xyz(x), xyz(y)
+        for whole, parts in zip(mixed, zip(first, second, strict=True), strict=True):
+            np.testing.assert_allclose(whole, 0.3 * parts[0] + 0.6 * parts[1], rtol=0, atol=1e-10)

@@ -45,11 +45,6 @@ from ._modes import WHITE_MODES
 _INT = jnp.int32
 
 
-#: Methods whose colour is a bilinear form of two coefficient arrays (illuminant, reflectance).
-_BILINEAR = ("PS", "RS", "LIN")
-#: Methods whose stored values are linear in the spectrum (a scale passes through encode).
-_LINEAR = ("PS", "RS", "LIN")
-
 
 def _row_scale(r):
     """σ = max|r| over the last axis (…, 1), gradient-free; 1 where that is 0 or not finite."""
@@ -91,7 +86,7 @@ def _dense_lights_lab(rep: Representation, white: str, params, illum, refl, whit
     and scales back, as the sampled path does, so float32 does not overflow early."""
     state = rep.bind(params, state)
     ks = k[:, None] * illum
-    if rep.method in _LINEAR:
+    if rep.linear:
         sigma = _row_scale(refl)
         r = rep.encode_reflectances(refl / sigma, params, state)
         xyz = sigma[None, :, :] * rep.dense_light_xyz(ks, r, state)
@@ -125,7 +120,7 @@ def _test_lab(rep: Representation, white: str, params, illum, refl, white_ref, k
 
 def _product_xyz(rep: Representation, s, r, k, state):
     """k · product(s, r) (I, K, 3) of encoded lights s and reflectances r (the general path)."""
-    if rep.method in _BILINEAR and isinstance(s, jax.Array) and isinstance(r, jax.Array):
+    if rep.linear and isinstance(s, jax.Array) and isinstance(r, jax.Array):
         return _scaled_product_xyz(rep, s, r, k, state)
     s_b = jax.tree.map(lambda x: x[:, None], s)
     r_b = jax.tree.map(lambda x: x[None, :], r)

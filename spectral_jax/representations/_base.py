@@ -30,6 +30,10 @@ class Representation:
     """Base class. Subclasses set ``method`` and implement encode / multiply / to_xyz."""
 
     method: ClassVar[str] = ""
+    #: Stored values linear in the spectrum: the colour is then a bilinear form of the
+    #: light's and the reflectance's coefficients, and a scale passes through ``encode``
+    #: (the evaluator's fast product and float32 scaling rely on both).
+    linear: ClassVar[bool] = False
 
     @property
     def n(self) -> int:

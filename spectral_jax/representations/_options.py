@@ -88,6 +88,7 @@ class PointSamplingOptions:
     separate: tuple | None = None
     lights: str = "sampled"
     method: ClassVar[str] = "PS"
+    linear: ClassVar[bool] = True
 
     def __post_init__(self):
         check_samples(self.samples, "PS")
@@ -120,6 +121,7 @@ class RiemannSumOptions:
     samples: int = 16
     lights: str = "sampled"
     method: ClassVar[str] = "RS"
+    linear: ClassVar[bool] = True
 
     def __post_init__(self):
         check_samples(self.samples, self.method)
@@ -178,6 +180,7 @@ class LinearBasisOptions:
     fit: str = "scene"
     lights: str = "sampled"
     method: ClassVar[str] = "LIN"
+    linear: ClassVar[bool] = True
 
     def __post_init__(self):
         check_samples(self.samples, "LIN")
