@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import uuid
 from pathlib import Path
 
 import colour
@@ -613,11 +614,19 @@ def test_stored_programs_load_without_compiling(tmp_path, monkeypatch):
     monkeypatch.setattr(_programs, "_store", lambda: tmp_path)
     monkeypatch.setattr(_programs, "_MEMORY", {})
     calls = []
+    # a constant no earlier run compiled: an executable that JAX's own persistent cache
+    # (on in this process once an in-process CLI test ran) served cannot be serialized
+    # again, so stored_program rightly skips it; this test needs fresh compiles
+    fresh = uuid.uuid4().int % 2**40 / 2**60
 
     def compile_for(scale, args):
         def go():
             calls.append(scale)
-            return jax.jit(lambda x, y: (jnp.sin(x) * scale + y, jnp.sum(x))).lower(*args).compile()
+            return (
+                jax.jit(lambda x, y: (jnp.sin(x) * scale + y + fresh, jnp.sum(x)))
+                .lower(*args)
+                .compile()
+            )
 
         return go
 

@@ -163,7 +163,9 @@ def stored_program(
     ``args``: from this process's memory, else from the store, else ``compile_()`` (a
     ``jax.stages.Compiled`` for ``args``, compiled with XLA ``options``), then stored —
     where ``XLA_FLAGS`` holds ``options`` (:func:`_flags_hold`) and the executable loaded
-    back gives the compiled one's values bit for bit. Call it with ``*args``."""
+    back gives the compiled one's values bit for bit. An executable that JAX's own
+    persistent cache served does not load back, so it is not stored (the next run is
+    served by that cache again). Call it with ``*args``."""
     from jax.experimental.serialize_executable import deserialize_and_load, serialize
 
     sig = _signature(args)
