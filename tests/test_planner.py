@@ -365,17 +365,7 @@ def test_learned_prefilter_plan_round_trips(scene, tmp_path):
     # the library on the others
     h = q["holdout"]
     assert h["offered"] and np.shape(h["filter"]["weights"]) == (4, 81)
-    scored = np.stack([m.values for m in scene.materials if m.name in h["scored_on"]])
-    held = sj.evaluate(
-        "PS",
-        4,
-        scene.light_array(),
-        scored,
-        filter=h["filter"],
-        product="interpolants",
-        lights="dense",
-    )
-    assert h["held_out"]["mean"] == pytest.approx(float(np.mean(held)), abs=1e-9)
+    assert h["held_out"]["mean"] == pytest.approx(_held_out_mean(scene, h), abs=1e-9)
     assert [c["label"] for c in q["candidates"]] == ["PS4+mitchell(tuned)", "PS4+free(tuned)"]
     w = np.asarray(q["filter"]["weights"])
     assert q["filter"]["kind"] == "free" and w.shape == (4, 81)
@@ -587,17 +577,7 @@ def test_holdout_scores_materials_it_was_not_fitted_to(scene):
     assert h["offered"] and sorted(h["fitted_on"] + h["scored_on"]) == sorted(names)
     assert not set(h["fitted_on"]) & set(h["scored_on"])
     # the filter tuned on the fitted half, evaluated by the library on the other half
-    scored = np.stack([m.values for m in scene.materials if m.name in h["scored_on"]])
-    de = sj.evaluate(
-        "PS",
-        4,
-        scene.light_array(),
-        scored,
-        filter=h["filter"],
-        product="interpolants",
-        lights="dense",
-    )
-    assert h["held_out"]["mean"] == pytest.approx(float(np.mean(de)), abs=1e-9)
+    assert h["held_out"]["mean"] == pytest.approx(_held_out_mean(scene, h), abs=1e-9)
     assert h["meets_budget_held_out"] == (h["held_out"]["mean"] <= 50.0)
 
 
@@ -667,3 +647,19 @@ def test_stored_programs_load_without_compiling(tmp_path, monkeypatch):
 
     _programs.stored_program("lapack", Static(1.0), solve, m)
     assert not any(f.name.startswith("lapack") for f in tmp_path.iterdir())
+
+
+def _held_out_mean(scene, h) -> float:
+    """The library's mean ΔE00 of a PS4 plan's held-out filter on the materials it was
+    scored on (the plan's own figure must equal it)."""
+    scored = np.stack([m.values for m in scene.materials if m.name in h["scored_on"]])
+    de = sj.evaluate(
+        "PS",
+        4,
+        scene.light_array(),
+        scored,
+        filter=h["filter"],
+        product="interpolants",
+        lights="dense",
+    )
+    return float(np.mean(de))
