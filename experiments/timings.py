@@ -8,6 +8,9 @@ Each figure is a fresh process (what a user waits for):
   compiled);
 - ``quickstart warm``: the same with a persistent compilation cache that an identical run
   filled just before (``SPECTRAL_JAX_CACHE_DIR``);
+- ``quickstart warm, figures in the run's own process``: the warm run through
+  ``sj.study.run_study(..., figure_worker=False)`` (the CLI's figure worker process off),
+  with the CLI's JAX set-up: what the worker earns, as a ratio of the same run;
 - ``thesis_filters cold``: ``configs/thesis_filters.yaml --no-cache``;
 - ``first tune``: ``import spectral_jax`` → one BFGS ``tune`` (6 starts, PS16 Mitchell, F,
   342 reflectances, float64), compile included, no persistent cache;
@@ -35,6 +38,16 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-m", "spectral_jax.cli"]
+
+NO_PAINTER = """
+import sys, time
+t0 = time.perf_counter()
+from spectral_jax.cli import setup_jax
+setup_jax()
+from spectral_jax.study import run_study
+run_study("configs/quickstart.yaml", sys.argv[1], progress=False, figure_worker=False)
+print(f"{time.perf_counter() - t0:.2f}")
+"""
 
 FIRST_TUNE = """
 import time
@@ -107,6 +120,15 @@ def measure(
         _run("configs/quickstart.yaml", tmp / "q-fill", env=env)
         w, load = _run("configs/quickstart.yaml", tmp / "q-warm", env=env)
         rows.append(("quickstart warm (cache filled by an identical run)", w, f"{w:.1f} s", load))
+        w_off, load, _ = _timed([sys.executable, "-c", NO_PAINTER, str(tmp / "q-off")], env)
+        rows.append(
+            (
+                "quickstart warm, figures in the run's own process (no figure worker)",
+                w_off,
+                f"{w_off:.1f} s ({w_off / w:.2f}× the warm run with the worker)",
+                load,
+            )
+        )
         if not skip_thesis:
             w, load = _run("configs/thesis_filters.yaml", tmp / "t-cold", "--no-cache")
             rows.append(("thesis_filters cold (`--no-cache`)", w, f"{w:.1f} s", load))
@@ -181,7 +203,7 @@ _MECHANISM_ROWS = (
     (
         "figures laid out and saved by worker processes (`Painter`, `WORKERS`)",
         "`study/_painter.py`",
-        "quickstart warm / thesis_filters cold above, with `WORKERS = 1` against the default",
+        'the "no figure worker" row above: its ratio to the quickstart warm run',
     ),
     (
         "programs compiled ahead in threads (`_evaluators_ahead`)",
