@@ -404,14 +404,16 @@ def test_reevaluation_keeps_going_until_the_best_row_is_float64(tmp_path):
 
 
 def test_sweep_dtype_auto_and_bad_values():
+    from spectral_jax.solvers import auto_sweep_dtype
     from spectral_jax.study import ConfigError
     from spectral_jax.study.config import validate_config
-    from spectral_jax.study.runner import AUTO_FLOAT32_SETS, sweep_dtype_of
+    from spectral_jax.study.runner import sweep_dtype_of
 
     cfg = validate_config(TINY)
     groups = runner_mod.plan_groups(runner_mod.expand_scenarios(cfg), cfg)
     assert cfg.sweep_dtype == "auto" and sweep_dtype_of(cfg, groups) is None  # 5 swept sets
     assert sweep_dtype_of(validate_config(TINY32), groups) == "float32"
-    assert AUTO_FLOAT32_SETS == 4096
+    # the grid's rule, one in the library
+    assert auto_sweep_dtype(4095) is None and auto_sweep_dtype(4096) == "float32"
     with pytest.raises(ConfigError, match=r"sweep_dtype: unknown dtype 'f32'"):
         validate_config({**TINY, "sweep_dtype": "f32"})

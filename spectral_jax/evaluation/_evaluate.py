@@ -45,7 +45,6 @@ from ._modes import WHITE_MODES
 _INT = jnp.int32
 
 
-
 def _row_scale(r):
     """σ = max|r| over the last axis (…, 1), gradient-free; 1 where that is 0 or not finite."""
     mag = jax.lax.stop_gradient(jnp.max(jnp.abs(r), axis=-1, keepdims=True))

@@ -10,6 +10,7 @@ from ._grid import (
     AUTO_FLOAT32_POINTS,
     THESIS_GRID,
     GridSearch,
+    auto_sweep_dtype,
     grid_axes,
     grid_in_bounds,
     grid_points,
@@ -46,6 +47,7 @@ from ._tune import SOLVERS, SolverEntry, make_solver, solver_options, tune
 
 __all__ = [
     "AUTO_FLOAT32_POINTS",
+    "auto_sweep_dtype",
     "FreeTuneResult",
     "HELD_OUT_KNOBS",
     "FreeCandidate",

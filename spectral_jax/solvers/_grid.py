@@ -100,6 +100,13 @@ def timed_batch(
 AUTO_FLOAT32_POINTS = 4096
 
 
+def auto_sweep_dtype(points: int) -> str | None:
+    """``"float32"`` where a sweep of ``points`` parameter sets earns the float32 program's
+    compilation (from :data:`AUTO_FLOAT32_POINTS`), else None: the one rule behind
+    ``sweep_dtype="auto"``, of the grid and of a study's sweeps alike."""
+    return "float32" if points >= AUTO_FLOAT32_POINTS else None
+
+
 def sweep_objective(objective: Objective, sweep_dtype: str | None) -> Objective:
     """``objective`` on a float32 copy of its evaluator when asked and the evaluator is
     float64 (cached on the objective), else ``objective`` itself."""
@@ -183,7 +190,7 @@ def grid_search(
     """
     axes, points = grid_in_bounds(objective, grid)
     if sweep_dtype == "auto":
-        sweep_dtype = "float32" if len(points) >= AUTO_FLOAT32_POINTS else None
+        sweep_dtype = auto_sweep_dtype(len(points))
     sweep, gap = sweep_objective(objective, sweep_dtype), None
     values, wall_s, compile_s = _timed_batch_all_processes(sweep, points, chunk, block)
     if sweep is not objective:

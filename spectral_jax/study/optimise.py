@@ -77,9 +77,9 @@ from ..filters import (  # noqa: F401 - DEFAULT_RADIUS_MAX re-exported
 )
 from ..representations import PointSampling
 from ..solvers import (
-    AUTO_FLOAT32_POINTS,
     Objective,
     TuneResult,
+    auto_sweep_dtype,
     grid_in_bounds,
     make_solver,
     sweep_objective,
@@ -239,7 +239,8 @@ def compile_ahead(
             for solver in solvers:  # e.g. the optimistix loop around that program
                 solver.compile(objective)
             if "grid" in cfg.solvers and objective.legacy:
-                if len(grid_in_bounds(objective, cfg.grid_spec())[1]) >= AUTO_FLOAT32_POINTS:
+                points = grid_in_bounds(objective, cfg.grid_spec())[1]
+                if auto_sweep_dtype(len(points)) == "float32":
                     centre = (objective.lower + objective.upper) / 2
                     sweep_objective(objective, "float32").value_batch(centre[None])
 

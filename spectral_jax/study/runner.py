@@ -36,6 +36,7 @@ from ..evaluation import (
     summary_statistics_batch,
 )
 from ..filters import FilterParams, empty_support_message, stack_filters
+from ..solvers import auto_sweep_dtype
 from ._columns import OPTIMISE_COLUMNS, RESULT_COLUMNS
 from ._errors import ConfigError
 from ._io import (
@@ -84,9 +85,6 @@ SYNC_INTERVAL_S = 1.0
 #: best row — what the report's tables and the headline rows show — is a float64 number.
 REEVALUATE_MARGIN = 1e-3
 REEVALUATE_MAX = 16
-#: ``sweep_dtype: auto`` sweeps in float32 from this many swept parameter sets in a run
-#: (the float32 programs' compilation is then earned back; solvers._grid's own rule).
-AUTO_FLOAT32_SETS = 4096
 
 
 #: Files a run writes at fixed names (besides figures): a foreign file of one of these names
@@ -350,8 +348,9 @@ def sweep_dtype_of(config: StudyConfig, groups: list[Group]) -> str | None:
     """``"float32"`` when this run's parameter sweeps (groups of more than one distinct
     parameter set) compute on float32 copies of the data, their best sets re-evaluated in
     float64 (:func:`_reevaluate_sweeps`); None when everything computes in the run's own
-    dtype. ``sweep_dtype``: ``float32``, ``float64``, or ``auto`` = float32 from
-    :data:`AUTO_FLOAT32_SETS` swept sets. A float32 run (``--no-x64``) has nothing to copy."""
+    dtype. ``sweep_dtype``: ``float32``, ``float64``, or ``auto``: the library's rule for the
+    run's swept sets (:func:`~spectral_jax.solvers.auto_sweep_dtype`, as the grid's). A
+    float32 run (``--no-x64``) has nothing to copy."""
     import jax
 
     if not jax.config.jax_enable_x64 or config.sweep_dtype == "float64":
@@ -359,7 +358,7 @@ def sweep_dtype_of(config: StudyConfig, groups: list[Group]) -> str | None:
     if config.sweep_dtype == "float32":
         return "float32"
     swept = sum(len(u) for u in (g.unique_params for g in groups) if len(u) > 1)
-    return "float32" if swept >= AUTO_FLOAT32_SETS else None
+    return auto_sweep_dtype(swept)
 
 
 def _swept32(g: Group, ctx: dict) -> bool:
