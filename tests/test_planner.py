@@ -248,6 +248,21 @@ def _lab(xyz, white):
     return np.stack([116 * f[1] - 16, 500 * (f[0] - f[1]), 200 * (f[1] - f[2])])
 
 
+def _library_pairs(q, scene) -> np.ndarray:
+    """ΔE00 per (light, material) of a PS plan, from what plan.json says, by the library."""
+    de = sj.evaluate(
+        "PS",
+        q["size"],
+        scene.light_array(),
+        scene.material_array(),
+        filter=q["filter"],
+        product=q["product"],
+        lights=q["lights"],
+        wavelengths=q["wavelengths"],
+    )
+    return np.asarray(de).ravel()
+
+
 def _predicted_from_stored(p, scene):
     """ΔE00 (light, material) from plan.json's stored values alone, in numpy/colour."""
     wl = np.asarray(p["wavelengths"])
@@ -309,17 +324,7 @@ def test_plan_round_trips(scene, tmp_path, lights):
     pairs = np.asarray([d for _, _, d in q["predicted"]["pairs"]])
     assert q["predicted"]["mean"] == pytest.approx(pairs.mean(), abs=1e-12)
     # the library, given what plan.json says, reproduces the prediction
-    de = sj.evaluate(
-        "PS",
-        q["size"],
-        scene.light_array(),
-        scene.material_array(),
-        filter=q["filter"],
-        product=q["product"],
-        lights=q["lights"],
-        wavelengths=q["wavelengths"],
-    )
-    np.testing.assert_allclose(np.asarray(de).ravel(), pairs, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(_library_pairs(q, scene), pairs, rtol=0, atol=1e-9)
     # and so does the renderer's integral of the stored values alone
     np.testing.assert_allclose(_predicted_from_stored(q, scene), pairs, rtol=0, atol=1e-9)
     # negative stored samples are reported exactly where they occur
@@ -376,17 +381,7 @@ def test_learned_prefilter_plan_round_trips(scene, tmp_path):
         np.testing.assert_allclose(got, w @ m.values, rtol=0, atol=1e-12)
     pairs = _pairs_of(q)
     assert pairs.mean() <= 0.6 * lead
-    de = sj.evaluate(
-        "PS",
-        4,
-        scene.light_array(),
-        scene.material_array(),
-        filter=q["filter"],
-        product=q["product"],
-        lights=q["lights"],
-        wavelengths=q["wavelengths"],
-    )
-    np.testing.assert_allclose(np.asarray(de).ravel(), pairs, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(_library_pairs(q, scene), pairs, rtol=0, atol=1e-9)
     np.testing.assert_allclose(_predicted_from_stored(q, scene), pairs, rtol=0, atol=1e-9)
 
 
