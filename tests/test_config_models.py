@@ -23,7 +23,9 @@ FIXTURE = json.loads((ROOT / "tests" / "data" / "normalised_configs.json").read_
 
 
 def _digest(text: str) -> str:
-    for path, mark in ((str(ROOT.parent / "shared"), "<SHARED>"), (str(ROOT), "<ROOT>")):
+    shared = ROOT.parent / "shared"  # resolved too: a shared/ that is a symbolic link
+    marks = ((str(shared.resolve()), "<SHARED>"), (str(shared), "<SHARED>"), (str(ROOT), "<ROOT>"))
+    for path, mark in marks:
         text = text.replace(path, mark)
     return hashlib.sha256(text.encode()).hexdigest()
 
